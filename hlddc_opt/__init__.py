@@ -1,0 +1,63 @@
+"""hlddc_opt: Hybrid Loewner data-driven design of digital controllers.
+
+From frequency-response data of a continuous plant, a reference model and a
+sampling period, build a fixed-order, stable, discrete controller whose
+sampled-data loop behaves like the reference model (Vuillemin, Kergus and
+Poussot-Vassal, "Hybrid Loewner Data Driven Control"), then refine it by convex
+or nonlinear optimisation under explicit stability constraints.
+
+>>> import hlddc_opt as ho
+>>> ex = ho.examples.dc_motor()
+>>> res = ho.design(ex.data, ex.reference, ex.sampling_time, order=2)
+>>> ev = ho.evaluate(ex.plant, ex.reference, res.controller)
+>>> bool(ev.stable)
+True
+"""
+
+from . import examples
+from .aliasing import (
+    AliasingReport,
+    AliasingWarning,
+    HighFrequencyAsymptote,
+    alias_grid,
+    sampled_plant,
+)
+from .data import FrequencyData
+from .design import DesignResult, design, design_lddc, to_transfer_function, tustin_baseline
+from .ideal import ideal_continuous, ideal_discrete
+from .loewner import Loewner, LoewnerFit, loewner
+from .reduction import ReductionResult, balanced_truncation, hankel_singular_values
+from .sampled import Evaluation, discretize, evaluate, holder
+from .stability import ProjectionResult, pole_radius, stable_projection
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "AliasingReport",
+    "AliasingWarning",
+    "DesignResult",
+    "Evaluation",
+    "FrequencyData",
+    "HighFrequencyAsymptote",
+    "Loewner",
+    "LoewnerFit",
+    "ProjectionResult",
+    "ReductionResult",
+    "alias_grid",
+    "balanced_truncation",
+    "design",
+    "design_lddc",
+    "discretize",
+    "evaluate",
+    "examples",
+    "hankel_singular_values",
+    "holder",
+    "ideal_continuous",
+    "ideal_discrete",
+    "loewner",
+    "pole_radius",
+    "sampled_plant",
+    "stable_projection",
+    "to_transfer_function",
+    "tustin_baseline",
+]

@@ -1,0 +1,86 @@
+"""Checks and conversions of python-control models at the public boundary (private)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import control as ct
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = [
+    "check_continuous_model",
+    "check_discrete_model",
+    "dc_gain",
+    "evaluate_model",
+    "ss_matrices",
+]
+
+
+def _is_lti(sys: Any) -> bool:
+    return isinstance(sys, ct.TransferFunction | ct.StateSpace)
+
+
+def check_continuous_model(sys: Any, name: str, *, proper: bool = True) -> ct.LTI:
+    """Return `sys` if it is a continuous-time TF/SS model, else raise.
+
+    With ``proper=True`` an improper transfer function is refused.
+    """
+    if not _is_lti(sys):
+        raise TypeError(
+            f"`{name}` must be a continuous-time control.TransferFunction or "
+            f"control.StateSpace, got {type(sys).__name__}."
+        )
+    if not ct.isctime(sys, strict=True):
+        raise ValueError(
+            f"`{name}` must be continuous-time (dt=0), got a discrete-time model (dt={sys.dt})."
+        )
+    if proper and isinstance(sys, ct.TransferFunction):
+        for i in range(sys.noutputs):
+            for j in range(sys.ninputs):
+                num = np.trim_zeros(np.atleast_1d(sys.num[i][j]), "f")
+                den = np.trim_zeros(np.atleast_1d(sys.den[i][j]), "f")
+                if num.size > den.size:
+                    raise ValueError(
+                        f"`{name}` must be proper (numerator degree <= denominator degree)."
+                    )
+    return sys
+
+
+def check_discrete_model(sys: Any, name: str) -> ct.LTI:
+    """Return `sys` if it is a discrete-time TF/SS model with a numeric dt, else raise."""
+    if not _is_lti(sys):
+        raise TypeError(
+            f"`{name}` must be a discrete-time control.TransferFunction or "
+            f"control.StateSpace, got {type(sys).__name__}."
+        )
+    if ct.isctime(sys, strict=True):
+        raise ValueError(f"`{name}` must be discrete-time (dt = T > 0), got a continuous model.")
+    if sys.dt is True or sys.dt is None:
+        raise ValueError(f"`{name}` must have a numeric sampling time, got dt={sys.dt}.")
+    return sys
+
+
+def ss_matrices(sys: ct.LTI) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    """State-space matrices ``(A, B, C, D)`` of a TF or SS model, as float arrays."""
+    s = sys if isinstance(sys, ct.StateSpace) else ct.ss(sys)
+    return (
+        np.array(s.A, dtype=float).reshape(s.nstates, s.nstates),
+        np.array(s.B, dtype=float).reshape(s.nstates, s.ninputs),
+        np.array(s.C, dtype=float).reshape(s.noutputs, s.nstates),
+        np.array(s.D, dtype=float).reshape(s.noutputs, s.ninputs),
+    )
+
+
+def evaluate_model(sys: ct.LTI, points: ArrayLike) -> NDArray[np.complex128]:
+    """Response of `sys` at complex `points`, shape ``(p, m, N)``."""
+    pts = np.atleast_1d(np.asarray(points, dtype=complex))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = np.asarray(sys(pts, squeeze=False), dtype=complex)
+    return out.reshape(sys.noutputs, sys.ninputs, pts.size)
+
+
+def dc_gain(sys: ct.LTI) -> NDArray:
+    """Static gain ``H(0)`` (continuous) or ``H(1)`` (discrete), shape (p, m)."""
+    pt = 0.0 if ct.isctime(sys, strict=True) else 1.0
+    return evaluate_model(sys, [pt])[..., 0]

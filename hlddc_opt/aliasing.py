@@ -1,0 +1,540 @@
+"""The discrete plant from continuous frequency data: the aliasing sum.
+
+Under the toolbox's sampling convention (``y`` read just before the hold
+switches, see :mod:`hlddc_opt.sampled`), the discrete plant seen by the
+controller is, on ``z = e^{jωT}``, ``0 < ω < π/T``,
+
+    P_d⁻(e^{jωT}) = Σ_{k∈ℤ} (P(jω_k) − P∞) R(jω_k) + P∞ z⁻¹,    ω_k = ω + k 2π/T,
+
+with the holder ``R(s) = (1 − e^{−sT})/(sT)``. The note's formula (kdjwinterp)
+keeps only the ``k = 0`` term of ``P R``; it assumes band-limited signals.
+
+Rule for the tail (documented choice)
+-------------------------------------
+The sum is a control-variate sum: a model ``G_a`` of the plant's high-frequency
+asymptote, ``G_a(s) = P∞ + Σ_i c_i (s + a)^{-(d+i)}`` (``d`` the estimated relative
+degree, ``a = π/T``, real ``c_i`` by least squares on the top half-decade of the
+data), is removed from every term and added back through its exact ZOH
+discretisation. The remaining summand decays like ``|k|^{-(d+4)}`` instead of
+``|k|^{-(d+1)}`` (``1/|k|`` for a biproper plant, whose naive sum converges to the
+wrong value, the mid-point of the jump). Terms beyond the highest data frequency
+are taken from ``G_a`` alone (residual set to zero): that is an extrapolation, it
+is warned about, and its size is estimated.
+
+Plant values at the alias frequencies come from the data where they coincide with
+a data frequency; in between they come from a cubic spline of ``log|P|`` and the
+unwrapped phase against ``log ω``, whose error is estimated from a spline on every
+other point. Nothing outside the data band is invented silently.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+
+import control as ct
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.interpolate import CubicSpline
+
+from .data import FrequencyData, _check_omega, as_frequency_data, check_sampling_time
+from .sampled import _zoh_matrices, holder
+
+__all__ = [
+    "AliasingReport",
+    "AliasingWarning",
+    "HighFrequencyAsymptote",
+    "alias_grid",
+    "fit_asymptote",
+    "sampled_plant",
+]
+
+
+class AliasingWarning(UserWarning):
+    """The aliasing sum used plant values that the data do not contain."""
+
+
+# --------------------------------------------------------------------------- grid
+def alias_grid(omega: ArrayLike, sampling_time: float, terms: int) -> NDArray[np.float64]:
+    """Frequencies a plant must be measured at for an exact aliasing sum.
+
+    Parameters
+    ----------
+    omega : array_like, shape (N,)
+        Target frequencies (rad/s), ``0 < ω < π/T``.
+    sampling_time : float
+        Sampling period T (s).
+    terms : int
+        Number K of alias terms on each side, ``|k| <= K``.
+
+    Returns
+    -------
+    ndarray
+        Sorted, unique ``|ω + k 2π/T|`` for ``|k| <= K``: measure the plant there
+        and ``sampled_plant(data, T, aliasing=K, omega=omega)`` interpolates nothing.
+
+    Examples
+    --------
+    >>> import numpy as np, hlddc_opt as ho
+    >>> g = ho.alias_grid([1.0], 1.0, 1)
+    >>> np.round(g, 4)
+    array([1.    , 5.2832, 7.2832])
+    """
+    t = check_sampling_time(sampling_time)
+    w = _check_omega(omega)
+    k = _check_terms(terms, "terms")
+    nyq = np.pi / t
+    if w[-1] >= nyq:
+        raise ValueError(f"`omega` must lie below the Nyquist frequency {nyq:.6g} rad/s.")
+    ks = np.arange(-k, k + 1)
+    grid = np.abs(w[:, None] + ks[None, :] * (2 * np.pi / t)).ravel()
+    return np.unique(grid)
+
+
+def _check_terms(terms: object, name: str) -> int:
+    if isinstance(terms, bool) or not isinstance(terms, int | np.integer):
+        raise TypeError(f"`{name}` must be a non-negative integer, got {terms!r}.")
+    if terms < 0:
+        raise ValueError(f"`{name}` must be >= 0, got {terms}.")
+    return int(terms)
+
+
+# ------------------------------------------------------------------ interpolation
+class _BodeSpline:
+    """Cubic spline of log-magnitude and unwrapped phase against log ω (one channel)."""
+
+    def __init__(self, omega: NDArray, h: NDArray) -> None:
+        self.lo, self.hi = omega[0], omega[-1]
+        x = np.log(omega)
+        if np.all(h != 0) and omega.size >= 4:
+            self.log = True
+            self._a = CubicSpline(x, np.log(np.abs(h)))
+            self._p = CubicSpline(x, np.unwrap(np.angle(h)))
+        else:
+            self.log = False
+            self._a = CubicSpline(x, h.real) if omega.size >= 4 else None
+            self._p = CubicSpline(x, h.imag) if omega.size >= 4 else None
+
+    def __call__(self, w: NDArray) -> NDArray:
+        if self._a is None:
+            raise ValueError("at least 4 data points are needed to interpolate `data`.")
+        x = np.log(w)
+        if self.log:
+            return np.exp(self._a(x) + 1j * self._p(x))
+        return self._a(x) + 1j * self._p(x)
+
+
+class _ChannelValues:
+    """Plant values of one channel at arbitrary positive frequencies inside the data band.
+
+    Exact data where a frequency coincides with a data frequency (relative 1e-9),
+    spline interpolation otherwise, with an a posteriori error estimate.
+    """
+
+    def __init__(self, omega: NDArray, h: NDArray) -> None:
+        self.omega, self.h = omega, h
+        self._fine = _BodeSpline(omega, h)
+        sub = np.r_[0 : omega.size : 2]
+        if sub[-1] != omega.size - 1:
+            sub = np.r_[sub, omega.size - 1]
+        self._coarse = _BodeSpline(omega[sub], h[sub]) if sub.size >= 4 else None
+
+    def __call__(self, w: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+        """Values, error estimates and a mask of exact data hits at ``w`` (in band)."""
+        w = np.asarray(w, dtype=float)
+        idx = np.clip(np.searchsorted(self.omega, w), 0, self.omega.size - 1)
+        idx_lo = np.clip(idx - 1, 0, self.omega.size - 1)
+        best = np.where(np.abs(self.omega[idx] - w) <= np.abs(self.omega[idx_lo] - w), idx, idx_lo)
+        exact = np.abs(self.omega[best] - w) <= 1e-9 * w
+        vals = np.empty(w.shape, dtype=complex)
+        err = np.zeros(w.shape)
+        vals[exact] = self.h[best[exact]]
+        if np.any(~exact):
+            wi = w[~exact]
+            fine = self._fine(wi)
+            vals[~exact] = fine
+            if self._coarse is not None:
+                # cubic spline error ~ h^4: the coarse-fine difference over 15
+                err[~exact] = np.abs(self._coarse(wi) - fine) / 15.0
+            else:
+                err[~exact] = np.abs(fine)
+        return vals, err, exact
+
+
+# --------------------------------------------------------------------- asymptote
+@dataclass(frozen=True)
+class HighFrequencyAsymptote:
+    """Model of the plant's high-frequency behaviour used for the aliasing tail.
+
+    ``G_a(s) = P∞ + Σ_{i} c_i (s + a)^{-(d+i)}``, ``i = 0, 1, 2``, ``d >= 1``.
+
+    Attributes
+    ----------
+    feedthrough : float
+        ``P∞ = P(j∞)``; zero for a strictly proper plant.
+    feedthrough_source : str
+        ``"estimated"`` (from the data) or ``"given"``.
+    relative_degree : int
+        Estimated from the log-log slope over the fit band (0 for biproper).
+    pole : float
+        ``a`` (rad/s).
+    coefficients : ndarray
+        ``c_i``.
+    fit_band : tuple of float
+        Frequencies (rad/s) used for the fit.
+    fit_residual : float
+        Relative RMS residual of the fit over the band.
+    slope : float
+        Log-log slope of ``|P|`` over the band (−relative degree for a rational P).
+    feedthrough_uncertainty : float
+        Change of the estimated ``P∞`` when the fit drops its last basis term.
+    """
+
+    feedthrough: float
+    feedthrough_source: str
+    relative_degree: int
+    pole: float
+    coefficients: NDArray = field(repr=False)
+    fit_band: tuple[float, float]
+    fit_residual: float
+    slope: float
+    feedthrough_uncertainty: float = 0.0
+    top_residual: float = field(repr=False, default=0.0)
+
+    @property
+    def powers(self) -> NDArray[np.int64]:
+        """Exponents ``d + i`` of the basis ``(s + a)^{-(d+i)}``."""
+        return max(self.relative_degree, 1) + np.arange(self.coefficients.size)
+
+    def __call__(self, s: ArrayLike) -> NDArray[np.complex128]:
+        s = np.asarray(s, dtype=complex)
+        out = np.full(s.shape, self.feedthrough, dtype=complex)
+        for c, q in zip(self.coefficients, self.powers, strict=True):
+            out = out + c / (s + self.pole) ** q
+        return out
+
+    def strictly_proper_part(self) -> ct.StateSpace:
+        """``G_a − P∞`` as a continuous state-space model (Jordan chain at −a)."""
+        qmax = int(self.powers[-1])
+        a = -self.pole * np.eye(qmax) + np.eye(qmax, k=1)
+        b = np.zeros((qmax, 1))
+        b[-1, 0] = 1.0
+        c = np.zeros((1, qmax))
+        for coef, q in zip(self.coefficients, self.powers, strict=True):
+            c[0, qmax - q] += coef  # state i carries 1/(s+a)^(qmax-i)
+        return ct.ss(a, b, c, np.zeros((1, 1)))
+
+    def sampled(self, omega: NDArray, sampling_time: float) -> NDArray[np.complex128]:
+        """Exact ``(G_a)_d⁻(e^{jωT})`` under the module's convention."""
+        sp = self.strictly_proper_part()
+        ad, bd = _zoh_matrices(np.asarray(sp.A), np.asarray(sp.B), sampling_time)
+        z = np.exp(1j * omega * sampling_time)
+        n = ad.shape[0]
+        c = np.asarray(sp.C)[0]
+        vals = np.array([c @ np.linalg.solve(zi * np.eye(n) - ad, bd[:, 0]) for zi in z])
+        return vals + self.feedthrough / z
+
+
+def fit_asymptote(
+    omega: NDArray,
+    h: NDArray,
+    pole: float,
+    *,
+    feedthrough: float | None = None,
+    nterms: int = 3,
+) -> HighFrequencyAsymptote:
+    """Fit the high-frequency asymptote of one SISO channel (see the module docs)."""
+    w_max = omega[-1]
+    band = omega >= w_max / np.sqrt(10.0)
+    if band.sum() < 2 * nterms + 2:
+        band = np.zeros(omega.size, dtype=bool)
+        band[-min(omega.size, 2 * nterms + 2) :] = True
+    wb, hb = omega[band], h[band]
+    mag = np.abs(hb)
+    if wb.size >= 2 and np.all(mag > 0):
+        slope = float(np.polyfit(np.log(wb), np.log(mag), 1)[0])
+    else:
+        slope = -1.0
+    if feedthrough is not None:
+        p_inf = float(feedthrough)
+        source = "given"
+        d = 0 if p_inf != 0 else max(1, round(-slope))
+        fit_const = False
+    else:
+        d = max(0, round(-slope))
+        fit_const = d == 0
+        p_inf, source = 0.0, "estimated"
+    powers = max(d, 1) + np.arange(nterms)
+    s = 1j * wb
+    cols = [1.0 / (s + pole) ** q for q in powers]
+    if fit_const:
+        cols = [np.ones_like(s), *cols]
+    basis = np.stack(cols, axis=1)
+    rhs = hb - p_inf
+    wt = 1.0 / np.maximum(mag, np.finfo(float).tiny)
+    a_ls = np.vstack([(basis * wt[:, None]).real, (basis * wt[:, None]).imag])
+    b_ls = np.concatenate([(rhs * wt).real, (rhs * wt).imag])
+    scale = np.linalg.norm(a_ls, axis=0)
+    scale[scale == 0] = 1.0
+    coef = np.linalg.lstsq(a_ls / scale, b_ls, rcond=None)[0] / scale
+    unc = 0.0
+    if fit_const:
+        p_inf, coef = float(coef[0]), coef[1:]
+        k = a_ls.shape[1] - 1
+        alt = np.linalg.lstsq(a_ls[:, :k] / scale[:k], b_ls, rcond=None)[0] / scale[:k]
+        unc = abs(float(alt[0]) - p_inf)
+    model = HighFrequencyAsymptote(
+        feedthrough=p_inf,
+        feedthrough_source=source,
+        relative_degree=int(d),
+        pole=float(pole),
+        coefficients=np.asarray(coef, dtype=float),
+        fit_band=(float(wb[0]), float(wb[-1])),
+        fit_residual=0.0,
+        slope=slope,
+        feedthrough_uncertainty=unc,
+    )
+    res = np.abs(hb - model(s)) / np.maximum(mag, np.finfo(float).tiny)
+    object.__setattr__(model, "fit_residual", float(np.sqrt(np.mean(res**2))))
+    object.__setattr__(model, "top_residual", float(np.abs(hb[-1] - model(s[-1]))))
+    return model
+
+
+# -------------------------------------------------------------------- the report
+@dataclass(frozen=True, eq=False)
+class AliasingReport:
+    """How :func:`sampled_plant` obtained its values, and how far to trust them.
+
+    Attributes
+    ----------
+    aliasing : int
+        Number K of alias terms on each side.
+    sampling_time : float
+    omega : ndarray, shape (N,)
+        Target frequencies (rad/s).
+    asymptote : list of HighFrequencyAsymptote
+        One per channel, row-major over (p, m); empty for ``aliasing=0``.
+    from_data, interpolated, extrapolated : int
+        Counts of plant values read from the data, interpolated in the data band
+        and replaced by the asymptote beyond it.
+    highest_frequency : float
+        Highest alias frequency the sum asked for (rad/s).
+    truncation_error, interpolation_error, extrapolation_error : ndarray, shape (N,)
+        Estimated absolute errors per target frequency (largest channel): the
+        outer half of the terms, the spline error, and the residual beyond the
+        data band.
+    feedthrough_error : ndarray, shape (N,)
+        Effect of the uncertainty of the estimated ``P∞``, ``δP∞ |1 − z⁻¹|/2``.
+    relative_error : ndarray, shape (N,)
+        Their sum relative to ``|P_d⁻|``; NaN for ``aliasing=0``, whose
+        band-limited assumption is not checked.
+    """
+
+    aliasing: int
+    sampling_time: float
+    omega: NDArray = field(repr=False)
+    asymptote: list = field(repr=False)
+    from_data: int
+    interpolated: int
+    extrapolated: int
+    highest_frequency: float
+    truncation_error: NDArray = field(repr=False)
+    interpolation_error: NDArray = field(repr=False)
+    extrapolation_error: NDArray = field(repr=False)
+    feedthrough_error: NDArray = field(repr=False)
+    relative_error: NDArray = field(repr=False)
+
+    @property
+    def max_relative_error(self) -> float:
+        """Largest estimated relative error over the target grid."""
+        return float(np.max(self.relative_error)) if self.relative_error.size else 0.0
+
+    def summary(self) -> dict:
+        """JSON-friendly summary."""
+        return {
+            "aliasing": self.aliasing,
+            "from_data": self.from_data,
+            "interpolated": self.interpolated,
+            "extrapolated": self.extrapolated,
+            "highest_frequency": self.highest_frequency,
+            "max_relative_error_estimate": self.max_relative_error,
+            "feedthrough": [a.feedthrough for a in self.asymptote],
+            "feedthrough_source": [a.feedthrough_source for a in self.asymptote],
+            "relative_degree": [a.relative_degree for a in self.asymptote],
+        }
+
+
+# ------------------------------------------------------------------ the main sum
+def resolve_aliasing(aliasing: int | str, data: FrequencyData, sampling_time: float) -> int:
+    """``"auto"``: every term the data band covers (at least 1); else a checked integer."""
+    if isinstance(aliasing, str):
+        if aliasing != "auto":
+            raise ValueError(
+                f"`aliasing` must be a non-negative integer or 'auto', got {aliasing!r}."
+            )
+        ws = 2 * np.pi / sampling_time
+        return max(1, int(np.floor((data.omega[-1] - np.pi / sampling_time) / ws)))
+    return _check_terms(aliasing, "aliasing")
+
+
+def sampled_plant(
+    data: FrequencyData,
+    sampling_time: float,
+    aliasing: int | str = "auto",
+    omega: ArrayLike | None = None,
+    *,
+    feedthrough: ArrayLike | None = None,
+    full_output: bool = False,
+) -> FrequencyData | tuple[FrequencyData, AliasingReport]:
+    """Discrete plant ``P_d⁻(e^{jωT})`` from continuous frequency data.
+
+    Parameters
+    ----------
+    data : FrequencyData or control.FrequencyResponseData
+        Continuous plant data ``P(jω)``; the alias terms ``ω + k 2π/T`` are read
+        from them, so they should reach well beyond the Nyquist frequency.
+    sampling_time : float
+        Sampling period T (s).
+    aliasing : int or "auto", optional
+        Number K of alias terms on each side, ``|k| <= K``. ``0`` is the note's
+        formula (equation kdjwinterp): ``P(jω) R(jω)``, no P∞ handling. ``"auto"``
+        (default) takes every term the data band covers.
+    omega : array_like, optional
+        Frequencies (rad/s) of the result, ``0 < ω < π/T``; default: the data's
+        frequencies below Nyquist.
+    feedthrough : float or array_like (p, m), optional
+        ``P∞`` if known; default: estimated from the data (zero when the top of the
+        data decays like a strictly proper plant).
+    full_output : bool, optional
+        Also return the :class:`AliasingReport`.
+
+    Returns
+    -------
+    FrequencyData
+        Discrete data with ``sampling_time = T``.
+    AliasingReport
+        Only with ``full_output=True``.
+
+    Warns
+    -----
+    AliasingWarning
+        When alias terms beyond the highest data frequency were needed.
+
+    Examples
+    --------
+    >>> import numpy as np, control as ct, hlddc_opt as ho
+    >>> P, T = ct.tf([1], [1, 1]), 0.5
+    >>> w = np.linspace(0.5, 5.0, 10)
+    >>> data = ho.FrequencyData.from_model(P, ho.alias_grid(w, T, 40))
+    >>> Pd = ho.sampled_plant(data, T, aliasing=40, omega=w)
+    >>> exact = ct.c2d(P, T, "zoh")(np.exp(1j * w * T))
+    >>> bool(np.max(np.abs(Pd.siso - exact) / np.abs(exact)) < 1e-4)
+    True
+    """
+    data = as_frequency_data(data, "data", continuous=True)
+    t = check_sampling_time(sampling_time)
+    k_terms = resolve_aliasing(aliasing, data, t)
+    nyq = np.pi / t
+    if omega is None:
+        w = data.omega[data.omega < nyq]
+        if w.size == 0:
+            raise ValueError(
+                f"`data` has no frequency below the Nyquist frequency {nyq:.6g} rad/s; "
+                "give `omega`."
+            )
+    else:
+        w = _check_omega(omega)
+        if w[-1] >= nyq:
+            raise ValueError(
+                f"`omega` must lie below the Nyquist frequency π/T = {nyq:.6g} rad/s; "
+                f"got max {w[-1]:.6g} rad/s."
+            )
+    if w[0] < data.omega[0] * (1 - 1e-9):
+        raise ValueError(
+            f"`omega` starts at {w[0]:.6g} rad/s, below the lowest data frequency "
+            f"{data.omega[0]:.6g} rad/s: the plant is not known there."
+        )
+    p, m = data.shape
+    if feedthrough is not None:
+        d_given = np.broadcast_to(np.asarray(feedthrough, dtype=float), (p, m))
+    ws = 2 * np.pi / t
+    ks = np.arange(-k_terms, k_terms + 1)
+    W = w[:, None] + ks[None, :] * ws  # signed alias frequencies (N, 2K+1)
+    absW = np.abs(W)
+    inside = absW <= data.omega[-1] * (1 + 1e-9)
+    R = holder(1j * W, t)
+    z = np.exp(1j * w * t)
+
+    out = np.empty((p, m, w.size), dtype=complex)
+    trunc = np.zeros(w.size)
+    interp = np.zeros(w.size)
+    extrap = np.zeros(w.size)
+    ferr = np.zeros(w.size)
+    n_data = n_interp = 0
+    asymptotes = []
+    outer = np.abs(ks) > k_terms / 2
+    for i in range(p):
+        for j in range(m):
+            h = data.response[i, j]
+            values = _ChannelValues(data.omega, h)
+            vals = np.zeros(W.shape, dtype=complex)
+            err = np.zeros(W.shape)
+            v_in, e_in, exact = values(absW[inside])
+            n_data += int(exact.sum())
+            n_interp += int((~exact).sum())
+            vals[inside] = np.where(W[inside] >= 0, v_in, np.conj(v_in))
+            err[inside] = e_in
+            if k_terms == 0:
+                out[i, j] = vals[:, 0] * R[:, 0]
+                interp = np.maximum(interp, err[:, 0] * np.abs(R[:, 0]))
+                continue
+            asym = fit_asymptote(
+                data.omega,
+                h,
+                pole=nyq,
+                feedthrough=None if feedthrough is None else float(d_given[i, j]),
+            )
+            asymptotes.append(asym)
+            resid = np.where(inside, vals - asym(1j * W), 0.0)
+            terms = resid * R
+            out[i, j] = terms.sum(axis=1) + asym.sampled(w, t)
+            trunc = np.maximum(trunc, np.abs((terms * outer[None, :]).sum(axis=1)))
+            interp = np.maximum(interp, (err * np.abs(R)).sum(axis=1))
+            # tail beyond the data band: residual ~ ω^-(d+3), R ~ 1/ω
+            n_out = (~inside).sum(axis=1)
+            w_top = data.omega[-1]
+            tail = asym.top_residual * abs(holder(1j * w_top, t)) * w_top / ws
+            extrap = np.maximum(extrap, np.where(n_out > 0, tail, 0.0))
+            ferr = np.maximum(ferr, asym.feedthrough_uncertainty * np.abs(1 - 1 / z) / 2)
+    n_extrap = int((~inside).sum()) * p * m
+    mag = np.max(np.abs(out), axis=(0, 1))
+    if k_terms == 0:  # the note's band-limited formula: the aliasing error is not estimated
+        trunc = np.full(w.size, np.nan)
+    rel = (trunc + interp + extrap + ferr) / np.maximum(mag, np.finfo(float).tiny)
+    report = AliasingReport(
+        aliasing=k_terms,
+        sampling_time=t,
+        omega=w,
+        asymptote=asymptotes,
+        from_data=n_data,
+        interpolated=n_interp,
+        extrapolated=n_extrap,
+        highest_frequency=float(absW.max()),
+        truncation_error=trunc,
+        interpolation_error=interp,
+        extrapolation_error=extrap,
+        feedthrough_error=ferr,
+        relative_error=rel,
+    )
+    if n_extrap:
+        warnings.warn(
+            f"aliasing={k_terms} needs the plant up to {absW.max():.4g} rad/s but the data stop "
+            f"at {data.omega[-1]:.4g} rad/s; {n_extrap} terms were taken from the fitted "
+            "high-frequency asymptote (estimated relative error "
+            f"{report.max_relative_error:.2g}). "
+            "Measure on alias_grid(...) or lower `aliasing`.",
+            AliasingWarning,
+            stacklevel=2,
+        )
+    result = FrequencyData(w, out, t)
+    return (result, report) if full_output else result

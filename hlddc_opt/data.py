@@ -1,0 +1,311 @@
+"""Frequency-response data: one layout, validated once at the boundary.
+
+Every frequency response in the toolbox is a :class:`FrequencyData`: a strictly
+increasing 1-D array ``omega`` (rad/s) and a complex array ``response`` of shape
+``(p, m, N)`` (outputs, inputs, frequencies), the layout of python-control's
+``FrequencyResponseData``.  Continuous data (``sampling_time=None``) are values on
+``s = jω``; discrete data (``sampling_time=T``) are values on ``z = e^{jωT}``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import control as ct
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = ["FrequencyData", "as_frequency_data", "check_sampling_time"]
+
+
+def check_sampling_time(sampling_time: Any, name: str = "sampling_time") -> float:
+    """Return `sampling_time` as a positive finite float or raise `ValueError`."""
+    if isinstance(sampling_time, bool) or sampling_time is None:
+        raise TypeError(f"`{name}` must be a positive number (seconds), got {sampling_time!r}.")
+    try:
+        value = float(sampling_time)
+    except (TypeError, ValueError):
+        raise TypeError(
+            f"`{name}` must be a positive number (seconds), got {sampling_time!r}."
+        ) from None
+    if not np.isfinite(value) or value <= 0:
+        raise ValueError(f"`{name}` must be a positive finite number (seconds), got {value!r}.")
+    return value
+
+
+def _check_omega(omega: ArrayLike, name: str = "omega") -> NDArray[np.float64]:
+    try:
+        w = np.asarray(omega, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"`{name}` must be a 1-D array of real frequencies (rad/s).") from None
+    if np.iscomplexobj(np.asarray(omega)):
+        raise TypeError(f"`{name}` must be real (rad/s), got complex values.")
+    if w.ndim != 1 or w.size == 0:
+        raise ValueError(f"`{name}` must be a non-empty 1-D array, got shape {w.shape}.")
+    if not np.all(np.isfinite(w)):
+        raise ValueError(f"`{name}` must be finite.")
+    if np.any(w <= 0):
+        raise ValueError(f"`{name}` must be > 0 (rad/s); got min {w.min()!r}.")
+    d = np.diff(w)
+    if np.any(d == 0):
+        i = int(np.flatnonzero(d == 0)[0])
+        raise ValueError(f"`{name}` must not contain duplicates; {w[i]!r} appears twice.")
+    if np.any(d < 0):
+        raise ValueError(f"`{name}` must be strictly increasing.")
+    return w
+
+
+@dataclass(frozen=True, eq=False, init=False)
+class FrequencyData:
+    """Frequency-response samples of an LTI system.
+
+    Parameters
+    ----------
+    omega : array_like, shape (N,)
+        Frequencies in rad/s, finite, > 0 and strictly increasing.
+    response : array_like, shape (N,) or (p, m, N)
+        Complex response at ``omega``. A 1-D array is a SISO response and is
+        stored as shape ``(1, 1, N)``.
+    sampling_time : float, optional
+        ``None`` (default) for continuous data, ``H(jω)``; a period ``T > 0`` for
+        discrete data, ``H(e^{jωT})``, in which case every frequency must lie
+        strictly below the Nyquist frequency ``π/T``.
+
+    Attributes
+    ----------
+    omega : ndarray, shape (N,)
+    response : ndarray, shape (p, m, N)
+    sampling_time : float or None
+
+    Examples
+    --------
+    >>> import numpy as np, control as ct
+    >>> import hlddc_opt as ho
+    >>> w = np.logspace(-1, 3, 100)
+    >>> data = ho.FrequencyData.from_model(ct.tf([1], [1, 1]), w)
+    >>> data.shape, data.nfreq
+    ((1, 1), 100)
+    """
+
+    omega: NDArray[np.float64]
+    response: NDArray[np.complex128]
+    sampling_time: float | None
+
+    def __init__(
+        self,
+        omega: ArrayLike,
+        response: ArrayLike,
+        sampling_time: float | None = None,
+    ) -> None:
+        w = _check_omega(omega)
+        try:
+            h = np.array(response, dtype=complex)
+        except (TypeError, ValueError):
+            raise TypeError("`response` must be an array of complex numbers.") from None
+        if h.ndim == 1:
+            h = h.reshape(1, 1, -1)
+        if h.ndim != 3 or h.shape[-1] != w.size:
+            raise ValueError(
+                f"`response` must have shape ({w.size},) or (p, m, {w.size}) to match "
+                f"`omega`, got {np.shape(response)}."
+            )
+        if h.shape[0] == 0 or h.shape[1] == 0:
+            raise ValueError(f"`response` must have at least one output and input, got {h.shape}.")
+        if not np.all(np.isfinite(h)):
+            bad = np.flatnonzero(~np.all(np.isfinite(h), axis=(0, 1)))
+            raise ValueError(
+                f"`response` must be finite; NaN or inf at omega = {w[bad[0]]!r} "
+                f"({bad.size} frequencies)."
+            )
+        if sampling_time is not None:
+            sampling_time = check_sampling_time(sampling_time)
+            nyquist = np.pi / sampling_time
+            if w[-1] >= nyquist:
+                raise ValueError(
+                    f"`omega` must lie below the Nyquist frequency π/T = {nyquist:.6g} rad/s "
+                    f"for discrete data; got max {w[-1]:.6g} rad/s."
+                )
+        w.setflags(write=False)
+        h.setflags(write=False)
+        object.__setattr__(self, "omega", w)
+        object.__setattr__(self, "response", h)
+        object.__setattr__(self, "sampling_time", sampling_time)
+
+    # ------------------------------------------------------------------ views
+    @property
+    def nfreq(self) -> int:
+        """Number of frequencies N."""
+        return self.omega.size
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """``(p, m)``: numbers of outputs and inputs."""
+        return self.response.shape[0], self.response.shape[1]
+
+    @property
+    def issiso(self) -> bool:
+        """True for one input and one output."""
+        return self.shape == (1, 1)
+
+    @property
+    def isdiscrete(self) -> bool:
+        """True for data on the unit circle (``sampling_time`` set)."""
+        return self.sampling_time is not None
+
+    @property
+    def nyquist(self) -> float | None:
+        """Nyquist frequency π/T in rad/s (``None`` for continuous data)."""
+        return None if self.sampling_time is None else np.pi / self.sampling_time
+
+    @property
+    def points(self) -> NDArray[np.complex128]:
+        """Evaluation points: ``jω`` (continuous) or ``e^{jωT}`` (discrete)."""
+        if self.sampling_time is None:
+            return 1j * self.omega
+        return np.exp(1j * self.omega * self.sampling_time)
+
+    @property
+    def siso(self) -> NDArray[np.complex128]:
+        """The response as a 1-D array, shape (N,); `ValueError` if not SISO."""
+        if not self.issiso:
+            raise ValueError(f"expected SISO data, got {self.shape[0]}x{self.shape[1]}.")
+        return self.response[0, 0]
+
+    def __repr__(self) -> str:
+        kind = "continuous" if self.sampling_time is None else f"dt={self.sampling_time:g}"
+        return (
+            f"FrequencyData({self.shape[0]}x{self.shape[1]}, N={self.nfreq}, "
+            f"omega=[{self.omega[0]:.4g}, {self.omega[-1]:.4g}] rad/s, {kind})"
+        )
+
+    def __len__(self) -> int:
+        return self.nfreq
+
+    def select(self, mask: ArrayLike) -> FrequencyData:
+        """Subset of the frequencies (boolean mask or integer indices)."""
+        idx = np.asarray(mask)
+        w = self.omega[idx]
+        if w.size == 0:
+            raise ValueError("`mask` selects no frequency.")
+        return FrequencyData(w, self.response[..., idx], self.sampling_time)
+
+    def band(self, low: float = 0.0, high: float = np.inf) -> FrequencyData:
+        """Frequencies with ``low <= omega < high``."""
+        return self.select((self.omega >= low) & (self.omega < high))
+
+    def with_response(self, response: ArrayLike) -> FrequencyData:
+        """Same grid and kind, another response."""
+        return FrequencyData(self.omega, response, self.sampling_time)
+
+    def evaluate(self, model: ct.LTI) -> NDArray[np.complex128]:
+        """Response of `model` on this grid's points, shape (p, m, N).
+
+        A discrete `model` must have this data's sampling time.
+        """
+        if not isinstance(model, ct.LTI):
+            raise TypeError(f"`model` must be a python-control LTI object, got {type(model)}.")
+        if self.sampling_time is None and not ct.isctime(model, strict=True):
+            raise ValueError("`model` must be continuous-time to compare with continuous data.")
+        if self.sampling_time is not None and (
+            ct.isctime(model, strict=True)
+            or not np.isclose(float(model.dt), self.sampling_time, rtol=1e-12, atol=0)
+        ):
+            raise ValueError(
+                f"`model` must be discrete with dt = {self.sampling_time} to compare "
+                "with these data."
+            )
+        from ._models import ss_matrices
+        from .realization import state_space_response
+
+        a, b, c, d = ss_matrices(model)
+        return state_space_response(a, b, c, d, self.points)
+
+    def relative_error(self, model: ct.LTI) -> NDArray[np.float64]:
+        """``‖H(x_i) − H_i‖ / ‖H_i‖`` per frequency (Frobenius norms), shape (N,)."""
+        diff = self.evaluate(model) - self.response
+        num = np.sqrt(np.sum(np.abs(diff) ** 2, axis=(0, 1)))
+        den = np.sqrt(np.sum(np.abs(self.response) ** 2, axis=(0, 1)))
+        return num / np.maximum(den, np.finfo(float).tiny)
+
+    def to_frd(self) -> ct.FrequencyResponseData:
+        """The data as a python-control ``FrequencyResponseData``."""
+        resp = self.siso if self.issiso else self.response
+        if self.sampling_time is None:
+            return ct.frd(resp, self.omega)
+        return ct.frd(resp, self.omega, dt=self.sampling_time)
+
+    # ------------------------------------------------------------ constructors
+    @classmethod
+    def from_model(
+        cls,
+        plant: ct.LTI | Callable[[complex], Any],
+        omega: ArrayLike,
+    ) -> FrequencyData:
+        """Sample a model at `omega`.
+
+        Parameters
+        ----------
+        plant : control.LTI or callable
+            A python-control ``TransferFunction``/``StateSpace`` (continuous or
+            discrete; a discrete model gives discrete data with its ``dt``), a
+            ``FrequencyResponseData`` (interpolated by python-control), or a
+            callable ``s -> H(s)`` evaluated at ``s = jω`` (continuous data).
+        omega : array_like, shape (N,)
+            Frequencies in rad/s.
+        """
+        w = _check_omega(omega)
+        if isinstance(plant, ct.FrequencyResponseData):
+            try:
+                resp = np.asarray(plant.eval(w, squeeze=False))
+            except ValueError as exc:  # frequencies not in the FRD's list
+                raise ValueError(f"`omega` cannot be evaluated on the FRD `plant`: {exc}") from exc
+            dt = None if ct.isctime(plant, strict=False) or not plant.dt else float(plant.dt)
+            return cls(w, resp.reshape(plant.noutputs, plant.ninputs, -1), dt)
+        if isinstance(plant, ct.LTI):
+            if plant.dt is True:
+                raise ValueError(
+                    "`plant` is discrete with an unspecified sampling time (dt=True); "
+                    "give it a numeric dt."
+                )
+            dt = None if ct.isctime(plant, strict=False) or plant.dt in (0, None) else plant.dt
+            pts = 1j * w if dt is None else np.exp(1j * w * dt)
+            resp = np.asarray(plant(pts, squeeze=False)).reshape(plant.noutputs, plant.ninputs, -1)
+            return cls(w, resp, None if dt is None else float(dt))
+        if callable(plant):
+            vals = [np.atleast_2d(np.asarray(plant(1j * wi), dtype=complex)) for wi in w]
+            resp = np.stack(vals, axis=-1)
+            return cls(w, resp)
+        raise TypeError(
+            "`plant` must be a python-control LTI object or a callable s -> H(s), "
+            f"got {type(plant).__name__}."
+        )
+
+
+def as_frequency_data(data: Any, name: str = "data", *, continuous: bool | None = None):
+    """Convert user data to :class:`FrequencyData` once, at the public boundary.
+
+    Accepts a :class:`FrequencyData` or a python-control ``FrequencyResponseData``.
+    With ``continuous=True`` (or False) the kind of data is checked.
+    """
+    if isinstance(data, FrequencyData):
+        out = data
+    elif isinstance(data, ct.FrequencyResponseData):
+        dt = None if ct.isctime(data, strict=False) or not data.dt else float(data.dt)
+        resp = np.asarray(data.frdata).reshape(data.noutputs, data.ninputs, -1)
+        out = FrequencyData(np.asarray(data.omega, dtype=float), resp, dt)
+    else:
+        raise TypeError(
+            f"`{name}` must be a FrequencyData or a control.FrequencyResponseData, "
+            f"got {type(data).__name__}; build one with FrequencyData(omega, response) "
+            "or FrequencyData.from_model(plant, omega)."
+        )
+    if continuous is True and out.isdiscrete:
+        raise ValueError(
+            f"`{name}` must be continuous-time frequency data (H(jω)); got discrete data "
+            f"with sampling_time={out.sampling_time}."
+        )
+    if continuous is False and not out.isdiscrete:
+        raise ValueError(f"`{name}` must be discrete-time frequency data (H(e^{{jωT}})).")
+    return out

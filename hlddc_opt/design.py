@@ -1,0 +1,461 @@
+"""Controller designs: L-DDC, the Tustin baseline and the hybrid design.
+
+``design`` is Algorithm 1 of the note completed as the note suggests: Loewner
+interpolant of the ideal discrete data (kdjwinterp), projection onto the stable
+part (discrete, causal constants kept, integrator kept as a marginal mode) and
+balanced truncation to the requested order. ``method="convex"`` and
+``method="nonlinear"`` refine that controller at fixed order under explicit
+stability constraints (:mod:`hlddc_opt.refine`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import control as ct
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ._models import check_discrete_model
+from .aliasing import AliasingReport
+from .data import FrequencyData, _check_omega, as_frequency_data, check_sampling_time
+from .ideal import check_reference, ideal_continuous, ideal_discrete
+from .loewner import DEFAULT_TOL, Loewner, LoewnerFit
+from .reduction import ReductionResult, balanced_truncation
+from .stability import DEFAULT_MARGINAL_TOL, ProjectionResult, stable_projection
+
+__all__ = ["DesignResult", "design", "design_lddc", "to_transfer_function", "tustin_baseline"]
+
+Method = Literal["loewner", "convex", "nonlinear"]
+METHODS = ("loewner", "convex", "nonlinear")
+
+
+def to_transfer_function(sys: ct.LTI) -> ct.TransferFunction:
+    """SISO model as a ``TransferFunction`` with a monic denominator."""
+    tf = sys if isinstance(sys, ct.TransferFunction) else ct.tf(sys)
+    num = np.atleast_1d(np.asarray(tf.num[0][0], dtype=float))
+    den = np.atleast_1d(np.asarray(tf.den[0][0], dtype=float))
+    den_t = np.trim_zeros(den, "f")
+    lead = den_t[0]
+    num = num / lead
+    den_t = den_t / lead
+    if num.size > den_t.size:
+        num = num[num.size - den_t.size :]
+    return ct.tf(num, den_t, tf.dt)
+
+
+def _check_order(order: Any) -> int | None:
+    if order is None:
+        return None
+    if isinstance(order, bool) or not isinstance(order, int | np.integer):
+        raise TypeError(f"`order` must be a positive integer or None, got {order!r}.")
+    if order < 1:
+        raise ValueError(f"`order` must be >= 1, got {order}.")
+    return int(order)
+
+
+@dataclass(frozen=True, eq=False)
+class LoewnerRoute:
+    """The three steps of the note's route and their diagnostics."""
+
+    fit: LoewnerFit
+    projection: ProjectionResult
+    reduction: ReductionResult | None
+    system: ct.StateSpace = field(repr=False)
+
+
+def _loewner_route(
+    target: FrequencyData,
+    order: int | None,
+    tol: float,
+    marginal_tol: float,
+) -> LoewnerRoute:
+    """Loewner interpolant (order from the SVD), stable projection, reduction to `order`.
+
+    When the stable part has fewer states than `order`, it is kept as it is: the
+    data do not support more (the result's order says so).
+    """
+    lw = Loewner(target)
+    fit = lw.fit(None, tol=tol)
+    if order is not None and order + fit.feedthrough_rank > lw.max_order:
+        raise ValueError(
+            f"`order` = {order} is larger than the data allow: {target.nfreq} frequencies "
+            f"support at most {lw.max_order - fit.feedthrough_rank} states."
+        )
+    proj = stable_projection(fit.system, marginal_tol=marginal_tol, data=target)
+    sys = proj.system
+    red = None
+    if order is not None and sys.nstates > order:
+        red = balanced_truncation(sys, order, marginal_tol=marginal_tol, data=target)
+        sys = red.system
+    return LoewnerRoute(fit=fit, projection=proj, reduction=red, system=sys)
+
+
+def design_lddc(
+    data: FrequencyData,
+    reference: ct.LTI,
+    order: int | None = None,
+    *,
+    tol: float = DEFAULT_TOL,
+    stabilize: bool = True,
+    marginal_tol: float = DEFAULT_MARGINAL_TOL,
+) -> ct.TransferFunction:
+    """Continuous L-DDC controller: Loewner interpolant of ``K*(jω_i)``.
+
+    Parameters
+    ----------
+    data : FrequencyData or control.FrequencyResponseData
+        Continuous plant data.
+    reference : control.TransferFunction or control.StateSpace
+        Continuous reference model M.
+    order : int, optional
+        McMillan degree; default: found from the singular values at `tol`.
+    tol : float, optional
+        Relative singular-value tolerance.
+    stabilize : bool, optional
+        Project onto the stable part (integrator kept) and, with `order`,
+        reduce by balanced truncation (default True).
+    marginal_tol : float, optional
+        Tolerance for marginal poles (the integrator).
+
+    Returns
+    -------
+    control.TransferFunction
+        Continuous controller (monic denominator).
+
+    Examples
+    --------
+    >>> import hlddc_opt as ho
+    >>> ex = ho.examples.dc_motor()
+    >>> K = ho.design_lddc(ex.data_lddc, ex.reference)
+    >>> [round(c, 4) for c in K.num[0][0]], [round(c, 4) for c in K.den[0][0]]
+    ([0.5, 6.0, 10.01], [1.0, 2.0, 0.0])
+    """
+    order = _check_order(order)
+    target = ideal_continuous(data, reference)
+    if stabilize:
+        sys = _loewner_route(target, order, tol, marginal_tol).system
+    else:
+        sys = Loewner(target).fit(order, tol=tol).system
+    return to_transfer_function(sys)
+
+
+def tustin_baseline(
+    data: FrequencyData,
+    reference: ct.LTI,
+    sampling_time: float,
+    order: int | None = None,
+    *,
+    tol: float = DEFAULT_TOL,
+    marginal_tol: float = DEFAULT_MARGINAL_TOL,
+) -> ct.TransferFunction:
+    """The usual route: continuous L-DDC design, then Tustin discretisation.
+
+    Parameters
+    ----------
+    data : FrequencyData or control.FrequencyResponseData
+        Continuous plant data.
+    reference : control.TransferFunction or control.StateSpace
+        Continuous reference model M.
+    sampling_time : float
+        Sampling period T (s).
+    order : int, optional
+        McMillan degree of the continuous controller (stable projection and
+        balanced truncation, see :func:`design_lddc`).
+
+    Returns
+    -------
+    control.TransferFunction
+        Discrete controller, dt = T.
+
+    Examples
+    --------
+    >>> import hlddc_opt as ho
+    >>> ex = ho.examples.dc_motor()
+    >>> Kt = ho.tustin_baseline(ex.data_lddc, ex.reference, ex.sampling_time)
+    >>> [round(c, 4) for c in Kt.den[0][0]]
+    [1.0, -1.0526, 0.0526]
+    """
+    t = check_sampling_time(sampling_time)
+    kc = design_lddc(data, reference, order, tol=tol, marginal_tol=marginal_tol)
+    return to_transfer_function(ct.c2d(kc, t, "tustin"))
+
+
+@dataclass(frozen=True, eq=False)
+class DesignResult:
+    """A discrete controller and how it was obtained.
+
+    Attributes
+    ----------
+    controller : control.TransferFunction
+        The controller ``K_d(z)``, dt = T, monic denominator.
+    state_space : control.StateSpace
+        The same controller as computed (better conditioned than the TF).
+    method : str
+        ``"loewner"``, ``"convex"`` or ``"nonlinear"``.
+    sampling_time : float
+    order : int
+        McMillan degree of the controller.
+    target : FrequencyData
+        Ideal controller data ``Ψ_i`` on ``e^{jω_iT}``.
+    plant_discrete : FrequencyData
+        The discrete plant used for the target (``P R`` for the note's formula).
+    error : ndarray, shape (N,)
+        Relative interpolation error ``|K(z_i) − Ψ_i|/|Ψ_i|``.
+    loewner : LoewnerRoute
+        Loewner fit, stable projection and reduction of the initial design.
+    initial : control.TransferFunction
+        The controller the refinement started from (the Loewner design or the
+        user's ``initial``); the controller itself for ``method="loewner"``.
+    refinement : object or None
+        :class:`hlddc_opt.refine.RefinementResult` for convex/nonlinear.
+    aliasing : AliasingReport
+        How the discrete plant was obtained.
+    options : dict
+        The options used.
+    data_usage : dict
+        Which data frequencies fed the target and which the aliasing terms.
+    design_time : float
+        Wall-clock time of the design (s).
+    """
+
+    controller: ct.TransferFunction = field(repr=False)
+    state_space: ct.StateSpace = field(repr=False)
+    method: str
+    sampling_time: float
+    order: int
+    target: FrequencyData = field(repr=False)
+    plant_discrete: FrequencyData = field(repr=False)
+    error: NDArray = field(repr=False)
+    loewner: LoewnerRoute = field(repr=False)
+    initial: ct.TransferFunction = field(repr=False)
+    refinement: Any = field(repr=False)
+    aliasing: AliasingReport = field(repr=False)
+    options: dict = field(repr=False)
+    data_usage: dict = field(repr=False)
+    design_time: float
+
+    @property
+    def max_error(self) -> float:
+        """Largest relative interpolation error on the target grid."""
+        return float(np.max(self.error))
+
+    @property
+    def median_error(self) -> float:
+        """Median relative interpolation error on the target grid."""
+        return float(np.median(self.error))
+
+    @property
+    def poles(self) -> NDArray[np.complex128]:
+        """Controller poles."""
+        return np.atleast_1d(ct.poles(self.state_space))
+
+    @property
+    def zeros(self) -> NDArray[np.complex128]:
+        """Controller zeros."""
+        return np.atleast_1d(ct.zeros(self.controller))
+
+    @property
+    def grid(self) -> NDArray[np.float64]:
+        """Target frequencies (rad/s)."""
+        return self.target.omega
+
+    def __repr__(self) -> str:
+        return (
+            f"DesignResult(method={self.method!r}, order={self.order}, T={self.sampling_time:g}, "
+            f"max_error={self.max_error:.3g}, median_error={self.median_error:.3g}, "
+            f"pole_radius={np.max(np.abs(self.poles)) if self.poles.size else 0:.4f})"
+        )
+
+
+def _resolve_grid(
+    data: FrequencyData, grid: ArrayLike | None, t: float, aliasing: int | str
+) -> tuple[NDArray, dict]:
+    nyq = np.pi / t
+    if grid is None:
+        if aliasing == 0:
+            if data.omega[-1] >= nyq:
+                raise ValueError(
+                    f"`data` has {int(np.sum(data.omega >= nyq))} frequencies at or above the "
+                    f"Nyquist frequency π/T = {nyq:.6g} rad/s, which the note's formula "
+                    "(aliasing=0) cannot use: pass `aliasing=` (>0 or 'auto') so they feed "
+                    "the aliasing terms, or `grid=` for the target."
+                )
+            w = data.omega
+        else:
+            w = data.omega[data.omega < 0.95 * nyq]
+            if w.size == 0:
+                raise ValueError(
+                    f"`data` has no frequency below 0.95 π/T = {0.95 * nyq:.6g} rad/s for the "
+                    "target; pass `grid=`."
+                )
+    else:
+        w = _check_omega(grid, "grid")
+        if w[-1] >= nyq:
+            raise ValueError(
+                f"`grid` must lie below the Nyquist frequency π/T = {nyq:.6g} rad/s; "
+                f"got max {w[-1]:.6g} rad/s."
+            )
+    in_grid = np.isin(data.omega, w)
+    usage = {
+        "grid_from_data": int(np.sum(np.isin(w, data.omega))),
+        "grid_interpolated": int(w.size - np.sum(np.isin(w, data.omega))),
+        "data_on_grid": int(in_grid.sum()),
+        "data_for_aliasing": int(0 if aliasing == 0 else data.nfreq),
+        "data_unused": int(np.sum(~in_grid) if aliasing == 0 else 0),
+        "data_band": (float(data.omega[0]), float(data.omega[-1])),
+        "grid_band": (float(w[0]), float(w[-1])),
+    }
+    return w, usage
+
+
+def design(
+    data: FrequencyData,
+    reference: ct.LTI,
+    sampling_time: float,
+    order: int | None = None,
+    method: Method = "loewner",
+    *,
+    grid: ArrayLike | None = None,
+    aliasing: int | str = 0,
+    reference_sampling: Literal["note", "zoh"] = "note",
+    feedthrough: ArrayLike | None = None,
+    tol: float = DEFAULT_TOL,
+    marginal_tol: float = DEFAULT_MARGINAL_TOL,
+    initial: ct.LTI | None = None,
+    **refine_options: Any,
+) -> DesignResult:
+    """Hybrid L-DDC design of a discrete controller (Algorithm 1 of the note).
+
+    Parameters
+    ----------
+    data : FrequencyData or control.FrequencyResponseData
+        Continuous plant data ``P(jω)``. They may reach beyond the Nyquist
+        frequency when `aliasing` is used: the target lives on `grid`, the rest
+        feeds the aliasing terms.
+    reference : control.TransferFunction or control.StateSpace
+        Continuous, proper, stable reference model M.
+    sampling_time : float
+        Sampling period T > 0 (s).
+    order : int, optional
+        McMillan degree of the controller (integrator included); default: the
+        order of the stable part of the Loewner interpolant.
+    method : {"loewner", "convex", "nonlinear"}, optional
+        ``"loewner"``: Loewner, stable projection, balanced truncation (the
+        note). ``"convex"`` (cvxpy + Clarabel) and ``"nonlinear"`` (CasADi +
+        IPOPT) refine it at fixed order under stability constraints, see
+        :func:`hlddc_opt.refine.refine`, whose keyword options
+        (``integrator``, ``weight``, ``stability_radius``, ``loop`` ...) are
+        accepted here.
+    grid : array_like, optional
+        Target frequencies (rad/s) below Nyquist. Default: the data's
+        frequencies (all must be below Nyquist) for ``aliasing=0``, else the
+        data's frequencies below ``0.95 π/T``.
+    aliasing : int or "auto", optional
+        Alias terms of the discrete plant (:func:`sampled_plant`); 0 (default)
+        is the note's formula.
+    reference_sampling : {"note", "zoh"}, optional
+        ``M(jω)`` as in the note (default) or the ZOH-sampled reference.
+    feedthrough : float, optional
+        Known plant feedthrough ``P∞`` (default: estimated from the data).
+    tol : float, optional
+        Relative singular-value tolerance of the Loewner step.
+    marginal_tol : float, optional
+        Tolerance for marginal controller poles (the integrator).
+    initial : control.LTI, optional
+        Discrete controller (dt = T) to start the refinement from, instead of
+        the Loewner design.
+
+    Returns
+    -------
+    DesignResult
+
+    Examples
+    --------
+    >>> import hlddc_opt as ho
+    >>> ex = ho.examples.dc_motor()
+    >>> res = ho.design(ex.data, ex.reference, ex.sampling_time, order=2)
+    >>> res.order, res.controller.dt
+    (2, 0.9)
+    """
+    t0 = time.perf_counter()
+    data = as_frequency_data(data, "data", continuous=True)
+    t = check_sampling_time(sampling_time)
+    check_reference(reference, data.shape[0])
+    order = _check_order(order)
+    if method not in METHODS:
+        raise ValueError(f"`method` must be one of {METHODS}, got {method!r}.")
+    if not data.issiso:
+        raise NotImplementedError("design() handles SISO plants; `data` is MIMO.")
+    if method == "loewner" and refine_options:
+        raise TypeError(
+            f"design(method='loewner') got refinement options {sorted(refine_options)}; "
+            "they apply to method='convex' or 'nonlinear'."
+        )
+    if initial is not None:
+        check_discrete_model(initial, "initial")
+        if not np.isclose(float(initial.dt), t, rtol=1e-12, atol=0):
+            raise ValueError(f"`initial` must have dt = sampling_time = {t}, got {initial.dt}.")
+    w, usage = _resolve_grid(data, grid, t, aliasing)
+    target, info = ideal_discrete(
+        data,
+        reference,
+        t,
+        grid=w,
+        aliasing=aliasing,
+        reference_sampling=reference_sampling,
+        feedthrough=feedthrough,
+        full_output=True,
+    )
+    route = _loewner_route(target, order, tol, marginal_tol)
+    sys = route.system
+    refinement = None
+    start = to_transfer_function(sys if initial is None else initial)
+    if method != "loewner":
+        from .refine import refine
+
+        refinement = refine(
+            target,
+            start,
+            order=order if order is not None else sys.nstates,
+            method=method,
+            plant=data,
+            reference=reference,
+            aliasing=aliasing,
+            feedthrough=feedthrough,
+            baselines=[sys] if initial is None else [initial, sys],
+            **refine_options,
+        )
+        sys = refinement.system
+    controller = to_transfer_function(sys)
+    options = {
+        "method": method,
+        "order": order,
+        "grid_size": int(w.size),
+        "aliasing": info["aliasing"].aliasing,
+        "reference_sampling": reference_sampling,
+        "feedthrough": None if feedthrough is None else np.asarray(feedthrough).tolist(),
+        "tol": tol,
+        "marginal_tol": marginal_tol,
+        "initial": "user" if initial is not None else "loewner",
+        **{k: v for k, v in refine_options.items() if k != "solver_options"},
+    }
+    return DesignResult(
+        controller=controller,
+        state_space=sys if isinstance(sys, ct.StateSpace) else ct.ss(sys),
+        method=method,
+        sampling_time=t,
+        order=int(ct.ss(sys).nstates),
+        target=target,
+        plant_discrete=info["plant"],
+        error=target.relative_error(sys),
+        loewner=route,
+        initial=start,
+        refinement=refinement,
+        aliasing=info["aliasing"],
+        options=options,
+        data_usage=usage,
+        design_time=time.perf_counter() - t0,
+    )

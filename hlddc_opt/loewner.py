@@ -1,0 +1,322 @@
+"""The Loewner framework (Mayo and Antoulas, 2007) on frequency data.
+
+The data ``{x_i, H_i}`` (``x_i = jω_i`` or ``e^{jω_iT}``, completed by their
+conjugates) are split into right points ``λ_j`` with tangential directions ``r_j``
+and left points ``μ_i`` with directions ``l_i`` (``r = l = 1`` for SISO data),
+``w_j = H(λ_j) r_j``, ``v_i = l_iᵀ H(μ_i)``, and
+
+    𝕃_ij  = (v_i r_j − l_iᵀ w_j) / (μ_i − λ_j),
+    σ𝕃_ij = (μ_i v_i r_j − λ_j l_iᵀ w_j) / (μ_i − λ_j).
+
+``E = −𝕃, A = −σ𝕃, B = V, C = W`` realise ``H(x) = C (xE − A)⁻¹ B``, an interpolant
+of the data, with ``x = s`` for points on the imaginary axis and ``x = z`` on the
+unit circle: the algebra is the same. Conjugate pairs are turned into real
+matrices by the block transform ``J = [[1, −j], [1, j]]/√2``.
+
+Orders. With ``tol`` relative to the largest singular value, ``rank[𝕃 σ𝕃]`` is
+the size ``k`` of a minimal descriptor realisation and ``rank 𝕃`` the McMillan
+degree ``n``; for a proper interpolant ``k − n`` is the rank of the feedthrough.
+The D-term is handled deliberately: the projected ``E`` is split by its SVD into
+a regular part and ``k − n`` algebraic (index-1) states, which are eliminated in
+closed form into ``D``, never by inverting a near-singular ``E``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Literal
+
+import control as ct
+import numpy as np
+from numpy.typing import NDArray
+
+from .data import FrequencyData, as_frequency_data
+
+__all__ = ["Loewner", "LoewnerFit", "loewner"]
+
+DEFAULT_TOL = 1e-10
+
+
+def _pair_transform(n_pairs: int) -> NDArray[np.complex128]:
+    j = np.array([[1.0, -1.0j], [1.0, 1.0j]]) / np.sqrt(2.0)
+    return np.kron(np.eye(n_pairs), j)
+
+
+def _count(sv: NDArray, tol: float) -> int:
+    if sv.size == 0 or sv[0] == 0:
+        return 0
+    return int(np.sum(sv > tol * sv[0]))
+
+
+@dataclass(frozen=True, eq=False)
+class LoewnerFit:
+    """A Loewner interpolant and how it was obtained.
+
+    Attributes
+    ----------
+    system : control.StateSpace
+        The interpolant (continuous, or discrete with ``dt = T``).
+    order : int
+        McMillan degree of ``system`` (number of states).
+    descriptor_order : int
+        Size ``k`` of the projected pencil, ``order`` plus the feedthrough rank.
+    feedthrough_rank : int
+        Number of algebraic states eliminated into ``D``.
+    rank : int
+        Numerical rank of ``[𝕃 σ𝕃]`` at ``tol``.
+    mcmillan_degree : int
+        Numerical rank of ``𝕃`` at ``tol``.
+    tol : float
+        Relative singular-value tolerance used.
+    singular_values : ndarray
+        Singular values of ``[𝕃 σ𝕃]`` (normalised by the largest).
+    singular_values_L : ndarray
+        Singular values of ``𝕃`` (normalised by the largest).
+    e_condition : float
+        Condition number of the regular part of ``E`` that was inverted.
+    """
+
+    system: ct.StateSpace = field(repr=False)
+    order: int
+    descriptor_order: int
+    feedthrough_rank: int
+    rank: int
+    mcmillan_degree: int
+    tol: float
+    singular_values: NDArray = field(repr=False)
+    singular_values_L: NDArray = field(repr=False)
+    e_condition: float
+
+
+class Loewner:
+    """Loewner matrices of a :class:`FrequencyData`, computed once and cached.
+
+    Parameters
+    ----------
+    target : FrequencyData
+        Data to interpolate; continuous (points ``jω``) or discrete (points
+        ``e^{jωT}``, the result then has ``dt = T``). SISO or MIMO.
+
+    Examples
+    --------
+    >>> import numpy as np, control as ct, hlddc_opt as ho
+    >>> H = ct.tf([1, 3], [1, 2, 5])
+    >>> lw = ho.Loewner(ho.FrequencyData.from_model(H, np.logspace(-1, 1, 20)))
+    >>> lw.fit().order
+    2
+    """
+
+    def __init__(self, target: FrequencyData) -> None:
+        target = as_frequency_data(target, "target")
+        if target.nfreq < 2:
+            raise ValueError("`target` needs at least 2 frequencies for a Loewner interpolant.")
+        self.target = target
+        self.discrete = target.isdiscrete
+        p, m = target.shape
+        w = target.omega
+        if self.discrete:
+            self.scale = 1.0
+            pts = np.exp(1j * w * target.sampling_time)
+        else:
+            self.scale = float(w[-1])
+            pts = 1j * w / self.scale
+        right = np.arange(0, w.size, 2)
+        left = np.arange(1, w.size, 2)
+        # tangential directions: cycling unit vectors (ones for SISO)
+        r_dir = np.eye(m)[:, np.arange(right.size) % m]  # (m, nR)
+        l_dir = np.eye(p)[:, np.arange(left.size) % p]  # (p, nL)
+        lam = np.repeat(pts[right], 2)
+        lam[1::2] = np.conj(lam[1::2])
+        mu = np.repeat(pts[left], 2)
+        mu[1::2] = np.conj(mu[1::2])
+        h = target.response
+        w_r = np.einsum("pmn,mn->pn", h[..., right], r_dir)  # (p, nR)
+        v_l = np.einsum("pn,pmn->nm", l_dir, h[..., left])  # (nL, m)
+        W = np.repeat(w_r, 2, axis=1)
+        W[:, 1::2] = np.conj(W[:, 1::2])
+        V = np.repeat(v_l, 2, axis=0)
+        V[1::2] = np.conj(V[1::2])
+        R = np.repeat(r_dir, 2, axis=1).astype(complex)
+        Lt = np.repeat(l_dir, 2, axis=1).astype(complex)
+        denom = mu[:, None] - lam[None, :]
+        vr = V @ R  # (2nL, 2nR): v_i r_j
+        lw = Lt.T @ W  # l_i^T w_j
+        L = (vr - lw) / denom
+        sL = (mu[:, None] * vr - lam[None, :] * lw) / denom
+        jl = _pair_transform(left.size)
+        jr = _pair_transform(right.size)
+        to_real = lambda x: x.real  # noqa: E731
+        self.L = to_real(jl.conj().T @ L @ jr)
+        self.sL = to_real(jl.conj().T @ sL @ jr)
+        self.V = to_real(jl.conj().T @ V)
+        self.W = to_real(W @ jr)
+
+    # ------------------------------------------------------------ diagnostics
+    @cached_property
+    def _svd_row(self):
+        return np.linalg.svd(np.hstack([self.L, self.sL]), full_matrices=False)
+
+    @cached_property
+    def _svd_col(self):
+        return np.linalg.svd(np.vstack([self.L, self.sL]), full_matrices=False)
+
+    @cached_property
+    def singular_values(self) -> NDArray[np.float64]:
+        """Singular values of ``[𝕃 σ𝕃]``, normalised by the largest."""
+        sv = self._svd_row[1]
+        return sv / sv[0]
+
+    @cached_property
+    def singular_values_L(self) -> NDArray[np.float64]:
+        """Singular values of ``𝕃``, normalised by the largest."""
+        sv = np.linalg.svd(self.L, compute_uv=False)
+        return sv / sv[0]
+
+    @property
+    def max_order(self) -> int:
+        """Largest descriptor size the data allow."""
+        return int(min(self.L.shape))
+
+    def rank(self, tol: float = DEFAULT_TOL) -> tuple[int, int]:
+        """``(rank[𝕃 σ𝕃], rank 𝕃)`` at relative tolerance `tol`."""
+        sv_col = self._svd_col[1]
+        k = min(_count(self._svd_row[1], tol), _count(sv_col, tol))
+        return k, _count(np.linalg.svd(self.L, compute_uv=False), tol)
+
+    # ----------------------------------------------------------- realisation
+    def fit(
+        self,
+        order: int | None = None,
+        *,
+        tol: float = DEFAULT_TOL,
+        feedthrough: Literal["auto", "none"] = "auto",
+    ) -> LoewnerFit:
+        """Real state-space interpolant of McMillan degree `order`.
+
+        Parameters
+        ----------
+        order : int, optional
+            McMillan degree of the result; default: the numerical rank of ``𝕃``
+            at `tol` (the data's own order).
+        tol : float, optional
+            Relative singular-value tolerance for the orders.
+        feedthrough : {"auto", "none"}, optional
+            ``"auto"``: keep a D-term when the singular values show one
+            (``rank[𝕃 σ𝕃] > rank 𝕃``); ``"none"``: strictly proper result.
+
+        Returns
+        -------
+        LoewnerFit
+        """
+        if not (np.isfinite(tol) and 0 < tol < 1):
+            raise ValueError(f"`tol` must be in (0, 1), got {tol!r}.")
+        if feedthrough not in ("auto", "none"):
+            raise ValueError(f"`feedthrough` must be 'auto' or 'none', got {feedthrough!r}.")
+        p, m = self.target.shape
+        k_sys, n_l = self.rank(tol)
+        n_d = 0 if feedthrough == "none" else int(np.clip(k_sys - n_l, 0, min(p, m)))
+        if order is None:
+            order = max(n_l, 1)
+        else:
+            if isinstance(order, bool) or not isinstance(order, int | np.integer):
+                raise TypeError(f"`order` must be a positive integer, got {order!r}.")
+            if order < 1:
+                raise ValueError(f"`order` must be >= 1, got {order}.")
+        order = int(order)
+        k = order + n_d
+        if k > self.max_order:
+            raise ValueError(
+                f"`order` = {order} (+{n_d} for the D-term) is larger than the data allow: "
+                f"{self.target.nfreq} frequencies give Loewner matrices of size "
+                f"{self.L.shape[0]}x{self.L.shape[1]}, so at most {self.max_order - n_d}."
+            )
+        Y = self._svd_row[0][:, :k]
+        X = self._svd_col[2][:k].T
+        E = -(Y.T @ self.L @ X)
+        A = -(Y.T @ self.sL @ X)
+        B = Y.T @ self.V
+        C = self.W @ X
+        if n_d:
+            Ue, se, Vte = np.linalg.svd(E)
+            A = Ue.T @ A @ Vte.T
+            B = Ue.T @ B
+            C = C @ Vte.T
+            r = order
+            a11, a12, a21, a22 = A[:r, :r], A[:r, r:], A[r:, :r], A[r:, r:]
+            b1, b2 = B[:r], B[r:]
+            c1, c2 = C[:, :r], C[:, r:]
+            if np.linalg.cond(a22) > 1e14:
+                raise ValueError(
+                    "the Loewner pencil is not of index 1 (improper or singular target); "
+                    "try `feedthrough='none'` or another `order`."
+                )
+            x21 = np.linalg.solve(a22, a21)
+            xb2 = np.linalg.solve(a22, b2)
+            e1 = se[:r]
+            A = (a11 - a12 @ x21) / e1[:, None]
+            B = (b1 - a12 @ xb2) / e1[:, None]
+            C = c1 - c2 @ x21
+            D = -c2 @ xb2
+            e_cond = float(e1[0] / e1[-1])
+        else:
+            e_cond = float(np.linalg.cond(E))
+            A = np.linalg.solve(E, A)
+            B = np.linalg.solve(E, B)
+            D = np.zeros((p, m))
+        if self.discrete:
+            sys = ct.ss(A, B, C, D, self.target.sampling_time)
+        else:
+            sys = ct.ss(A * self.scale, B * self.scale, C, D)
+        return LoewnerFit(
+            system=sys,
+            order=order,
+            descriptor_order=k,
+            feedthrough_rank=n_d,
+            rank=k_sys,
+            mcmillan_degree=n_l,
+            tol=float(tol),
+            singular_values=self.singular_values,
+            singular_values_L=self.singular_values_L,
+            e_condition=e_cond,
+        )
+
+
+def loewner(
+    target: FrequencyData,
+    order: int | None = None,
+    tol: float = DEFAULT_TOL,
+    *,
+    feedthrough: Literal["auto", "none"] = "auto",
+) -> ct.StateSpace:
+    """Loewner interpolant of frequency data, as a python-control model.
+
+    Parameters
+    ----------
+    target : FrequencyData
+        Data to interpolate. Continuous data give a continuous model; discrete
+        data (``sampling_time = T``, points on the unit circle) a discrete one.
+    order : int, optional
+        McMillan degree; default from the singular values at `tol`.
+    tol : float, optional
+        Relative singular-value tolerance (default 1e-10).
+    feedthrough : {"auto", "none"}, optional
+        See :meth:`Loewner.fit`.
+
+    Returns
+    -------
+    control.StateSpace
+
+    See Also
+    --------
+    Loewner : the cached matrices and singular values, for diagnostics.
+
+    Examples
+    --------
+    >>> import numpy as np, control as ct, hlddc_opt as ho
+    >>> H = ct.tf([0.5, 6, 10.01], [1, 2, 0])
+    >>> data = ho.FrequencyData.from_model(H, np.logspace(-1, 3, 100))
+    >>> ho.loewner(data).nstates
+    2
+    """
+    return Loewner(target).fit(order, tol=tol, feedthrough=feedthrough).system

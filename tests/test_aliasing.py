@@ -1,0 +1,116 @@
+import warnings
+
+import control as ct
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+import hlddc_opt as ho
+
+
+def _exact(P, T, w):
+    """Independent reference: python-control's ZOH model with its feedthrough delayed."""
+    z = np.exp(1j * w * T)
+    d = float(np.asarray(ct.ss(P).D)[0, 0])
+    return np.asarray(ct.c2d(P, T, "zoh")(z)) - d * (1 - 1 / z)
+
+
+@pytest.mark.parametrize("case", ["dc", "flex"])
+def test_fifty_terms_match_the_exact_discrete_plant(case, dc, flex):
+    ex = dc if case == "dc" else flex
+    T = ex.sampling_time
+    w = ex.hybrid_grid(T, 50)
+    data = ho.FrequencyData.from_model(ex.plant, ho.alias_grid(w, T, 50))
+    Pd, rep = ho.sampled_plant(data, T, aliasing=50, omega=w, full_output=True)
+    err = np.abs(Pd.siso - _exact(ex.plant, T, w)) / np.abs(_exact(ex.plant, T, w))
+    assert np.max(err) < 1e-4
+    assert rep.interpolated == 0
+    assert rep.extrapolated == 0
+    assert Pd.sampling_time == T
+
+
+def test_biproper_feedthrough_is_estimated(flex):
+    data = flex.measured_data(2000)
+    _, rep = ho.sampled_plant(data, flex.sampling_time, full_output=True)
+    asym = rep.asymptote[0]
+    assert asym.relative_degree == 0
+    assert_allclose(asym.feedthrough, 0.03616, rtol=1e-4)
+
+
+def test_strictly_proper_feedthrough_is_zero(dc):
+    _, rep = ho.sampled_plant(dc.measured_data(500), dc.sampling_time, full_output=True)
+    assert rep.asymptote[0].feedthrough == 0.0
+    assert rep.asymptote[0].relative_degree == 2
+
+
+def test_naive_sum_of_biproper_plant_misses(flex):
+    # the same data and terms without the P∞ handling (sum of P·R) converge elsewhere
+    T = flex.sampling_time
+    w = flex.hybrid_grid(T, 20)
+    K = 50
+    g = ho.alias_grid(w, T, K)
+    data = ho.FrequencyData.from_model(flex.plant, g)
+    ks = np.arange(-K, K + 1)
+    W = w[:, None] + ks * 2 * np.pi / T
+    pw = np.asarray(flex.plant(1j * W.ravel())).reshape(W.shape)
+    naive = (pw * ho.holder(1j * W, T)).sum(axis=1)
+    exact = _exact(flex.plant, T, w)
+    ours = ho.sampled_plant(data, T, aliasing=K, omega=w).siso
+    assert np.max(np.abs(naive - exact) / np.abs(exact)) > 10 * np.max(
+        np.abs(ours - exact) / np.abs(exact)
+    )
+
+
+def test_zero_terms_is_the_note_formula(dc):
+    T = dc.sampling_time
+    Pd = ho.sampled_plant(dc.data, T, aliasing=0)
+    s = 1j * dc.omega
+    assert_allclose(Pd.siso, np.asarray(dc.plant(s)) * ho.holder(s, T), rtol=1e-12)
+    # and it is far from the exact plant at this large T (the note's assumption)
+    err = np.abs(Pd.siso - _exact(dc.plant, T, dc.omega)) / np.abs(_exact(dc.plant, T, dc.omega))
+    assert np.max(err) > 0.3
+
+
+def test_interpolated_data_with_error_estimate(flex):
+    T = flex.sampling_time
+    w = flex.hybrid_grid(T, 30)
+    Pd, rep = ho.sampled_plant(flex.measured_data(2000), T, omega=w, full_output=True)
+    err = np.abs(Pd.siso - _exact(flex.plant, T, w)) / np.abs(_exact(flex.plant, T, w))
+    assert rep.interpolated > 0
+    assert np.max(err) < 1e-4
+    # the estimate is of the right order (within a factor 30 either way)
+    assert rep.max_relative_error > np.max(err) / 30
+    assert rep.max_relative_error < 1e-3
+
+
+def test_extrapolation_beyond_the_data_warns(dc):
+    T = dc.sampling_time
+    data = ho.FrequencyData.from_model(dc.plant, np.logspace(-1, 2, 300))
+    with pytest.warns(ho.AliasingWarning, match="data stop"):
+        _, rep = ho.sampled_plant(data, T, aliasing=40, omega=dc.omega, full_output=True)
+    assert rep.extrapolated > 0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        ho.sampled_plant(data, T, aliasing="auto", omega=dc.omega)
+
+
+def test_alias_grid():
+    g = ho.alias_grid([1.0, 2.0], 1.0, 2)
+    ws = 2 * np.pi
+    expect = np.unique(np.abs(np.array([1.0, 2.0])[:, None] + np.arange(-2, 3) * ws))
+    assert_allclose(g, expect)
+    with pytest.raises(ValueError, match="Nyquist"):
+        ho.alias_grid([4.0], 1.0, 1)
+    with pytest.raises(ValueError, match="terms"):
+        ho.alias_grid([1.0], 1.0, -1)
+
+
+def test_sampled_plant_input_errors(dc):
+    with pytest.raises(ValueError, match="Nyquist"):
+        ho.sampled_plant(dc.measured_data(100), dc.sampling_time, omega=[1.0, 4.0])
+    with pytest.raises(ValueError, match="below the lowest data frequency"):
+        ho.sampled_plant(dc.data, dc.sampling_time, omega=[0.01, 1.0])
+    with pytest.raises(ValueError, match="aliasing"):
+        ho.sampled_plant(dc.data, dc.sampling_time, aliasing="many")
+    with pytest.raises(TypeError, match="aliasing"):
+        ho.sampled_plant(dc.data, dc.sampling_time, aliasing=2.5)
