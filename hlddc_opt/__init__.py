@@ -26,6 +26,7 @@ from .data import FrequencyData
 from .design import DesignResult, design, design_lddc, to_transfer_function, tustin_baseline
 from .ideal import ideal_continuous, ideal_discrete
 from .loewner import Loewner, LoewnerFit, loewner
+from .loop import LoopCheck, loop_check
 from .reduction import ReductionResult, balanced_truncation, hankel_singular_values
 from .sampled import Evaluation, discretize, evaluate, holder
 from .stability import ProjectionResult, pole_radius, stable_projection
@@ -41,6 +42,7 @@ __all__ = [
     "HighFrequencyAsymptote",
     "Loewner",
     "LoewnerFit",
+    "LoopCheck",
     "ProjectionResult",
     "ReductionResult",
     "alias_grid",
@@ -55,6 +57,7 @@ __all__ = [
     "ideal_continuous",
     "ideal_discrete",
     "loewner",
+    "loop_check",
     "pole_radius",
     "sampled_plant",
     "stable_projection",

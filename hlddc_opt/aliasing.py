@@ -231,7 +231,9 @@ class HighFrequencyAsymptote:
         z = np.exp(1j * omega * sampling_time)
         n = ad.shape[0]
         c = np.asarray(sp.C)[0]
-        vals = np.array([c @ np.linalg.solve(zi * np.eye(n) - ad, bd[:, 0]) for zi in z])
+        lhs = z[:, None, None] * np.eye(n) - ad  # (N, n, n)
+        rhs = np.broadcast_to(bd[:, :1], (z.size, n, 1)).astype(complex)
+        vals = np.linalg.solve(lhs, rhs)[..., 0] @ c
         return vals + self.feedthrough / z
 
 
@@ -365,98 +367,18 @@ class AliasingReport:
 
 
 # ------------------------------------------------------------------ the main sum
-def resolve_aliasing(aliasing: int | str, data: FrequencyData, sampling_time: float) -> int:
-    """``"auto"``: every term the data band covers (at least 1); else a checked integer."""
-    if isinstance(aliasing, str):
-        if aliasing != "auto":
-            raise ValueError(
-                f"`aliasing` must be a non-negative integer or 'auto', got {aliasing!r}."
-            )
-        ws = 2 * np.pi / sampling_time
-        return max(1, int(np.floor((data.omega[-1] - np.pi / sampling_time) / ws)))
-    return _check_terms(aliasing, "aliasing")
-
-
-def sampled_plant(
+def _alias_sum(
     data: FrequencyData,
-    sampling_time: float,
-    aliasing: int | str = "auto",
-    omega: ArrayLike | None = None,
-    *,
-    feedthrough: ArrayLike | None = None,
-    full_output: bool = False,
-) -> FrequencyData | tuple[FrequencyData, AliasingReport]:
-    """Discrete plant ``P_d⁻(e^{jωT})`` from continuous frequency data.
-
-    Parameters
-    ----------
-    data : FrequencyData or control.FrequencyResponseData
-        Continuous plant data ``P(jω)``; the alias terms ``ω + k 2π/T`` are read
-        from them, so they should reach well beyond the Nyquist frequency.
-    sampling_time : float
-        Sampling period T (s).
-    aliasing : int or "auto", optional
-        Number K of alias terms on each side, ``|k| <= K``. ``0`` is the note's
-        formula (equation kdjwinterp): ``P(jω) R(jω)``, no P∞ handling. ``"auto"``
-        (default) takes every term the data band covers.
-    omega : array_like, optional
-        Frequencies (rad/s) of the result, ``0 < ω < π/T``; default: the data's
-        frequencies below Nyquist.
-    feedthrough : float or array_like (p, m), optional
-        ``P∞`` if known; default: estimated from the data (zero when the top of the
-        data decays like a strictly proper plant).
-    full_output : bool, optional
-        Also return the :class:`AliasingReport`.
-
-    Returns
-    -------
-    FrequencyData
-        Discrete data with ``sampling_time = T``.
-    AliasingReport
-        Only with ``full_output=True``.
-
-    Warns
-    -----
-    AliasingWarning
-        When alias terms beyond the highest data frequency were needed.
-
-    Examples
-    --------
-    >>> import numpy as np, control as ct, hlddc_opt as ho
-    >>> P, T = ct.tf([1], [1, 1]), 0.5
-    >>> w = np.linspace(0.5, 5.0, 10)
-    >>> data = ho.FrequencyData.from_model(P, ho.alias_grid(w, T, 40))
-    >>> Pd = ho.sampled_plant(data, T, aliasing=40, omega=w)
-    >>> exact = ct.c2d(P, T, "zoh")(np.exp(1j * w * T))
-    >>> bool(np.max(np.abs(Pd.siso - exact) / np.abs(exact)) < 1e-4)
-    True
-    """
-    data = as_frequency_data(data, "data", continuous=True)
-    t = check_sampling_time(sampling_time)
-    k_terms = resolve_aliasing(aliasing, data, t)
-    nyq = np.pi / t
-    if omega is None:
-        w = data.omega[data.omega < nyq]
-        if w.size == 0:
-            raise ValueError(
-                f"`data` has no frequency below the Nyquist frequency {nyq:.6g} rad/s; "
-                "give `omega`."
-            )
-    else:
-        w = _check_omega(omega)
-        if w[-1] >= nyq:
-            raise ValueError(
-                f"`omega` must lie below the Nyquist frequency π/T = {nyq:.6g} rad/s; "
-                f"got max {w[-1]:.6g} rad/s."
-            )
-    if w[0] < data.omega[0] * (1 - 1e-9):
-        raise ValueError(
-            f"`omega` starts at {w[0]:.6g} rad/s, below the lowest data frequency "
-            f"{data.omega[0]:.6g} rad/s: the plant is not known there."
-        )
+    t: float,
+    w: NDArray,
+    k_terms: int,
+    feedthrough: ArrayLike | None,
+) -> tuple[NDArray, AliasingReport]:
+    """The aliasing sum with `k_terms` terms on each side, and its report."""
     p, m = data.shape
     if feedthrough is not None:
         d_given = np.broadcast_to(np.asarray(feedthrough, dtype=float), (p, m))
+    nyq = np.pi / t
     ws = 2 * np.pi / t
     ks = np.arange(-k_terms, k_terms + 1)
     W = w[:, None] + ks[None, :] * ws  # signed alias frequencies (N, 2K+1)
@@ -526,9 +448,117 @@ def sampled_plant(
         feedthrough_error=ferr,
         relative_error=rel,
     )
+    return out, report
+
+
+def resolve_aliasing(aliasing: int | str, data: FrequencyData, sampling_time: float) -> int:
+    """``"auto"``: every term the data band covers (at least 1); else a checked integer."""
+    if isinstance(aliasing, str):
+        if aliasing != "auto":
+            raise ValueError(
+                f"`aliasing` must be a non-negative integer or 'auto', got {aliasing!r}."
+            )
+        ws = 2 * np.pi / sampling_time
+        return max(1, int(np.floor((data.omega[-1] - np.pi / sampling_time) / ws)))
+    return _check_terms(aliasing, "aliasing")
+
+
+def sampled_plant(
+    data: FrequencyData,
+    sampling_time: float,
+    aliasing: int | str = "auto",
+    omega: ArrayLike | None = None,
+    *,
+    feedthrough: ArrayLike | None = None,
+    full_output: bool = False,
+) -> FrequencyData | tuple[FrequencyData, AliasingReport]:
+    """Discrete plant ``P_d⁻(e^{jωT})`` from continuous frequency data.
+
+    Parameters
+    ----------
+    data : FrequencyData or control.FrequencyResponseData
+        Continuous plant data ``P(jω)``; the alias terms ``ω + k 2π/T`` are read
+        from them, so they should reach well beyond the Nyquist frequency.
+    sampling_time : float
+        Sampling period T (s).
+    aliasing : int or "auto", optional
+        Number K of alias terms on each side, ``|k| <= K``. ``0`` is the note's
+        formula (equation kdjwinterp): ``P(jω) R(jω)``, no P∞ handling. ``"auto"``
+        (default) adds terms (16, 64, 256, ...) until the outer half of them
+        contributes less than 1e-9 relative, within the data band.
+    omega : array_like, optional
+        Frequencies (rad/s) of the result, ``0 < ω < π/T``; default: the data's
+        frequencies below Nyquist.
+    feedthrough : float or array_like (p, m), optional
+        ``P∞`` if known; default: estimated from the data (zero when the top of the
+        data decays like a strictly proper plant).
+    full_output : bool, optional
+        Also return the :class:`AliasingReport`.
+
+    Returns
+    -------
+    FrequencyData
+        Discrete data with ``sampling_time = T``.
+    AliasingReport
+        Only with ``full_output=True``.
+
+    Warns
+    -----
+    AliasingWarning
+        When alias terms beyond the highest data frequency were needed.
+
+    Examples
+    --------
+    >>> import numpy as np, control as ct, hlddc_opt as ho
+    >>> P, T = ct.tf([1], [1, 1]), 0.5
+    >>> w = np.linspace(0.5, 5.0, 10)
+    >>> data = ho.FrequencyData.from_model(P, ho.alias_grid(w, T, 40))
+    >>> Pd = ho.sampled_plant(data, T, aliasing=40, omega=w)
+    >>> exact = ct.c2d(P, T, "zoh")(np.exp(1j * w * T))
+    >>> bool(np.max(np.abs(Pd.siso - exact) / np.abs(exact)) < 1e-4)
+    True
+    """
+    data = as_frequency_data(data, "data", continuous=True)
+    t = check_sampling_time(sampling_time)
+    k_terms = resolve_aliasing(aliasing, data, t)
+    nyq = np.pi / t
+    if omega is None:
+        w = data.omega[data.omega < nyq]
+        if w.size == 0:
+            raise ValueError(
+                f"`data` has no frequency below the Nyquist frequency {nyq:.6g} rad/s; "
+                "give `omega`."
+            )
+    else:
+        w = _check_omega(omega)
+        if w[-1] >= nyq:
+            raise ValueError(
+                f"`omega` must lie below the Nyquist frequency π/T = {nyq:.6g} rad/s; "
+                f"got max {w[-1]:.6g} rad/s."
+            )
+    if w[0] < data.omega[0] * (1 - 1e-9):
+        raise ValueError(
+            f"`omega` starts at {w[0]:.6g} rad/s, below the lowest data frequency "
+            f"{data.omega[0]:.6g} rad/s: the plant is not known there."
+        )
+    if isinstance(aliasing, str):
+        # "auto": add terms (16, 64, 256, ...) until the outer half of them
+        # contributes < 1e-9 relative, or the data band is exhausted
+        k_max = k_terms
+        k_terms = min(16, k_max)
+        while True:
+            out, report = _alias_sum(data, t, w, k_terms, feedthrough)
+            rel_trunc = np.max(report.truncation_error / np.max(np.abs(out), axis=(0, 1)))
+            if rel_trunc < 1e-9 or k_terms >= k_max:
+                break
+            k_terms = min(4 * k_terms, k_max)
+    else:
+        out, report = _alias_sum(data, t, w, k_terms, feedthrough)
+    n_extrap = report.extrapolated
     if n_extrap:
         warnings.warn(
-            f"aliasing={k_terms} needs the plant up to {absW.max():.4g} rad/s but the data stop "
+            f"aliasing={report.aliasing} needs the plant up to {report.highest_frequency:.4g} "
+            "rad/s but the data stop "
             f"at {data.omega[-1]:.4g} rad/s; {n_extrap} terms were taken from the fitted "
             "high-frequency asymptote (estimated relative error "
             f"{report.max_relative_error:.2g}). "

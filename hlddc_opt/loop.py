@@ -1,0 +1,186 @@
+"""Data-based check of the sampled-data loop: the discrete Nyquist criterion.
+
+Without a plant model, the loop ``L(z) = P_d⁻(z) K(z)`` is known on the unit
+circle from the plant data (:func:`hlddc_opt.sampled_plant`, the whole band
+``(0, π/T)``) and the controller. For a stable plant, the argument principle on
+the unit circle, indented outwards around controller poles on it (the
+integrator), gives
+
+    Z = P − W,
+
+``Z`` the closed-loop poles outside the unit disk, ``P`` the controller poles
+strictly outside, ``W`` the counter-clockwise winding number of ``1 + L(e^{jθ})``
+around 0 for ``θ`` from 0 to 2π. Each pole on the circle adds a clockwise half
+turn along its indentation. The loop is stable iff ``W = P``.
+
+The check is as good as the data: it is exact between the grid points only if
+``|1 + L|`` does not come close to zero there, so the modulus margin
+``min |1 + L|`` is reported with it, and ``approximate`` is set when the data
+do not cover the whole band (or the alias terms had to be extrapolated).
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+
+import control as ct
+import numpy as np
+from numpy.typing import NDArray
+
+from ._models import check_discrete_model
+from .aliasing import AliasingWarning, sampled_plant
+from .data import FrequencyData, as_frequency_data
+
+__all__ = ["LoopCheck", "loop_check", "loop_grid"]
+
+
+def loop_grid(sampling_time: float, low: float, n: int = 2000) -> NDArray[np.float64]:
+    """Frequencies (rad/s) covering ``(low, π/T)``: log-spaced near 0, linear near Nyquist."""
+    nyq = np.pi / sampling_time
+    top = nyq * (1 - 1e-6)
+    lg = np.logspace(np.log10(low), np.log10(0.5 * nyq), n // 2, endpoint=False)
+    lin = np.linspace(0.5 * nyq, top, n - n // 2)
+    return np.unique(np.concatenate([lg, lin]))
+
+
+@dataclass(frozen=True, eq=False)
+class LoopCheck:
+    """Result of :func:`loop_check`.
+
+    Attributes
+    ----------
+    stable : bool
+        ``W == P`` (closed loop stable, for a stable plant).
+    winding : int
+        Counter-clockwise winding number ``W`` of ``1 + L``.
+    unstable_controller_poles : int
+        ``P``, controller poles strictly outside the unit disk.
+    circle_poles : int
+        Controller poles on the unit circle (indented around).
+    modulus_margin : float
+        ``min |1 + L(e^{jωT})|`` over the grid (the inverse of the peak
+        sensitivity); a small value means the verdict is fragile.
+    approximate : bool
+        The data did not cover the whole band or alias terms were extrapolated.
+    reasons : list of str
+        Why the check is approximate.
+    omega : ndarray
+        Grid (rad/s).
+    loop : ndarray
+        ``L(e^{jωT})`` on the grid.
+    """
+
+    stable: bool
+    winding: int
+    unstable_controller_poles: int
+    circle_poles: int
+    modulus_margin: float
+    approximate: bool
+    reasons: list = field(default_factory=list)
+    omega: NDArray = field(repr=False, default=None)
+    loop: NDArray = field(repr=False, default=None)
+
+
+def loop_check(
+    data: FrequencyData,
+    controller: ct.LTI,
+    *,
+    aliasing: int | str = "auto",
+    n: int = 4000,
+    circle_tol: float = 1e-6,
+    plant_discrete: FrequencyData | None = None,
+) -> LoopCheck:
+    """Stability of the sampled-data loop from plant data (discrete Nyquist criterion).
+
+    Parameters
+    ----------
+    data : FrequencyData or control.FrequencyResponseData
+        Continuous data of a stable plant; they should reach well beyond
+        Nyquist so that the discrete plant is exact over the whole circle.
+    controller : control.TransferFunction or control.StateSpace
+        Discrete SISO controller, dt = T.
+    aliasing : int or "auto", optional
+        Alias terms of the discrete plant (see :func:`sampled_plant`).
+    n : int, optional
+        Grid size over ``(0, π/T)``.
+    circle_tol : float, optional
+        Controller poles with ``||p| − 1| <= circle_tol`` are on the circle.
+    plant_discrete : FrequencyData, optional
+        The discrete plant on a grid covering ``(0, π/T)``, if already known
+        (then `data` only sets the low end of the band).
+
+    Returns
+    -------
+    LoopCheck
+
+    Examples
+    --------
+    >>> import hlddc_opt as ho
+    >>> ex = ho.examples.dc_motor()
+    >>> chk = ho.loop_check(ex.measured_data(500), ex.tustin_note)
+    >>> bool(chk.stable), chk.winding
+    (True, 0)
+    """
+    data = as_frequency_data(data, "data", continuous=True)
+    check_discrete_model(controller, "controller")
+    if not data.issiso or controller.ninputs != 1 or controller.noutputs != 1:
+        raise ValueError("loop_check() handles SISO plants and controllers.")
+    T = float(controller.dt)
+    nyq = np.pi / T
+    reasons = []
+    if plant_discrete is None:
+        low = max(data.omega[0], 1e-6 * nyq)
+        w = loop_grid(T, low, n)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", AliasingWarning)
+            pd, rep = sampled_plant(data, T, aliasing=aliasing, omega=w, full_output=True)
+        if caught or rep.extrapolated:
+            reasons.append(
+                f"the data stop at {data.omega[-1]:.4g} rad/s: alias terms up to "
+                f"{rep.highest_frequency:.4g} rad/s were extrapolated"
+            )
+    else:
+        pd = as_frequency_data(plant_discrete, "plant_discrete", continuous=False)
+        w = pd.omega
+    if w[0] > 1e-2 * nyq:
+        reasons.append(f"the plant is not known below {w[0]:.4g} rad/s")
+    if w[-1] < 0.99 * nyq:
+        reasons.append(f"the discrete plant stops at {w[-1]:.4g} rad/s, below Nyquist")
+    k = FrequencyData(w, np.ones_like(w), T).evaluate(controller)[0, 0]
+    L = pd.siso * k
+    f = 1.0 + L
+    poles = np.atleast_1d(ct.poles(controller))
+    on_circle = np.abs(np.abs(poles) - 1.0) <= circle_tol
+    p_out = int(np.sum((np.abs(poles) > 1.0) & ~on_circle))
+    n_circle = int(np.sum(on_circle))
+    at_one = int(np.sum(on_circle & (np.abs(poles - 1.0) <= circle_tol)))
+    at_minus_one = int(np.sum(on_circle & (np.abs(poles + 1.0) <= circle_tol)))
+    if n_circle > at_one + at_minus_one:
+        reasons.append("controller poles on the unit circle away from z = ±1")
+
+    def gap(angle: float, indented: bool) -> float:
+        """Arc from the conjugate value to the value itself, through the axis or the
+        clockwise indentation around a pole on the circle (in radians)."""
+        a = np.angle(np.exp(1j * angle))  # (−π, π]
+        return a - 2 * np.pi if indented and a > 0 else a
+
+    # upper half circle, its mirror image, and the two arcs that close the contour
+    total = 2 * np.sum(np.angle(f[1:] / f[:-1]))
+    total += gap(2 * np.angle(f[0]), at_one > 0)
+    total += gap(-2 * np.angle(f[-1]), at_minus_one > 0)
+    w_total = total / (2 * np.pi)
+    winding = round(w_total)
+    if abs(w_total - winding) > 0.05:
+        reasons.append(f"winding number {w_total:.3f} is not close to an integer")
+    return LoopCheck(
+        stable=bool(winding == p_out),
+        winding=int(winding),
+        unstable_controller_poles=p_out,
+        circle_poles=n_circle,
+        modulus_margin=float(np.min(np.abs(f))),
+        approximate=bool(reasons),
+        reasons=reasons,
+        omega=w,
+        loop=L,
+    )
