@@ -384,8 +384,9 @@ def _alias_sum(
     W = w[:, None] + ks[None, :] * ws  # signed alias frequencies (N, 2K+1)
     absW = np.abs(W)
     inside = absW <= data.omega[-1] * (1 + 1e-9)
-    R = holder(1j * W, t)
     z = np.exp(1j * w * t)
+    # R(jω_k) = (1 − e^{−jω_kT})/(jω_kT) and e^{−jω_kT} = z⁻¹ for every k
+    R = (1 - 1 / z)[:, None] / (1j * W * t)
 
     out = np.empty((p, m, w.size), dtype=complex)
     trunc = np.zeros(w.size)
@@ -470,6 +471,7 @@ def sampled_plant(
     omega: ArrayLike | None = None,
     *,
     feedthrough: ArrayLike | None = None,
+    rtol: float = 1e-9,
     full_output: bool = False,
 ) -> FrequencyData | tuple[FrequencyData, AliasingReport]:
     """Discrete plant ``P_d⁻(e^{jωT})`` from continuous frequency data.
@@ -485,13 +487,15 @@ def sampled_plant(
         Number K of alias terms on each side, ``|k| <= K``. ``0`` is the note's
         formula (equation kdjwinterp): ``P(jω) R(jω)``, no P∞ handling. ``"auto"``
         (default) adds terms (16, 64, 256, ...) until the outer half of them
-        contributes less than 1e-9 relative, within the data band.
+        contributes less than `rtol` relative, within the data band.
     omega : array_like, optional
         Frequencies (rad/s) of the result, ``0 < ω < π/T``; default: the data's
         frequencies below Nyquist.
     feedthrough : float or array_like (p, m), optional
         ``P∞`` if known; default: estimated from the data (zero when the top of the
         data decays like a strictly proper plant).
+    rtol : float, optional
+        Target relative truncation error of ``aliasing="auto"`` (default 1e-9).
     full_output : bool, optional
         Also return the :class:`AliasingReport`.
 
@@ -543,13 +547,13 @@ def sampled_plant(
         )
     if isinstance(aliasing, str):
         # "auto": add terms (16, 64, 256, ...) until the outer half of them
-        # contributes < 1e-9 relative, or the data band is exhausted
+        # contributes < rtol relative, or the data band is exhausted
         k_max = k_terms
         k_terms = min(16, k_max)
         while True:
             out, report = _alias_sum(data, t, w, k_terms, feedthrough)
             rel_trunc = np.max(report.truncation_error / np.max(np.abs(out), axis=(0, 1)))
-            if rel_trunc < 1e-9 or k_terms >= k_max:
+            if rel_trunc < rtol or k_terms >= k_max:
                 break
             k_terms = min(4 * k_terms, k_max)
     else:

@@ -414,18 +414,33 @@ def design(
     refinement = None
     start = to_transfer_function(sys if initial is None else initial)
     if method != "loewner":
-        from .refine import refine
+        from .refine import OPTIONS, refine
 
+        unknown = sorted(set(refine_options) - set(OPTIONS))
+        if unknown:
+            raise TypeError(
+                f"design() got unexpected keyword argument(s) {unknown}; refinement options "
+                f"are {list(OPTIONS)}."
+            )
+
+        def tustin() -> ct.TransferFunction:
+            thin = data.select(np.unique(np.linspace(0, data.nfreq - 1, 200).astype(int)))
+            return tustin_baseline(thin, reference, t, order, tol=tol)
+
+        centrals = [("loewner", sys), ("tustin", tustin)]
+        if initial is not None:
+            centrals.append(("initial", initial))
         refinement = refine(
             target,
             start,
             order=order if order is not None else sys.nstates,
             method=method,
             plant=data,
+            plant_grid=info["plant"],
+            reference_grid=info["reference"],
             reference=reference,
-            aliasing=aliasing,
+            centrals=centrals,
             feedthrough=feedthrough,
-            baselines=[sys] if initial is None else [initial, sys],
             **refine_options,
         )
         sys = refinement.system

@@ -61,7 +61,7 @@ def model_matching_controller(
 
     Raises `ValueError` naming the frequency where ``Φ`` or ``I − M`` is singular.
     """
-    p, m, n = plant.shape
+    p, m, _ = plant.shape
     if p != m:
         raise ValueError(
             f"`{plant_name}` must be square to be inverted (K* = Φ⁻¹M(I − M)⁻¹), got {p}x{m}."
@@ -70,17 +70,23 @@ def model_matching_controller(
     mm = np.moveaxis(reference, -1, 0)
     eye = np.eye(p)
     scale = np.max(np.abs(phi))
-    for i in range(n):
-        if np.linalg.cond(phi[i]) > 1e12 or np.max(np.abs(phi[i])) <= 1e-14 * scale:
-            raise ValueError(
-                f"`{plant_name}`: the plant response is zero (singular) at omega = "
-                f"{omega[i]:.6g} rad/s and cannot be inverted."
-            )
-        if np.linalg.cond(eye - mm[i]) > 1e12:
-            raise ValueError(
-                f"`reference`: M(jω) = I at omega = {omega[i]:.6g} rad/s, so (I − M)⁻¹ "
-                "does not exist; remove that frequency from the data."
-            )
+    with np.errstate(divide="ignore", invalid="ignore"):
+        bad_p = (np.linalg.cond(phi) > 1e12) | (np.max(np.abs(phi), axis=(1, 2)) <= 1e-14 * scale)
+        bad_m = np.linalg.cond(eye - mm) > 1e12
+    bad_p |= ~np.isfinite(np.linalg.cond(phi))
+    bad_m |= ~np.isfinite(np.linalg.cond(eye - mm))
+    if np.any(bad_p):
+        i = int(np.flatnonzero(bad_p)[0])
+        raise ValueError(
+            f"`{plant_name}`: the plant response is zero (singular) at omega = "
+            f"{omega[i]:.6g} rad/s and cannot be inverted."
+        )
+    if np.any(bad_m):
+        i = int(np.flatnonzero(bad_m)[0])
+        raise ValueError(
+            f"`reference`: M(jω) = I at omega = {omega[i]:.6g} rad/s, so (I − M)⁻¹ "
+            "does not exist; remove that frequency from the data."
+        )
     k = np.linalg.solve(phi, mm) @ np.linalg.inv(eye - mm)
     return np.moveaxis(k, 0, -1)
 

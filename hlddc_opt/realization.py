@@ -59,7 +59,10 @@ def block_diagonal_split(
 def state_space_response(
     a: NDArray, b: NDArray, c: NDArray, d: NDArray, points: NDArray
 ) -> NDArray[np.complex128]:
-    """``D + C (xI − A)⁻¹ B`` at complex `points`, shape (p, m, N), via a Hessenberg form."""
+    """``D + C (xI − A)⁻¹ B`` at complex `points`, shape (p, m, N).
+
+    Batched solves on the Hessenberg form of ``A``, in chunks of bounded memory.
+    """
     pts = np.asarray(points, dtype=complex).ravel()
     p, m = d.shape
     n = a.shape[0]
@@ -68,9 +71,13 @@ def state_space_response(
         out[:] = d[..., None]
         return out
     h, q = spla.hessenberg(a, calc_q=True)
-    bq = q.T @ b
+    bq = (q.T @ b).astype(complex)
     cq = c @ q
     eye = np.eye(n)
-    for i, x in enumerate(pts):
-        out[..., i] = d + cq @ np.linalg.solve(x * eye - h, bq)
+    chunk = max(1, 2**20 // (n * n))  # bounded memory for the batched solves
+    for start in range(0, pts.size, chunk):
+        x = pts[start : start + chunk]
+        lhs = x[:, None, None] * eye - h  # (k, n, n)
+        sol = np.linalg.solve(lhs, np.broadcast_to(bq, (x.size, n, m)))
+        out[..., start : start + chunk] = np.moveaxis(cq @ sol, 0, -1) + d[..., None]
     return out

@@ -1,0 +1,394 @@
+"""Convex refinement: Sanathanan–Koerner iterations in a partial-fraction basis.
+
+The controller is written relative to the current poles ``c_k`` (the central
+polynomial ``D_c = Π (z − c_k)``), as in vector fitting (Gustavsen and Semlyen):
+
+    K(z) = h(z)/σ(z),   h = δ + Σ_k β_k φ_k(z) + ν/(z − 1),   σ = 1 + Σ_k γ_k φ_k(z),
+
+with ``φ_k`` the real partial fractions of the ``c_k`` (``1/(z − c)`` for a real pole,
+``2(z − α)/|z − c|²`` and ``−2β/|z − c|²`` for a pair ``α ± jβ``) and the integrator
+``ν/(z − 1)`` when ``F = z − 1``. Then ``D = D_c σ``, and each iteration is one convex
+quadratic program (cvxpy, Clarabel) in ``x = (δ, β, ν, γ)``:
+
+    min  Σ_i |w_i (h − Ψ σ)(z_i)|²                 (the SK-linearised error, σ_prev = 1)
+    s.t. Re σ(ζ) >= ε on |ζ| = ρ_c                 (controller poles inside ρ_c)
+         Re{φ̃(z)/φ̃_c(z)} >= ε on the unit circle   (the loop stays stable)
+
+after which the poles move to the zeros of ``σ``, ``eig(A − b γᵀ)``, and the next
+basis is built on them (the relocation makes ``σ_prev = 1``). The model-matching
+objective linearises the same way, ``w (M σ + (M − 1) P h)/(1 + P K_prev)``.
+
+Why this basis: at small T the poles crowd near ``z = 1`` and a polynomial in
+monomial form loses all its digits there, so conditions like ``Re{D conj(D_c)} > 0``
+become differences of rounding errors (measured: Clarabel's 1e-8 tolerance let
+roots out by 1e-3). In the partial-fraction form every quantity is O(1) and the
+controller comes out as a well-conditioned state space.
+
+Each iterate is verified exactly (eigenvalues) and on the dense loop grid; a root
+that slipped out between condition points is cut off (cutting planes) and the
+iteration re-solved; the best verified iterate is returned, never one worse than a
+verified initial controller.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import control as ct
+import cvxpy as cp
+import numpy as np
+import scipy.linalg as spla
+from numpy.typing import NDArray
+
+from .polynomials import project_roots
+from .problem import EPS_LOOP, EPS_POLE, Problem, RefinementError
+
+__all__ = ["ConvexOutcome", "PartialFractions", "solve_convex"]
+
+MAX_REPAIRS = 10
+
+
+class PartialFractions:
+    """Orthonormal rational basis with prescribed poles, closed under conjugation.
+
+    Built from the real partial fractions ``(zI − A₀)⁻¹ b₀`` (``A₀`` block diagonal:
+    ``[c]`` for a real pole, ``[[α, β], [−β, α]]`` with ``b₀ = (2, 0)`` for a pair
+    ``α ± jβ``), then made orthonormal on the unit circle by the factor ``L`` of their
+    controllability Gramian (``A₀ P A₀ᵀ − P + b₀b₀ᵀ = 0``, ``P = L Lᵀ``):
+    ``φ = L⁻¹ (zI − A₀)⁻¹ b₀ = (zI − A)⁻¹ b`` with ``A = L⁻¹A₀L``, ``b = L⁻¹b₀``, the
+    input-normal form (``A Aᵀ + b bᵀ = I``), as in orthonormal vector fitting. Plain
+    partial fractions of clustered poles are nearly dependent (the least-squares
+    matrix reached cond 1e13 at small T, and its solution broke the constraints).
+    """
+
+    def __init__(self, poles: NDArray) -> None:
+        poles = np.atleast_1d(np.asarray(poles, dtype=complex))
+        real = sorted(p.real for p in poles if abs(p.imag) <= 1e-9)
+        pairs = [p for p in poles if p.imag > 1e-9]
+        for i in range(1, len(real)):  # a repeated pole has one partial fraction only
+            if real[i] - real[i - 1] < 1e-6:
+                real[i] = real[i - 1] + 1e-6
+        self.real = np.array(real)
+        self.pairs = np.array(pairs)
+        n = len(real) + 2 * len(pairs)
+        self.n = n
+        A = np.zeros((n, n))
+        b = np.zeros(n)
+        for i, c in enumerate(real):
+            A[i, i], b[i] = c, 1.0
+        k = len(real)
+        for p in pairs:
+            A[k : k + 2, k : k + 2] = [[p.real, p.imag], [-p.imag, p.real]]
+            b[k] = 2.0
+            k += 2
+        if n:
+            gram = spla.solve_discrete_lyapunov(A, np.outer(b, b))
+            lam, u = np.linalg.eigh((gram + gram.T) / 2)
+            self.L = u * np.sqrt(np.clip(lam, 1e-300, None))  # P = L Lᵀ
+            self.Linv = (u / np.sqrt(np.clip(lam, 1e-300, None))).T
+        else:
+            self.L = self.Linv = np.zeros((0, 0))
+        self.A = self.Linv @ A @ self.L if n else A
+        self.b = self.Linv @ b if n else b
+
+    @property
+    def poles(self) -> NDArray[np.complex128]:
+        return np.concatenate([self.real, self.pairs, np.conj(self.pairs)]).astype(complex)
+
+    def values(self, z: NDArray) -> NDArray[np.complex128]:
+        """``φ(z)``, shape (N, n): closed-form partial fractions, then ``L⁻¹``."""
+        z = np.asarray(z, dtype=complex)
+        cols = [1.0 / (z - c) for c in self.real]
+        for p in self.pairs:
+            q = (z - p) * (z - np.conj(p))
+            cols += [2 * (z - p.real) / q, -2 * p.imag / q]
+        if not cols:
+            return np.zeros((z.size, 0), dtype=complex)
+        return np.stack(cols, axis=1) @ self.Linv.T
+
+
+@dataclass
+class ConvexOutcome:
+    """What the convex iterations found."""
+
+    controller: ct.StateSpace | None
+    objective: float
+    history: list = field(default_factory=list)
+    iterations: int = 0
+    status: str = ""
+    solver_status: str = ""
+    solve_time: float = 0.0
+    central: str = ""
+    repairs: int = 0
+
+
+class _Layout:
+    """Positions of ``δ, β, ν, γ`` in the parameter vector."""
+
+    def __init__(self, problem: Problem) -> None:
+        st = problem.structure
+        self.proper = not st.strictly_proper
+        self.integrator = st.integrator
+        self.n = st.n_d
+        self.n_h = int(self.proper) + self.n + int(self.integrator)
+        self.size = self.n_h + self.n
+
+    def h_matrix(self, basis: PartialFractions, z: NDArray) -> NDArray:
+        """Columns of ``h`` at `z`: ``[1, φ, 1/(z − 1)]`` (as the structure has them)."""
+        cols = []
+        if self.proper:
+            cols.append(np.ones((z.size, 1), dtype=complex))
+        cols.append(basis.values(z))
+        if self.integrator:
+            cols.append((1.0 / (z - 1.0))[:, None])
+        return np.hstack(cols)
+
+    def realize(self, basis: PartialFractions, x: NDArray, dt: float) -> ct.StateSpace:
+        """State space of ``K = h/σ``: ``A_K = A_h − b_h g_hᵀ``, ``C_K = c_h − δ g_h``."""
+        i = 0
+        delta = 0.0
+        if self.proper:
+            delta, i = float(x[0]), 1
+        beta = x[i : i + self.n]
+        i += self.n
+        nu = x[i : i + 1] if self.integrator else np.zeros(0)
+        gamma = x[self.n_h :]
+        m = self.n + int(self.integrator)
+        A = np.zeros((m, m))
+        A[: self.n, : self.n] = basis.A
+        b = np.zeros(m)
+        b[: self.n] = basis.b
+        if self.integrator:
+            A[-1, -1], b[-1] = 1.0, 1.0
+        c = np.concatenate([beta, nu])
+        g = np.concatenate([gamma, np.zeros(int(self.integrator))])
+        AK = A - np.outer(b, g)
+        CK = c - delta * g
+        return ct.ss(AK, b[:, None], CK[None, :], [[delta]], dt)
+
+
+class _QP:
+    """The parametrised QP, compiled once.
+
+    The least-squares objective ``‖A x − b‖²`` is whitened with the QR factors of
+    ``A``: in ``y = R x`` it reads ``‖y − Qᵀb‖²`` (plus a constant); the constraints
+    become ``(G R⁻¹) y >= h`` with normalised rows.
+    """
+
+    def __init__(self, nx: int, n_pole: int, n_loop: int) -> None:
+        self.y = cp.Variable(nx)
+        self.c = cp.Parameter(nx)
+        self.Gp = cp.Parameter((n_pole, nx))
+        self.hp = cp.Parameter(n_pole)
+        cons = [self.Gp @ self.y >= self.hp]
+        self.has_loop = n_loop > 0
+        if self.has_loop:
+            self.Gl = cp.Parameter((n_loop, nx))
+            self.hl = cp.Parameter(n_loop)
+            cons.append(self.Gl @ self.y >= self.hl)
+        self.prob = cp.Problem(cp.Minimize(cp.sum_squares(self.y - self.c)), cons)
+        self.R = np.eye(nx)
+        self.s = np.ones(nx)
+
+    def set(self, A, b, Gp, hp, Gl=None, hl=None, x_ref=None) -> None:
+        # columns scaled to unit norm (x = s ⊙ x̂), then a Tikhonov term
+        # μ‖x̂ − x̂_ref‖² with μ = 1e-6 ‖Â‖: it bounds cond(R) by about 1e6 and so the
+        # amplification of the solver's tolerance when x = R⁻¹ y is formed (the
+        # weighted fit reached cond 1e10 at small T and its solution broke the
+        # constraints); the directions it damps barely change the objective
+        s = np.linalg.norm(A, axis=0)
+        s[s == 0] = 1.0
+        self.s = 1.0 / s
+        A = A * self.s
+        mu = 1e-6 * np.linalg.norm(A, 2)
+        xr = np.zeros(A.shape[1]) if x_ref is None else x_ref / self.s
+        A = np.vstack([A, mu * np.eye(A.shape[1])])
+        b = np.concatenate([b, mu * xr])
+        q, r = np.linalg.qr(A)
+        sign = np.where(np.diag(r) < 0, -1.0, 1.0)
+        self.R = r * sign[:, None]
+        self.c.value = (q * sign[None, :]).T @ b
+
+        def whiten(G: NDArray, h: NDArray) -> tuple[NDArray, NDArray]:
+            Gy = spla.solve_triangular(self.R, (G * self.s).T, trans="T").T  # G S R⁻¹
+            nrm = np.linalg.norm(Gy, axis=1)
+            nrm[nrm == 0] = 1.0
+            return Gy / nrm[:, None], h / nrm
+
+        self.Gp.value, self.hp.value = whiten(Gp, hp)
+        if self.has_loop:
+            self.Gl.value, self.hl.value = whiten(Gl, hl)
+
+    def solve(self, opts: dict[str, Any]) -> tuple[NDArray | None, str, float]:
+        t0 = time.perf_counter()
+        try:
+            self.prob.solve(solver=cp.CLARABEL, **opts)
+        except cp.error.SolverError as exc:
+            return None, f"solver error: {exc}", time.perf_counter() - t0
+        status = self.prob.status
+        if status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
+            return None, status, time.perf_counter() - t0
+        x = self.s * spla.solve_triangular(self.R, self.y.value)
+        return x, status, time.perf_counter() - t0
+
+
+def _stack(m: NDArray) -> NDArray:
+    return np.vstack([m.real, m.imag])
+
+
+def _rows(problem: Problem, lay: _Layout, basis: PartialFractions, central: ct.LTI, prev_k):
+    """Objective and constraint matrices for the current basis and centrals."""
+    z = problem.z
+    H = lay.h_matrix(basis, z)
+    Phi = basis.values(z)
+    w = problem.weights
+    if problem.objective == "interpolation":
+        psi = problem.target.siso
+        U = np.hstack([w[:, None] * H, -(w * psi)[:, None] * Phi])
+        u0 = w * psi  # residual = U x − u0
+    else:
+        m = problem.reference_grid.siso
+        p = problem.plant_grid.siso
+        alpha = w / (1 + p * prev_k)
+        U = np.hstack([(alpha * (m - 1) * p)[:, None] * H, (alpha * m)[:, None] * Phi])
+        u0 = -alpha * m
+    A, b = _stack(U), np.concatenate([u0.real, u0.imag])
+    # controller condition: Re σ(ζ) >= ε on |ζ| = ρ_c
+    zeta = problem.pole_points(basis.poles)
+    Gp = np.zeros((zeta.size, lay.size))
+    Gp[:, lay.n_h :] = basis.values(zeta).real
+    hp = np.full(zeta.size, EPS_POLE - 1.0)
+    Gl = hl = None
+    if problem.loop_plant is not None:
+        # loop condition: Re{C (σ + P h)} >= ε, C = Π(1 − c_k/z)(1 − 1/z)^f / φ̃_c
+        wl = problem.loop_points
+        zl = np.exp(1j * wl * problem.sampling_time)
+        pd = problem.loop_values
+        C = np.ones(zl.size, dtype=complex)
+        for c in basis.poles:
+            C *= 1 - c / zl
+        if lay.integrator:
+            C *= 1 - 1 / zl
+        C = C / problem.phi_tilde(central, wl, pd)
+        Hl = lay.h_matrix(basis, zl)
+        M = np.hstack([(C * pd)[:, None] * Hl, C[:, None] * basis.values(zl)])
+        Gl, hl = M.real, EPS_LOOP - C.real
+    return A, b, Gp, hp, Gl, hl
+
+
+def solve_convex(
+    problem: Problem,
+    poles0: NDArray,
+    centrals: list[tuple[str, ct.LTI]],
+    initial: ct.LTI,
+    *,
+    best_initial: float = np.inf,
+    max_iter: int = 30,
+    rtol: float = 1e-4,
+    solver_options: dict[str, Any] | None = None,
+) -> ConvexOutcome:
+    """Run the iterations from the starting poles `poles0` (inside ``ρ_c``).
+
+    Parameters
+    ----------
+    problem : Problem
+    poles0 : ndarray
+        ``n_D`` starting poles (the central polynomial), closed under conjugation.
+    centrals : list of (name, controller)
+        Stabilising controllers to try, in order, as the first loop central.
+    initial : control.LTI
+        The starting controller (for the model-matching linearisation).
+    best_initial : float
+        Objective of the initial controller when it is admissible: no iterate
+        worse than it is returned.
+    """
+    opts = dict(solver_options or {})
+    lay = _Layout(problem)
+    n_loop = 0 if problem.loop_plant is None else problem.loop_points.size
+    qp = _QP(lay.size, problem.n_pole_rows, n_loop)
+    out = ConvexOutcome(controller=None, objective=best_initial)
+    basis = PartialFractions(project_roots(poles0, problem.rc * (1 - 1e-4)))
+    prev_k = problem.response(initial)
+    scale = np.sqrt(max(problem.objective_of(initial), 1e-300))
+
+    def solve(central: ct.LTI) -> tuple[NDArray | None, str]:
+        A, b, Gp, hp, Gl, hl = _rows(problem, lay, basis, central, prev_k)
+        # reference point of the regularisation: the previous controller in this
+        # basis (σ = 1, h fitted to K_prev by least squares)
+        H = lay.h_matrix(basis, problem.z)
+        h_ref = np.linalg.lstsq(_stack(H), np.concatenate([prev_k.real, prev_k.imag]),
+                                rcond=None)[0]  # fmt: skip
+        x_ref = np.concatenate([h_ref, np.zeros(lay.n)])
+        qp.set(A / scale, b / scale, Gp, hp, Gl, hl, x_ref=x_ref)
+        x, status, dt = qp.solve(opts)
+        out.solve_time += dt
+        return x, status
+
+    # first iteration: find a central controller for which the QP is feasible
+    x_new, status, central = None, "", initial
+    tried = []
+    for name, cand in centrals or [("none", initial)]:
+        central = cand
+        x_new, status = solve(central)
+        tried.append(f"{name}: {status}")
+        if x_new is not None:
+            out.central = name
+            break
+    if x_new is None:
+        raise RefinementError(
+            "the convex refinement is infeasible from every stabilising central controller "
+            f"({'; '.join(tried)})."
+        )
+    out.solver_status = status
+    best_hist: list[float] = []
+    it = 0
+    while True:
+        it += 1
+        k_new = lay.realize(basis, x_new, problem.sampling_time)
+        ok_p, _, poles_new = problem.poles_ok(k_new)
+        chk = problem.loop_ok(k_new) if ok_p else None
+        ok = ok_p and (chk is None or chk.stable)
+        if not ok and out.repairs < MAX_REPAIRS:
+            # a condition held on its points but not between them: cut the escaped
+            # roots off (controller) or densify the loop grid, and re-solve
+            out.repairs += 1
+            if not ok_p:
+                if not problem.add_cuts(poles_new):
+                    out.status = "stopped: no room left for cutting planes"
+                    break
+            else:
+                problem.loop_stride = max(1, problem.loop_stride // 2)
+                qp = _QP(lay.size, problem.n_pole_rows, problem.loop_points.size)
+            x_new, status = solve(central)
+            if x_new is None:
+                out.status = f"stopped: {status} after repairing the condition grids"
+                break
+            continue
+        j = problem.objective_of(k_new)
+        out.history.append(j)
+        if ok and j < out.objective:
+            out.controller, out.objective = k_new, j
+        if not ok:
+            out.status = "stopped: an iterate failed the a posteriori check"
+            break
+        if it >= max_iter:
+            out.status = "max_iter"
+            break
+        best_hist.append(min(j, best_hist[-1]) if best_hist else j)
+        # stop on relative decrease: the best value gained less than rtol in 3 iterations
+        if len(best_hist) > 3 and best_hist[-4] - best_hist[-1] <= rtol * best_hist[-1]:
+            out.status = "converged"
+            break
+        # relocate: the new basis is built on the zeros of σ, the iterate is the central
+        basis = PartialFractions(project_roots(poles_new, problem.rc * (1 - 1e-4)))
+        prev_k = problem.response(k_new)
+        central = k_new
+        x_new, status = solve(central)
+        out.solver_status = status
+        if x_new is None:
+            out.status = f"stopped: solver returned {status}"
+            break
+    out.iterations = it
+    return out

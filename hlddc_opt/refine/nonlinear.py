@@ -1,0 +1,357 @@
+"""Nonlinear refinement: the exact weighted error, by CasADi and IPOPT.
+
+Parameters. The free denominator ``D`` is a product of second-order sections (and
+one first-order factor for an odd degree), each parametrised by its two reflection
+coefficients ``k ∈ (−1, 1)`` on ``z/ρ``: the section ``z² + ρ k₁(1 + k₂) z + ρ² k₂``
+has its roots inside ``|z| < ρ`` iff ``|k₁|, |k₂| < 1`` (the Schur–Cohn step-up
+recursion of order 2), and every real stable section is reachable (real pairs become
+complex pairs continuously). The ``k`` are IPOPT variables with box bounds ``|k| <=
+1 − 10⁻⁹``, which an interior-point method keeps strictly satisfied at every iterate
+(``bound_relax_factor = 0``): the poles stay inside ``ρ`` by construction. (``k =
+tanh θ`` with free ``θ`` does the same without bounds, but saturates near the
+boundary, where the poles of a good controller sit at small T, and IPOPT then
+crawls.) Sections, rather than one recursion of full order, keep the problem well
+conditioned when the poles crowd near ``z = 1`` at small ``T``. The numerator is
+free, in coordinates whitened by the QR factor of the least-squares matrix at the
+start. CasADi has no complex type: the grid powers are precomputed as real and
+imaginary parts and the residuals assembled from them; the derivatives are CasADi's
+exact ones. The loop condition, when on, is ``Re{φ z^{−n} / (φ_c z^{−n_c})} >= ε``
+on the loop grid, the convex solution being the central controller. The start is the
+convex solution; IPOPT's result replaces it only if it is better and passes the same
+a posteriori checks.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import control as ct
+import numpy as np
+from numpy.typing import NDArray
+
+from .problem import EPS_LOOP, Problem
+
+__all__ = ["NonlinearOutcome", "solve_nonlinear"]
+
+K_MARGIN = 1e-9
+
+#: IPOPT return statuses: converged (to tolerance, or as far as the numerics allow)
+ACCEPTED = ("Solve_Succeeded", "Solved_To_Acceptable_Level", "Search_Direction_Becomes_Too_Small")
+#: stopped before convergence: the result is kept if it is better, with a warning
+STOPPED_EARLY = (
+    "Maximum_Iterations_Exceeded",
+    "Maximum_CpuTime_Exceeded",
+    "Maximum_WallTime_Exceeded",
+    "User_Requested_Stop",
+    "Feasible_Point_Found",
+)
+#: failures: an error
+FAILED = (
+    "Infeasible_Problem_Detected",
+    "Restoration_Failed",
+    "Diverging_Iterates",
+    "Error_In_Step_Computation",
+    "Invalid_Number_Detected",
+    "Not_Enough_Degrees_Of_Freedom",
+    "Invalid_Problem_Definition",
+    "Invalid_Option",
+    "Internal_Error",
+    "Unrecoverable_Exception",
+    "Insufficient_Memory",
+)
+
+
+@dataclass
+class NonlinearOutcome:
+    """What IPOPT found."""
+
+    x: NDArray
+    objective: float
+    start_objective: float
+    status: str
+    iterations: int
+    solve_time: float
+    accepted: bool
+    success: bool
+
+
+class _Denominator:
+    """Parametrisation of the free monic denominator ``D`` as a product of factors.
+
+    ``"reflection"``: second-order sections ``z² + ρk₁(1 + k₂)z + ρ²k₂`` (conjugate
+    pairs, or real roots paired by proximity) and one ``z + ρk`` for an odd degree,
+    ``|k| < 1``. ``"polar"``: conjugate pairs ``z² − 2r cos(φ) z + r²`` with
+    ``0 <= r < ρ``, ``0 <= φ <= π``, and real roots ``z − p`` with ``|p| < ρ``. Both
+    are stable inside ``ρ`` by their box bounds alone.
+    """
+
+    def __init__(self, d: NDArray, radius: float, kind: str) -> None:
+        self.radius = radius
+        roots = np.roots(d) if d.size > 1 else np.zeros(0)
+        cplx = sorted([r for r in roots if r.imag > 1e-12], key=lambda r: r.real)
+        real = sorted([r.real for r in roots if abs(r.imag) <= 1e-12])
+        lim = 1 - K_MARGIN
+        self.kinds: list[str] = []
+        p0: list[float] = []
+        lb: list[float] = []
+        ub: list[float] = []
+        if kind == "reflection":
+            factors = [np.real(np.poly([r, np.conj(r)])) for r in cplx]
+            factors += [np.poly(real[i : i + 2]) for i in range(0, len(real) - 1, 2)]
+            if len(real) % 2:
+                factors.append(np.poly([real[-1]]))
+            for f in factors:
+                if f.size == 3:
+                    k2 = f[2] / radius**2
+                    p0 += [f[1] / (radius * (1 + k2)), k2]
+                    self.kinds.append("k2")
+                else:
+                    p0.append(f[1] / radius)
+                    self.kinds.append("k1")
+            p0 = list(np.clip(p0, -lim, lim))
+            lb, ub = [-lim] * len(p0), [lim] * len(p0)
+        elif kind == "polar":
+            for r in cplx:
+                p0 += [min(abs(r), lim * radius), float(np.angle(r))]
+                lb += [0.0, 0.0]
+                ub += [lim * radius, np.pi]
+                self.kinds.append("pair")
+            for r in real:
+                p0.append(float(np.clip(r, -lim * radius, lim * radius)))
+                lb.append(-lim * radius)
+                ub.append(lim * radius)
+                self.kinds.append("real")
+        else:
+            raise ValueError(f"`parametrization` must be 'reflection' or 'polar', got {kind!r}.")
+        self.p0, self.lb, self.ub = np.array(p0), np.array(lb), np.array(ub)
+
+    @property
+    def size(self) -> int:
+        """Number of parameters (the degree of ``D``)."""
+        return self.p0.size
+
+    def factors(self, p) -> list[tuple]:
+        """Coefficients ``(a1, a2)`` of ``z² + a1 z + a2`` or ``(a1,)`` of ``z + a1``."""
+        out, i, rho = [], 0, self.radius
+        for kind in self.kinds:
+            if kind == "k2":
+                out.append((rho * p[i] * (1 + p[i + 1]), rho**2 * p[i + 1]))
+                i += 2
+            elif kind == "k1":
+                out.append((rho * p[i],))
+                i += 1
+            elif kind == "pair":
+                r, phi = p[i], p[i + 1]
+                cos = np.cos(phi) if isinstance(phi, float | np.floating) else ca.cos(phi)
+                out.append((-2 * r * cos, r * r))
+                i += 2
+            else:
+                out.append((-p[i],))
+                i += 1
+        return out
+
+    def polynomial(self, p: NDArray) -> NDArray:
+        """``D`` (descending coefficients) from numeric parameters."""
+        d = np.array([1.0])
+        for f in self.factors([float(v) for v in p]):
+            d = np.polymul(d, [1.0, *f])
+        return d
+
+
+def _cmul(ar, ai, br, bi):
+    return ar * br - ai * bi, ar * bi + ai * br
+
+
+def solve_nonlinear(
+    problem: Problem,
+    x0: NDArray,
+    central: ct.LTI,
+    *,
+    loop: bool,
+    parametrization: str = "reflection",
+    hessian: str = "exact",
+    projection: bool = True,
+    symbolic: str = "MX",
+    solver_options: dict[str, Any] | None = None,
+) -> NonlinearOutcome:
+    """Minimise the exact objective from the feasible start `x0`.
+
+    Parameters
+    ----------
+    problem : Problem
+    x0 : ndarray
+        Feasible start (the convex solution), parameters of ``problem.structure``.
+    central : control.LTI
+        Central controller of the loop condition (the start itself).
+    loop : bool
+        Impose the loop condition.
+    parametrization : {"reflection", "polar"}
+        Of the denominator, see :class:`_Denominator`.
+    hessian : {"exact", "gauss-newton"}
+        Hessian of the objective given to IPOPT (the constraints' is exact).
+    projection : bool
+        Variable projection for the interpolation objective: the numerator is
+        the least-squares optimum for the current denominator, eliminated in
+        closed form, and IPOPT works on the denominator parameters only.
+    solver_options : dict, optional
+        IPOPT options (with or without the ``ipopt.`` prefix).
+    """
+    st = problem.structure
+    rho = problem.stability_radius
+    n_num = st.n_num
+    j0 = problem.objective_value(x0)
+    _, d0 = st.split(x0)
+    den = _Denominator(d0, rho, parametrization)
+
+    # whitened numerator coordinates: n = rinv @ y
+    dz0 = problem.zD + problem.VD @ d0[1:]
+    lsq = (problem.weights / (problem.Fz * dz0))[:, None] * problem.VN
+    _, r = np.linalg.qr(np.vstack([lsq.real, lsq.imag]))
+    r = r * np.where(np.diag(r) < 0, -1.0, 1.0)[:, None]
+    rinv = np.linalg.solve(r, np.eye(r.shape[0]))
+    y0 = r @ x0[:n_num]
+
+    sym = ca.MX if symbolic == "MX" else ca.SX
+    yv = sym.sym("y", n_num)
+    pv = sym.sym("d", den.size)
+    coefs = den.factors([pv[i] for i in range(den.size)])
+    varpro = projection and problem.objective == "interpolation"
+    if not varpro:
+        nv = ca.mtimes(ca.DM(rinv), yv)
+
+    def dvalue(z: NDArray) -> tuple:
+        """Real and imaginary parts of ``D(z)``, the product of its factors."""
+        re, im = ca.DM.ones(z.size), ca.DM.zeros(z.size)
+        c1, s1 = ca.DM(z.real), ca.DM(z.imag)
+        z2 = z**2
+        c2, s2 = ca.DM(z2.real), ca.DM(z2.imag)
+        for cf in coefs:
+            if len(cf) == 2:
+                fr, fi = c2 + cf[0] * c1 + cf[1], s2 + cf[0] * s1
+            else:
+                fr, fi = c1 + cf[0], s1
+            re, im = _cmul(re, im, fr, fi)
+        return re, im
+
+    def nvalue(vn: NDArray) -> tuple:
+        return ca.mtimes(ca.DM(vn.real), nv), ca.mtimes(ca.DM(vn.imag), nv)
+
+    dr, di = dvalue(problem.z)
+    gr, gi = _cmul(ca.DM(problem.Fz.real), ca.DM(problem.Fz.imag), dr, di)  # G = F D
+    w = ca.DM(problem.weights)
+    if varpro:
+        # variable projection (Golub–Pereyra): for fixed D the error is linear in the
+        # numerator, whose least-squares optimum y*(D) is eliminated in closed form
+        mod2_ = gr * gr + gi * gi
+        br = (w * gr / mod2_) * ca.DM((problem.VN @ rinv).real) + (w * gi / mod2_) * ca.DM(
+            (problem.VN @ rinv).imag
+        )
+        bi = (w * gr / mod2_) * ca.DM((problem.VN @ rinv).imag) - (w * gi / mod2_) * ca.DM(
+            (problem.VN @ rinv).real
+        )
+        bmat = ca.vertcat(br, bi)
+        psi_ = problem.target.siso
+        cvec = ca.DM(np.concatenate([problem.weights * psi_.real, problem.weights * psi_.imag]))
+        ystar = ca.solve(ca.mtimes(bmat.T, bmat), ca.mtimes(bmat.T, cvec))
+        nv = ca.mtimes(ca.DM(rinv), ystar)
+    nr, ni = nvalue(problem.VN)
+    if problem.objective == "interpolation":
+        psi = problem.target.siso
+        pgr, pgi = _cmul(ca.DM(psi.real), ca.DM(psi.imag), gr, gi)
+        er, ei = nr - pgr, ni - pgi  # w (N − Ψ G)/G
+        mod2 = gr * gr + gi * gi
+    else:
+        m = problem.reference_grid.siso
+        p = problem.plant_grid.siso
+        pnr, pni = _cmul(ca.DM(p.real), ca.DM(p.imag), nr, ni)
+        phr, phi_ = gr + pnr, gi + pni  # φ = G + P N
+        mr, mi = _cmul(ca.DM(m.real), ca.DM(m.imag), phr, phi_)
+        er, ei = mr - pnr, mi - pni  # w (M φ − P N)/φ
+        mod2 = phr * phr + phi_ * phi_
+    sq = ca.sqrt(mod2 * j0)
+    res = ca.vertcat(w * er / sq, w * ei / sq)  # objective ‖res‖², equal to 1 at the start
+    obj = ca.dot(res, res)
+    g = sym(0, 1)
+    lbg = np.zeros(0)
+    if loop and problem.loop_plant is not None:
+        zl = np.exp(1j * problem.loop_points * problem.sampling_time)
+        pd = problem.loop_values
+        phi_c = problem.phi_tilde(central, problem.loop_points, pd)
+        q = zl ** (-st.order) / phi_c  # Re{q φ} >= ε with φ = F D + P N
+        vnl, _, _, fl = st.vandermonde(zl)
+        dlr, dli = dvalue(zl)
+        flr, fli = _cmul(ca.DM(fl.real), ca.DM(fl.imag), dlr, dli)
+        pnr_, pni_ = _cmul(ca.DM(pd.real), ca.DM(pd.imag), *nvalue(vnl))
+        g = ca.DM(q.real) * (flr + pnr_) - ca.DM(q.imag) * (fli + pni_)
+        lbg = np.full(zl.size, EPS_LOOP)
+    opts = {
+        "ipopt.print_level": 0,
+        "print_time": False,
+        "ipopt.sb": "yes",
+        "ipopt.max_iter": 500,
+        "ipopt.tol": 1e-8,
+        "ipopt.acceptable_tol": 1e-6,
+        "ipopt.acceptable_iter": 10,
+        # the poles stay inside ρ at every iterate: no relaxation of the bounds
+        "ipopt.bound_relax_factor": 0.0,
+        "ipopt.honor_original_bounds": "yes",
+        "ipopt.constr_viol_tol": 1e-9,
+        # warm start: the convex solution has parameters close to their bounds and
+        # loop constraints close to active; IPOPT's default bound push (1e-2) and
+        # barrier (0.1) would first throw the start far away from them
+        "ipopt.warm_start_init_point": "yes",
+        "ipopt.bound_push": 1e-9,
+        "ipopt.bound_frac": 1e-9,
+        "ipopt.warm_start_bound_push": 1e-9,
+        "ipopt.warm_start_bound_frac": 1e-9,
+        "ipopt.warm_start_slack_bound_push": 1e-9,
+        "ipopt.warm_start_slack_bound_frac": 1e-9,
+        "ipopt.mu_init": 1e-6,
+    }
+    opts.update({k if "." in k or k == "print_time" else f"ipopt.{k}": v
+                 for k, v in (solver_options or {}).items()})  # fmt: skip
+    xv = pv if varpro else ca.vertcat(yv, pv)
+    if hessian == "gauss-newton":
+        lam_f = sym.sym("lam_f")
+        lam_g = sym.sym("lam_g", g.shape[0])
+        jac = ca.jacobian(res, xv)
+        hess = 2 * lam_f * ca.mtimes(jac.T, jac)
+        if g.shape[0]:
+            hess = hess + ca.hessian(ca.dot(lam_g, g), xv)[0]
+        opts["hess_lag"] = ca.Function(
+            "hess_lag",
+            [xv, sym.sym("p", 0), lam_f, lam_g],
+            [ca.triu(hess)],
+            ["x", "p", "lam_f", "lam_g"],
+            ["triu_hess_gamma_x_x"],
+        )
+    elif hessian != "exact":
+        raise ValueError(f"`hessian` must be 'exact' or 'gauss-newton', got {hessian!r}.")
+    solver = ca.nlpsol("hlddc_refine", "ipopt", {"x": xv, "f": obj, "g": g}, opts)
+    n_free = 0 if varpro else n_num
+    lbx = np.concatenate([np.full(n_free, -np.inf), den.lb])
+    ubx = np.concatenate([np.full(n_free, np.inf), den.ub])
+    start = den.p0 if varpro else np.concatenate([y0, den.p0])
+    t0 = time.perf_counter()
+    sol = solver(x0=start, lbx=lbx, ubx=ubx, lbg=lbg, ubg=np.inf)
+    dt = time.perf_counter() - t0
+    stats = solver.stats()
+    zopt = np.asarray(sol["x"]).ravel()
+    if varpro:
+        num = np.asarray(ca.Function("nstar", [pv], [nv])(zopt)).ravel()
+    else:
+        num = rinv @ zopt[:n_num]
+    xf = np.concatenate([num, den.polynomial(zopt[n_free:])[1:]])
+    return NonlinearOutcome(
+        x=xf,
+        objective=problem.objective_value(xf),
+        start_objective=j0,
+        status=str(stats.get("return_status", "unknown")),
+        iterations=int(stats.get("iter_count", -1)),
+        solve_time=dt,
+        accepted=False,
+        success=bool(stats.get("success", False)),
+    )

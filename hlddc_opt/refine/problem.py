@@ -1,0 +1,323 @@
+"""What the convex and nonlinear refinements share: data, weights, constraints, checks.
+
+Objective (``objective="interpolation"``): ``J = Σ_i |w_i (K(z_i) − Ψ_i)|²`` on the
+target grid ``z_i = e^{jω_iT}``; (``objective="model_matching"``):
+``J = Σ_i |w_i (M_i − T_i)|²`` with ``T = P_d K/(1 + P_d K)`` the loop itself.
+
+Stability conditions, sufficient on their grids and verified a posteriori:
+
+* controller: with ``D = D_c σ`` (``D_c`` a central polynomial with its roots inside
+  ``ρ_c``), ``Re σ(ζ) > 0`` on ``|ζ| = ρ_c`` ⇒ ``D`` has as many roots inside ``ρ_c``
+  as ``D_c``, i.e. all (argument principle: ``σ`` does not wind around 0);
+* loop: for a controller with poles ``p_j``, ``φ̃(z) = Π_j (1 − p_j/z) (1 + P_d K)(z)``
+  is the closed-loop characteristic polynomial over ``z^n`` and the stable plant's
+  denominator; for a stable plant the loop is stable iff ``φ̃`` winds zero times
+  around 0 on the unit circle. ``Re{φ̃/φ̃_c} > 0`` with a stabilising central ``φ̃_c``
+  (Karimi-style) keeps it so. ``P_d`` is the exact discrete plant on a grid
+  covering ``(0, π/T)`` (DESIGN.md §4: on the note's band with ``P R`` instead, the
+  condition returned an unstable loop).
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+
+import control as ct
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..aliasing import AliasingWarning, sampled_plant
+from ..data import FrequencyData
+from ..loop import LoopCheck, loop_check, loop_grid
+from .polynomials import Structure, project_roots
+
+__all__ = [
+    "LoopGuaranteeWarning",
+    "Problem",
+    "RefinementError",
+    "RefinementWarning",
+    "resolve_weight",
+]
+
+
+class RefinementError(RuntimeError):
+    """A refinement solve failed or its problem is infeasible."""
+
+
+class RefinementWarning(UserWarning):
+    """A refinement stopped early (iteration limit) or could not improve."""
+
+
+class LoopGuaranteeWarning(UserWarning):
+    """The closed-loop constraint could only be imposed approximately."""
+
+
+EPS_POLE = 1e-3  # Re σ >= ε on the controller circle
+POLE_MARGIN = 1e-3  # the condition circle is ρ (1 − margin): room for bulges between points
+ADAPTIVE_PER_ROOT = 32  # extra condition points around each central root
+MAX_CUTS = 100  # cutting-plane angles for roots that slipped out between points
+EPS_LOOP = 1e-3  # Re{φ̃/φ̃_c} >= ε on the loop grid
+
+
+def resolve_weight(
+    weight: str | ArrayLike,
+    target: FrequencyData,
+    plant_grid: FrequencyData | None,
+    reference_grid: FrequencyData | None,
+) -> NDArray[np.float64]:
+    """Weights ``w_i`` on the target grid.
+
+    ``"relative"``: ``1/|Ψ_i|``; ``"uniform"``: 1; ``"model_matching"``:
+    ``|(1 − M_i)² P_i|``, the first-order effect of a controller error on the loop
+    (``∂T/∂K = P (1 − T)²``); or an array of positive numbers.
+    """
+    psi = target.siso
+    if isinstance(weight, str):
+        if weight == "relative":
+            return 1.0 / np.abs(psi)
+        if weight == "uniform":
+            return np.ones(psi.size)
+        if weight == "model_matching":
+            if plant_grid is None or reference_grid is None:
+                raise ValueError("`weight='model_matching'` needs the plant and reference data.")
+            return np.abs((1 - reference_grid.siso) ** 2 * plant_grid.siso)
+        raise ValueError(
+            "`weight` must be 'relative', 'uniform', 'model_matching' or an array, "
+            f"got {weight!r}."
+        )
+    w = np.asarray(weight, dtype=float)
+    if w.shape != psi.shape or not np.all(np.isfinite(w)) or np.any(w <= 0):
+        raise ValueError(f"`weight` must be {psi.size} positive finite numbers.")
+    return w
+
+
+def free_poles(controller: ct.LTI, integrator: bool, tol: float = 1e-9) -> NDArray:
+    """Controller poles, without the one at ``z = 1`` when the structure fixes it."""
+    poles = np.atleast_1d(ct.poles(controller))
+    if integrator and poles.size:
+        i = int(np.argmin(np.abs(poles - 1.0)))
+        if abs(poles[i] - 1.0) <= tol:
+            poles = np.delete(poles, i)
+    return poles
+
+
+@dataclass
+class Problem:
+    """Data of one refinement problem (built once, shared by both methods)."""
+
+    target: FrequencyData
+    structure: Structure
+    weights: NDArray
+    objective: str
+    stability_radius: float
+    plant_grid: FrequencyData | None = None
+    reference_grid: FrequencyData | None = None
+    loop_plant: FrequencyData | None = None  # P_d⁻ on a dense grid over (0, π/T)
+    loop_exact: bool = False
+    loop_reasons: list = field(default_factory=list)
+    n_pole: int = 512
+    loop_stride: int = 4
+    cut_angles: list = field(default_factory=list)
+    # derived
+    z: NDArray = field(init=False, repr=False)
+    VN: NDArray = field(init=False, repr=False)
+    VD: NDArray = field(init=False, repr=False)
+    zD: NDArray = field(init=False, repr=False)
+    Fz: NDArray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        self.z = self.target.points
+        self.VN, self.VD, self.zD, self.Fz = self.structure.vandermonde(self.z)
+        if self.objective == "model_matching" and (
+            self.plant_grid is None or self.reference_grid is None
+        ):
+            raise ValueError("`objective='model_matching'` needs the plant and reference data.")
+
+    @property
+    def sampling_time(self) -> float:
+        return self.target.sampling_time
+
+    @property
+    def rc(self) -> float:
+        """Radius of the controller condition circle, ``ρ (1 − 10⁻³)``."""
+        return self.stability_radius * (1 - POLE_MARGIN)
+
+    # ------------------------------------------------------------- objective
+    def response(self, controller: ct.LTI, omega: NDArray | None = None) -> NDArray:
+        """``K(e^{jωT})`` on the target grid (or at `omega`), from a state space."""
+        w = self.target.omega if omega is None else omega
+        grid = FrequencyData(w, np.ones(w.size), self.sampling_time)
+        return grid.evaluate(controller)[0, 0]
+
+    def residual_of(self, k: NDArray) -> NDArray[np.complex128]:
+        """Weighted residual from controller values ``K(z_i)``."""
+        if self.objective == "interpolation":
+            return self.weights * (k - self.target.siso)
+        pk = self.plant_grid.siso * k
+        return self.weights * (self.reference_grid.siso - pk / (1 + pk))
+
+    def objective_of(self, controller: ct.LTI) -> float:
+        """``J`` of any controller (any structure), from its frequency response."""
+        return float(np.sum(np.abs(self.residual_of(self.response(controller))) ** 2))
+
+    def objective_value(self, x: NDArray) -> float:
+        """``J`` for structure parameters ``x = [n; d]`` (monomial form)."""
+        n = self.structure.n_num
+        k = (self.VN @ x[:n]) / (self.Fz * (self.zD + self.VD @ x[n:]))
+        return float(np.sum(np.abs(self.residual_of(k)) ** 2))
+
+    # ----------------------------------------------------------- constraints
+    @property
+    def n_pole_rows(self) -> int:
+        """Rows of the controller condition: uniform grid, 32 per free root, cuts."""
+        return self.n_pole + ADAPTIVE_PER_ROOT * self.structure.n_d + MAX_CUTS
+
+    def pole_points(self, central_roots: NDArray) -> NDArray[np.complex128]:
+        """Points on the upper half of ``|ζ| = ρ_c`` for the controller condition.
+
+        The circle is a little inside ``ρ`` so that roots held on it by an active
+        constraint cannot bulge beyond ``ρ`` between points. Besides a uniform grid,
+        32 points cluster around the angle of each central root, geometrically spaced
+        from its distance to the circle (where ``σ`` has a pole close by, it turns
+        fast), and
+        the cutting-plane angles of :meth:`add_cuts`. The size is fixed.
+        """
+        rc = self.rc
+        theta = [np.linspace(0.0, np.pi, self.n_pole)]
+        half = ADAPTIVE_PER_ROOT // 2
+        for r in np.atleast_1d(central_roots)[: self.structure.n_d]:
+            dist = max(rc - abs(r), 1e-6)
+            # geometric offsets from a tenth of the distance out to ±0.2 rad: resolves
+            # the fast turn next to the root and roots that slip out a little further
+            off = np.geomspace(0.1 * dist, max(0.2, 10 * dist), half)
+            theta.append(np.clip(abs(np.angle(r)) + np.concatenate([-off, off]), 0, np.pi))
+        theta.append(np.asarray(self.cut_angles, dtype=float))
+        th = np.concatenate(theta)
+        th = np.concatenate([th, np.zeros(self.n_pole_rows - th.size)])
+        return rc * np.exp(1j * th)
+
+    def add_cuts(self, poles: NDArray) -> int:
+        """Add condition points at the angles of `poles` beyond the radius.
+
+        A root that slipped out between points turns the phase of ``σ`` within an
+        angular window of the order of its distance to the circle; points at its
+        angle (and just beside it) exclude it at the next solve (a cutting plane).
+        Returns the number of angles added.
+        """
+        added = 0
+        for r in np.atleast_1d(poles):
+            if abs(r) > self.stability_radius * (1 + 1e-9) and r.imag >= 0:
+                width = abs(r) - self.rc
+                for off in (-0.5, -0.25, 0.0, 0.25, 0.5):
+                    if len(self.cut_angles) < MAX_CUTS:
+                        self.cut_angles.append(float(np.clip(np.angle(r) + off * width, 0, np.pi)))
+                        added += 1
+        return added
+
+    @property
+    def loop_points(self) -> NDArray[np.float64] | None:
+        """Frequencies (rad/s) of the loop condition (a subset of the dense grid)."""
+        if self.loop_plant is None:
+            return None
+        return self.loop_plant.omega[:: self.loop_stride]
+
+    @property
+    def loop_values(self) -> NDArray[np.complex128] | None:
+        """``P_d⁻`` at :attr:`loop_points`."""
+        if self.loop_plant is None:
+            return None
+        return self.loop_plant.siso[:: self.loop_stride]
+
+    def phi_tilde(self, controller: ct.LTI, omega: NDArray, pd: NDArray) -> NDArray:
+        """``φ̃ = Π_j (1 − p_j/z) (1 + P_d K)`` of a controller, at `omega` (rad/s).
+
+        Products over the poles and a state-space response: no polynomial in
+        monomial form is evaluated (they lose all accuracy near clustered poles).
+        """
+        z = np.exp(1j * omega * self.sampling_time)
+        poles = np.atleast_1d(ct.poles(controller))
+        prod = np.ones(z.size, dtype=complex)
+        for p in poles:
+            prod *= 1 - p / z
+        return prod * (1 + pd * self.response(controller, omega))
+
+    # --------------------------------------------------------- verification
+    def controller(self, x: NDArray) -> ct.TransferFunction:
+        """``K = N/(F D)`` from structure parameters (monomial form), dt = T."""
+        num, d = self.structure.split(x)
+        return ct.tf(num, self.structure.denominator(d), self.sampling_time)
+
+    def poles_ok(self, controller: ct.LTI) -> tuple[bool, float, NDArray]:
+        """Exact check of the free poles against the radius: (ok, max radius, poles)."""
+        p = free_poles(controller, self.structure.integrator)
+        rad = float(np.max(np.abs(p))) if p.size else 0.0
+        return rad <= self.stability_radius * (1 + 1e-9), rad, p
+
+    def loop_ok(self, controller: ct.LTI) -> LoopCheck | None:
+        """Dense a posteriori check of the loop on the data (None without loop data)."""
+        if self.loop_plant is None:
+            return None
+        return loop_check(
+            FrequencyData(self.loop_plant.omega, np.ones(self.loop_plant.nfreq)),
+            controller,
+            plant_discrete=self.loop_plant,
+        )
+
+
+def build_loop_plant(
+    data: FrequencyData, sampling_time: float, *, n: int = 4000, feedthrough=None
+) -> tuple[FrequencyData, bool, list[str]]:
+    """``P_d⁻`` on a dense grid over ``(0, π/T)`` from continuous data.
+
+    Returns the data, whether they are exact (data reach beyond Nyquist, no
+    extrapolated alias term) and the reasons when not.
+    """
+    nyq = np.pi / sampling_time
+    low = max(data.omega[0], 1e-6 * nyq)
+    reasons = []
+    top = nyq
+    if data.omega[-1] < nyq:
+        top = data.omega[-1] * (1 + 1e-12)
+        reasons.append(
+            f"the plant data stop at {data.omega[-1]:.4g} rad/s, below the Nyquist frequency "
+            f"{nyq:.4g} rad/s: the loop condition covers only the data band"
+        )
+    w = loop_grid(sampling_time, low, n)
+    w = w[w <= top]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", AliasingWarning)
+        # 1e-6 is ample for a sign condition; the sum to 1e-9 would cost 4x more terms
+        pd, rep = sampled_plant(
+            data,
+            sampling_time,
+            aliasing="auto",
+            omega=w,
+            feedthrough=feedthrough,
+            rtol=1e-6,
+            full_output=True,
+        )
+    if caught or rep.extrapolated:
+        reasons.append(
+            "alias terms beyond the data were taken from the fitted high-frequency asymptote"
+        )
+    return pd, not reasons, reasons
+
+
+def initial_poles(controller: ct.LTI, structure: Structure, radius: float) -> NDArray:
+    """``n_D`` starting poles from any controller, for the central polynomial.
+
+    The integrator is removed when the structure has it; missing poles go to 0,
+    extra ones (smallest first) are dropped, conjugate pairs kept together; poles
+    are projected radially inside ``0.99 ρ``.
+    """
+    poles = list(free_poles(controller, structure.integrator, tol=1e-3))
+    chosen: list[complex] = []
+    for r in sorted(poles, key=lambda r: -abs(r)):
+        if abs(r.imag) < 1e-12:
+            if len(chosen) < structure.n_d:
+                chosen.append(complex(r.real))
+        elif r.imag > 0 and len(chosen) + 2 <= structure.n_d:
+            chosen += [r, np.conj(r)]
+    chosen += [0.0] * (structure.n_d - len(chosen))
+    return project_roots(np.array(chosen, dtype=complex), 0.99 * radius)
