@@ -1,0 +1,372 @@
+"""The ``hlddc`` command line: demo, design, sweep, and one-line errors for bad input."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import hlddc_opt as ho
+from hlddc_opt import cli
+from hlddc_opt.io import write_frequency_data_csv, write_frequency_data_npz
+
+REPO = Path(__file__).resolve().parents[1]
+DEMO_LABELS = [
+    "tustin (note)",
+    "tustin (ours)",
+    "hlddc (note)",
+    "loewner",
+    "loewner-aa",
+    "convex",
+    "convex-aa",
+    "nonlinear",
+    "nonlinear-aa",
+]
+FIGURES = ("step_response", "frequency_response", "singular_values", "interpolation_error")
+
+
+def strict_json(path):
+    def refuse(name):
+        raise ValueError(f"non-standard JSON constant {name}")
+
+    return json.loads(Path(path).read_text(encoding="utf-8"), parse_constant=refuse)
+
+
+def run_hlddc(*args, timeout=300):
+    """`python -m hlddc_opt.cli ARGS` in a fresh process, as a user would run it."""
+    env = {k: v for k, v in os.environ.items() if k != "HLDDC_TRACEBACK"}
+    env["MPLBACKEND"] = "Agg"
+    return subprocess.run(
+        [sys.executable, "-m", "hlddc_opt.cli", *args],
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        env=env,
+        timeout=timeout,
+        check=False,
+    )
+
+
+def _spec(values):
+    return "[" + ", ".join(f"{float(v):.17g}" for v in values) + "]"
+
+
+def _roots_spec(values):
+    out = []
+    for v in np.atleast_1d(values):
+        v = complex(v)
+        out.append(f"{v.real:.17g}" if v.imag == 0 else f"{v.real:.17g}{v.imag:+.17g}j")
+    return "[" + ", ".join(out) + "]"
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory, dc, flex):
+    """Data files and model specifications used by the tests."""
+    d = tmp_path_factory.mktemp("cli")
+    write_frequency_data_csv(d / "flex.csv", flex.measured_data(400), form="mag_phase")
+    write_frequency_data_csv(d / "dc.csv", dc.measured_data(300))
+    write_frequency_data_csv(d / "dc_hz.csv", dc.measured_data(300), units="hz")
+    write_frequency_data_npz(d / "dc.npz", dc.measured_data(300))
+    write_frequency_data_csv(d / "small.csv", ho.FrequencyData.from_model(dc.plant, dc.omega[:20]))
+    (d / "nocol.csv").write_text("omega,re\n1,2\n2,3\n")
+    (d / "text.csv").write_text("omega,re,im\n1,2,3\n2,two,3\n")
+    (d / "both.csv").write_text("omega,freq_hz,re,im\n1,0.16,1,0\n")
+    (d / "empty.csv").write_text("")
+    (d / "negative.csv").write_text("omega,re,im\n-1,1,0\n2,1,0\n")
+    np.savez(d / "evil.npz", omega=np.array([1.0]), response=np.array([object()], dtype=object))
+    np.savez(d / "keys.npz", w=np.ones(3), h=np.ones(3))
+    np.savez(d / "mimo.npz", omega=dc.omega, response=np.ones((2, 1, dc.omega.size)))
+    (d / "a_file").write_text("not a directory")
+    p = flex.plant
+    zpk_plant = (
+        f"zpk zeros={_roots_spec(ct_zeros(p))} poles={_roots_spec(ct_poles(p))} "
+        f"gain={p.num[0][0][0] / p.den[0][0][0]:.17g}"
+    )
+    return {
+        "dir": d,
+        "flex_ref": f"{_spec(flex.reference.num[0][0])}/{_spec(flex.reference.den[0][0])}",
+        "flex_plant": zpk_plant,
+        "dc_ref": "second-order wn=1 zeta=1",
+        "dc_plant": "[0.01]/[0.005, 0.06, 0.1001]",
+    }
+
+
+def ct_zeros(sys):
+    return np.roots(sys.num[0][0])
+
+
+def ct_poles(sys):
+    return np.roots(sys.den[0][0])
+
+
+# ------------------------------------------------------------------------- demo
+@pytest.fixture(scope="module")
+def demo(tmp_path_factory):
+    out = tmp_path_factory.mktemp("demo")
+    proc = run_hlddc("demo", "dc-motor", "--out", str(out))
+    return proc, out
+
+
+def test_demo_subprocess_prints_the_table(demo):
+    proc, _ = demo
+    assert proc.returncode == 0, proc.stderr
+    assert "Traceback" not in proc.stderr
+    lines = proc.stdout.splitlines()
+    assert lines[0].startswith("DC motor of the note")
+    assert lines[1].split()[:4] == ["design", "stable", "rho", "ISE"]
+    for label in DEMO_LABELS:
+        assert any(x.startswith(label + " ") for x in lines), label
+
+
+def test_demo_report_files(demo):
+    proc, out = demo
+    assert proc.returncode == 0, proc.stderr
+    for name in ("report.json", "report.md", *(f"{f}.png" for f in FIGURES)):
+        path = out / name
+        assert path.stat().st_size > 0, name
+    assert (out / "step_response.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_demo_report_json_matches_the_table(demo, dc):
+    proc, out = demo
+    doc = strict_json(out / "report.json")
+    by = {d["label"]: d for d in doc["designs"]}
+    assert list(by) == DEMO_LABELS
+    rows = {x[:18].strip(): x[18:].split() for x in proc.stdout.splitlines()[3:12]}
+    for label, entry in by.items():
+        if not entry["available"]:  # a refinement not available in this installation
+            assert entry["failure"].startswith("n/a")
+            assert rows[label][0].startswith("n/a")
+            continue
+        m = entry["metrics"]
+        stable, rho, ise = rows[label][:3]
+        assert stable == str(m["stable"])
+        assert rho == f"{m['spectral_radius']:.4f}"
+        assert ise == f"{m['ise']:.3e}"
+        assert len(entry["controller"]["num"]) == len(entry["controller"]["den"])
+        assert entry["loop_check"]["stable"] is True
+    # the note's printed controllers are recorded as printed
+    np.testing.assert_allclose(by["tustin (note)"]["controller"]["num"], [2.751, 1.607, -0.09104])
+    np.testing.assert_allclose(by["hlddc (note)"]["controller"]["den"], [1.0, -0.1295, -0.8705])
+    # the aliasing-aware Loewner design is the best of the non-refined ones (DESIGN.md §4)
+    assert by["loewner-aa"]["metrics"]["ise"] < 0.1 * by["tustin (ours)"]["metrics"]["ise"]
+    assert doc["inputs"]["order"] == 2
+    assert doc["inputs"]["sampling_time"] == dc.sampling_time
+
+
+def test_demo_designs_in_one_place(dc):
+    measured = dc.measured_data(200)
+    designs = cli.demo_designs(dc, 2, measured)
+    assert [d.label for d in designs] == DEMO_LABELS
+    assert all(callable(d.build) for d in designs)
+
+
+@pytest.mark.parametrize("exc", [NotImplementedError("later"), ImportError("no cvxpy")])
+def test_demo_refinement_rows_are_guarded(monkeypatch, dc, exc):
+    def fake_design(*args, method="loewner", **kwargs):
+        raise exc
+
+    monkeypatch.setattr(cli, "design", fake_design)
+    designs = {d.label: d for d in cli.demo_designs(dc, 2, dc.measured_data(200))}
+    cand = cli._candidate(*designs["convex-aa"])
+    assert not cand.available
+    assert cand.failure.startswith("n/a (not available")
+    with pytest.raises(type(exc)):  # the Loewner rows are not guarded: a bug must show
+        cli._candidate(*designs["loewner"])
+
+
+# ----------------------------------------------------------------------- design
+def test_design_without_plant_model(files, tmp_path, capsys):
+    d = files["dir"]
+    out = tmp_path / "rep"
+    rc = cli.main(
+        ["design", "--data", str(d / "flex.csv"), "--reference", files["flex_ref"],
+         "--sampling-time", "0.02", "--order", "8", "--out", str(out)]
+    )  # fmt: skip
+    cap = capsys.readouterr()
+    assert rc == 0, cap.err
+    assert "loewner" in cap.out
+    assert "need a plant model" in cap.out
+    for name in ("report.json", "report.md", "frequency_response.png", "singular_values.png",
+                 "interpolation_error.png"):  # fmt: skip
+        assert (out / name).stat().st_size > 0, name
+    assert not (out / "step_response.png").exists()  # no model, no simulation
+    doc = strict_json(out / "report.json")
+    assert doc["inputs"]["data_file"] == str(d / "flex.csv")
+    assert doc["inputs"]["plant_model"] is None
+    design = doc["designs"][-1]
+    assert design["label"] == "loewner"
+    assert design["metrics"] is None
+    assert design["loop_check"]["stable"] is True
+    assert design["interpolation_error"]["design"]["max"] < 0.2
+    assert design["design"]["grid"]["points"] == 50  # data beyond Nyquist: target grid
+
+
+def test_design_with_plant_model(files, tmp_path, capsys):
+    d = files["dir"]
+    out = tmp_path / "rep"
+    rc = cli.main(
+        ["design", "--data", str(d / "flex.csv"), "--reference", files["flex_ref"],
+         "-T", "0.02", "--order", "8", "--aliasing", "auto", "--reference-sampling", "zoh",
+         "--plant-model", files["flex_plant"], "--out", str(out)]
+    )  # fmt: skip
+    cap = capsys.readouterr()
+    assert rc == 0, cap.err
+    for name in ("report.json", "report.md", *(f"{f}.png" for f in FIGURES)):
+        assert (out / name).stat().st_size > 0, name
+    doc = strict_json(out / "report.json")
+    design = doc["designs"][-1]
+    assert design["label"] == "loewner-aa"
+    assert design["metrics"]["stable"] is True
+    assert design["metrics"]["ise"] < 1e-3
+    assert design["loop_check"]["stable"] is True
+    assert doc["inputs"]["plant_model_spec"] == files["flex_plant"]
+    table_row = next(x for x in cap.out.splitlines() if x.startswith("loewner-aa "))
+    assert f"{design['metrics']['ise']:.3e}" in table_row
+
+
+@pytest.mark.parametrize("name", ["dc.csv", "dc_hz.csv", "dc.npz"])
+def test_design_reads_every_file_form(files, capsys, name):
+    rc = cli.main(
+        ["design", "--data", str(files["dir"] / name), "--reference", files["dc_ref"],
+         "-T", "0.9", "--order", "2", "--grid-points", "30"]
+    )  # fmt: skip
+    cap = capsys.readouterr()
+    assert rc == 0, cap.err
+    assert "target on 30 points" in cap.out
+
+
+# ------------------------------------------------------------------------ sweep
+def test_sweep_writes_json_and_png(files, tmp_path, capsys):
+    out = tmp_path / "sweep"
+    rc = cli.main(
+        ["sweep", "--data", str(files["dir"] / "dc.csv"), "--reference", files["dc_ref"],
+         "--order", "2", "--periods", "0.9", "--methods", "tustin,loewner-aa",
+         "--out", str(out)]
+    )  # fmt: skip
+    cap = capsys.readouterr()
+    assert rc == 0, cap.err
+    assert "loewner-aa" in cap.out
+    assert "data-based loop check" in cap.out
+    doc = strict_json(out / "sweep.json")
+    assert [r["label"] for r in doc["rows"]] == ["tustin", "loewner-aa"]
+    assert doc["inputs"]["periods"] == [0.9]
+    assert (out / "sweep.png").read_bytes()[:4] == b"\x89PNG"
+
+
+# ------------------------------------------------------------------------- help
+@pytest.mark.parametrize("args", [["--help"], ["demo", "-h"], ["design", "--help"],
+                                  ["sweep", "--help"]])  # fmt: skip
+def test_help(capsys, args):
+    assert cli.main(args) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("usage: hlddc")
+
+
+# ---------------------------------------------------------------- bad input
+def _design(data, *extra, ref="dc_ref", T="0.9", order="2"):
+    return ["design", "--data", data, "--reference", ref, "-T", T, "--order", order, *extra]
+
+
+def _sweep(*extra):
+    return ["sweep", "--data", "dc.csv", "--reference", "dc_ref", "--order", "2", *extra]
+
+
+# (arguments, substring of the error line, run as a subprocess)
+MALFORMED = {
+    "missing data file": (_design("nope.csv"), "no such file", False),
+    "missing column": (_design("nocol.csv"), "missing column(s) im", False),
+    "non-numeric value": (_design("text.csv"), "line 3: non-numeric value 'two'", False),
+    "units contradict the file": (_design("dc_hz.csv", "--units", "rad/s"), "units do", False),
+    "omega and freq_hz": (_design("both.csv"), "several frequency columns", False),
+    "empty file": (_design("empty.csv"), "empty file", False),
+    "negative frequency": (_design("negative.csv"), "must be > 0", False),
+    "pickled npz": (_design("evil.npz"), "object (pickled) array", True),
+    "npz keys": (_design("keys.npz"), "wrong NPZ keys", False),
+    "mimo data": (_design("mimo.npz"), "SISO controllers only", False),
+    "output is a file": (_design("small.csv", "--out", "a_file"), "cannot write", False),
+    "improper reference": (_design("dc.csv", ref="[1, 0, 0]/[1, 1]"), "not proper", False),
+    "unstable reference": (_design("dc.csv", ref="[1]/[1, -2, 1]"), "not stable", False),
+    "code as reference": (_design("dc.csv", ref="__import__('os').getpid()/[1]"), "not a", False),
+    "improper plant model": (
+        _design("dc.csv", "--plant-model", "[1, 2]/[1]"),
+        "plant model",
+        False,
+    ),
+    "zero period": (_design("dc.csv", T="0"), "--sampling-time", True),
+    "negative period": (_design("dc.csv", T="-0.5"), "positive number", False),
+    "period not a number": (_design("dc.csv", T="fast"), "expected a number", False),
+    "order zero": (_design("dc.csv", order="0"), "must be >= 1", False),
+    "order not an integer": (_design("dc.csv", order="2.5"), "integer", False),
+    "unknown method": (_design("dc.csv", "--method", "magic"), "invalid choice", False),
+    "negative aliasing": (_design("dc.csv", "--aliasing", "-1"), "--aliasing", False),
+    "integrator with loewner": (_design("dc.csv", "--integrator", "on"), "--integrator", False),
+    "order beyond the data": (_design("small.csv", order="30"), "design failed", True),
+    "one grid point": (_design("dc.csv", "--grid-points", "1"), "must be >= 2", False),
+    "period range reversed": (_sweep("--period-range", "1:0.1:5"), "a < b", False),
+    "period range malformed": (_sweep("--period-range", "0.1:1"), "a:b:n", False),
+    "period range count": (_sweep("--period-range", "0.1:1:x"), "must be an integer", False),
+    "bad period list": (_sweep("--periods", "0.5,-1"), "positive number", False),
+    "unknown sweep method": (
+        _sweep("--periods", "0.5", "--methods", "tustin,magic"),
+        "magic",
+        False,
+    ),
+    "periods and range": (
+        _sweep("--periods", "0.5", "--period-range", "0.1:1:3"),
+        "not allowed with",
+        False,
+    ),
+    "unknown example": (["demo", "teapot"], "invalid choice", False),
+    "no command": ([], "required", False),
+    "missing reference": (
+        ["design", "--data", "dc.csv", "-T", "1", "--order", "2"],
+        "--reference",
+        False,
+    ),
+}
+
+
+def _resolve(args, files):
+    out = []
+    for a in args:
+        if a.endswith((".csv", ".npz")) or a == "a_file":
+            a = str(files["dir"] / a)
+        elif a in ("dc_ref", "flex_ref"):
+            a = files[a]
+        out.append(a)
+    return out
+
+
+@pytest.mark.parametrize("case", sorted(MALFORMED))
+def test_malformed_input_one_line_exit_2(files, capsys, case):
+    args, expected, as_subprocess = MALFORMED[case]
+    args = _resolve(args, files)
+    if as_subprocess:
+        proc = run_hlddc(*args)
+        rc, out, err = proc.returncode, proc.stdout, proc.stderr
+    else:
+        rc = cli.main(args)
+        cap = capsys.readouterr()
+        out, err = cap.out, cap.err
+    assert rc == 2, (out, err)
+    assert "Traceback" not in err
+    lines = err.splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("hlddc: error: ")
+    assert len(lines[0]) > len("hlddc: error: ") + 10
+    assert expected in lines[0], lines[0]
+
+
+def test_at_least_twelve_malformed_inputs():
+    assert len(MALFORMED) >= 12
+    assert sum(v[2] for v in MALFORMED.values()) >= 3  # some through a real process
+
+
+def test_traceback_on_request(files, monkeypatch):
+    monkeypatch.setenv("HLDDC_TRACEBACK", "1")
+    with pytest.raises(ValueError, match="no such file"):
+        cli.main(_design(str(files["dir"] / "nope.csv"), ref=files["dc_ref"]))
