@@ -14,7 +14,7 @@ or nonlinear optimisation under explicit stability constraints.
 True
 """
 
-from . import examples
+from . import examples, export, io, plots, report
 from .aliasing import (
     AliasingReport,
     AliasingWarning,
@@ -28,8 +28,17 @@ from .ideal import ideal_continuous, ideal_discrete
 from .loewner import Loewner, LoewnerFit, loewner
 from .loop import LoopCheck, loop_check
 from .reduction import ReductionResult, balanced_truncation, hankel_singular_values
+from .refine import (
+    LoopGuaranteeWarning,
+    RefinementError,
+    RefinementResult,
+    RefinementWarning,
+    needs_integrator,
+    refine,
+)
 from .sampled import Evaluation, discretize, evaluate, holder
 from .stability import ProjectionResult, pole_radius, stable_projection
+from .sweep import SweepResult, sampling_sweep, target_grid
 
 __version__ = "0.1.0"
 
@@ -43,8 +52,13 @@ __all__ = [
     "Loewner",
     "LoewnerFit",
     "LoopCheck",
+    "LoopGuaranteeWarning",
     "ProjectionResult",
     "ReductionResult",
+    "RefinementError",
+    "RefinementResult",
+    "RefinementWarning",
+    "SweepResult",
     "alias_grid",
     "balanced_truncation",
     "design",
@@ -52,15 +66,23 @@ __all__ = [
     "discretize",
     "evaluate",
     "examples",
+    "export",
     "hankel_singular_values",
     "holder",
     "ideal_continuous",
     "ideal_discrete",
+    "io",
     "loewner",
     "loop_check",
+    "needs_integrator",
+    "plots",
     "pole_radius",
+    "refine",
+    "report",
     "sampled_plant",
+    "sampling_sweep",
     "stable_projection",
+    "target_grid",
     "to_transfer_function",
     "tustin_baseline",
 ]

@@ -1,10 +1,10 @@
 """Figures in the style of the note: step responses, frequency responses, diagnostics.
 
-Every function draws one figure, saves it as PNG (``dpi=120``) at `path`, closes
-it and returns the path. They use matplotlib's Agg backend, so they work without
-a display. Colours follow the order of the designs; pass the same `colors`
-mapping (:func:`design_colors`) to every figure of a report so that a design has
-the same colour everywhere.
+Every function draws one figure, saves it as PNG (``dpi=120``) at `path` and
+returns the path. They draw on standalone ``Figure`` objects (no pyplot), so they
+work without a display and never change the caller's backend. Colours follow the
+order of the designs; pass the same `colors` mapping (:func:`design_colors`) to
+every figure of a report so that a design has the same colour everywhere.
 """
 
 from __future__ import annotations
@@ -14,12 +14,10 @@ import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-
 import control as ct
-import matplotlib.pyplot as plt
+import matplotlib as mpl
+import matplotlib.axes
+import matplotlib.figure
 import matplotlib.ticker as mticker
 import numpy as np
 from numpy.typing import NDArray
@@ -86,17 +84,21 @@ def _style(i: int, label: str, colors: Mapping[str, str] | None) -> dict:
     return {"color": color, "linestyle": _LINESTYLES[(i // 2) % len(_LINESTYLES)]}
 
 
-def _save(fig: plt.Figure, path: str | os.PathLike) -> Path:
+def _subplots(*args, figsize: tuple[float, float], **kwargs):
+    """``(figure, axes)`` on a standalone Figure: no pyplot, no global backend change,
+    nothing left open (importing the package never touches a notebook's backend)."""
+    fig = matplotlib.figure.Figure(figsize=figsize)
+    return fig, fig.subplots(*args, **kwargs)
+
+
+def _save(fig: matplotlib.figure.Figure, path: str | os.PathLike) -> Path:
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    try:
-        fig.savefig(out, dpi=DPI, bbox_inches="tight")
-    finally:
-        plt.close(fig)
+    fig.savefig(out, dpi=DPI, bbox_inches="tight")
     return out
 
 
-def _nyquist_line(ax: plt.Axes, sampling_time: float, *, label: bool) -> None:
+def _nyquist_line(ax: matplotlib.axes.Axes, sampling_time: float, *, label: bool) -> None:
     ax.axvline(
         np.pi / sampling_time,
         color="0.35",
@@ -106,7 +108,7 @@ def _nyquist_line(ax: plt.Axes, sampling_time: float, *, label: bool) -> None:
     )
 
 
-def _legend(ax: plt.Axes, n_entries: int, *, loc: str = "best") -> None:
+def _legend(ax: matplotlib.axes.Axes, n_entries: int, *, loc: str = "best") -> None:
     """Legend inside the axes when short, outside on the right when long."""
     if n_entries > 6:
         ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
@@ -162,8 +164,8 @@ def plot_step_responses(
     """
     if not evaluations:
         raise ValueError("`evaluations` is empty: nothing to plot.")
-    with plt.rc_context(_RC):
-        fig, (ax_y, ax_e, ax_u) = plt.subplots(
+    with mpl.rc_context(_RC):
+        fig, (ax_y, ax_e, ax_u) = _subplots(
             3,
             1,
             figsize=(8.0, 8.2),
@@ -291,8 +293,8 @@ def plot_frequency_responses(
     w_disc = np.logspace(np.log10(w_lo), np.log10(nyq * (1 - 1e-3)), 1500)
     r_disc = holder(1j * w_disc, T)
 
-    with plt.rc_context(_RC):
-        fig, (ax_m, ax_p) = plt.subplots(2, 1, figsize=(8.0, 6.6), sharex=True)
+    with mpl.rc_context(_RC):
+        fig, (ax_m, ax_p) = _subplots(2, 1, figsize=(8.0, 6.6), sharex=True)
         mags, disc_mags = [], []
         if ideal is not None:
             sel = ideal.omega <= w_hi * (1 + 1e-12)
@@ -376,8 +378,8 @@ def plot_singular_values(
     """
     if not fits:
         raise ValueError("`fits` is empty: nothing to plot.")
-    with plt.rc_context(_RC):
-        fig, ax = plt.subplots(figsize=(8.0, 4.6))
+    with mpl.rc_context(_RC):
+        fig, ax = _subplots(figsize=(8.0, 4.6))
         tols = set()
         floor = np.inf
         orders: dict[int, list[str]] = {}
@@ -449,8 +451,8 @@ def plot_interpolation_errors(
     """
     if not panels:
         raise ValueError("`panels` is empty: nothing to plot.")
-    with plt.rc_context(_RC):
-        fig, axes = plt.subplots(
+    with mpl.rc_context(_RC):
+        fig, axes = _subplots(
             len(panels), 1, figsize=(8.0, 3.3 * len(panels) + 0.6), sharex=True, squeeze=False
         )
         labels = []
@@ -527,8 +529,8 @@ def plot_sweep(result: object, path: str | os.PathLike, *, title: str | None = N
     top_attr = "ise" if any_finite("ise") else "max_error_exact"
     bottom_attr = "spectral_radius" if exact else "loop_modulus_margin"
     colors = design_colors(labels)
-    with plt.rc_context(_RC):
-        fig, (ax_t, ax_b) = plt.subplots(2, 1, figsize=(8.0, 6.6), sharex=True)
+    with mpl.rc_context(_RC):
+        fig, (ax_t, ax_b) = _subplots(2, 1, figsize=(8.0, 6.6), sharex=True)
         marked = False
         for i, label in enumerate(labels):
             st = _style(i, label, colors)
