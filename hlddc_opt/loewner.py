@@ -168,10 +168,13 @@ class Loewner:
         return sv / sv[0]
 
     @cached_property
+    def _sv_L(self) -> NDArray[np.float64]:
+        return np.linalg.svd(self.L, compute_uv=False)
+
+    @cached_property
     def singular_values_L(self) -> NDArray[np.float64]:
         """Singular values of ``𝕃``, normalised by the largest."""
-        sv = np.linalg.svd(self.L, compute_uv=False)
-        return sv / sv[0]
+        return self._sv_L / self._sv_L[0]
 
     @property
     def max_order(self) -> int:
@@ -182,7 +185,7 @@ class Loewner:
         """``(rank[𝕃 σ𝕃], rank 𝕃)`` at relative tolerance `tol`."""
         sv_col = self._svd_col[1]
         k = min(_count(self._svd_row[1], tol), _count(sv_col, tol))
-        return k, _count(np.linalg.svd(self.L, compute_uv=False), tol)
+        return k, _count(self._sv_L, tol)
 
     # ----------------------------------------------------------- realisation
     def fit(

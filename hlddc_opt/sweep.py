@@ -46,14 +46,19 @@ DEFAULT_METHODS: tuple[tuple[str, str, dict], ...] = (
 )
 
 
-def target_grid(data: FrequencyData, sampling_time: float, n: int = 50) -> NDArray[np.float64]:
-    """`n` data frequencies below ``0.95 π/T``, log-uniformly spread (no interpolation).
+def target_grid(
+    data: FrequencyData, sampling_time: float, n: int = 50, *, low: float | None = None
+) -> NDArray[np.float64]:
+    """`n` data frequencies in ``[low, 0.95 π/T)``, log-uniformly spread (no interpolation).
 
     The note's rule (n log-spaced points up to ``0.95 ω_N``) applied to measured
     data: the nearest data frequency to each log-spaced point, without repeats.
+    `low` defaults to the lowest data frequency.
     """
     top = 0.95 * np.pi / sampling_time
     avail = data.omega[data.omega < top]
+    if low is not None:
+        avail = avail[avail >= low]
     if avail.size == 0:
         raise ValueError(f"`data` has no frequency below 0.95 π/T = {top:.4g} rad/s.")
     if avail.size <= n:
@@ -75,6 +80,7 @@ class SweepRow:
     order: int | None = None
     poles: list = field(default_factory=list)
     pole_radius: float = math.nan
+    free_pole_radius: float = math.nan
     stable: bool | None = None
     spectral_radius: float = math.nan
     ise: float = math.nan
@@ -89,6 +95,8 @@ class SweepRow:
     loop_modulus_margin: float = math.nan
     design_time: float = math.nan
     status: str | None = None
+    initial_objective: float = math.nan
+    final_objective: float = math.nan
 
 
 @dataclass(frozen=True, eq=False)
@@ -173,6 +181,7 @@ def sampling_sweep(
     methods: Sequence = DEFAULT_METHODS,
     plant: ct.LTI | None = None,
     grid_points: int = 50,
+    grid_low: float | None = None,
     lddc_data: FrequencyData | None = None,
     design_options: dict | None = None,
     t_final: float | None = None,
@@ -200,6 +209,8 @@ def sampling_sweep(
         checked from the data only (:func:`loop_check`).
     grid_points : int, optional
         Size of the target grid at each period (:func:`target_grid`).
+    grid_low : float, optional
+        Lowest target frequency (rad/s); default: the lowest data frequency.
     lddc_data : FrequencyData, optional
         Data for the continuous L-DDC of the Tustin baseline; default: `data`
         thinned to 200 log-spread points.
@@ -225,7 +236,7 @@ def sampling_sweep(
     n_total = len(periods) * len(specs)
     count = 0
     for T in periods:
-        g = target_grid(data, T, grid_points)
+        g = target_grid(data, T, grid_points, low=grid_low)
         targets = {}
         for key, opts in (("note", NOTE), ("exact", EXACT)):
             try:
@@ -249,6 +260,7 @@ def sampling_sweep(
         options={
             "order": order,
             "grid_points": grid_points,
+            "grid_low": grid_low,
             "methods": [[s[0], s[1], {k: str(v) for k, v in s[2].items()}] for s in specs],
             "data_band": [float(data.omega[0]), float(data.omega[-1])],
             "data_points": data.nfreq,
@@ -262,6 +274,7 @@ def _one_row(
 ) -> SweepRow:
     t0 = time.perf_counter()
     status = None
+    objectives: dict[str, float] = {}
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -271,7 +284,11 @@ def _one_row(
                 res = design(data, reference, T, order, method, grid=g, **opts, **extra)
                 K = res.controller
                 if res.refinement is not None:
-                    status = str(getattr(res.refinement, "status", None))
+                    status = str(res.refinement.status)
+                    objectives = {
+                        "initial_objective": res.refinement.initial_objective,
+                        "final_objective": res.refinement.final_objective,
+                    }
     except (ValueError, RuntimeError, np.linalg.LinAlgError, ArithmeticError) as exc:
         return SweepRow(
             sampling_time=T,
@@ -283,7 +300,8 @@ def _one_row(
         )
     dtime = time.perf_counter() - t0
     poles = np.atleast_1d(ct.poles(K))
-    kw: dict[str, Any] = {}
+    free = poles[np.abs(poles - 1.0) > 1e-9]
+    kw: dict[str, Any] = dict(objectives)
     for key, tgt in targets.items():
         if tgt is not None:
             err = tgt.relative_error(K)
@@ -306,6 +324,7 @@ def _one_row(
         order=int(poles.size),
         poles=[[float(p.real), float(p.imag)] for p in poles],
         pole_radius=float(np.max(np.abs(poles))) if poles.size else 0.0,
+        free_pole_radius=float(np.max(np.abs(free))) if free.size else 0.0,
         design_time=dtime,
         status=status,
         **kw,

@@ -52,6 +52,8 @@ __all__ = [
     "refine",
 ]
 
+DEFAULT_MODULUS_MARGIN = 0.5
+
 OPTIONS = (
     "integrator",
     "strictly_proper",
@@ -65,6 +67,7 @@ OPTIONS = (
     "loop_grid_size",
     "parametrization",
     "hessian",
+    "modulus_margin",
 )
 
 
@@ -206,7 +209,13 @@ def needs_integrator(
 
 
 def _check_options(
-    integrator: Any, stability_radius: Any, objective: Any, loop: Any, max_iter: Any, rtol: Any
+    integrator: Any,
+    stability_radius: Any,
+    objective: Any,
+    loop: Any,
+    max_iter: Any,
+    rtol: Any,
+    modulus_margin: Any,
 ) -> None:
     if integrator not in (True, False, "auto"):
         raise ValueError(f"`integrator` must be True, False or 'auto', got {integrator!r}.")
@@ -222,6 +231,8 @@ def _check_options(
         raise ValueError(f"`max_iter` must be a positive integer, got {max_iter!r}.")
     if not (isinstance(rtol, int | float) and 0 < rtol < 1):
         raise ValueError(f"`rtol` must be in (0, 1), got {rtol!r}.")
+    if not (isinstance(modulus_margin, int | float) and 0 <= modulus_margin < 1):
+        raise ValueError(f"`modulus_margin` must be in [0, 1), got {modulus_margin!r}.")
 
 
 def refine(
@@ -243,11 +254,12 @@ def refine(
     centrals: Sequence[tuple[str, ct.LTI | Callable[[], ct.LTI]]] = (),
     feedthrough: ArrayLike | None = None,
     max_iter: int = 30,
-    rtol: float = 1e-4,
+    rtol: float = 2e-3,
     solver_options: dict[str, Any] | None = None,
     loop_grid_size: int = 4000,
     parametrization: Literal["reflection", "polar"] = "reflection",
     hessian: Literal["exact", "gauss-newton"] = "exact",
+    modulus_margin: float = DEFAULT_MODULUS_MARGIN,
 ) -> RefinementResult:
     """Refine a discrete controller at fixed order under stability constraints.
 
@@ -301,6 +313,12 @@ def refine(
         ``stability_radius`` by their bounds).
     hessian : {"exact", "gauss-newton"}
         Objective Hessian given to IPOPT by the nonlinear method.
+    modulus_margin : float
+        Robustness of the loop, ``min |1 + P_d K| >= m`` on the loop grid (``1/m``
+        bounds the peak sensitivity; 0.5 is the classical 6 dB). The refinement
+        imposes ``min(m, 0.99 × the margin of the stabilising central controller)``
+        throughout: it never makes the loop less robust than its start or than
+        ``m``. 0 disables it.
 
     Returns
     -------
@@ -325,7 +343,7 @@ def refine(
         raise NotImplementedError("refine() handles SISO controllers.")
     if method not in ("convex", "nonlinear"):
         raise ValueError(f"`method` must be 'convex' or 'nonlinear', got {method!r}.")
-    _check_options(integrator, stability_radius, objective, loop, max_iter, rtol)
+    _check_options(integrator, stability_radius, objective, loop, max_iter, rtol, modulus_margin)
     T = target.sampling_time
     if integrator == "auto":
         if reference is not None and plant is not None:
@@ -395,6 +413,7 @@ def refine(
         best_initial=j_init if init_ok else np.inf,
         max_iter=max_iter,
         rtol=rtol,
+        modulus_margin=float(modulus_margin) if loop_on else 0.0,
         solver_options=solver_options if method == "convex" else None,
     )
     history = list(conv.history)
@@ -412,6 +431,7 @@ def refine(
             loop=loop_on,
             parametrization=parametrization,
             hessian=hessian,
+            modulus_margin=conv.margin,
             solver_options=solver_options,
         )
         solver = "CLARABEL+IPOPT"
@@ -430,7 +450,8 @@ def refine(
         k_nl = ct.ss(problem.controller(nl.x))
         ok = problem.poles_ok(k_nl)[0]
         if ok and loop_on:
-            ok = problem.loop_ok(k_nl).stable
+            chk_nl = problem.loop_ok(k_nl)
+            ok = chk_nl.stable and chk_nl.modulus_margin >= 0.95 * conv.margin
         j_nl = problem.objective_of(k_nl)
         if ok and j_nl < j_best:
             best, j_best = k_nl, j_nl
@@ -470,7 +491,8 @@ def refine(
         guarantees["loop"] = (
             f"constrained on {problem.loop_points.size} frequencies over (0, π/T) with the "
             f"discrete plant from the data, verified a posteriori on {loop_plant.nfreq} "
-            f"(winding number; modulus margin {chk.modulus_margin:.3g})"
+            f"(winding number; modulus margin {chk.modulus_margin:.3g}, imposed "
+            f">= {conv.margin:.3g})"
         )
     else:
         guarantees["loop"] = "approximate: " + "; ".join(reasons)

@@ -122,6 +122,7 @@ class ConvexOutcome:
     solve_time: float = 0.0
     central: str = ""
     repairs: int = 0
+    margin: float = 0.0
 
 
 class _Layout:
@@ -185,14 +186,21 @@ class _QP:
         cons = [self.Gp @ self.y >= self.hp]
         self.has_loop = n_loop > 0
         if self.has_loop:
+            # Re{Ĉ(σ + P h)} − m|σ| >= ε/|C|: a second-order cone per loop point
             self.Gl = cp.Parameter((n_loop, nx))
             self.hl = cp.Parameter(n_loop)
-            cons.append(self.Gl @ self.y >= self.hl)
+            self.Sr = cp.Parameter((n_loop, nx))
+            self.sr = cp.Parameter(n_loop)
+            self.Si = cp.Parameter((n_loop, nx))
+            # m|σ| = |m σ|: the margin is folded into Sr, sr, Si (DPP: no parameter
+            # multiplies a parametrised expression)
+            sigma = cp.vstack([self.Sr @ self.y + self.sr, self.Si @ self.y])
+            cons.append(self.Gl @ self.y - cp.norm(sigma, 2, axis=0) >= self.hl)
         self.prob = cp.Problem(cp.Minimize(cp.sum_squares(self.y - self.c)), cons)
         self.R = np.eye(nx)
         self.s = np.ones(nx)
 
-    def set(self, A, b, Gp, hp, Gl=None, hl=None, x_ref=None) -> None:
+    def set(self, A, b, Gp, hp, loop=None, x_ref=None) -> None:
         # columns scaled to unit norm (x = s ⊙ x̂), then a Tikhonov term
         # μ‖x̂ − x̂_ref‖² with μ = 1e-6 ‖Â‖: it bounds cond(R) by about 1e6 and so the
         # amplification of the solver's tolerance when x = R⁻¹ y is formed (the
@@ -211,15 +219,21 @@ class _QP:
         self.R = r * sign[:, None]
         self.c.value = (q * sign[None, :]).T @ b
 
-        def whiten(G: NDArray, h: NDArray) -> tuple[NDArray, NDArray]:
-            Gy = spla.solve_triangular(self.R, (G * self.s).T, trans="T").T  # G S R⁻¹
+        def to_y(G: NDArray) -> NDArray:
+            return spla.solve_triangular(self.R, (G * self.s).T, trans="T").T  # G S R⁻¹
+
+        Gy = to_y(Gp)
+        nrm = np.linalg.norm(Gy, axis=1)
+        nrm[nrm == 0] = 1.0
+        self.Gp.value, self.hp.value = Gy / nrm[:, None], hp / nrm
+        if self.has_loop:
+            Gl, hl, Sr, sr, Si, mk = loop
+            Gy = to_y(Gl)
             nrm = np.linalg.norm(Gy, axis=1)
             nrm[nrm == 0] = 1.0
-            return Gy / nrm[:, None], h / nrm
-
-        self.Gp.value, self.hp.value = whiten(Gp, hp)
-        if self.has_loop:
-            self.Gl.value, self.hl.value = whiten(Gl, hl)
+            self.Gl.value, self.hl.value = Gy / nrm[:, None], hl / nrm
+            k = (mk / nrm)[:, None]
+            self.Sr.value, self.sr.value, self.Si.value = k * to_y(Sr), k[:, 0] * sr, k * to_y(Si)
 
     def solve(self, opts: dict[str, Any]) -> tuple[NDArray | None, str, float]:
         t0 = time.perf_counter()
@@ -238,7 +252,14 @@ def _stack(m: NDArray) -> NDArray:
     return np.vstack([m.real, m.imag])
 
 
-def _rows(problem: Problem, lay: _Layout, basis: PartialFractions, central: ct.LTI, prev_k):
+def _rows(
+    problem: Problem,
+    lay: _Layout,
+    basis: PartialFractions,
+    central: ct.LTI,
+    prev_k: NDArray,
+    margin: float,
+):
     """Objective and constraint matrices for the current basis and centrals."""
     z = problem.z
     H = lay.h_matrix(basis, z)
@@ -260,9 +281,11 @@ def _rows(problem: Problem, lay: _Layout, basis: PartialFractions, central: ct.L
     Gp = np.zeros((zeta.size, lay.size))
     Gp[:, lay.n_h :] = basis.values(zeta).real
     hp = np.full(zeta.size, EPS_POLE - 1.0)
-    Gl = hl = None
+    loop = None
     if problem.loop_plant is not None:
-        # loop condition: Re{C (σ + P h)} >= ε, C = Π(1 − c_k/z)(1 − 1/z)^f / φ̃_c
+        # loop condition: Re{C (σ + P h)} >= ε with C = Π(1 − c_k/z)(1 − 1/z)^f / φ̃_c,
+        # and the modulus margin |1 + K P| = |σ + P h|/|σ| >= m through its convex inner
+        # approximation Re{Ĉ (σ + P h)} >= m |σ| (Ĉ = C/|C|, Cauchy–Schwarz)
         wl = problem.loop_points
         zl = np.exp(1j * wl * problem.sampling_time)
         pd = problem.loop_values
@@ -272,10 +295,20 @@ def _rows(problem: Problem, lay: _Layout, basis: PartialFractions, central: ct.L
         if lay.integrator:
             C *= 1 - 1 / zl
         C = C / problem.phi_tilde(central, wl, pd)
+        Ch = C / np.abs(C)
         Hl = lay.h_matrix(basis, zl)
-        M = np.hstack([(C * pd)[:, None] * Hl, C[:, None] * basis.values(zl)])
-        Gl, hl = M.real, EPS_LOOP - C.real
-    return A, b, Gp, hp, Gl, hl
+        Phil = basis.values(zl)
+        M = np.hstack([(Ch * pd)[:, None] * Hl, Ch[:, None] * Phil])
+        Sg = np.hstack([np.zeros((zl.size, lay.n_h)), Phil])  # σ − 1
+        loop = (
+            M.real,
+            EPS_LOOP / np.abs(C) - Ch.real,
+            Sg.real,
+            np.ones(zl.size),
+            Sg.imag,
+            np.full(zl.size, margin),
+        )
+    return A, b, Gp, hp, loop
 
 
 def solve_convex(
@@ -286,7 +319,8 @@ def solve_convex(
     *,
     best_initial: float = np.inf,
     max_iter: int = 30,
-    rtol: float = 1e-4,
+    rtol: float = 2e-3,
+    modulus_margin: float = 0.0,
     solver_options: dict[str, Any] | None = None,
 ) -> ConvexOutcome:
     """Run the iterations from the starting poles `poles0` (inside ``ρ_c``).
@@ -303,6 +337,10 @@ def solve_convex(
     best_initial : float
         Objective of the initial controller when it is admissible: no iterate
         worse than it is returned.
+    modulus_margin : float
+        Target ``m`` of ``min |1 + P_d K|`` on the loop grid; every iteration imposes
+        ``min(m, 0.99 × the first central's margin)``, which the central and every
+        later iterate satisfy.
     """
     opts = dict(solver_options or {})
     lay = _Layout(problem)
@@ -313,15 +351,21 @@ def solve_convex(
     prev_k = problem.response(initial)
     scale = np.sqrt(max(problem.objective_of(initial), 1e-300))
 
+    def margin_of(k: ct.LTI) -> float:
+        if problem.loop_plant is None:
+            return 0.0
+        kv = problem.response(k, problem.loop_points)
+        return float(np.min(np.abs(1 + problem.loop_values * kv)))
+
     def solve(central: ct.LTI) -> tuple[NDArray | None, str]:
-        A, b, Gp, hp, Gl, hl = _rows(problem, lay, basis, central, prev_k)
+        A, b, Gp, hp, loop = _rows(problem, lay, basis, central, prev_k, out.margin)
         # reference point of the regularisation: the previous controller in this
         # basis (σ = 1, h fitted to K_prev by least squares)
         H = lay.h_matrix(basis, problem.z)
         h_ref = np.linalg.lstsq(_stack(H), np.concatenate([prev_k.real, prev_k.imag]),
                                 rcond=None)[0]  # fmt: skip
         x_ref = np.concatenate([h_ref, np.zeros(lay.n)])
-        qp.set(A / scale, b / scale, Gp, hp, Gl, hl, x_ref=x_ref)
+        qp.set(A / scale, b / scale, Gp, hp, loop, x_ref=x_ref)
         x, status, dt = qp.solve(opts)
         out.solve_time += dt
         return x, status
@@ -331,6 +375,9 @@ def solve_convex(
     tried = []
     for name, cand in centrals or [("none", initial)]:
         central = cand
+        # the margin imposed at every iteration: min(m, 0.99 × the first central's), so
+        # that the central and every later iterate (the next centrals) are feasible
+        out.margin = min(modulus_margin, 0.99 * margin_of(cand)) if modulus_margin > 0 else 0.0
         x_new, status = solve(central)
         tried.append(f"{name}: {status}")
         if x_new is not None:
@@ -349,7 +396,8 @@ def solve_convex(
         k_new = lay.realize(basis, x_new, problem.sampling_time)
         ok_p, _, poles_new = problem.poles_ok(k_new)
         chk = problem.loop_ok(k_new) if ok_p else None
-        ok = ok_p and (chk is None or chk.stable)
+        # stable, and the margin held between the condition points too (5 % slack)
+        ok = ok_p and (chk is None or (chk.stable and chk.modulus_margin >= 0.95 * out.margin))
         if not ok and out.repairs < MAX_REPAIRS:
             # a condition held on its points but not between them: cut the escaped
             # roots off (controller) or densify the loop grid, and re-solve

@@ -174,6 +174,7 @@ def solve_nonlinear(
     parametrization: str = "reflection",
     hessian: str = "exact",
     projection: bool = True,
+    modulus_margin: float = 0.0,
     symbolic: str = "MX",
     solver_options: dict[str, Any] | None = None,
 ) -> NonlinearOutcome:
@@ -192,6 +193,8 @@ def solve_nonlinear(
         Of the denominator, see :class:`_Denominator`.
     hessian : {"exact", "gauss-newton"}
         Hessian of the objective given to IPOPT (the constraints' is exact).
+    modulus_margin : float
+        Impose ``|1 + P_d K| >= m`` on the loop grid (with `loop`).
     projection : bool
         Variable projection for the interpolation objective: the numerator is
         the least-squares optimum for the current denominator, eliminated in
@@ -285,8 +288,23 @@ def solve_nonlinear(
         dlr, dli = dvalue(zl)
         flr, fli = _cmul(ca.DM(fl.real), ca.DM(fl.imag), dlr, dli)
         pnr_, pni_ = _cmul(ca.DM(pd.real), ca.DM(pd.imag), *nvalue(vnl))
-        g = ca.DM(q.real) * (flr + pnr_) - ca.DM(q.imag) * (fli + pni_)
+        phr_, phi2 = flr + pnr_, fli + pni_  # φ = F D + P N
+        qr, qi = ca.DM(q.real), ca.DM(q.imag)
+        g = qr * phr_ - qi * phi2  # Re{q φ}
         lbg = np.full(zl.size, EPS_LOOP)
+        if modulus_margin > 0:
+            # |1 + K P| = |φ|/|F D| >= m, scaled by |q|² (O(1) near the start); only
+            # where the start is within a factor 2 of the bound (elsewhere a local
+            # solve does not get there; the result is checked on the whole grid)
+            near = np.flatnonzero(np.abs(1 + pd * problem.response(central, problem.loop_points))
+                                  < 2 * modulus_margin)  # fmt: skip
+            if near.size:
+                aq = ca.DM(np.abs(q[near]) ** 2)
+                g2 = aq * (phr_[near] ** 2 + phi2[near] ** 2) - modulus_margin**2 * aq * (
+                    flr[near] ** 2 + fli[near] ** 2
+                )
+                g = ca.vertcat(g, g2)
+                lbg = np.concatenate([lbg, np.zeros(near.size)])
     opts = {
         "ipopt.print_level": 0,
         "print_time": False,
