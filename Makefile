@@ -6,6 +6,10 @@ BIN    := $(VENV)/bin
 
 .PHONY: demo test lint format bench clean
 
+# The designs work on small matrices: a threaded BLAS only oversubscribes the two
+# cores of CI (measured 5-10x slower notebooks under load). Pinned for the runs below.
+THREADS := OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
+
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
@@ -24,15 +28,16 @@ demo: $(VENV)/.installed
 test: $(VENV)/.installed-test
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
-	$(BIN)/python -m pytest
+	$(THREADS) $(BIN)/python -m pytest
 
 lint: $(VENV)/.installed-test
 	$(BIN)/ruff check --fix .
 	$(BIN)/ruff format .
 
 bench: $(VENV)/.installed
-	$(BIN)/python benchmarks/paper.py
-	$(BIN)/python benchmarks/sampling_sweep.py
+	$(THREADS) $(BIN)/python benchmarks/paper.py
+	$(THREADS) $(BIN)/python benchmarks/sampling_sweep.py
+	$(THREADS) $(BIN)/python benchmarks/quantization.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache *.egg-info

@@ -28,13 +28,12 @@ from .ideal import ideal_continuous, ideal_discrete
 from .loewner import Loewner, LoewnerFit, loewner
 from .loop import LoopCheck, loop_check
 from .reduction import ReductionResult, balanced_truncation, hankel_singular_values
-from .refine import (
+from .refine import (  # the subpackage stays reachable as hlddc_opt.refine
     LoopGuaranteeWarning,
     RefinementError,
     RefinementResult,
     RefinementWarning,
     needs_integrator,
-    refine,
 )
 from .sampled import Evaluation, discretize, evaluate, holder
 from .stability import ProjectionResult, pole_radius, stable_projection
@@ -77,7 +76,6 @@ __all__ = [
     "needs_integrator",
     "plots",
     "pole_radius",
-    "refine",
     "report",
     "sampled_plant",
     "sampling_sweep",

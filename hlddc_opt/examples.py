@@ -36,9 +36,14 @@ class Example:
     omega_lddc : ndarray
         Grid of the continuous L-DDC design (rad/s), for the Tustin baseline.
     tustin_note : control.TransferFunction
-        ``K_d^{tus}`` as printed in the note (dt = T).
+        ``K_d^{tus}`` as printed in the note (dt = T). The printed rounding moves
+        poles: the DC motor's integrator sits at ``z = 1.00039``; the flexible
+        transmission's has lost its integrator (pole at 0.99725, step settling at
+        0.955).
     hlddc_note : control.TransferFunction
-        ``K_d`` of Algorithm 1 as printed in the note (dt = T).
+        ``K_d`` of Algorithm 1 as printed in the note (dt = T). The flexible
+        transmission's has a pole at ``|z| = 1.00021`` (4 decimals, direct form);
+        its loop is still stable.
     ideal_note : control.TransferFunction or None
         ``K*`` as printed in the note, when it is.
     measured_band : tuple of float

@@ -130,7 +130,7 @@ class SweepResult:
     def table(self) -> str:
         """The rows as a fixed-width text table."""
         head = (
-            f"{'T':>7} {'method':<13} {'ok':>3} {'|p|max':>7} {'stable':>6} {'rho':>7} "
+            f"{'T':>7} {'method':<13} {'ok':>3} {'n':>2} {'|p|max':>7} {'stable':>6} {'rho':>7} "
             f"{'ISE':>9} {'OS%':>6} {'t_s':>7} {'max e':>7} {'med e':>7} {'max e*':>7} "
             f"{'med e*':>7} {'time s':>7}"
         )
@@ -139,6 +139,7 @@ class SweepResult:
             st = "-" if r.stable is None else ("yes" if r.stable else "NO")
             lines.append(
                 f"{r.sampling_time:7.4g} {r.label:<13} {'y' if r.ok else 'n':>3} "
+                f"{'-' if r.order is None else r.order:>2} "
                 f"{r.pole_radius:7.4f} {st:>6} {r.spectral_radius:7.4f} {r.ise:9.3e} "
                 f"{r.overshoot:6.2f} {r.settling_time:7.3f} {r.max_error_note:7.3f} "
                 f"{r.median_error_note:7.4f} {r.max_error_exact:7.3f} {r.median_error_exact:7.4f} "
@@ -237,6 +238,7 @@ def sampling_sweep(
     count = 0
     for T in periods:
         g = target_grid(data, T, grid_points, low=grid_low)
+        loop_pd = _loop_plant(data, T)
         targets = {}
         for key, opts in (("note", NOTE), ("exact", EXACT)):
             try:
@@ -250,7 +252,7 @@ def sampling_sweep(
             rows.append(
                 _one_row(
                     data, lddc_data, reference, T, order, label, method, opts,
-                    design_options.get(method, {}), g, targets, plant, t_final,
+                    design_options.get(method, {}), g, targets, plant, t_final, loop_pd,
                 )
             )  # fmt: skip
     return SweepResult(
@@ -269,9 +271,25 @@ def sampling_sweep(
     )
 
 
+def _loop_plant(data: FrequencyData, T: float) -> FrequencyData | None:
+    """The discrete plant over (0, π/T) for the data-based loop checks, once per period."""
+    from .aliasing import sampled_plant
+    from .loop import loop_grid
+
+    nyq = np.pi / T
+    w = loop_grid(T, max(data.omega[0], 1e-6 * nyq), 2000)
+    w = w[w <= data.omega[-1]]
+    if w.size < 2:
+        return None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return sampled_plant(data, T, aliasing="auto", omega=w, rtol=1e-6)
+
+
 def _one_row(
-    data, lddc_data, reference, T, order, label, method, opts, extra, g, targets, plant, t_final
-) -> SweepRow:
+    data, lddc_data, reference, T, order, label, method, opts, extra, g, targets, plant, t_final,
+    loop_pd,
+) -> SweepRow:  # fmt: skip
     t0 = time.perf_counter()
     status = None
     objectives: dict[str, float] = {}
@@ -310,12 +328,10 @@ def _one_row(
     if plant is not None:
         ev = evaluate(plant, reference, K, t_final)
         kw.update(ev.metrics())
-    try:
-        chk = loop_check(data, K, n=2000)
+    if loop_pd is not None:
+        chk = loop_check(data, K, plant_discrete=loop_pd)
         kw["loop_check_stable"] = chk.stable
         kw["loop_modulus_margin"] = chk.modulus_margin
-    except ValueError:
-        pass
     return SweepRow(
         sampling_time=T,
         label=label,

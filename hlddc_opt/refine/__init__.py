@@ -181,6 +181,18 @@ def structure_parameters(controller: ct.LTI, structure: Structure) -> NDArray:
     return np.concatenate([num, d[1:]])
 
 
+def fits_structure(controller: ct.LTI, structure: Structure) -> bool:
+    """Whether a controller has the structure's order, fixed integrator and properness."""
+    sys = controller if isinstance(controller, ct.StateSpace) else ct.ss(controller)
+    if sys.nstates != structure.order:
+        return False
+    poles = np.atleast_1d(ct.poles(sys))
+    has_int = poles.size > 0 and np.min(np.abs(poles - 1.0)) <= 1e-9
+    if has_int != structure.integrator:
+        return False
+    return not (structure.strictly_proper and abs(float(np.asarray(sys.D)[0, 0])) > 1e-12)
+
+
 def _low_slope(omega: NDArray, mag: NDArray, n: int = 5) -> float:
     k = min(n, omega.size)
     if k < 2 or np.any(mag[:k] <= 0):
@@ -256,7 +268,7 @@ def refine(
     max_iter: int = 30,
     rtol: float = 2e-3,
     solver_options: dict[str, Any] | None = None,
-    loop_grid_size: int = 4000,
+    loop_grid_size: int = 2000,
     parametrization: Literal["reflection", "polar"] = "reflection",
     hessian: Literal["exact", "gauss-newton"] = "exact",
     modulus_margin: float = DEFAULT_MODULUS_MARGIN,
@@ -386,7 +398,8 @@ def refine(
 
     # is the initial controller itself admissible (so that nothing worse is returned)?
     j_init = problem.objective_of(initial)
-    init_ok = problem.poles_ok(initial)[0]
+    # (it must also have the requested structure: order, integrator, properness)
+    init_ok = fits_structure(initial, structure) and problem.poles_ok(initial)[0]
     if init_ok and loop_on:
         init_ok = problem.loop_ok(initial).stable
 
@@ -461,6 +474,12 @@ def refine(
         warnings.warn(
             f"the convex iterations stopped at max_iter={max_iter} before the relative "
             f"decrease fell below rtol={rtol}.",
+            RefinementWarning,
+            stacklevel=2,
+        )
+    elif status.startswith("stopped"):
+        warnings.warn(
+            f"the convex iterations {status}; the result is the best verified iterate.",
             RefinementWarning,
             stacklevel=2,
         )

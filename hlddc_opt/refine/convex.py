@@ -33,6 +33,7 @@ verified initial controller.
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -48,6 +49,25 @@ from .problem import EPS_LOOP, EPS_POLE, Problem, RefinementError
 __all__ = ["ConvexOutcome", "PartialFractions", "solve_convex"]
 
 MAX_REPAIRS = 10
+SEPARATION = 1e-3  # of the basis poles
+
+
+def _separate(real: list[float]) -> list[float]:
+    """Real poles at least SEPARATION apart; a pole too close to an outer one moves inward.
+
+    Poles are placed from the outermost in; each goes to the first of ``q``,
+    ``q − s·SEP``, ``q − 2s·SEP``, ... (``s`` its sign) that is SEPARATION away from those
+    placed. Moving inward never takes a root of the central polynomial outside the
+    condition circle, where it must stay for the argument principle.
+    """
+    placed: list[float] = []
+    for q in sorted(real, key=abs, reverse=True):
+        step = (np.sign(q) or 1.0) * SEPARATION
+        cand = q
+        while any(abs(cand - p) < SEPARATION * (1 - 1e-9) for p in placed):
+            cand -= step
+        placed.append(float(cand))
+    return sorted(placed)
 
 
 class PartialFractions:
@@ -65,11 +85,12 @@ class PartialFractions:
 
     def __init__(self, poles: NDArray) -> None:
         poles = np.atleast_1d(np.asarray(poles, dtype=complex))
-        real = sorted(p.real for p in poles if abs(p.imag) <= 1e-9)
-        pairs = [p for p in poles if p.imag > 1e-9]
-        for i in range(1, len(real)):  # a repeated pole has one partial fraction only
-            if real[i] - real[i - 1] < 1e-6:
-                real[i] = real[i - 1] + 1e-6
+        # (nearly) repeated poles have dependent partial fractions: a pair closer than
+        # SEPARATION to the real axis becomes two real poles, real poles are kept
+        # SEPARATION apart (this only moves the central polynomial a little)
+        real = [p.real for p in poles if abs(p.imag) <= SEPARATION]  # both members
+        pairs = [p for p in poles if p.imag > SEPARATION]
+        real = _separate(real)
         self.real = np.array(real)
         self.pairs = np.array(pairs)
         n = len(real) + 2 * len(pairs)
@@ -238,7 +259,11 @@ class _QP:
     def solve(self, opts: dict[str, Any]) -> tuple[NDArray | None, str, float]:
         t0 = time.perf_counter()
         try:
-            self.prob.solve(solver=cp.CLARABEL, **opts)
+            with warnings.catch_warnings():
+                # "solution may be inaccurate": the status says so, and every iterate
+                # is verified independently of the solver
+                warnings.simplefilter("ignore", UserWarning)
+                self.prob.solve(solver=cp.CLARABEL, **opts)
         except cp.error.SolverError as exc:
             return None, f"solver error: {exc}", time.perf_counter() - t0
         status = self.prob.status
@@ -349,7 +374,9 @@ def solve_convex(
     out = ConvexOutcome(controller=None, objective=best_initial)
     basis = PartialFractions(project_roots(poles0, problem.rc * (1 - 1e-4)))
     prev_k = problem.response(initial)
-    scale = np.sqrt(max(problem.objective_of(initial), 1e-300))
+    # objective scale: that of the zero controller (the data's own size), not of the
+    # initial one, which can fit the target to rounding error
+    scale = np.sqrt(np.sum(np.abs(problem.residual_of(np.zeros(problem.target.nfreq))) ** 2))
 
     def margin_of(k: ct.LTI) -> float:
         if problem.loop_plant is None:

@@ -56,7 +56,7 @@ class LoopGuaranteeWarning(UserWarning):
 EPS_POLE = 1e-3  # Re σ >= ε on the controller circle
 POLE_MARGIN = 1e-3  # the condition circle is ρ (1 − margin): room for bulges between points
 ADAPTIVE_PER_ROOT = 32  # extra condition points around each central root
-MAX_CUTS = 100  # cutting-plane angles for roots that slipped out between points
+MAX_CUTS = 60  # cutting-plane angles for roots that slipped out between points
 EPS_LOOP = 1e-3  # Re{φ̃/φ̃_c} >= ε on the loop grid
 
 
@@ -116,7 +116,7 @@ class Problem:
     loop_plant: FrequencyData | None = None  # P_d⁻ on a dense grid over (0, π/T)
     loop_exact: bool = False
     loop_reasons: list = field(default_factory=list)
-    n_pole: int = 512
+    n_pole: int = 256
     loop_stride: int = 4
     cut_angles: list = field(default_factory=list)
     # derived
