@@ -105,9 +105,9 @@ def main(argv: list[str] | None = None) -> int:
     for name in args.cases.split(","):
         spec = CASES[name]
         ex = spec["example"]()
-        periods = spec["periods"][[0, len(spec["periods"]) // 2, -1]] if args.quick else spec[
-            "periods"
-        ]
+        periods = (
+            spec["periods"][[0, len(spec["periods"]) // 2, -1]] if args.quick else spec["periods"]
+        )
         data = ex.measured_data(2000)
         t0 = time.perf_counter()
         result = ho.sampling_sweep(
