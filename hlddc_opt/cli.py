@@ -153,10 +153,14 @@ def demo_designs(ex: examples.Example, order: int, measured: FrequencyData) -> l
     }
 
     def note(method: str) -> Callable[[], Any]:
-        return lambda: design(ex.data, M, T, order, method=method)
+        if method == "loewner":  # the note's Algorithm 1 on the note's own data
+            return lambda: design(ex.data, M, T, order, method=method)
+        # refinements: the note's target on the note's grid, but from the wide-band
+        # data so that the loop condition covers the whole (0, π/T)
+        return lambda: design(measured, M, T, order, method=method, grid=ex.omega)
 
-    def aware(method: str) -> Callable[[], Any]:
-        return lambda: design(measured, M, T, order, method=method, **aa)
+    def aware(method: str, **extra: Any) -> Callable[[], Any]:
+        return lambda: design(measured, M, T, order, method=method, **aa, **extra)
 
     return [
         DemoDesign("tustin (note)", lambda: ex.tustin_note, "note"),
@@ -170,6 +174,7 @@ def demo_designs(ex: examples.Example, order: int, measured: FrequencyData) -> l
         DemoDesign("convex-aa", _optional(aware("convex"))),
         DemoDesign("nonlinear", _optional(note("nonlinear"))),
         DemoDesign("nonlinear-aa", _optional(aware("nonlinear"))),
+        DemoDesign("convex-aa mm", _optional(aware("convex", weight="model_matching"))),
     ]
 
 

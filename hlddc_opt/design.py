@@ -20,8 +20,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._models import check_discrete_model
 from .aliasing import AliasingReport
-from .data import FrequencyData, _check_omega, as_frequency_data, check_sampling_time
-from .ideal import check_reference, ideal_continuous, ideal_discrete
+from .data import FrequencyData, as_frequency_data, check_sampling_time
+from .ideal import check_grid, check_reference, ideal_continuous, ideal_discrete
 from .loewner import DEFAULT_TOL, Loewner, LoewnerFit
 from .reduction import ReductionResult, balanced_truncation
 from .stability import DEFAULT_MARGINAL_TOL, ProjectionResult, stable_projection
@@ -292,12 +292,7 @@ def _resolve_grid(
                     "target; pass `grid=`."
                 )
     else:
-        w = _check_omega(grid, "grid")
-        if w[-1] >= nyq:
-            raise ValueError(
-                f"`grid` must lie below the Nyquist frequency π/T = {nyq:.6g} rad/s; "
-                f"got max {w[-1]:.6g} rad/s."
-            )
+        w = check_grid(grid, t)
     in_grid = np.isin(data.omega, w)
     usage = {
         "grid_from_data": int(np.sum(np.isin(w, data.omega))),

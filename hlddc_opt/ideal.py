@@ -28,9 +28,27 @@ from .aliasing import sampled_plant
 from .data import FrequencyData, _check_omega, as_frequency_data, check_sampling_time
 from .sampled import discretize
 
-__all__ = ["check_reference", "ideal_continuous", "ideal_discrete", "model_matching_controller"]
+__all__ = [
+    "check_grid",
+    "check_reference",
+    "ideal_continuous",
+    "ideal_discrete",
+    "model_matching_controller",
+]
 
 ReferenceSampling = Literal["note", "zoh"]
+
+
+def check_grid(grid: ArrayLike, sampling_time: float) -> NDArray[np.float64]:
+    """A target grid: valid frequencies, all below the Nyquist frequency ``π/T``."""
+    w = _check_omega(grid, "grid")
+    nyq = np.pi / sampling_time
+    if w[-1] >= nyq:
+        raise ValueError(
+            f"`grid` must lie below the Nyquist frequency π/T = {nyq:.6g} rad/s; "
+            f"got max {w[-1]:.6g} rad/s."
+        )
+    return w
 
 
 def check_reference(reference: object, nout: int) -> ct.LTI:
@@ -185,12 +203,7 @@ def ideal_discrete(
             )
         w = data.omega
     else:
-        w = _check_omega(grid, "grid")
-        if w[-1] >= nyq:
-            raise ValueError(
-                f"`grid` must lie below the Nyquist frequency π/T = {nyq:.6g} rad/s; "
-                f"got max {w[-1]:.6g} rad/s."
-            )
+        w = check_grid(grid, t)
     if reference_sampling not in ("note", "zoh"):
         raise ValueError(
             f"`reference_sampling` must be 'note' or 'zoh', got {reference_sampling!r}."

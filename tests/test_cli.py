@@ -24,6 +24,7 @@ DEMO_LABELS = [
     "convex-aa",
     "nonlinear",
     "nonlinear-aa",
+    "convex-aa mm",
 ]
 FIGURES = ("step_response", "frequency_response", "singular_values", "interpolation_error")
 
@@ -135,7 +136,8 @@ def test_demo_report_json_matches_the_table(demo, dc):
     doc = strict_json(out / "report.json")
     by = {d["label"]: d for d in doc["designs"]}
     assert list(by) == DEMO_LABELS
-    rows = {x[:18].strip(): x[18:].split() for x in proc.stdout.splitlines()[3:12]}
+    table = proc.stdout.splitlines()[3 : 3 + len(DEMO_LABELS)]
+    rows = {x[:18].strip(): x[18:].split() for x in table}
     for label, entry in by.items():
         if not entry["available"]:  # a refinement not available in this installation
             assert entry["failure"].startswith("n/a")
