@@ -38,17 +38,19 @@ CASES = {
         "periods": np.round(np.linspace(0.1, 1.2, 12), 4),
         "order": 2,
         "grid_points": 50,
+        "claim_beats_tustin": True,  # issue: convex-aa beats Tustin at every T (DC motor)
     },
     "flexible-transmission": {
         "example": ho.examples.flexible_transmission,
         "periods": np.round(np.linspace(0.005, 0.06, 12), 4),
         "order": 8,
         "grid_points": 200,
+        "claim_beats_tustin": False,  # measured and reported, not claimed
     },
 }
 
 
-def checks(name: str, result: ho.SweepResult) -> list[tuple[str, bool, str]]:
+def checks(name: str, result: ho.SweepResult, claim: bool) -> list[tuple[str, bool | None, str]]:
     """The issue's claims on this sweep, measured."""
     out = []
     radius = 0.98
@@ -80,7 +82,7 @@ def checks(name: str, result: ho.SweepResult) -> list[tuple[str, bool, str]]:
         out.append(
             (
                 f"{name}: convex-aa ISE below the Tustin baseline's at every T",
-                bool(beats),
+                bool(beats) if claim else None,
                 f"ISE ratio convex-aa/tustin: max {max(ratios):.3g}, median "
                 f"{np.median(ratios):.3g} over {len(ratios)} periods",
             )
@@ -124,7 +126,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"\n== {name}: order {spec['order']}, {len(periods)} periods, {elapsed:.1f} s ==")
         print(result.table())
         png = plot_sweep(result, RESULTS / f"sampling_sweep_{name}.png", title=f"{name} sweep")
-        found = checks(name, result)
+        found = checks(name, result, spec["claim_beats_tustin"])
         all_checks += found
         report["cases"][name] = {
             "order": spec["order"],
@@ -138,7 +140,8 @@ def main(argv: list[str] | None = None) -> int:
         }
     print("\n== checks ==")
     for claim, ok, measured in all_checks:
-        print(f"[{'ok' if ok else 'FAIL'}] {claim}: {measured}")
+        tag = "info" if ok is None else ("ok" if ok else "FAIL")
+        print(f"[{tag}] {claim}: {measured}")
     suffix = "_quick" if args.quick else ""
     out = RESULTS / f"sampling_sweep{suffix}.json"
     out.write_text(json.dumps(jsonable(report), indent=1, allow_nan=False))

@@ -223,15 +223,17 @@ class _QP:
 
     def set(self, A, b, Gp, hp, loop=None, x_ref=None) -> None:
         # columns scaled to unit norm (x = s ⊙ x̂), then a Tikhonov term
-        # μ‖x̂ − x̂_ref‖² with μ = 1e-6 ‖Â‖: it bounds cond(R) by about 1e6 and so the
+        # μ‖x̂ − x̂_ref‖² with μ = 1e-5 ‖Â‖: it bounds cond(R) by about 1e5 and so the
         # amplification of the solver's tolerance when x = R⁻¹ y is formed (the
         # weighted fit reached cond 1e10 at small T and its solution broke the
-        # constraints); the directions it damps barely change the objective
+        # constraints; with μ = 1e-6 the 5e-9 tolerance still became a 2e-2 breach
+        # of the margin condition on the flexible transmission at T = 0.04); the
+        # directions it damps change the objective by < 0.1 % on both examples
         s = np.linalg.norm(A, axis=0)
         s[s == 0] = 1.0
         self.s = 1.0 / s
         A = A * self.s
-        mu = 1e-6 * np.linalg.norm(A, 2)
+        mu = 1e-5 * np.linalg.norm(A, 2)
         xr = np.zeros(A.shape[1]) if x_ref is None else x_ref / self.s
         A = np.vstack([A, mu * np.eye(A.shape[1])])
         b = np.concatenate([b, mu * xr])
