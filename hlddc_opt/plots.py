@@ -553,12 +553,13 @@ def plot_sweep(result: object, path: str | os.PathLike, *, title: str | None = N
                     marked = True
         ax_t.set_xscale("log")
         ax_t.set_yscale("log")
-        plain = mticker.FuncFormatter(lambda x, _: f"{x:g}")
-        ax_b.xaxis.set_major_formatter(plain)
-        periods = [r.sampling_time for r in rows]
-        if periods and max(periods) < 10 * min(periods):  # less than a decade: label minors
-            ax_b.xaxis.set_minor_formatter(plain)
-        else:
+        # ticks at the swept periods (at most ~8 labelled), not only at the decades
+        periods = sorted({r.sampling_time for r in rows})
+        if periods:
+            step = max(1, math.ceil(len(periods) / 8))
+            ax_b.set_xticks(periods[::step])
+            ax_b.xaxis.set_major_formatter(mticker.FuncFormatter(lambda x, _: f"{x:g}"))
+            ax_b.xaxis.set_minor_locator(mticker.FixedLocator(periods))
             ax_b.xaxis.set_minor_formatter(mticker.NullFormatter())
         if top_attr == "ise":
             ax_t.set_ylabel("step-response ISE (–)")
