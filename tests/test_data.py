@@ -120,6 +120,9 @@ def test_select_band_relative_error():
     b = d.band(1.0, 10.0)
     assert np.all((b.omega >= 1.0) & (b.omega < 10.0))
     assert_allclose(d.relative_error(P), 0.0, atol=1e-14)
+    doubled = d.with_response(2 * d.response)
+    assert_allclose(doubled.relative_error(P), 0.5, rtol=1e-12)
+    assert doubled.sampling_time is None
     assert_allclose(d.relative_error(2 * P), 1.0, rtol=1e-12)
     with pytest.raises(ValueError, match="continuous"):
         d.relative_error(ct.c2d(P, 0.1))

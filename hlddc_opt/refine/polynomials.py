@@ -3,15 +3,8 @@
 Coefficients are in descending powers of ``z`` (NumPy's convention). ``F`` holds
 the fixed factors (the integrator ``z − 1``), ``D`` is monic of degree
 ``n_D = order − deg F``, ``N`` has degree ``order`` (proper) or ``order − 1``
-(strictly proper). The free parameters are ``x = [n; d_1 … d_{n_D}]``.
-
-The reflection (Schur–Cohn) parametrisation of a stable monic polynomial: with
-reflection coefficients ``k_m ∈ (−1, 1)`` the step-up recursion
-
-    a^{(m)}_i = a^{(m−1)}_i + k_m a^{(m−1)}_{m−i},   a^{(m)}_m = k_m,
-
-gives every real monic polynomial with its roots in the open unit disk, once;
-applied to ``z/ρ`` it gives the roots inside ``|z| < ρ``.
+(strictly proper). The free parameters (the nonlinear method's monomial form) are
+``x = [n; d_1 … d_{n_D}]``.
 """
 
 from __future__ import annotations
@@ -21,12 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = [
-    "Structure",
-    "project_roots",
-    "reflection_from_poly",
-    "step_up",
-]
+__all__ = ["Structure", "project_roots"]
 
 
 @dataclass(frozen=True)
@@ -109,36 +97,3 @@ def project_roots(roots: NDArray, radius: float) -> NDArray:
     mod = np.abs(r)
     scale = np.where(mod > radius, radius / np.maximum(mod, 1e-300), 1.0)
     return r * scale
-
-
-def step_up(k: NDArray) -> NDArray:
-    """Monic polynomial (descending) from reflection coefficients `k` (NumPy version)."""
-    a = np.array([1.0])
-    for km in k:
-        m = a.size
-        new = np.zeros(m + 1)
-        new[:m] = a
-        new[1:m] += km * a[::-1][: m - 1]
-        new[m] = km
-        a = new
-    return a
-
-
-def reflection_from_poly(a: NDArray) -> NDArray:
-    """Reflection coefficients of a monic polynomial with roots in the open unit disk.
-
-    Raises `ValueError` when a coefficient reaches ``|k| >= 1`` (root on or outside
-    the unit circle).
-    """
-    a = np.asarray(a, dtype=float) / a[0]
-    n = a.size - 1
-    k = np.zeros(n)
-    cur = a.copy()
-    for m in range(n, 0, -1):
-        km = cur[m]
-        if abs(km) >= 1:
-            raise ValueError("polynomial has roots on or outside the unit circle.")
-        k[m - 1] = km
-        prev = (cur[1:m] - km * cur[m - 1 : 0 : -1]) / (1 - km**2)
-        cur = np.concatenate([[1.0], prev])
-    return k
