@@ -26,7 +26,7 @@ from .data import FrequencyData
 from .design import DesignResult, design, design_lddc, to_transfer_function, tustin_baseline
 from .ideal import ideal_continuous, ideal_discrete
 from .loewner import Loewner, LoewnerFit, loewner
-from .loop import LoopCheck, loop_check
+from .loop import LoopCheck, loop_check, loop_plant
 from .reduction import ReductionResult, balanced_truncation, hankel_singular_values
 from .refine import (  # the subpackage stays reachable as hlddc_opt.refine
     LoopGuaranteeWarning,
@@ -73,6 +73,7 @@ __all__ = [
     "io",
     "loewner",
     "loop_check",
+    "loop_plant",
     "needs_integrator",
     "plots",
     "pole_radius",

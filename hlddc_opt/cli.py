@@ -255,27 +255,6 @@ def run_demo(name: str) -> DemoRun:
     return DemoRun(ex, order, measured, assessments, targets)
 
 
-def demo_rows(name: str) -> list[dict]:
-    """Rows of the demo as plain dicts (design, controller, metrics, errors on the
-    note's target); kept for scripts written against the first CLI."""
-    run = run_demo(name)
-    rows = []
-    for a in run.assessments:
-        if not a.candidate.available:
-            continue
-        err = a.errors["note"]
-        rows.append(
-            {
-                "design": a.label,
-                "controller": a.candidate.controller,
-                "metrics": a.evaluation.metrics() if a.evaluation is not None else None,
-                "max_error": float(np.max(err)),
-                "median_error": float(np.median(err)),
-            }
-        )
-    return rows
-
-
 def _model_inputs(tf: ct.LTI) -> dict:
     t = tf if isinstance(tf, ct.TransferFunction) else ct.tf(tf)
     return {"num": np.asarray(t.num[0][0]), "den": np.asarray(t.den[0][0])}

@@ -32,7 +32,7 @@ from ._models import check_discrete_model
 from .aliasing import AliasingWarning, sampled_plant
 from .data import FrequencyData, as_frequency_data
 
-__all__ = ["LoopCheck", "loop_check", "loop_grid"]
+__all__ = ["LoopCheck", "loop_check", "loop_grid", "loop_plant"]
 
 
 def loop_grid(sampling_time: float, low: float, n: int = 2000) -> NDArray[np.float64]:
@@ -42,6 +42,56 @@ def loop_grid(sampling_time: float, low: float, n: int = 2000) -> NDArray[np.flo
     lg = np.logspace(np.log10(low), np.log10(0.5 * nyq), n // 2, endpoint=False)
     lin = np.linspace(0.5 * nyq, top, n - n // 2)
     return np.unique(np.concatenate([lg, lin]))
+
+
+def loop_plant(
+    data: FrequencyData,
+    sampling_time: float,
+    *,
+    n: int = 2000,
+    aliasing: int | str = "auto",
+    rtol: float = 1e-6,
+    feedthrough=None,
+) -> tuple[FrequencyData, list[str]]:
+    """The discrete plant ``P_d⁻`` on :func:`loop_grid`, for loop checks and conditions.
+
+    The grid stops at the top of the data when they end below Nyquist (nothing is
+    evaluated where the plant is not known). `rtol` 1e-6 is ample for the sign and
+    winding conditions it serves (the sum to 1e-9 costs about 4 times more terms).
+
+    Returns
+    -------
+    FrequencyData
+        Discrete data on the grid.
+    list of str
+        Why a loop condition or check on them is only approximate (empty if exact).
+    """
+    nyq = np.pi / sampling_time
+    w = loop_grid(sampling_time, max(data.omega[0], 1e-6 * nyq), n)
+    reasons = []
+    if data.omega[-1] < nyq:
+        w = w[w <= data.omega[-1] * (1 + 1e-12)]
+        reasons.append(
+            f"the plant data stop at {data.omega[-1]:.4g} rad/s, below the Nyquist frequency "
+            f"{nyq:.4g} rad/s: the loop is known only over the data band"
+        )
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", AliasingWarning)
+        pd, rep = sampled_plant(
+            data,
+            sampling_time,
+            aliasing=aliasing,
+            omega=w,
+            feedthrough=feedthrough,
+            rtol=rtol,
+            full_output=True,
+        )
+    if caught or rep.extrapolated:
+        reasons.append(
+            f"alias terms up to {rep.highest_frequency:.4g} rad/s were taken from the fitted "
+            "high-frequency asymptote beyond the data"
+        )
+    return pd, reasons
 
 
 @dataclass(frozen=True, eq=False)
@@ -130,22 +180,14 @@ def loop_check(
     nyq = np.pi / T
     reasons = []
     if plant_discrete is None:
-        low = max(data.omega[0], 1e-6 * nyq)
-        w = loop_grid(T, low, n)
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always", AliasingWarning)
-            pd, rep = sampled_plant(data, T, aliasing=aliasing, omega=w, full_output=True)
-        if caught or rep.extrapolated:
-            reasons.append(
-                f"the data stop at {data.omega[-1]:.4g} rad/s: alias terms up to "
-                f"{rep.highest_frequency:.4g} rad/s were extrapolated"
-            )
+        pd, reasons = loop_plant(data, T, n=n, aliasing=aliasing)
+        w = pd.omega
     else:
         pd = as_frequency_data(plant_discrete, "plant_discrete", continuous=False)
         w = pd.omega
     if w[0] > 1e-2 * nyq:
         reasons.append(f"the plant is not known below {w[0]:.4g} rad/s")
-    if w[-1] < 0.99 * nyq:
+    if w[-1] < 0.99 * nyq and not reasons:
         reasons.append(f"the discrete plant stops at {w[-1]:.4g} rad/s, below Nyquist")
     k = FrequencyData(w, np.ones_like(w), T).evaluate(controller)[0, 0]
     L = pd.siso * k

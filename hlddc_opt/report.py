@@ -25,7 +25,6 @@ import json
 import math
 import os
 import platform
-import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import metadata
@@ -37,10 +36,9 @@ import control as ct
 import numpy as np
 from numpy.typing import NDArray
 
-from .aliasing import AliasingWarning, sampled_plant
 from .data import FrequencyData
 from .ideal import ideal_continuous
-from .loop import LoopCheck, loop_check, loop_grid
+from .loop import LoopCheck, loop_check, loop_plant
 from .sampled import Evaluation, evaluate
 
 __all__ = [
@@ -192,25 +190,6 @@ def _one_line(exc: BaseException) -> str:
     return " ".join(f"{type(exc).__name__}: {exc}".split())
 
 
-def _loop_plant(
-    data: FrequencyData, sampling_time: float, n: int
-) -> tuple[FrequencyData, list[str]]:
-    """Discrete plant over the whole band (0, π/T), computed once for every controller."""
-    nyq = np.pi / sampling_time
-    low = max(float(data.omega[0]), 1e-6 * nyq)
-    w = loop_grid(sampling_time, low, n)
-    reasons = []
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", AliasingWarning)
-        pd, rep = sampled_plant(data, sampling_time, aliasing="auto", omega=w, full_output=True)
-    if caught or rep.extrapolated:
-        reasons.append(
-            f"the data stop at {data.omega[-1]:.4g} rad/s: alias terms up to "
-            f"{rep.highest_frequency:.4g} rad/s were extrapolated"
-        )
-    return pd, reasons
-
-
 def assess(
     candidates: Sequence[Candidate],
     *,
@@ -251,7 +230,7 @@ def assess(
     pd, pd_reasons, pd_error = None, [], None
     if data is not None and any(c.available for c in candidates):
         try:
-            pd, pd_reasons = _loop_plant(data, sampling_time, loop_points)
+            pd, pd_reasons = loop_plant(data, sampling_time, n=loop_points)
         except (ValueError, np.linalg.LinAlgError) as exc:
             pd_error = f"data-based loop check not possible: {_one_line(exc)}"
     out = []

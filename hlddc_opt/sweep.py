@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 from .data import FrequencyData, as_frequency_data, check_sampling_time
 from .design import design, tustin_baseline
 from .ideal import ideal_discrete
-from .loop import loop_check
+from .loop import loop_check, loop_plant
 from .sampled import evaluate
 
 __all__ = ["DEFAULT_METHODS", "SweepResult", "SweepRow", "sampling_sweep", "target_grid"]
@@ -238,7 +238,7 @@ def sampling_sweep(
     count = 0
     for T in periods:
         g = target_grid(data, T, grid_points, low=grid_low)
-        loop_pd = _loop_plant(data, T)
+        loop_pd = loop_plant(data, T)[0]  # once per period, for every design
         targets = {}
         for key, opts in (("note", NOTE), ("exact", EXACT)):
             try:
@@ -269,21 +269,6 @@ def sampling_sweep(
             "plant_model": plant is not None,
         },
     )
-
-
-def _loop_plant(data: FrequencyData, T: float) -> FrequencyData | None:
-    """The discrete plant over (0, π/T) for the data-based loop checks, once per period."""
-    from .aliasing import sampled_plant
-    from .loop import loop_grid
-
-    nyq = np.pi / T
-    w = loop_grid(T, max(data.omega[0], 1e-6 * nyq), 2000)
-    w = w[w <= data.omega[-1]]
-    if w.size < 2:
-        return None
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return sampled_plant(data, T, aliasing="auto", omega=w, rtol=1e-6)
 
 
 def _one_row(

@@ -20,16 +20,14 @@ Stability conditions, sufficient on their grids and verified a posteriori:
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass, field
 
 import control as ct
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..aliasing import AliasingWarning, sampled_plant
 from ..data import FrequencyData
-from ..loop import LoopCheck, loop_check, loop_grid
+from ..loop import LoopCheck, loop_check, loop_plant
 from .polynomials import Structure, project_roots
 
 __all__ = [
@@ -266,41 +264,10 @@ class Problem:
 
 
 def build_loop_plant(
-    data: FrequencyData, sampling_time: float, *, n: int = 4000, feedthrough=None
+    data: FrequencyData, sampling_time: float, *, n: int = 2000, feedthrough=None
 ) -> tuple[FrequencyData, bool, list[str]]:
-    """``P_d⁻`` on a dense grid over ``(0, π/T)`` from continuous data.
-
-    Returns the data, whether they are exact (data reach beyond Nyquist, no
-    extrapolated alias term) and the reasons when not.
-    """
-    nyq = np.pi / sampling_time
-    low = max(data.omega[0], 1e-6 * nyq)
-    reasons = []
-    top = nyq
-    if data.omega[-1] < nyq:
-        top = data.omega[-1] * (1 + 1e-12)
-        reasons.append(
-            f"the plant data stop at {data.omega[-1]:.4g} rad/s, below the Nyquist frequency "
-            f"{nyq:.4g} rad/s: the loop condition covers only the data band"
-        )
-    w = loop_grid(sampling_time, low, n)
-    w = w[w <= top]
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", AliasingWarning)
-        # 1e-6 is ample for a sign condition; the sum to 1e-9 would cost 4x more terms
-        pd, rep = sampled_plant(
-            data,
-            sampling_time,
-            aliasing="auto",
-            omega=w,
-            feedthrough=feedthrough,
-            rtol=1e-6,
-            full_output=True,
-        )
-    if caught or rep.extrapolated:
-        reasons.append(
-            "alias terms beyond the data were taken from the fitted high-frequency asymptote"
-        )
+    """``P_d⁻`` over ``(0, π/T)`` (:func:`hlddc_opt.loop_plant`), whether it is exact, why not."""
+    pd, reasons = loop_plant(data, sampling_time, n=n, feedthrough=feedthrough)
     return pd, not reasons, reasons
 
 
