@@ -22,6 +22,7 @@ from .aliasing import (
     alias_grid,
     sampled_plant,
 )
+from .analysis.sampled import Evaluation, evaluate
 from .data import FrequencyData
 from .design import DesignResult, design, design_lddc, to_transfer_function, tustin_baseline
 from .ideal import ideal_continuous, ideal_discrete
@@ -35,7 +36,7 @@ from .refine import (  # the subpackage stays reachable as hlddc_opt.refine
     RefinementWarning,
     needs_integrator,
 )
-from .sampled import Evaluation, discretize, evaluate, holder
+from .sampling import discretize, holder
 from .stability import ProjectionResult, pole_radius, stable_projection
 from .sweep import SweepResult, sampling_sweep, target_grid
 

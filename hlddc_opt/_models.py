@@ -8,12 +8,18 @@ import control as ct
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .realization import state_space_response
+
 __all__ = [
     "check_continuous_model",
     "check_discrete_model",
+    "check_positive_int",
+    "check_same_dt",
     "dc_gain",
+    "discrete_response",
     "evaluate_model",
     "ss_matrices",
+    "to_transfer_function",
 ]
 
 
@@ -84,3 +90,62 @@ def dc_gain(sys: ct.LTI) -> NDArray:
     """Static gain ``H(0)`` (continuous) or ``H(1)`` (discrete), shape (p, m)."""
     pt = 0.0 if ct.isctime(sys, strict=True) else 1.0
     return evaluate_model(sys, [pt])[..., 0]
+
+
+def discrete_response(model: ct.LTI, omega: ArrayLike) -> NDArray[np.complex128]:
+    """Response of a discrete `model` on ``z = e^{jωT}`` (``T = model.dt``), shape (p, m, N).
+
+    Evaluated from a state space (batched Hessenberg solves), never from
+    polynomial coefficients, which lose their digits near clustered poles.
+    """
+    check_discrete_model(model, "model")
+    w = np.atleast_1d(np.asarray(omega, dtype=float))
+    a, b, c, d = ss_matrices(model)
+    return state_space_response(a, b, c, d, np.exp(1j * w * float(model.dt)))
+
+
+def to_transfer_function(sys: ct.LTI) -> ct.TransferFunction:
+    """SISO model as a ``TransferFunction`` with a monic denominator.
+
+    Parameters
+    ----------
+    sys : control.TransferFunction or control.StateSpace
+        SISO model, continuous or discrete.
+
+    Returns
+    -------
+    control.TransferFunction
+        Same dt; leading numerator zeros above the denominator degree trimmed.
+    """
+    tf = sys if isinstance(sys, ct.TransferFunction) else ct.tf(sys)
+    num = np.atleast_1d(np.asarray(tf.num[0][0], dtype=float))
+    den = np.atleast_1d(np.asarray(tf.den[0][0], dtype=float))
+    den_t = np.trim_zeros(den, "f")
+    lead = den_t[0]
+    num = num / lead
+    den_t = den_t / lead
+    if num.size > den_t.size:
+        num = num[num.size - den_t.size :]
+    return ct.tf(num, den_t, tf.dt)
+
+
+def check_positive_int(value: Any, name: str, *, minimum: int = 1, none: bool = False) -> Any:
+    """`value` as an int ``>= minimum`` (or None when `none`), else TypeError/ValueError."""
+    if value is None and none:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        what = "a positive integer" + (" or None" if none else "")
+        raise TypeError(f"`{name}` must be {what}, got {value!r}.")
+    if value < minimum:
+        raise ValueError(f"`{name}` must be >= {minimum}, got {value}.")
+    return int(value)
+
+
+def check_same_dt(model: ct.LTI, sampling_time: float, name: str) -> ct.LTI:
+    """`model` if it is discrete with ``dt == sampling_time`` (relative 1e-12), else raise."""
+    check_discrete_model(model, name)
+    if not np.isclose(float(model.dt), sampling_time, rtol=1e-12, atol=0):
+        raise ValueError(
+            f"`{name}` must have dt = sampling_time = {sampling_time:g}, got {model.dt}."
+        )
+    return model

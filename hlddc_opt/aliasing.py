@@ -1,7 +1,7 @@
 """The discrete plant from continuous frequency data: the aliasing sum.
 
 Under the toolbox's sampling convention (``y`` read just before the hold
-switches, see :mod:`hlddc_opt.sampled`), the discrete plant seen by the
+switches, see :mod:`hlddc_opt.sampling`), the discrete plant seen by the
 controller is, on ``z = e^{jωT}``, ``0 < ω < π/T``,
 
     P_d⁻(e^{jωT}) = Σ_{k∈ℤ} (P(jω_k) − P∞) R(jω_k) + P∞ z⁻¹,    ω_k = ω + k 2π/T,
@@ -38,7 +38,9 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import CubicSpline
 
 from .data import FrequencyData, _check_omega, as_frequency_data, check_sampling_time
-from .sampled import _zoh_matrices, holder
+from .exceptions import AliasingWarning
+from .realization import state_space_response
+from .sampling import holder, zoh_matrices
 
 __all__ = [
     "AliasingReport",
@@ -48,10 +50,6 @@ __all__ = [
     "fit_asymptote",
     "sampled_plant",
 ]
-
-
-class AliasingWarning(UserWarning):
-    """The aliasing sum used plant values that the data do not contain."""
 
 
 # --------------------------------------------------------------------------- grid
@@ -227,13 +225,9 @@ class HighFrequencyAsymptote:
     def sampled(self, omega: NDArray, sampling_time: float) -> NDArray[np.complex128]:
         """Exact ``(G_a)_d⁻(e^{jωT})`` under the module's convention."""
         sp = self.strictly_proper_part()
-        ad, bd = _zoh_matrices(np.asarray(sp.A), np.asarray(sp.B), sampling_time)
+        ad, bd = zoh_matrices(np.asarray(sp.A), np.asarray(sp.B), sampling_time)
         z = np.exp(1j * omega * sampling_time)
-        n = ad.shape[0]
-        c = np.asarray(sp.C)[0]
-        lhs = z[:, None, None] * np.eye(n) - ad  # (N, n, n)
-        rhs = np.broadcast_to(bd[:, :1], (z.size, n, 1)).astype(complex)
-        vals = np.linalg.solve(lhs, rhs)[..., 0] @ c
+        vals = state_space_response(ad, bd, np.asarray(sp.C), np.zeros((1, 1)), z)[0, 0]
         return vals + self.feedthrough / z
 
 

@@ -17,6 +17,9 @@ import control as ct
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._models import ss_matrices
+from .realization import state_space_response
+
 __all__ = ["FrequencyData", "as_frequency_data", "check_sampling_time"]
 
 
@@ -191,6 +194,32 @@ class FrequencyData:
             raise ValueError("`mask` selects no frequency.")
         return FrequencyData(w, self.response[..., idx], self.sampling_time)
 
+    def thin(self, n: int) -> FrequencyData:
+        """At most `n` frequencies, evenly spread over the indices (the first and last kept).
+
+        Parameters
+        ----------
+        n : int
+            Number of frequencies to keep (>= 2).
+
+        Returns
+        -------
+        FrequencyData
+            `self` when it has at most `n` frequencies.
+
+        Examples
+        --------
+        >>> import numpy as np, hlddc_opt as ho
+        >>> d = ho.FrequencyData(np.arange(1.0, 11.0), np.ones(10))
+        >>> d.thin(4).omega
+        array([ 1.,  4.,  7., 10.])
+        """
+        if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 2:
+            raise ValueError(f"`n` must be an integer >= 2, got {n!r}.")
+        if self.nfreq <= n:
+            return self
+        return self.select(np.unique(np.linspace(0, self.nfreq - 1, int(n)).astype(int)))
+
     def band(self, low: float = 0.0, high: float = np.inf) -> FrequencyData:
         """Frequencies with ``low <= omega < high``."""
         return self.select((self.omega >= low) & (self.omega < high))
@@ -216,9 +245,6 @@ class FrequencyData:
                 f"`model` must be discrete with dt = {self.sampling_time} to compare "
                 "with these data."
             )
-        from ._models import ss_matrices
-        from .realization import state_space_response
-
         a, b, c, d = ss_matrices(model)
         return state_space_response(a, b, c, d, self.points)
 

@@ -130,7 +130,7 @@ def design_lddc(
     >>> import hlddc_opt as ho
     >>> ex = ho.examples.dc_motor()
     >>> K = ho.design_lddc(ex.data_lddc, ex.reference)
-    >>> [round(c, 4) for c in K.num[0][0]], [round(c, 4) for c in K.den[0][0]]
+    >>> K.num[0][0].round(4).tolist(), K.den[0][0].round(4).tolist()
     ([0.5, 6.0, 10.01], [1.0, 2.0, 0.0])
     """
     order = _check_order(order)
@@ -175,7 +175,7 @@ def tustin_baseline(
     >>> import hlddc_opt as ho
     >>> ex = ho.examples.dc_motor()
     >>> Kt = ho.tustin_baseline(ex.data_lddc, ex.reference, ex.sampling_time)
-    >>> [round(c, 4) for c in Kt.den[0][0]]
+    >>> Kt.den[0][0].round(4).tolist()
     [1.0, -1.0526, 0.0526]
     """
     t = check_sampling_time(sampling_time)

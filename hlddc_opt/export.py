@@ -1401,7 +1401,7 @@ class QuantizationReport:
 
 
 def _discrete_plant(plant: Any, t: float) -> ct.StateSpace:
-    from .sampled import discretize
+    from .sampling import discretize
 
     if not isinstance(plant, ct.TransferFunction | ct.StateSpace):
         raise TypeError(

@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 from ._models import check_continuous_model, evaluate_model
 from .aliasing import sampled_plant
 from .data import FrequencyData, _check_omega, as_frequency_data, check_sampling_time
-from .sampled import discretize
+from .sampling import discretize
 
 __all__ = [
     "check_grid",

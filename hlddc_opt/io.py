@@ -54,6 +54,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .data import FrequencyData
+from .exceptions import DataFileError, ReferenceSpecError
 
 __all__ = [
     "DataFileError",
@@ -70,14 +71,6 @@ Units = Literal["rad/s", "hz"]
 
 #: Longest specification accepted (literal_eval is safe, but not free).
 MAX_SPEC_LENGTH = 4000
-
-
-class DataFileError(ValueError):
-    """A frequency-data file that cannot be read; the message names file and problem."""
-
-
-class ReferenceSpecError(ValueError):
-    """A model specification that cannot be read or is not acceptable."""
 
 
 # ===================================================================== units

@@ -28,11 +28,12 @@ import control as ct
 import numpy as np
 from numpy.typing import NDArray
 
-from ._models import check_discrete_model
-from .aliasing import AliasingWarning, sampled_plant
+from ._models import check_discrete_model, discrete_response
+from .aliasing import sampled_plant
 from .data import FrequencyData, as_frequency_data
+from .exceptions import AliasingWarning
 
-__all__ = ["LoopCheck", "loop_check", "loop_grid", "loop_plant"]
+__all__ = ["LoopCheck", "loop_check", "loop_grid", "loop_plant", "nyquist_check"]
 
 
 def loop_grid(sampling_time: float, low: float, n: int = 2000) -> NDArray[np.float64]:
@@ -158,7 +159,8 @@ def loop_check(
         Controller poles with ``||p| − 1| <= circle_tol`` are on the circle.
     plant_discrete : FrequencyData, optional
         The discrete plant on a grid covering ``(0, π/T)``, if already known
-        (then `data` only sets the low end of the band).
+        (then `data` is only validated; :func:`nyquist_check` takes the
+        discrete plant alone).
 
     Returns
     -------
@@ -169,37 +171,23 @@ def loop_check(
     >>> import hlddc_opt as ho
     >>> ex = ho.examples.dc_motor()
     >>> chk = ho.loop_check(ex.measured_data(500), ex.tustin_note)
-    >>> bool(chk.stable), chk.winding
-    (True, 0)
+    >>> bool(chk.stable), chk.winding, chk.unstable_controller_poles  # printed pole at 1.00039
+    (True, 1, 1)
     """
     data = as_frequency_data(data, "data", continuous=True)
     check_discrete_model(controller, "controller")
     if not data.issiso or controller.ninputs != 1 or controller.noutputs != 1:
         raise ValueError("loop_check() handles SISO plants and controllers.")
-    T = float(controller.dt)
-    nyq = np.pi / T
-    reasons = []
-    if plant_discrete is None:
-        pd, reasons = loop_plant(data, T, n=n, aliasing=aliasing)
-        w = pd.omega
-    else:
-        pd = as_frequency_data(plant_discrete, "plant_discrete", continuous=False)
-        w = pd.omega
-    if w[0] > 1e-2 * nyq:
-        reasons.append(f"the plant is not known below {w[0]:.4g} rad/s")
-    if w[-1] < 0.99 * nyq and not reasons:
-        reasons.append(f"the discrete plant stops at {w[-1]:.4g} rad/s, below Nyquist")
-    k = FrequencyData(w, np.ones_like(w), T).evaluate(controller)[0, 0]
-    L = pd.siso * k
-    f = 1.0 + L
-    poles = np.atleast_1d(ct.poles(controller))
-    on_circle = np.abs(np.abs(poles) - 1.0) <= circle_tol
-    p_out = int(np.sum((np.abs(poles) > 1.0) & ~on_circle))
-    n_circle = int(np.sum(on_circle))
-    at_one = int(np.sum(on_circle & (np.abs(poles - 1.0) <= circle_tol)))
-    at_minus_one = int(np.sum(on_circle & (np.abs(poles + 1.0) <= circle_tol)))
-    if n_circle > at_one + at_minus_one:
-        reasons.append("controller poles on the unit circle away from z = ±1")
+    if plant_discrete is not None:
+        return nyquist_check(plant_discrete, controller, circle_tol=circle_tol)
+    pd, reasons = loop_plant(data, float(controller.dt), n=n, aliasing=aliasing)
+    return nyquist_check(pd, controller, circle_tol=circle_tol, reasons=reasons)
+
+
+def _winding(f: NDArray, at_one: bool, at_minus_one: bool) -> float:
+    """Counter-clockwise turns of ``f`` around 0 over the whole circle, from its values
+    on the upper half (``f(conj z) = conj f(z)``), with clockwise half turns along the
+    indentations around poles at ``z = 1`` / ``z = −1``."""
 
     def gap(angle: float, indented: bool) -> float:
         """Arc from the conjugate value to the value itself, through the axis or the
@@ -209,9 +197,56 @@ def loop_check(
 
     # upper half circle, its mirror image, and the two arcs that close the contour
     total = 2 * np.sum(np.angle(f[1:] / f[:-1]))
-    total += gap(2 * np.angle(f[0]), at_one > 0)
-    total += gap(-2 * np.angle(f[-1]), at_minus_one > 0)
-    w_total = total / (2 * np.pi)
+    total += gap(2 * np.angle(f[0]), at_one)
+    total += gap(-2 * np.angle(f[-1]), at_minus_one)
+    return total / (2 * np.pi)
+
+
+def nyquist_check(
+    plant_discrete: FrequencyData,
+    controller: ct.LTI,
+    *,
+    circle_tol: float = 1e-6,
+    reasons: list[str] | None = None,
+) -> LoopCheck:
+    """The discrete Nyquist criterion on a discrete plant known over ``(0, π/T)``.
+
+    Parameters
+    ----------
+    plant_discrete : FrequencyData
+        ``P_d⁻(e^{jωT})`` on a grid covering ``(0, π/T)`` (:func:`loop_plant`).
+    controller : control.TransferFunction or control.StateSpace
+        Discrete SISO controller, dt = T.
+    circle_tol : float, optional
+        Controller poles with ``||p| − 1| <= circle_tol`` are on the circle.
+    reasons : list of str, optional
+        Why the discrete plant is only approximate (from :func:`loop_plant`).
+
+    Returns
+    -------
+    LoopCheck
+    """
+    pd = as_frequency_data(plant_discrete, "plant_discrete", continuous=False)
+    check_discrete_model(controller, "controller")
+    T = float(controller.dt)
+    nyq = np.pi / T
+    reasons = list(reasons or [])
+    w = pd.omega
+    if w[0] > 1e-2 * nyq:
+        reasons.append(f"the plant is not known below {w[0]:.4g} rad/s")
+    if w[-1] < 0.99 * nyq and not reasons:
+        reasons.append(f"the discrete plant stops at {w[-1]:.4g} rad/s, below Nyquist")
+    L = pd.siso * discrete_response(controller, w)[0, 0]
+    f = 1.0 + L
+    poles = np.atleast_1d(ct.poles(controller))
+    on_circle = np.abs(np.abs(poles) - 1.0) <= circle_tol
+    p_out = int(np.sum((np.abs(poles) > 1.0) & ~on_circle))
+    n_circle = int(np.sum(on_circle))
+    at_one = int(np.sum(on_circle & (np.abs(poles - 1.0) <= circle_tol)))
+    at_minus_one = int(np.sum(on_circle & (np.abs(poles + 1.0) <= circle_tol)))
+    if n_circle > at_one + at_minus_one:
+        reasons.append("controller poles on the unit circle away from z = ±1")
+    w_total = _winding(f, at_one > 0, at_minus_one > 0)
     winding = round(w_total)
     if abs(w_total - winding) > 0.05:
         reasons.append(f"winding number {w_total:.3f} is not close to an integer")

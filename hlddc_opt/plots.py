@@ -23,8 +23,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._models import evaluate_model
+from .analysis.sampled import Evaluation
 from .data import FrequencyData
-from .sampled import Evaluation, holder
+from .sampling import holder
 
 __all__ = [
     "design_colors",

@@ -36,10 +36,10 @@ import control as ct
 import numpy as np
 from numpy.typing import NDArray
 
+from .analysis.sampled import Evaluation, evaluate
 from .data import FrequencyData
 from .ideal import ideal_continuous
 from .loop import LoopCheck, loop_check, loop_plant
-from .sampled import Evaluation, evaluate
 
 __all__ = [
     "Assessment",

@@ -23,11 +23,11 @@ import control as ct
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .analysis.sampled import evaluate
 from .data import FrequencyData, as_frequency_data, check_sampling_time
 from .design import design, tustin_baseline
 from .ideal import ideal_discrete
 from .loop import loop_check, loop_plant
-from .sampled import evaluate
 
 __all__ = ["DEFAULT_METHODS", "SweepResult", "SweepRow", "sampling_sweep", "target_grid"]
 

@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..data import FrequencyData
+from ..exceptions import LoopGuaranteeWarning, RefinementError, RefinementWarning
 from ..loop import LoopCheck, loop_check, loop_plant
 from .polynomials import Structure, project_roots
 
@@ -37,18 +38,6 @@ __all__ = [
     "RefinementWarning",
     "resolve_weight",
 ]
-
-
-class RefinementError(RuntimeError):
-    """A refinement solve failed or its problem is infeasible."""
-
-
-class RefinementWarning(UserWarning):
-    """A refinement stopped early (iteration limit) or could not improve."""
-
-
-class LoopGuaranteeWarning(UserWarning):
-    """The closed-loop constraint could only be imposed approximately."""
 
 
 EPS_POLE = 1e-3  # Re σ >= ε on the controller circle

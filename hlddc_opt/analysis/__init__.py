@@ -1,0 +1,13 @@
+"""Analysis of designed controllers: the exact sampled-data loop and its assessment.
+
+* :mod:`.sampled`: :func:`evaluate`, the exact hybrid loop (step response,
+  intersample behaviour, ISE) from a plant model;
+* :mod:`.quantization`: poles and loop after the coefficients are rounded;
+* :mod:`.assess`: one assessment path (exact loop, data-based loop check,
+  interpolation errors) used by the reports, the sweeps, the demo and the
+  benchmarks.
+"""
+
+from .sampled import DiscreteLoop, Evaluation, closed_loop, evaluate
+
+__all__ = ["DiscreteLoop", "Evaluation", "closed_loop", "evaluate"]

@@ -1,0 +1,51 @@
+"""Every exception and warning the toolbox raises, in one place.
+
+As in python-control's ``control/exception.py``, each class subclasses a builtin,
+so a user may catch either the specific class or the builtin
+(``except ValueError`` catches a :class:`DataFileError`).
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "AliasingWarning",
+    "DataFileError",
+    "LoopGuaranteeWarning",
+    "MIMONotImplementedError",
+    "ModelSpecError",
+    "ReferenceSpecError",
+    "RefinementError",
+    "RefinementWarning",
+]
+
+
+class AliasingWarning(UserWarning):
+    """The aliasing sum used plant values that the data do not contain."""
+
+
+class RefinementError(RuntimeError):
+    """A refinement solve failed or its problem is infeasible."""
+
+
+class RefinementWarning(UserWarning):
+    """A refinement stopped early (iteration limit) or could not improve."""
+
+
+class LoopGuaranteeWarning(UserWarning):
+    """The closed-loop constraint or check could only be imposed approximately."""
+
+
+class DataFileError(ValueError):
+    """A frequency-data file cannot be read (the message names file and line)."""
+
+
+class ModelSpecError(ValueError):
+    """A model given as text (reference or plant spec) cannot be parsed."""
+
+
+#: Former name of :class:`ModelSpecError` (it is raised for plant specs too).
+ReferenceSpecError = ModelSpecError
+
+
+class MIMONotImplementedError(NotImplementedError):
+    """The function handles SISO systems only and was given a MIMO one."""
