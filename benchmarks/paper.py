@@ -21,7 +21,6 @@ Run:  .venv/bin/python benchmarks/paper.py     (writes benchmarks/results/paper.
 
 from __future__ import annotations
 
-import json
 import platform
 import sys
 import time
@@ -33,11 +32,27 @@ import control as ct
 import numpy as np
 
 import hlddc_opt as ho
-from hlddc_opt.report import jsonable, versions
+from hlddc_opt import catalogue
+from hlddc_opt._json import dumps, versions
+from hlddc_opt.analysis import Candidate, Target, assess
 
 RESULTS = Path(__file__).resolve().parent / "results"
-NOTE = {"aliasing": 0, "reference_sampling": "note"}
-EXACT = {"aliasing": "auto", "reference_sampling": "zoh"}
+#: The rows of both cases (routes of hlddc_opt.catalogue), then the flexible
+#: transmission's model-matching rows.
+ROWS = (
+    "tustin (note)",
+    "tustin (ours)",
+    "hlddc (note)",
+    "loewner",
+    "convex",
+    "nonlinear",
+    "loewner-aa",
+    "convex-aa",
+    "nonlinear-aa",
+)
+MM_ROWS = ("convex (mm weight)", "convex-aa (mm weight)", "nonlinear-aa (mm weight)")
+#: The data-based loop check on 4000 points (``loop_check``'s default grid).
+LOOP_POINTS = 4000
 
 
 def _exact_plant(P: ct.LTI, T: float, w: np.ndarray) -> np.ndarray:
@@ -54,81 +69,64 @@ def _timed(fn):
     return out, time.perf_counter() - t0, [f"{w.category.__name__}: {w.message}" for w in caught]
 
 
+def _row(route: catalogue.Route, a, elapsed: float, warned: list[str]) -> dict:
+    """One design's row: coefficients, poles, the assessment's numbers, the refinement."""
+    d = a.to_dict()
+    k = a.candidate.controller
+    err = d["interpolation_error"]
+    row = {
+        "design": route.label,
+        "num": np.asarray(k.num[0][0]).tolist(),
+        "den": np.asarray(k.den[0][0]).tolist(),
+        "poles": d["controller"]["poles"],
+        "pole_radius": d["controller"]["pole_radius"],
+        **a.evaluation.to_dict(),
+        "max_error": err["note"]["max"],
+        "median_error": err["note"]["median"],
+        "max_error_exact": err["exact"]["max"],
+        "median_error_exact": err["exact"]["median"],
+        "modulus_margin": d["loop_check"]["modulus_margin"],
+        "loop_check_stable": d["loop_check"]["stable"],
+        "design_time": None if route.method == "note" else elapsed,
+        "warnings": warned,
+    }
+    res = a.candidate.result
+    if res is not None and res.refinement is not None:
+        row["refinement"] = res.refinement.to_dict()
+    return row
+
+
 def run_case(name: str, ex: ho.examples.Example, order: int) -> dict:
     T = ex.sampling_time
     measured = ex.measured_data(2000)
-    grid = ex.omega
     target_note = ho.ideal_discrete(ex.data, ex.reference, T)
-    target_exact = ho.ideal_discrete(measured, ex.reference, T, grid=grid, **EXACT)
-
-    designs: list[tuple[str, object]] = [
-        ("tustin (note)", lambda: ex.tustin_note),
-        ("tustin (ours)", lambda: ho.tustin_baseline(ex.data_lddc, ex.reference, T, order)),
-        ("hlddc (note)", lambda: ex.hlddc_note),
-        ("loewner", lambda: ho.design(ex.data, ex.reference, T, order)),
-        ("convex", lambda: ho.design(measured, ex.reference, T, order, "convex", grid=grid)),
-        ("nonlinear", lambda: ho.design(measured, ex.reference, T, order, "nonlinear", grid=grid)),
-        ("loewner-aa", lambda: ho.design(measured, ex.reference, T, order, grid=grid, **EXACT)),
-        (
-            "convex-aa",
-            lambda: ho.design(measured, ex.reference, T, order, "convex", grid=grid, **EXACT),
-        ),
-        (
-            "nonlinear-aa",
-            lambda: ho.design(measured, ex.reference, T, order, "nonlinear", grid=grid, **EXACT),
-        ),
-    ]
-    if name == "flexible-transmission":
-        mm = {"weight": "model_matching"}
-        designs += [
-            (
-                "convex (mm weight)",
-                lambda: ho.design(measured, ex.reference, T, order, "convex", grid=grid, **mm),
-            ),
-            (
-                "convex-aa (mm weight)",
-                lambda: ho.design(
-                    measured, ex.reference, T, order, "convex", grid=grid, **EXACT, **mm
-                ),
-            ),
-            (
-                "nonlinear-aa (mm weight)",
-                lambda: ho.design(
-                    measured, ex.reference, T, order, "nonlinear", grid=grid, **EXACT, **mm
-                ),
-            ),
-        ]
-    rows = []
-    results = {}
-    for label, fn in designs:
-        out, elapsed, warned = _timed(fn)
-        res = out if isinstance(out, ho.DesignResult) else None
-        K = res.controller if res is not None else out
-        ev = ho.evaluate(ex.plant, ex.reference, K)
-        chk = ho.loop_check(measured, K)
-        e_note = target_note.relative_error(K)
-        e_exact = target_exact.relative_error(K)
-        poles = np.atleast_1d(ct.poles(K))
-        row = {
-            "design": label,
-            "num": np.asarray(K.num[0][0]).tolist(),
-            "den": np.asarray(K.den[0][0]).tolist(),
-            "poles": poles,
-            "pole_radius": float(np.max(np.abs(poles))),
-            **ev.metrics(),
-            "max_error": float(np.max(e_note)),
-            "median_error": float(np.median(e_note)),
-            "max_error_exact": float(np.max(e_exact)),
-            "median_error_exact": float(np.median(e_exact)),
-            "modulus_margin": chk.modulus_margin,
-            "loop_check_stable": chk.stable,
-            "design_time": elapsed if label not in ("tustin (note)", "hlddc (note)") else None,
-            "warnings": warned,
-        }
-        if res is not None and res.refinement is not None:
-            row["refinement"] = res.refinement.summary()
-        rows.append(row)
-        results[label] = (K, res, ev)
+    target_exact = ho.ideal_discrete(
+        measured, ex.reference, T, grid=ex.omega, **catalogue.AWARE_TARGET
+    )
+    routes = catalogue.routes(ROWS + (MM_ROWS if name == "flexible-transmission" else ()))
+    cands, timing = [], []
+    for route in routes:
+        out, elapsed, warned = _timed(
+            lambda route=route: catalogue.build_example(route, ex, order, measured)
+        )
+        if isinstance(out, ho.DesignResult):
+            cands.append(Candidate.from_result(route.label, out))
+        else:
+            cands.append(Candidate(route.label, out))
+        timing.append((elapsed, warned))
+    assessments = assess(
+        cands,
+        sampling_time=T,
+        reference=ex.reference,
+        plant=ex.plant,
+        data=measured,
+        targets=[Target("note", "", "e", target_note), Target("exact", "", "e*", target_exact)],
+        loop_points=LOOP_POINTS,
+    )
+    rows = [_row(route, a, *tw) for route, a, tw in zip(routes, assessments, timing, strict=True)]
+    results = {
+        a.label: (a.candidate.controller, a.candidate.result, a.evaluation) for a in assessments
+    }
     return {"rows": rows, "_results": results, "targets": (target_note, target_exact)}
 
 
@@ -388,11 +386,11 @@ def main() -> int:
         "cases": {},
     }
     all_checks = []
-    for name, make, order, fchecks in (
-        ("dc-motor", ho.examples.dc_motor, 2, checks_dc),
-        ("flexible-transmission", ho.examples.flexible_transmission, 8, checks_flex),
+    for name, make, fchecks in (
+        ("dc-motor", ho.examples.dc_motor, checks_dc),
+        ("flexible-transmission", ho.examples.flexible_transmission, checks_flex),
     ):
-        ex = make()
+        ex, order = make(), catalogue.EXAMPLE_ORDERS[name]
         case = run_case(name, ex, order)
         print(f"\n== {name}: T = {ex.sampling_time} s, order {order} ==")
         print(table(case["rows"]))
@@ -412,7 +410,7 @@ def main() -> int:
     for claim, ok, measured in all_checks:
         print(f"[{'ok' if ok else 'FAIL'}] {claim}: {measured}")
     out = RESULTS / "paper.json"
-    out.write_text(json.dumps(jsonable(report), indent=1, allow_nan=False))
+    out.write_text(dumps(report, indent=1))
     print(f"\nwrote {out.relative_to(RESULTS.parent.parent)}")
     return 0
 

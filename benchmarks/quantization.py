@@ -15,33 +15,19 @@ Run: ``.venv/bin/python benchmarks/quantization.py``; writes
 from __future__ import annotations
 
 import datetime as _dt
-import json
-import math
-import platform
-import sys
 import time
 from pathlib import Path
 
 import control as ct
 import numpy as np
-import scipy
 
 import hlddc_opt as ho
-from hlddc_opt.export import quantization_check, to_json
+from hlddc_opt._json import versions, write
+from hlddc_opt.analysis import quantization_check
+from hlddc_opt.export import to_json
 
 ROUNDINGS = ("float64", "float32", 6, 4, "4dec")
 RESULTS = Path(__file__).resolve().parent / "results"
-
-
-def _plain(x):
-    """JSON-safe: non-finite floats become None."""
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    if isinstance(x, dict):
-        return {k: _plain(v) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [_plain(v) for v in x]
-    return x
 
 
 def cases() -> list[tuple[str, str, ct.LTI, ct.LTI]]:
@@ -77,7 +63,7 @@ def main() -> dict:
                 "controller": label,
                 "order": order,
                 "dt": float(K.dt),
-                **rep.as_dict(),
+                **rep.to_dict(),
                 "export": to_json(K, name=f"{example}: {label}"),
             }
         )
@@ -93,14 +79,7 @@ def main() -> dict:
         "benchmark": "quantization",
         "description": __doc__.strip().splitlines()[0],
         "date": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
-        "versions": {
-            "hlddc_opt": ho.__version__,
-            "numpy": np.__version__,
-            "scipy": scipy.__version__,
-            "control": ct.__version__,
-            "python": sys.version.split()[0],
-        },
-        "platform": platform.platform(),
+        "versions": versions(),
         "roundings": list(labels),
         "columns": {
             "max_pole_modulus": "largest controller pole modulus, integrator excepted",
@@ -115,7 +94,7 @@ def main() -> dict:
     }
     RESULTS.mkdir(parents=True, exist_ok=True)
     out = RESULTS / "quantization.json"
-    out.write_text(json.dumps(_plain(doc), indent=2, allow_nan=False) + "\n", encoding="utf-8")
+    write(out, doc)
     print(f"\nwrote {out.relative_to(Path.cwd()) if out.is_relative_to(Path.cwd()) else out}")
     return doc
 

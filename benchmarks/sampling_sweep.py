@@ -16,7 +16,6 @@ Writes benchmarks/results/sampling_sweep.json and sampling_sweep_<case>.png.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import platform
 import sys
@@ -27,8 +26,9 @@ from pathlib import Path
 import numpy as np
 
 import hlddc_opt as ho
-from hlddc_opt.plots import plot_sweep
-from hlddc_opt.report import jsonable, versions
+from hlddc_opt import catalogue
+from hlddc_opt._json import dumps, versions
+from hlddc_opt.report.figures import plot_sweep, save_figure
 
 RESULTS = Path(__file__).resolve().parent / "results"
 
@@ -36,14 +36,14 @@ CASES = {
     "dc-motor": {
         "example": ho.examples.dc_motor,
         "periods": np.round(np.linspace(0.1, 1.2, 12), 4),
-        "order": 2,
+        "order": catalogue.EXAMPLE_ORDERS["dc-motor"],
         "grid_points": 50,
         "claim_beats_tustin": True,  # issue: convex-aa beats Tustin at every T (DC motor)
     },
     "flexible-transmission": {
         "example": ho.examples.flexible_transmission,
         "periods": np.round(np.linspace(0.005, 0.06, 12), 4),
-        "order": 8,
+        "order": catalogue.EXAMPLE_ORDERS["flexible-transmission"],
         "grid_points": 200,
         "claim_beats_tustin": False,  # measured and reported, not claimed
     },
@@ -125,7 +125,9 @@ def main(argv: list[str] | None = None) -> int:
         elapsed = time.perf_counter() - t0
         print(f"\n== {name}: order {spec['order']}, {len(periods)} periods, {elapsed:.1f} s ==")
         print(result.table())
-        png = plot_sweep(result, RESULTS / f"sampling_sweep_{name}.png", title=f"{name} sweep")
+        png = save_figure(
+            plot_sweep(result, title=f"{name} sweep"), RESULTS / f"sampling_sweep_{name}.png"
+        )
         found = checks(name, result, spec["claim_beats_tustin"])
         all_checks += found
         report["cases"][name] = {
@@ -144,7 +146,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"[{tag}] {claim}: {measured}")
     suffix = "_quick" if args.quick else ""
     out = RESULTS / f"sampling_sweep{suffix}.json"
-    out.write_text(json.dumps(jsonable(report), indent=1, allow_nan=False))
+    out.write_text(dumps(report, indent=1))
     print(f"\nwrote {out.relative_to(RESULTS.parent.parent)}")
     return 0
 

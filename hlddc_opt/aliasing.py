@@ -239,7 +239,25 @@ def fit_asymptote(
     feedthrough: float | None = None,
     nterms: int = 3,
 ) -> HighFrequencyAsymptote:
-    """Fit the high-frequency asymptote of one SISO channel (see the module docs)."""
+    """Fit the high-frequency asymptote of one SISO channel (see the module docs).
+
+    Parameters
+    ----------
+    omega : ndarray, shape (N,)
+        Data frequencies (rad/s).
+    h : ndarray, shape (N,)
+        The channel's response.
+    pole : float
+        ``a`` of the basis ``(s + a)^{-(d+i)}`` (rad/s).
+    feedthrough : float, optional
+        Known ``P∞``; default: estimated (zero for a strictly proper slope).
+    nterms : int, optional
+        Number of basis terms ``c_i``.
+
+    Returns
+    -------
+    HighFrequencyAsymptote
+    """
     w_max = omega[-1]
     band = omega >= w_max / np.sqrt(10.0)
     if band.sum() < 2 * nterms + 2:
@@ -345,8 +363,8 @@ class AliasingReport:
         """Largest estimated relative error over the target grid."""
         return float(np.max(self.relative_error)) if self.relative_error.size else 0.0
 
-    def summary(self) -> dict:
-        """JSON-friendly summary."""
+    def to_dict(self) -> dict:
+        """The report's scalar facts as plain data."""
         return {
             "aliasing": self.aliasing,
             "from_data": self.from_data,

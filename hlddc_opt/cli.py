@@ -7,6 +7,12 @@ stderr, ``hlddc: error: ...``, and exit code 2, never a traceback; set the
 environment variable ``HLDDC_TRACEBACK=1`` to see one anyway. Warnings of the
 toolbox are printed as ``hlddc: warning: ...`` lines after a successful run.
 
+This module is argparse and :func:`main` only: the demo lives in
+:mod:`hlddc_opt.demo`, the designs in :mod:`hlddc_opt.catalogue`, the tables and
+files in :mod:`hlddc_opt.report`. Those load python-control, the solvers and
+matplotlib, so each command imports them when it runs and ``hlddc --help`` stays
+fast.
+
 Examples
 --------
 ::
@@ -21,55 +27,30 @@ Examples
 from __future__ import annotations
 
 import argparse
-import json
+import math
 import os
 import sys
 import warnings
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any
 
-import control as ct
-import numpy as np
+from .catalogue import EXAMPLE_ORDERS, SWEEP, Route, build, design_methods, route
 
-from . import examples
-from .data import FrequencyData
-from .design import METHODS, design, tustin_baseline
-from .ideal import ideal_discrete
-from .io import (
-    DataFileError,
-    ReferenceSpecError,
-    parse_plant,
-    parse_reference,
-    read_frequency_data,
-)
-from .report import (
-    Assessment,
-    Candidate,
-    Target,
-    assess,
-    comparison_table,
-    jsonable,
-    versions,
-    write_report,
-)
-from .sweep import DEFAULT_METHODS, sampling_sweep, target_grid
+if TYPE_CHECKING:
+    import control as ct
+    import numpy as np
 
-__all__ = ["DEMO_ORDERS", "EXAMPLES", "DemoDesign", "build_parser", "demo_designs", "main"]
+    from .analysis import Candidate
+    from .data import FrequencyData
+    from .synthesis import DesignResult
 
-EXAMPLES = {"dc-motor": examples.dc_motor, "flexible-transmission": examples.flexible_transmission}
-#: Controller order of each demo (the note's orders).
-DEMO_ORDERS = {"dc-motor": 2, "flexible-transmission": 8}
-#: Points of the measured data of the demos (log-spaced over the example's band).
-DEMO_MEASURED_POINTS = 2000
+__all__ = ["build_parser", "main"]
+
 #: Exceptions that mean "the input is not acceptable" (exit code 2, one line).
 INPUT_ERRORS = (ValueError, TypeError, NotImplementedError, ImportError, KeyError)
 #: Exceptions of a computation that failed (exit code 1, one line).
 RUN_ERRORS = (RuntimeError, ArithmeticError)
-
-NOTE_TARGET_TITLE = "the note's target (P(jω)R(jω) and M(jω), aliasing 0)"
-AA_TARGET_TITLE = "the aliasing-aware target (exact P_d⁻ from the data, ZOH-sampled M)"
 
 
 class CLIError(Exception):
@@ -80,229 +61,12 @@ class CLIError(Exception):
         self.code = code
 
 
-class _Unavailable(Exception):
-    """A demo design that cannot be made in this installation (refinement not there)."""
-
-
 def _one_line(text: str) -> str:
     return " ".join(str(text).split())
 
 
 def _exc_line(exc: BaseException) -> str:
-    msg = _one_line(str(exc))
-    if isinstance(exc, DataFileError | ReferenceSpecError | CLIError) or not msg:
-        return msg or type(exc).__name__
-    return msg
-
-
-# ====================================================================== demo
-class DemoDesign(NamedTuple):
-    """One row of the demo: label, how to build it, what it is."""
-
-    label: str
-    build: Callable[[], Any]
-    kind: str = "design"
-
-
-def _optional(build: Callable[[], Any]) -> Callable[[], Any]:
-    """Guard a refinement design: not available yet, or failed, is a row, not a crash."""
-
-    def run() -> Any:
-        try:
-            return build()
-        except (NotImplementedError, ImportError) as exc:
-            raise _Unavailable(f"n/a (not available: {type(exc).__name__}: {exc})") from exc
-        except (ValueError, RuntimeError, ArithmeticError, np.linalg.LinAlgError) as exc:
-            raise _Unavailable(f"n/a (failed: {type(exc).__name__}: {exc})") from exc
-
-    return run
-
-
-def _demo_grid(ex: examples.Example, measured: FrequencyData) -> np.ndarray:
-    """The note's target grid rule on the measured data: `len(ex.omega)` data
-    frequencies log-spread over ``[ex.omega[0], 0.95 π/T]``."""
-    return target_grid(measured.band(ex.omega[0]), ex.sampling_time, ex.omega.size)
-
-
-def demo_designs(ex: examples.Example, order: int, measured: FrequencyData) -> list[DemoDesign]:
-    """Every design the demo compares, in one place.
-
-    Parameters
-    ----------
-    ex : Example
-        The note's example.
-    order : int
-        Controller order.
-    measured : FrequencyData
-        The plant measured over a wide band (``ex.measured_data(...)``), for the
-        aliasing-aware designs.
-
-    Returns
-    -------
-    list of DemoDesign
-        ``(label, build, kind)``; ``build()`` returns a controller or a
-        :class:`~hlddc_opt.DesignResult`. The refinement rows are guarded: if
-        ``design(..., method="convex"|"nonlinear")`` is not available (or
-        fails), their row says ``n/a`` and the others are still computed.
-    """
-    T, M = ex.sampling_time, ex.reference
-    aa = {
-        "grid": _demo_grid(ex, measured),
-        "aliasing": "auto",
-        "reference_sampling": "zoh",
-    }
-
-    def note(method: str) -> Callable[[], Any]:
-        if method == "loewner":  # the note's Algorithm 1 on the note's own data
-            return lambda: design(ex.data, M, T, order, method=method)
-        # refinements: the note's target on the note's grid, but from the wide-band
-        # data so that the loop condition covers the whole (0, π/T)
-        return lambda: design(measured, M, T, order, method=method, grid=ex.omega)
-
-    def aware(method: str, **extra: Any) -> Callable[[], Any]:
-        return lambda: design(measured, M, T, order, method=method, **aa, **extra)
-
-    return [
-        DemoDesign("tustin (note)", lambda: ex.tustin_note, "note"),
-        DemoDesign(
-            "tustin (ours)", lambda: tustin_baseline(ex.data_lddc, M, T, order), "baseline"
-        ),
-        DemoDesign("hlddc (note)", lambda: ex.hlddc_note, "note"),
-        DemoDesign("loewner", note("loewner")),
-        DemoDesign("loewner-aa", aware("loewner")),
-        DemoDesign("convex", _optional(note("convex"))),
-        DemoDesign("convex-aa", _optional(aware("convex"))),
-        DemoDesign("nonlinear", _optional(note("nonlinear"))),
-        DemoDesign("nonlinear-aa", _optional(aware("nonlinear"))),
-        DemoDesign("convex-aa mm", _optional(aware("convex", weight="model_matching"))),
-    ]
-
-
-def _candidate(label: str, build: Callable[[], Any], kind: str) -> Candidate:
-    try:
-        obj = build()
-    except _Unavailable as exc:
-        return Candidate(label=label, failure=str(exc), kind=kind)
-    if isinstance(obj, ct.LTI):
-        return Candidate(label=label, controller=obj, kind=kind)
-    return Candidate.from_result(label, obj, kind=kind)
-
-
-@dataclass(frozen=True, eq=False)
-class DemoRun:
-    """Everything the demo computed (for the table and the report)."""
-
-    example: examples.Example
-    order: int
-    measured: FrequencyData
-    assessments: list[Assessment]
-    targets: list[Target]
-
-
-def run_demo(name: str) -> DemoRun:
-    """Design, simulate and check every demo row of example `name`.
-
-    Parameters
-    ----------
-    name : {"dc-motor", "flexible-transmission"}
-        The note's example.
-
-    Returns
-    -------
-    DemoRun
-        The example, the order, the measured data, one assessment per row of
-        :func:`demo_designs` and the two targets (the note's and the
-        aliasing-aware one).
-    """
-    if name not in EXAMPLES:
-        raise ValueError(f"`name` must be one of {sorted(EXAMPLES)}, got {name!r}.")
-    ex = EXAMPLES[name]()
-    order = DEMO_ORDERS[name]
-    T = ex.sampling_time
-    measured = ex.measured_data(DEMO_MEASURED_POINTS)
-    cands = [_candidate(*d) for d in demo_designs(ex, order, measured)]
-    targets = [
-        Target(
-            "note",
-            NOTE_TARGET_TITLE,
-            "e",
-            ideal_discrete(ex.data, ex.reference, T),
-            short="note's target",
-        ),
-        Target(
-            "aliasing_aware",
-            AA_TARGET_TITLE,
-            "e*",
-            ideal_discrete(
-                measured,
-                ex.reference,
-                T,
-                grid=_demo_grid(ex, measured),
-                aliasing="auto",
-                reference_sampling="zoh",
-            ),
-            short="aliasing-aware target",
-        ),
-    ]
-    assessments = assess(
-        cands,
-        sampling_time=T,
-        reference=ex.reference,
-        plant=ex.plant,
-        data=measured,
-        targets=targets,
-    )
-    return DemoRun(ex, order, measured, assessments, targets)
-
-
-def _model_inputs(tf: ct.LTI) -> dict:
-    t = tf if isinstance(tf, ct.TransferFunction) else ct.tf(tf)
-    return {"num": np.asarray(t.num[0][0]), "den": np.asarray(t.den[0][0])}
-
-
-def _data_inputs(data: FrequencyData) -> dict:
-    return {
-        "points": data.nfreq,
-        "band_rad_s": [float(data.omega[0]), float(data.omega[-1])],
-        "shape": list(data.shape),
-    }
-
-
-def _cmd_demo(args: argparse.Namespace) -> int:
-    ex = EXAMPLES[args.example]()
-    print(f"{ex.description}; T = {ex.sampling_time} s; order {DEMO_ORDERS[args.example]}")
-    run = run_demo(args.example)
-    print(comparison_table(run.assessments, run.targets))
-    if args.out:
-        inputs = {
-            "command": "demo",
-            "example": ex.name,
-            "description": ex.description,
-            "plant_model": _model_inputs(ex.plant),
-            "reference": _model_inputs(ex.reference),
-            "sampling_time": ex.sampling_time,
-            "order": run.order,
-            "data_note_grid": _data_inputs(ex.data),
-            "data_lddc": _data_inputs(ex.data_lddc),
-            "data_measured": _data_inputs(run.measured),
-            "aliasing_aware_options": {
-                "aliasing": "auto",
-                "reference_sampling": "zoh",
-                "grid_points": int(run.targets[1].data.nfreq),
-            },
-        }
-        files = write_report(
-            args.out,
-            run.assessments,
-            sampling_time=ex.sampling_time,
-            reference=ex.reference,
-            inputs=inputs,
-            targets=run.targets,
-            data=run.measured,
-            title=f"hlddc demo: {ex.name}",
-        )
-        _print_files(files)
-    return 0
+    return _one_line(str(exc)) or type(exc).__name__
 
 
 def _print_files(files: Any) -> None:
@@ -310,8 +74,27 @@ def _print_files(files: Any) -> None:
     print(f"\nreport written to {files.directory}: {', '.join(names)}")
 
 
+# ====================================================================== demo
+def _cmd_demo(args: argparse.Namespace) -> int:
+    # the demo loads python-control, the solvers and matplotlib: not for `--help`
+    from .demo import DEMO_ORDERS, EXAMPLES, run_demo, write_demo_report
+    from .report import comparison_table
+
+    ex = EXAMPLES[args.example]()
+    print(f"{ex.description}; T = {ex.sampling_time} s; order {DEMO_ORDERS[args.example]}")
+    run = run_demo(args.example)
+    print(comparison_table(run.assessments, run.targets))
+    if args.out:
+        _print_files(write_demo_report(run, args.out))
+    return 0
+
+
 # ==================================================================== design
 def _read_inputs(args: argparse.Namespace) -> tuple[FrequencyData, ct.LTI, ct.LTI | None]:
+    # python-control is loaded by the parsers: imported when a command runs
+    from .io import read_frequency_data
+    from .specs import parse_plant, parse_reference
+
     data = read_frequency_data(args.data, units=args.units)
     if not data.issiso:
         raise CLIError(
@@ -323,30 +106,27 @@ def _read_inputs(args: argparse.Namespace) -> tuple[FrequencyData, ct.LTI, ct.LT
     return data, reference, plant
 
 
-def _lddc_data(data: FrequencyData, n: int = 200) -> FrequencyData:
-    """The data thinned to `n` points, for the continuous L-DDC of the Tustin baseline."""
-    if data.nfreq <= n:
-        return data
-    return data.select(np.unique(np.linspace(0, data.nfreq - 1, n).astype(int)))
-
-
 def _design_grid(
     data: FrequencyData, T: float, aliasing: int | str, grid_points: int | None
 ) -> np.ndarray | None:
     """Target grid: `grid_points` data frequencies below 0.95 π/T if asked; else all
     the data for the note's formula when they stay below Nyquist, else 50 of them."""
+    from .sweep import target_grid  # numerical modules: not for `--help`
+
     if grid_points is not None:
         return target_grid(data, T, grid_points)
-    if aliasing == 0 and data.omega[-1] < np.pi / T:
+    if aliasing == 0 and data.omega[-1] < math.pi / T:
         return None
     return target_grid(data, T, 50)
 
 
-def _cmd_design(args: argparse.Namespace) -> int:
-    data, reference, plant = _read_inputs(args)
-    T, order, method = args.sampling_time, args.order, args.method
-    aliasing = args.aliasing
-    refine: dict[str, Any] = {}
+def _design_route(args: argparse.Namespace) -> Route:
+    """The route asked for: method, target options and the refinement's integrator."""
+    method = args.method
+    options: dict[str, Any] = {
+        "aliasing": args.aliasing,
+        "reference_sampling": args.reference_sampling,
+    }
     if args.integrator is not None:
         if method == "loewner":
             if args.integrator != "auto":
@@ -355,39 +135,103 @@ def _cmd_design(args: argparse.Namespace) -> int:
                     "Loewner route keeps an integrator when the data show one."
                 )
         else:
-            refine["integrator"] = {"auto": "auto", "on": True, "off": False}[args.integrator]
-    grid = _design_grid(data, T, aliasing, args.grid_points)
+            options["integrator"] = {"auto": "auto", "on": True, "off": False}[args.integrator]
+    exact = args.aliasing != 0 or args.reference_sampling == "zoh"
+    return Route(method + ("-aa" if exact else ""), method, options)
+
+
+def _design_candidates(
+    args: argparse.Namespace, data: FrequencyData, reference: ct.LTI, spec: Route
+) -> tuple[DesignResult, list[Candidate]]:
+    """The design asked for and the Tustin baseline (which may fail: then a row n/a)."""
+    import numpy as np
+
+    from .analysis import Candidate
+
+    T, order = args.sampling_time, args.order
+    grid = _design_grid(data, T, args.aliasing, args.grid_points)
     try:
-        res = design(
-            data,
-            reference,
-            T,
-            order,
-            method=method,
-            grid=grid,
-            aliasing=aliasing,
-            reference_sampling=args.reference_sampling,
-            **refine,
-        )
-    except (NotImplementedError, ImportError) as exc:
-        raise CLIError(
-            f"--method {method} is not available in this installation "
-            f"({type(exc).__name__}: {_one_line(exc)})"
-        ) from exc
+        res = build(spec, data, reference, T, order, grid=grid)
     except (ValueError, TypeError) as exc:
         raise CLIError(f"design failed: {_exc_line(exc)}") from exc
+    label = "tustin (L-DDC)"
     try:
-        tustin = Candidate(
-            label="tustin (L-DDC)",
-            controller=tustin_baseline(_lddc_data(data), reference, T, order),
-            kind="baseline",
-        )
+        k = build(route("tustin"), data, reference, T, order)
+        tustin = Candidate(label=label, controller=k, kind="baseline")
     except (ValueError, np.linalg.LinAlgError) as exc:
-        tustin = Candidate(
-            label="tustin (L-DDC)", failure=f"n/a ({_exc_line(exc)})", kind="baseline"
-        )
-    exact = aliasing != 0 or args.reference_sampling == "zoh"
-    label = method + ("-aa" if exact else "")
+        tustin = Candidate(label=label, failure=f"n/a ({_exc_line(exc)})", kind="baseline")
+    return res, [tustin, Candidate.from_result(spec.label, res)]
+
+
+def _print_design(args: argparse.Namespace, data: FrequencyData, res: DesignResult) -> None:
+    T = args.sampling_time
+    print(
+        f"data: {args.data}, {data.nfreq} points in [{data.omega[0]:.4g}, "
+        f"{data.omega[-1]:.4g}] rad/s; T = {T:g} s (Nyquist {math.pi / T:.4g} rad/s)"
+    )
+    print(
+        f"design: method {args.method}, order {res.order}, target on {res.target.nfreq} points "
+        f"in [{res.target.omega[0]:.4g}, {res.target.omega[-1]:.4g}] rad/s, aliasing terms "
+        f"{res.aliasing.aliasing}, reference sampling {args.reference_sampling}"
+    )
+    if res.order != args.order:
+        print(f"note: the data support order {res.order} only (asked for {args.order}).")
+
+
+def _inputs(
+    command: str, args: argparse.Namespace, data: FrequencyData, reference: ct.LTI
+) -> dict:
+    """What ``report.json`` / ``sweep.json`` record first of a command on a data file."""
+    from .report import data_summary, model_summary  # python-control: not for `--help`
+
+    return {
+        "command": command,
+        "data_file": str(Path(args.data)),
+        "units": args.units,
+        "data": data_summary(data),
+        "reference_spec": args.reference,
+        "reference": model_summary(reference),
+        "plant_model_spec": args.plant_model,
+    }
+
+
+def _design_inputs(
+    args: argparse.Namespace,
+    data: FrequencyData,
+    reference: ct.LTI,
+    plant: ct.LTI | None,
+    res: DesignResult,
+) -> dict:
+    """What ``report.json`` records of a design command."""
+    from .report import model_summary  # python-control: not for `--help`
+
+    return {
+        **_inputs("design", args, data, reference),
+        "plant_model": None if plant is None else model_summary(plant),
+        "sampling_time": args.sampling_time,
+        "order": args.order,
+        "method": args.method,
+        "integrator": args.integrator,
+        "aliasing": args.aliasing,
+        "reference_sampling": args.reference_sampling,
+        "grid_points": args.grid_points,
+        "target_grid": {
+            "points": int(res.target.nfreq),
+            "band_rad_s": [float(res.target.omega[0]), float(res.target.omega[-1])],
+        },
+    }
+
+
+def _cmd_design(args: argparse.Namespace) -> int:
+    # the analysis and the report load python-control and matplotlib: not for `--help`
+    from .analysis import Target, assess
+    from .demo import AA_TARGET_TITLE, NOTE_TARGET_TITLE
+    from .report import comparison_table, write_report
+
+    data, reference, plant = _read_inputs(args)
+    spec = _design_route(args)
+    res, candidates = _design_candidates(args, data, reference, spec)
+    exact = spec.aliasing_aware or args.reference_sampling == "zoh"
     target = Target(
         "design",
         AA_TARGET_TITLE if exact else NOTE_TARGET_TITLE,
@@ -396,54 +240,22 @@ def _cmd_design(args: argparse.Namespace) -> int:
         short="aliasing-aware target" if exact else "note's target",
     )
     assessments = assess(
-        [tustin, Candidate.from_result(label, res)],
-        sampling_time=T,
+        candidates,
+        sampling_time=args.sampling_time,
         reference=reference,
         plant=plant,
         data=data,
         targets=[target],
     )
-    nyq = np.pi / T
-    print(
-        f"data: {args.data}, {data.nfreq} points in [{data.omega[0]:.4g}, "
-        f"{data.omega[-1]:.4g}] rad/s; T = {T:g} s (Nyquist {nyq:.4g} rad/s)"
-    )
-    print(
-        f"design: method {method}, order {res.order}, target on {res.target.nfreq} points in "
-        f"[{res.target.omega[0]:.4g}, {res.target.omega[-1]:.4g}] rad/s, aliasing terms "
-        f"{res.aliasing.aliasing}, reference sampling {args.reference_sampling}"
-    )
-    if res.order != order:
-        print(f"note: the data support order {res.order} only (asked for {order}).")
+    _print_design(args, data, res)
     print(comparison_table(assessments, [target]))
     if args.out:
-        inputs = {
-            "command": "design",
-            "data_file": str(Path(args.data)),
-            "units": args.units,
-            "data": _data_inputs(data),
-            "reference_spec": args.reference,
-            "reference": _model_inputs(reference),
-            "plant_model_spec": args.plant_model,
-            "plant_model": None if plant is None else _model_inputs(plant),
-            "sampling_time": T,
-            "order": order,
-            "method": method,
-            "integrator": args.integrator,
-            "aliasing": aliasing,
-            "reference_sampling": args.reference_sampling,
-            "grid_points": args.grid_points,
-            "target_grid": {
-                "points": int(res.target.nfreq),
-                "band_rad_s": [float(res.target.omega[0]), float(res.target.omega[-1])],
-            },
-        }
         files = write_report(
             args.out,
             assessments,
-            sampling_time=T,
+            sampling_time=args.sampling_time,
             reference=reference,
-            inputs=inputs,
+            inputs=_design_inputs(args, data, reference, plant, res),
             targets=[target],
             data=data,
             title=f"hlddc design: {Path(args.data).name}",
@@ -454,9 +266,13 @@ def _cmd_design(args: argparse.Namespace) -> int:
 
 # ===================================================================== sweep
 def _cmd_sweep(args: argparse.Namespace) -> int:
+    # the sweep and its report load python-control, the solvers and matplotlib
+    from .report import sweep_loop_table, write_sweep
+    from .sweep import sampling_sweep
+
     data, reference, plant = _read_inputs(args)
     periods = args.periods if args.periods is not None else args.period_range
-    methods = args.methods or [m[0] for m in DEFAULT_METHODS]
+    methods = args.methods or list(SWEEP)
     result = sampling_sweep(
         data,
         reference,
@@ -469,56 +285,21 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     )
     print(result.table())
     if plant is None:
-        print(_loop_table(result))
+        print(sweep_loop_table(result))
     if args.out:
-        from .plots import plot_sweep
-
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        doc = {
-            "inputs": {
-                "command": "sweep",
-                "data_file": str(Path(args.data)),
-                "units": args.units,
-                "data": _data_inputs(data),
-                "reference_spec": args.reference,
-                "reference": _model_inputs(reference),
-                "plant_model_spec": args.plant_model,
-                "order": args.order,
-                "periods": list(periods),
-                "methods": methods,
-                "grid_points": args.grid_points,
-            },
-            **result.to_dict(),
-            "versions": versions(),
+        inputs = {
+            **_inputs("sweep", args, data, reference),
+            "order": args.order,
+            "periods": list(periods),
+            "methods": methods,
+            "grid_points": args.grid_points,
         }
-        (out / "sweep.json").write_text(
-            json.dumps(jsonable(doc), indent=2, allow_nan=False) + "\n", encoding="utf-8"
-        )
-        plot_sweep(result, out / "sweep.png")
-        print(f"\nsweep written to {out}: sweep.json, sweep.png")
+        write_sweep(args.out, result, inputs=inputs)
+        print(f"\nsweep written to {Path(args.out)}: sweep.json, sweep.png")
     return 0
 
 
-def _loop_table(result: Any) -> str:
-    """The data-based loop check of each sweep row (the table's exact columns are empty
-    without a plant model)."""
-    lines = [
-        "",
-        "data-based loop check (no plant model): stable? and modulus margin min|1 + L|",
-        f"{'T':>7} {'method':<13} {'loop':>5} {'margin':>7}",
-    ]
-    for r in result.rows:
-        if not r.ok:
-            continue
-        st = "-" if r.loop_check_stable is None else ("yes" if r.loop_check_stable else "NO")
-        m = r.loop_modulus_margin
-        ms = "-" if m is None or not np.isfinite(m) else f"{m:.3f}"
-        lines.append(f"{r.sampling_time:7.4g} {r.label:<13} {st:>5} {ms:>7}")
-    return "\n".join(lines)
-
-
-# ==================================================================== parser
+# ============================================================ argument types
 class _Parser(argparse.ArgumentParser):
     """argparse with one-line errors (exit code 2)."""
 
@@ -531,7 +312,7 @@ def _positive_float(text: str) -> float:
         v = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
-    if not np.isfinite(v) or v <= 0:
+    if not math.isfinite(v) or v <= 0:
         raise argparse.ArgumentTypeError(f"must be a positive number of seconds, got {text!r}")
     return v
 
@@ -595,11 +376,13 @@ def _period_range(text: str) -> list[float]:
         raise argparse.ArgumentTypeError(f"n in a:b:n must be between 2 and 1000, got {n}")
     if not a < b:
         raise argparse.ArgumentTypeError(f"a < b is needed in a:b:n, got {text!r}")
+    import numpy as np  # numpy's logspace (the periods of the sweep, to the last bit)
+
     return [float(t) for t in np.logspace(np.log10(a), np.log10(b), n)]
 
 
 def _methods(text: str) -> list[str]:
-    known = [m[0] for m in DEFAULT_METHODS]
+    known = list(SWEEP)
     labels = [p for p in (x.strip() for x in text.split(",")) if p]
     if not labels:
         raise argparse.ArgumentTypeError(f"expected labels among {', '.join(known)}")
@@ -611,7 +394,9 @@ def _methods(text: str) -> list[str]:
     return labels
 
 
+# ==================================================================== parser
 def _data_arguments(p: argparse.ArgumentParser) -> None:
+    """The inputs shared by ``design`` and ``sweep``: data, reference, order, plant."""
     p.add_argument(
         "--data",
         required=True,
@@ -644,18 +429,18 @@ def _data_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The ``hlddc`` argument parser (subcommands demo, design, sweep)."""
-    parser = _Parser(
-        prog="hlddc",
-        description="Hybrid Loewner data-driven design of digital controllers: from "
-        "frequency-response data of a continuous plant, a reference model M and a "
-        "sampling period T, a discrete controller whose sampled-data loop behaves like M.",
-        epilog="Errors are one line on stderr and exit code 2; HLDDC_TRACEBACK=1 shows "
-        "the traceback.",
-    )
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+def _grid_argument(p: argparse.ArgumentParser, default: int | None, text: str) -> None:
+    p.add_argument("--grid-points", type=_grid_points, default=default, metavar="N", help=text)
 
+
+def _out_argument(p: argparse.ArgumentParser, what: str) -> None:
+    p.add_argument("--out", metavar="DIR", help=f"write {what}")
+
+
+_REPORT_FILES = "report.json, report.md and PNG figures"
+
+
+def _add_demo(sub: Any) -> None:
     p = sub.add_parser(
         "demo",
         help="run an example of the note end to end and print the comparison table",
@@ -664,10 +449,12 @@ def build_parser() -> argparse.ArgumentParser:
         "the aliasing-aware one, and the convex/nonlinear refinements when available), "
         "simulate the hybrid loops and print the comparison table.",
     )
-    p.add_argument("example", nargs="?", default="dc-motor", choices=sorted(EXAMPLES))
-    p.add_argument("--out", metavar="DIR", help="write report.json, report.md and PNG figures")
+    p.add_argument("example", nargs="?", default="dc-motor", choices=sorted(EXAMPLE_ORDERS))
+    _out_argument(p, _REPORT_FILES)
     p.set_defaults(func=_cmd_demo)
 
+
+def _add_design(sub: Any) -> None:
     p = sub.add_parser(
         "design",
         help="design a controller from a data file",
@@ -686,7 +473,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--method",
-        choices=METHODS,
+        choices=design_methods(),
         default="loewner",
         help="loewner: the note's Algorithm 1 (default); convex or nonlinear: refined at "
         "fixed order under stability constraints",
@@ -711,17 +498,17 @@ def build_parser() -> argparse.ArgumentParser:
         default="note",
         help="M(jω) as in the note (default) or the ZOH-sampled reference",
     )
-    p.add_argument(
-        "--grid-points",
-        type=_grid_points,
-        default=None,
-        metavar="N",
-        help="target grid: N data frequencies log-spread below 0.95 π/T (default: all data "
+    _grid_argument(
+        p,
+        None,
+        "target grid: N data frequencies log-spread below 0.95 π/T (default: all data "
         "for the note's formula when they stay below Nyquist, else 50)",
     )
-    p.add_argument("--out", metavar="DIR", help="write report.json, report.md and PNG figures")
+    _out_argument(p, _REPORT_FILES)
     p.set_defaults(func=_cmd_design)
 
+
+def _add_sweep(sub: Any) -> None:
     p = sub.add_parser(
         "sweep",
         help="design with several methods at several sampling periods",
@@ -742,17 +529,32 @@ def build_parser() -> argparse.ArgumentParser:
         type=_methods,
         default=None,
         metavar="LABELS",
-        help="comma-separated labels among " + ", ".join(m[0] for m in DEFAULT_METHODS),
+        help="comma-separated labels among " + ", ".join(SWEEP),
     )
-    p.add_argument(
-        "--grid-points",
-        type=_grid_points,
-        default=50,
-        metavar="N",
-        help="target grid size at each period (default 50)",
-    )
-    p.add_argument("--out", metavar="DIR", help="write sweep.json and sweep.png")
+    _grid_argument(p, 50, "target grid size at each period (default 50)")
+    _out_argument(p, "sweep.json and sweep.png")
     p.set_defaults(func=_cmd_sweep)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``hlddc`` argument parser (subcommands demo, design, sweep).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+    """
+    parser = _Parser(
+        prog="hlddc",
+        description="Hybrid Loewner data-driven design of digital controllers: from "
+        "frequency-response data of a continuous plant, a reference model M and a "
+        "sampling period T, a discrete controller whose sampled-data loop behaves like M.",
+        epilog="Errors are one line on stderr and exit code 2; HLDDC_TRACEBACK=1 shows "
+        "the traceback.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    _add_demo(sub)
+    _add_design(sub)
+    _add_sweep(sub)
     return parser
 
 

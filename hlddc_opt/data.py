@@ -24,7 +24,26 @@ __all__ = ["FrequencyData", "as_frequency_data", "check_sampling_time"]
 
 
 def check_sampling_time(sampling_time: Any, name: str = "sampling_time") -> float:
-    """Return `sampling_time` as a positive finite float or raise `ValueError`."""
+    """Return `sampling_time` as a positive finite float or raise.
+
+    Parameters
+    ----------
+    sampling_time : float
+        The value to check.
+    name : str, optional
+        Argument name for the message.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    TypeError
+        Not a number.
+    ValueError
+        Not positive and finite.
+    """
     if isinstance(sampling_time, bool) or sampling_time is None:
         raise TypeError(f"`{name}` must be a positive number (seconds), got {sampling_time!r}.")
     try:
@@ -75,12 +94,25 @@ class FrequencyData:
         ``None`` (default) for continuous data, ``H(jω)``; a period ``T > 0`` for
         discrete data, ``H(e^{jωT})``, in which case every frequency must lie
         strictly below the Nyquist frequency ``π/T``.
+    std : float or array_like, shape (N,), optional
+        Relative standard deviation of the measurement, ``std_i ≈ σ(H_i)/|H_i|``
+        (a scalar for all frequencies, or one per frequency), as a frequency-response
+        analyser reports it. The fits then weight each point by it and choose their
+        order against it; without it the noise level is estimated from the data.
+    unstable_poles : int, optional
+        Number of poles of the plant in the open right half-plane (continuous data)
+        or outside the unit circle (discrete data). The Nyquist criterion needs it:
+        ``loop_check``, the refinement's loop condition and its central controller
+        count encirclements with it. ``None`` (default): not declared, assumed 0,
+        and a warning is issued when a rational fit of the data shows unstable poles.
 
     Attributes
     ----------
     omega : ndarray, shape (N,)
     response : ndarray, shape (p, m, N)
     sampling_time : float or None
+    std : ndarray, shape (N,), or None
+    unstable_poles : int or None
 
     Examples
     --------
@@ -95,12 +127,17 @@ class FrequencyData:
     omega: NDArray[np.float64]
     response: NDArray[np.complex128]
     sampling_time: float | None
+    std: NDArray[np.float64] | None
+    unstable_poles: int | None
 
     def __init__(
         self,
         omega: ArrayLike,
         response: ArrayLike,
         sampling_time: float | None = None,
+        *,
+        std: ArrayLike | None = None,
+        unstable_poles: int | None = None,
     ) -> None:
         w = _check_omega(omega)
         try:
@@ -130,11 +167,25 @@ class FrequencyData:
                     f"`omega` must lie below the Nyquist frequency π/T = {nyquist:.6g} rad/s "
                     f"for discrete data; got max {w[-1]:.6g} rad/s."
                 )
+        std = _check_std(std, w.size)
+        if unstable_poles is not None:
+            if isinstance(unstable_poles, bool) or not isinstance(
+                unstable_poles, int | np.integer
+            ):
+                raise TypeError(
+                    "`unstable_poles` must be a non-negative integer or None, "
+                    f"got {unstable_poles!r}."
+                )
+            if unstable_poles < 0:
+                raise ValueError(f"`unstable_poles` must be >= 0, got {unstable_poles}.")
+            unstable_poles = int(unstable_poles)
         w.setflags(write=False)
         h.setflags(write=False)
         object.__setattr__(self, "omega", w)
         object.__setattr__(self, "response", h)
         object.__setattr__(self, "sampling_time", sampling_time)
+        object.__setattr__(self, "std", std)
+        object.__setattr__(self, "unstable_poles", unstable_poles)
 
     # ------------------------------------------------------------------ views
     @property
@@ -178,9 +229,14 @@ class FrequencyData:
 
     def __repr__(self) -> str:
         kind = "continuous" if self.sampling_time is None else f"dt={self.sampling_time:g}"
+        extra = ""
+        if self.std is not None:
+            extra += f", std≈{float(np.sqrt(np.mean(self.std**2))):.2g}"
+        if self.unstable_poles is not None:
+            extra += f", unstable_poles={self.unstable_poles}"
         return (
             f"FrequencyData({self.shape[0]}x{self.shape[1]}, N={self.nfreq}, "
-            f"omega=[{self.omega[0]:.4g}, {self.omega[-1]:.4g}] rad/s, {kind})"
+            f"omega=[{self.omega[0]:.4g}, {self.omega[-1]:.4g}] rad/s, {kind}{extra})"
         )
 
     def __len__(self) -> int:
@@ -192,7 +248,13 @@ class FrequencyData:
         w = self.omega[idx]
         if w.size == 0:
             raise ValueError("`mask` selects no frequency.")
-        return FrequencyData(w, self.response[..., idx], self.sampling_time)
+        return FrequencyData(
+            w,
+            self.response[..., idx],
+            self.sampling_time,
+            std=None if self.std is None else self.std[idx],
+            unstable_poles=self.unstable_poles,
+        )
 
     def thin(self, n: int) -> FrequencyData:
         """At most `n` frequencies, evenly spread over the indices (the first and last kept).
@@ -224,9 +286,31 @@ class FrequencyData:
         """Frequencies with ``low <= omega < high``."""
         return self.select((self.omega >= low) & (self.omega < high))
 
-    def with_response(self, response: ArrayLike) -> FrequencyData:
-        """Same grid and kind, another response."""
-        return FrequencyData(self.omega, response, self.sampling_time)
+    def with_response(
+        self,
+        response: ArrayLike,
+        *,
+        std: ArrayLike | None = None,
+        unstable_poles: int | None = None,
+    ) -> FrequencyData:
+        """Same grid and kind, another response (``std`` and ``unstable_poles`` as given).
+
+        Parameters
+        ----------
+        response : array_like, shape (N,) or (p, m, N)
+            The new response.
+        std : float or array_like, optional
+            Its relative standard deviation.
+        unstable_poles : int, optional
+            Its number of unstable poles.
+
+        Returns
+        -------
+        FrequencyData
+        """
+        return FrequencyData(
+            self.omega, response, self.sampling_time, std=std, unstable_poles=unstable_poles
+        )
 
     def evaluate(self, model: ct.LTI) -> NDArray[np.complex128]:
         """Response of `model` on this grid's points, shape (p, m, N).
@@ -309,11 +393,38 @@ class FrequencyData:
         )
 
 
+def _check_std(std: ArrayLike | None, n: int) -> NDArray[np.float64] | None:
+    if std is None:
+        return None
+    try:
+        s = np.array(std, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError("`std` must be a positive number or an array of N of them.") from None
+    if s.ndim == 0:
+        s = np.full(n, float(s))
+    if s.shape != (n,):
+        raise ValueError(f"`std` must be a scalar or have shape ({n},), got {s.shape}.")
+    if not np.all(np.isfinite(s)) or np.any(s <= 0):
+        raise ValueError("`std` must be positive and finite (a relative standard deviation).")
+    s.setflags(write=False)
+    return s
+
+
 def as_frequency_data(data: Any, name: str = "data", *, continuous: bool | None = None):
     """Convert user data to :class:`FrequencyData` once, at the public boundary.
 
-    Accepts a :class:`FrequencyData` or a python-control ``FrequencyResponseData``.
-    With ``continuous=True`` (or False) the kind of data is checked.
+    Parameters
+    ----------
+    data : FrequencyData or control.FrequencyResponseData
+        The user's data.
+    name : str, optional
+        Argument name for the messages.
+    continuous : bool, optional
+        With True (or False), the data must be continuous (or discrete).
+
+    Returns
+    -------
+    FrequencyData
     """
     if isinstance(data, FrequencyData):
         out = data

@@ -40,7 +40,19 @@ ReferenceSampling = Literal["note", "zoh"]
 
 
 def check_grid(grid: ArrayLike, sampling_time: float) -> NDArray[np.float64]:
-    """A target grid: valid frequencies, all below the Nyquist frequency ``π/T``."""
+    """A target grid: valid frequencies, all below the Nyquist frequency ``π/T``.
+
+    Parameters
+    ----------
+    grid : array_like
+        Frequencies (rad/s).
+    sampling_time : float
+        Sampling period T (s).
+
+    Returns
+    -------
+    ndarray
+    """
     w = _check_omega(grid, "grid")
     nyq = np.pi / sampling_time
     if w[-1] >= nyq:
@@ -52,7 +64,20 @@ def check_grid(grid: ArrayLike, sampling_time: float) -> NDArray[np.float64]:
 
 
 def check_reference(reference: object, nout: int) -> ct.LTI:
-    """Check the reference model: continuous, proper, stable, ``nout x nout``."""
+    """Check the reference model: continuous, proper, stable, ``nout x nout``.
+
+    Parameters
+    ----------
+    reference : control.LTI
+        The reference model M.
+    nout : int
+        Number of plant outputs.
+
+    Returns
+    -------
+    control.LTI
+        `reference` itself.
+    """
     check_continuous_model(reference, "reference")
     if reference.noutputs != nout or reference.ninputs != nout:
         raise ValueError(
@@ -77,7 +102,25 @@ def model_matching_controller(
 ) -> NDArray[np.complex128]:
     """``Φ^{-1} M (I − M)^{-1}`` frequency by frequency, shapes ``(p, m, N)``.
 
-    Raises `ValueError` naming the frequency where ``Φ`` or ``I − M`` is singular.
+    Parameters
+    ----------
+    plant : ndarray, shape (p, p, N)
+        Plant values ``Φ``.
+    reference : ndarray, shape (p, p, N)
+        Reference values ``M``.
+    omega : ndarray, shape (N,)
+        Frequencies (rad/s), for the messages.
+    plant_name : str, optional
+        Argument name of the plant data, for the messages.
+
+    Returns
+    -------
+    ndarray, shape (p, p, N)
+
+    Raises
+    ------
+    ValueError
+        Naming the frequency where ``Φ`` or ``I − M`` is singular.
     """
     p, m, _ = plant.shape
     if p != m:

@@ -1,10 +1,10 @@
-"""Reading user data and parsing model specifications (never evaluating user text).
+"""Reading and writing frequency-response data files.
 
-Frequency-response files
-------------------------
 CSV (any extension but ``.npz``): comment lines start with ``#``, the first other
-line is a header naming the columns, then one row per frequency. The frequency
-column is one of
+line is a header naming the columns, then one row per frequency. The columns are
+separated by commas, semicolons, tabs or blanks: :class:`csv.Sniffer` chooses one
+separator from the header, for the whole file, and fields may be quoted
+(``"omega [rad/s]"``). The frequency column is one of
 
 * ``omega`` (rad/s), also written ``w``, ``omega_rad_s``, ``omega [rad/s]``;
 * ``freq_hz`` (Hz, then ``ω = 2π f``), also ``f_hz``, ``frequency_hz``, ``freq [Hz]``;
@@ -21,56 +21,36 @@ NPZ: arrays ``omega`` (rad/s; or ``freq_hz``) and ``response`` (complex, shape
 ``(N,)`` or ``(p, m, N)``), loaded with ``allow_pickle=False`` so that a hostile
 file cannot run code.
 
-Every problem is a :class:`DataFileError` (a ``ValueError``) with a one-line
-message naming the file and, for CSV, the line.
+Every problem is a :class:`~hlddc_opt.exceptions.DataFileError` (a ``ValueError``)
+with a one-line message naming the file and, for CSV, the line.
 
-Model specifications
---------------------
-:func:`parse_reference` (and :func:`parse_plant`) read a continuous transfer
-function from a short text; literal lists are read with :func:`ast.literal_eval`
-and checked to contain numbers only, nothing is ever evaluated as code:
-
-* ``"[1]/[1, 2, 1]"`` or ``"1/1,2,1"``: numerator and denominator coefficients,
-  highest power of s first;
-* ``"zpk zeros=[] poles=[-1, -1] gain=1"``: zeros, poles (complex as
-  ``-1+2j``, in conjugate pairs) and gain;
-* ``"second-order wn=1 zeta=0.7"``: ``gain wn²/(s² + 2ζ wn s + wn²)``;
-* ``"first-order tau=0.5"``: ``gain/(τ s + 1)``; ``gain=`` is optional (1).
+Model specifications given as text (``parse_reference``, ``parse_plant``) are
+read by :mod:`hlddc_opt.specs`.
 """
 
 from __future__ import annotations
 
-import ast
+import csv
 import math
 import os
 import re
 import zipfile
-from collections.abc import Sequence
 from pathlib import Path
-from typing import Literal
+from typing import Literal, NamedTuple
 
-import control as ct
 import numpy as np
 from numpy.typing import NDArray
 
 from .data import FrequencyData
-from .exceptions import DataFileError, ReferenceSpecError
+from .exceptions import DataFileError
 
 __all__ = [
-    "DataFileError",
-    "ReferenceSpecError",
-    "parse_plant",
-    "parse_reference",
-    "parse_transfer_function",
     "read_frequency_data",
     "write_frequency_data_csv",
     "write_frequency_data_npz",
 ]
 
 Units = Literal["rad/s", "hz"]
-
-#: Longest specification accepted (literal_eval is safe, but not free).
-MAX_SPEC_LENGTH = 4000
 
 
 # ===================================================================== units
@@ -184,14 +164,6 @@ def _classify(raw: str, path: str, lineno: int) -> tuple[str | None, str | None]
     return None, None
 
 
-def _split(line: str) -> list[str]:
-    if "," in line:
-        return [x.strip() for x in line.split(",")]
-    if ";" in line:
-        return [x.strip() for x in line.split(";")]
-    return line.split()
-
-
 def _read_text(path: str) -> str:
     try:
         with open(path, encoding="utf-8-sig") as fh:
@@ -202,59 +174,108 @@ def _read_text(path: str) -> str:
         raise DataFileError(f"{path}: cannot read the file ({exc.strerror or exc}).") from None
 
 
-def _read_csv(path: str, units: str | None) -> FrequencyData:
-    text = _read_text(path)
-    header: list[str] | None = None
-    header_line = 0
+class _Table(NamedTuple):
+    """A CSV file split into fields: the header, the data rows, the units comment."""
+
+    header: list[str]
+    header_line: int
+    rows: list[tuple[int, list[str]]]  # (line number, fields)
+    comment_units: str | None  # from a ``# units: ...`` line before the header
+
+
+def _comment_units(match: re.Match, seen: str | None, path: str, lineno: int) -> str:
+    u = _unit_word(match.group("unit"))
+    if u not in ("rad/s", "hz"):
+        raise DataFileError(
+            f"{path}: line {lineno}: units {match.group('unit')!r} are not rad/s or Hz."
+        )
+    if seen is not None and u != seen:
+        raise DataFileError(f"{path}: line {lineno}: units stated twice, differently.")
+    return u
+
+
+def _dialect(header: str) -> tuple[type[csv.Dialect], bool]:
+    """The file's one dialect, sniffed from its header, and whether blanks separate.
+
+    With blanks or tabs as separator, any run of them separates (as ``str.split``),
+    so that aligned columns read.
+    """
+    try:
+        dialect = csv.Sniffer().sniff(header, delimiters=",;\t ")
+    except csv.Error:  # one column: no separator to see
+        return csv.excel, False
+    return dialect, dialect.delimiter in " \t"
+
+
+def _fields(
+    line: str, dialect: type[csv.Dialect], blanks: bool, path: str, lineno: int
+) -> list[str]:
+    """One line's fields, stripped; a line is one row (a quote must close on its line)."""
+    if blanks:
+        line = line.replace("\t", " ")
+    params = {"delimiter": " "} if blanks else {}
+    try:
+        (fields,) = csv.reader([line], dialect, skipinitialspace=True, strict=True, **params)
+    except csv.Error as exc:
+        raise DataFileError(
+            f"{path}: line {lineno}: cannot split it into fields ({exc})."
+        ) from None
+    return [x.strip() for x in fields]
+
+
+def _scan(path: str, text: str) -> _Table:
+    """Split the text into header and rows, keeping line numbers; read the units comment."""
     comment_units: str | None = None
-    rows: list[tuple[int, list[str]]] = []
+    content: list[tuple[int, str]] = []
     for lineno, line in enumerate(text.splitlines(), start=1):
         s = line.strip()
         if not s:
             continue
         if s.startswith("#"):
             m = _UNITS_COMMENT.match(s)
-            if m and header is None:
-                u = _unit_word(m.group("unit"))
-                if u not in ("rad/s", "hz"):
-                    raise DataFileError(
-                        f"{path}: line {lineno}: units {m.group('unit')!r} are not rad/s or Hz."
-                    )
-                if comment_units is not None and u != comment_units:
-                    raise DataFileError(f"{path}: line {lineno}: units stated twice, differently.")
-                comment_units = u
+            if m and not content:
+                comment_units = _comment_units(m, comment_units, path, lineno)
             continue
-        if header is None:
-            header, header_line = _split(s), lineno
-        else:
-            rows.append((lineno, _split(s)))
-    if header is None:
+        content.append((lineno, s))
+    if not content:
         raise DataFileError(f"{path}: empty file (no header row, no data).")
+    dialect, blanks = _dialect(content[0][1])
+    rows = [(n, _fields(s, dialect, blanks, path, n)) for n, s in content]
+    (header_line, header), *data = rows
+    return _Table(header, header_line, data, comment_units)
 
+
+class _Columns(NamedTuple):
+    """Where the frequency and the two response values are, and what they mean."""
+
+    roles: tuple[str, str, str]  # ('omega'|'hz'|'freq', 're'|'mag'|'mag_db', 'im'|'phase_*')
+    index: tuple[int, int, int]  # their positions in a row
+    names: tuple[str, str, str]  # their header text, for messages
+    freq_units: str  # 'rad/s' or 'hz'
+
+
+def _header_roles(path: str, table: _Table) -> tuple[dict[str, int], str | None]:
+    """Column role -> position, and the frequency units the header states."""
     roles: dict[str, int] = {}
     header_units: str | None = None
-    for j, col in enumerate(header):
-        role, unit = _classify(col, path, header_line)
+    for j, col in enumerate(table.header):
+        role, unit = _classify(col, path, table.header_line)
         if role is None:
             continue
         if role in roles:
             raise DataFileError(
-                f"{path}: line {header_line}: column {role!r} appears twice in the header."
+                f"{path}: line {table.header_line}: column {role!r} appears twice in the header."
             )
         roles[role] = j
         if role in ("omega", "hz", "freq") and unit is not None:
             header_units = unit
-    freq_cols = [r for r in ("omega", "hz", "freq") if r in roles]
-    if not freq_cols:
-        raise DataFileError(
-            f"{path}: missing frequency column; the header {','.join(header)!r} needs "
-            "`omega` (rad/s) or `freq_hz` (Hz)."
-        )
-    if len(freq_cols) > 1:
-        names = ", ".join(header[roles[r]].strip() for r in freq_cols)
-        raise DataFileError(
-            f"{path}: units do not add up: several frequency columns ({names}); keep one."
-        )
+    return roles, header_units
+
+
+def _frequency_units(
+    path: str, header_units: str | None, table: _Table, units: str | None, column: str
+) -> str:
+    comment_units = table.comment_units
     if comment_units is not None and header_units is not None and comment_units != header_units:
         raise DataFileError(
             f"{path}: units do not add up: the header says {header_units} but a comment "
@@ -269,19 +290,22 @@ def _read_csv(path: str, units: str | None) -> FrequencyData:
     freq_units = file_units or units
     if freq_units is None:
         raise DataFileError(
-            f"{path}: the units of column {header[roles['freq']].strip()!r} are not stated; "
-            "name it `omega` or `freq_hz`, write `freq [Hz]`, or give units ('hz' or 'rad/s')."
+            f"{path}: the units of column {column!r} are not stated; name it `omega` or "
+            "`freq_hz`, write `freq [Hz]`, or give units ('hz' or 'rad/s')."
         )
+    return freq_units
 
+
+def _response_roles(path: str, roles: dict[str, int]) -> list[str]:
+    """The two columns of the response: ``re, im`` or a magnitude and a phase."""
     cart = "re" in roles or "im" in roles
     polar = any(r in roles for r in ("mag", "mag_db", "phase_deg", "phase_rad"))
     if cart and polar:
         raise DataFileError(
             f"{path}: both re/im and magnitude/phase columns; keep one form of the response."
         )
-    if cart:
-        need = ["re", "im"]
-    elif polar:
+    need = ["re", "im"]
+    if polar:
         mags = [r for r in ("mag", "mag_db") if r in roles]
         phs = [r for r in ("phase_deg", "phase_rad") if r in roles]
         if len(mags) > 1 or len(phs) > 1:
@@ -289,56 +313,86 @@ def _read_csv(path: str, units: str | None) -> FrequencyData:
                 f"{path}: several magnitude or phase columns ({', '.join(mags + phs)}); keep one."
             )
         need = [mags[0] if mags else "mag", phs[0] if phs else "phase_deg"]
-    else:
-        need = ["re", "im"]
     missing = [r for r in need if r not in roles]
     if missing:
         raise DataFileError(
             f"{path}: missing column(s) {', '.join(missing)}; the response needs `re,im` or "
             "`mag,phase_deg` (or `mag_db`, `phase_rad`)."
         )
-    if not rows:
-        raise DataFileError(f"{path}: no data rows after the header (line {header_line}).")
+    return need
 
+
+def _resolve_columns(path: str, table: _Table, units: str | None) -> _Columns:
+    """Find the frequency and response columns and the frequency units, or say why not."""
+    header = table.header
+    roles, header_units = _header_roles(path, table)
+    freq_cols = [r for r in ("omega", "hz", "freq") if r in roles]
+    if not freq_cols:
+        raise DataFileError(
+            f"{path}: missing frequency column; the header {','.join(header)!r} needs "
+            "`omega` (rad/s) or `freq_hz` (Hz)."
+        )
+    if len(freq_cols) > 1:
+        names = ", ".join(header[roles[r]].strip() for r in freq_cols)
+        raise DataFileError(
+            f"{path}: units do not add up: several frequency columns ({names}); keep one."
+        )
     fcol = freq_cols[0]
-    cols = [fcol, *need]
-    values = np.empty((len(rows), len(cols)))
-    lines = np.array([ln for ln, _ in rows])
-    for i, (lineno, fields) in enumerate(rows):
-        if len(fields) != len(header):
+    freq_units = _frequency_units(path, header_units, table, units, header[roles[fcol]].strip())
+    cols = (fcol, *_response_roles(path, roles))
+    index = tuple(roles[r] for r in cols)
+    return _Columns(cols, index, tuple(header[j].strip() for j in index), freq_units)
+
+
+def _to_values(path: str, table: _Table, cols: _Columns) -> tuple[NDArray, NDArray]:
+    """The line numbers (N,) and the numbers (N, 3) of the frequency and response columns."""
+    if not table.rows:
+        raise DataFileError(f"{path}: no data rows after the header (line {table.header_line}).")
+    ncol = len(table.header)
+    values = np.empty((len(table.rows), len(cols.index)))
+    for i, (lineno, fields) in enumerate(table.rows):
+        if len(fields) != ncol:
             raise DataFileError(
                 f"{path}: line {lineno} has {len(fields)} values but the header has "
-                f"{len(header)} columns."
+                f"{ncol} columns."
             )
-        for k, role in enumerate(cols):
-            raw = fields[roles[role]]
+        for k, (j, column) in enumerate(zip(cols.index, cols.names, strict=True)):
+            raw = fields[j]
             try:
                 v = float(raw)
             except ValueError:
                 raise DataFileError(
-                    f"{path}: line {lineno}: non-numeric value {raw!r} in column "
-                    f"{header[roles[role]].strip()!r}."
+                    f"{path}: line {lineno}: non-numeric value {raw!r} in column {column!r}."
                 ) from None
             if not math.isfinite(v):
                 raise DataFileError(
-                    f"{path}: line {lineno}: non-finite value {raw!r} in column "
-                    f"{header[roles[role]].strip()!r}."
+                    f"{path}: line {lineno}: non-finite value {raw!r} in column {column!r}."
                 )
             values[i, k] = v
+    return np.array([ln for ln, _ in table.rows]), values
 
-    f = values[:, 0]
-    omega = 2 * np.pi * f if freq_units == "hz" else f
+
+def _response(path: str, cols: _Columns, values: NDArray, lines: NDArray) -> NDArray:
+    """The complex response from its two columns (re/im, or magnitude/phase)."""
+    _, first, second = cols.roles
     a, b = values[:, 1], values[:, 2]
-    if need[0] == "re":
-        resp = a + 1j * b
-    else:
-        mag = 10.0 ** (a / 20.0) if need[0] == "mag_db" else a
-        if need[0] == "mag" and np.any(mag < 0):
-            i = int(np.flatnonzero(mag < 0)[0])
-            raise DataFileError(f"{path}: line {lines[i]}: negative magnitude {a[i]!r}.")
-        ph = np.deg2rad(b) if need[1] == "phase_deg" else b
-        resp = mag * np.exp(1j * ph)
-    return _build(path, omega, resp, lines, f, header[roles[fcol]].strip())
+    if first == "re":
+        return a + 1j * b
+    if first == "mag" and np.any(a < 0):
+        i = int(np.flatnonzero(a < 0)[0])
+        raise DataFileError(f"{path}: line {lines[i]}: negative magnitude {a[i]!r}.")
+    mag = 10.0 ** (a / 20.0) if first == "mag_db" else a
+    ph = np.deg2rad(b) if second == "phase_deg" else b
+    return mag * np.exp(1j * ph)
+
+
+def _read_csv(path: str, units: str | None) -> FrequencyData:
+    table = _scan(path, _read_text(path))
+    cols = _resolve_columns(path, table, units)
+    lines, values = _to_values(path, table, cols)
+    f = values[:, 0]
+    omega = 2 * np.pi * f if cols.freq_units == "hz" else f
+    return _build(path, omega, _response(path, cols, values, lines), lines, f, cols.names[0])
 
 
 def _where(values: NDArray, lines: NDArray | None, column: str) -> str:
@@ -559,272 +613,3 @@ def write_frequency_data_npz(path: str | os.PathLike, data: FrequencyData) -> No
     h = _siso(data)
     resp = h[0, 0] if data.issiso else h
     np.savez(path, omega=np.asarray(data.omega), response=np.asarray(resp))
-
-
-# ============================================================ model specs
-def _short(spec: str) -> str:
-    s = " ".join(spec.split())
-    return repr(s if len(s) <= 60 else s[:57] + "...")
-
-
-def _literal(text: str, what: str, spec: str, name: str) -> object:
-    try:
-        return ast.literal_eval(text.strip())
-    except (ValueError, SyntaxError, TypeError, MemoryError, RecursionError):
-        raise ReferenceSpecError(
-            f"{name} {_short(spec)}: {what} {text.strip()!r} is not a number or a list of numbers."
-        ) from None
-
-
-def _is_number(x: object) -> bool:
-    return isinstance(x, int | float | complex) and not isinstance(x, bool)
-
-
-def _numbers(value: object, what: str, spec: str, name: str, *, real: bool) -> list:
-    seq = list(value) if isinstance(value, list | tuple) else [value]
-    if not all(_is_number(x) for x in seq):
-        raise ReferenceSpecError(f"{name} {_short(spec)}: {what} must contain numbers only.")
-    if real and any(isinstance(x, complex) for x in seq):
-        raise ReferenceSpecError(f"{name} {_short(spec)}: {what} must be real.")
-    if not all(np.isfinite(complex(x)) for x in seq):
-        raise ReferenceSpecError(f"{name} {_short(spec)}: {what} must be finite.")
-    return seq
-
-
-def _coefficients(text: str, what: str, spec: str, name: str) -> NDArray[np.float64]:
-    t = text.strip()
-    if not t:
-        raise ReferenceSpecError(f"{name} {_short(spec)}: the {what} is empty.")
-    if not t.startswith(("[", "(")):
-        t = "[" + t + "]"
-    if not t.endswith(("]", ")")):
-        raise ReferenceSpecError(f"{name} {_short(spec)}: the {what} list is not closed.")
-    value = _literal(t, f"the {what}", spec, name)
-    coeffs = _numbers(value, f"the {what}", spec, name, real=True)
-    if not coeffs:
-        raise ReferenceSpecError(f"{name} {_short(spec)}: the {what} has no coefficient.")
-    return np.array(coeffs, dtype=float)
-
-
-_KV = re.compile(r"\s*(?P<key>[A-Za-z_]\w*)\s*=\s*(?P<val>\[[^\[\]]*\]|\([^()]*\)|[^\s,\[\]()=]+)")
-
-
-def _keywords(text: str, spec: str, name: str) -> dict[str, str]:
-    out: dict[str, str] = {}
-    pos = 0
-    text = text.rstrip()
-    while pos < len(text):
-        m = _KV.match(text, pos)
-        if not m:
-            rest = text[pos:].strip()
-            raise ReferenceSpecError(
-                f"{name} {_short(spec)}: cannot read {rest[:30]!r}; expected key=value."
-            )
-        key = m.group("key").lower()
-        if key in out:
-            raise ReferenceSpecError(f"{name} {_short(spec)}: `{key}` given twice.")
-        out[key] = m.group("val")
-        pos = m.end()
-        if pos < len(text) and text[pos] == ",":
-            pos += 1
-    return out
-
-
-def _scalar(kw: dict[str, str], key: str, spec: str, name: str, default: float | None = None):
-    if key not in kw:
-        if default is None:
-            raise ReferenceSpecError(f"{name} {_short(spec)}: `{key}=` is missing.")
-        return default
-    value = _literal(kw[key], f"`{key}`", spec, name)
-    if isinstance(value, list | tuple):
-        raise ReferenceSpecError(f"{name} {_short(spec)}: `{key}` must be one number.")
-    (x,) = _numbers(value, f"`{key}`", spec, name, real=True)
-    return float(x)
-
-
-def _roots(kw: dict[str, str], key: str, spec: str, name: str) -> NDArray[np.complex128]:
-    if key not in kw:
-        return np.zeros(0, dtype=complex)
-    value = _literal(kw[key], f"`{key}`", spec, name)
-    vals = np.array(_numbers(value, f"`{key}`", spec, name, real=False), dtype=complex)
-    cplx = vals[vals.imag != 0]
-    if cplx.size and not np.allclose(
-        np.sort_complex(cplx), np.sort_complex(cplx.conj()), rtol=1e-12, atol=0
-    ):
-        raise ReferenceSpecError(
-            f"{name} {_short(spec)}: complex `{key}` must come in conjugate pairs "
-            "(real coefficients)."
-        )
-    return vals
-
-
-def _check_keys(kw: dict[str, str], allowed: Sequence[str], form: str, spec: str, name: str):
-    extra = sorted(set(kw) - set(allowed))
-    if extra:
-        raise ReferenceSpecError(
-            f"{name} {_short(spec)}: unknown key(s) {', '.join(extra)} for {form!r} "
-            f"(known: {', '.join(allowed)})."
-        )
-
-
-_FORMS = {
-    "zpk": "zpk",
-    "second-order": "second-order",
-    "second_order": "second-order",
-    "secondorder": "second-order",
-    "2nd-order": "second-order",
-    "first-order": "first-order",
-    "first_order": "first-order",
-    "firstorder": "first-order",
-    "1st-order": "first-order",
-}
-
-_USAGE = (
-    "expected 'NUM/DEN' (e.g. '[1]/[1, 2, 1]'), 'zpk zeros=[...] poles=[...] gain=K', "
-    "'second-order wn=W zeta=Z' or 'first-order tau=TAU'"
-)
-
-
-def parse_transfer_function(
-    spec: str, *, require_stable: bool = True, name: str = "reference"
-) -> ct.TransferFunction:
-    """Continuous transfer function from a text specification (no code is evaluated).
-
-    Parameters
-    ----------
-    spec : str
-        ``"NUM/DEN"`` coefficient lists, ``"zpk zeros=[..] poles=[..] gain=K"``,
-        ``"second-order wn=W zeta=Z [gain=G]"`` or ``"first-order tau=TAU [gain=G]"``.
-    require_stable : bool, optional
-        Refuse poles with ``Re p >= 0`` (default True).
-    name : str, optional
-        What the model is, for the error messages.
-
-    Returns
-    -------
-    control.TransferFunction
-        Continuous (dt = 0), proper, with finite coefficients.
-
-    Raises
-    ------
-    ReferenceSpecError
-        The text cannot be read, or the model is improper, not finite, zero or
-        (with `require_stable`) not stable.
-    """
-    if not isinstance(spec, str):
-        raise TypeError(f"`spec` must be a string, got {type(spec).__name__}.")
-    text = spec.strip()
-    if not text:
-        raise ReferenceSpecError(f"{name}: empty specification; {_USAGE}.")
-    if len(text) > MAX_SPEC_LENGTH:
-        raise ReferenceSpecError(
-            f"{name}: specification longer than {MAX_SPEC_LENGTH} characters."
-        )
-    head, rest = [*re.split(r"\s+", text, maxsplit=1), ""][:2]
-    form = _FORMS.get(head.lower())
-    if form is None and "=" in head:
-        raise ReferenceSpecError(f"{name} {_short(spec)}: missing the form name; {_USAGE}.")
-    if form == "zpk":
-        kw = _keywords(rest, spec, name)
-        _check_keys(kw, ("zeros", "poles", "gain"), form, spec, name)
-        if "poles" not in kw:
-            raise ReferenceSpecError(f"{name} {_short(spec)}: `poles=` is missing.")
-        z = _roots(kw, "zeros", spec, name)
-        p = _roots(kw, "poles", spec, name)
-        k = _scalar(kw, "gain", spec, name, default=1.0)
-        num = k * np.real(np.poly(z)) if z.size else np.array([k])
-        den = np.real(np.poly(p)) if p.size else np.array([1.0])
-    elif form == "second-order":
-        kw = _keywords(rest, spec, name)
-        _check_keys(kw, ("wn", "zeta", "gain"), form, spec, name)
-        wn = _scalar(kw, "wn", spec, name)
-        zeta = _scalar(kw, "zeta", spec, name)
-        k = _scalar(kw, "gain", spec, name, default=1.0)
-        if wn <= 0:
-            raise ReferenceSpecError(f"{name} {_short(spec)}: `wn` must be > 0 (rad/s).")
-        num = np.array([k * wn**2])
-        den = np.array([1.0, 2 * zeta * wn, wn**2])
-    elif form == "first-order":
-        kw = _keywords(rest, spec, name)
-        _check_keys(kw, ("tau", "gain"), form, spec, name)
-        tau = _scalar(kw, "tau", spec, name)
-        k = _scalar(kw, "gain", spec, name, default=1.0)
-        if tau <= 0:
-            raise ReferenceSpecError(f"{name} {_short(spec)}: `tau` must be > 0 (s).")
-        num = np.array([k])
-        den = np.array([tau, 1.0])
-    else:
-        if text.count("/") != 1:
-            raise ReferenceSpecError(f"{name} {_short(spec)}: cannot read it; {_USAGE}.")
-        left, right = text.split("/")
-        num = _coefficients(left, "numerator", spec, name)
-        den = _coefficients(right, "denominator", spec, name)
-    return _validated(num, den, spec, name, require_stable)
-
-
-def _validated(
-    num: NDArray, den: NDArray, spec: str, name: str, require_stable: bool
-) -> ct.TransferFunction:
-    if not (np.all(np.isfinite(num)) and np.all(np.isfinite(den))):
-        raise ReferenceSpecError(f"{name} {_short(spec)}: coefficients must be finite.")
-    num = np.trim_zeros(num, "f")
-    den = np.trim_zeros(den, "f")
-    if den.size == 0:
-        raise ReferenceSpecError(f"{name} {_short(spec)}: the denominator is zero.")
-    if num.size == 0:
-        raise ReferenceSpecError(f"{name} {_short(spec)}: the numerator is zero.")
-    if num.size > den.size:
-        raise ReferenceSpecError(
-            f"{name} {_short(spec)}: not proper (numerator degree {num.size - 1} > "
-            f"denominator degree {den.size - 1})."
-        )
-    poles = np.roots(den)
-    if require_stable and poles.size and np.max(poles.real) >= 0:
-        worst = poles[np.argmax(poles.real)]
-        raise ReferenceSpecError(
-            f"{name} {_short(spec)}: not stable (pole at {worst:.6g}; all poles need Re p < 0)."
-        )
-    return ct.tf(num, den)
-
-
-def parse_reference(spec: str) -> ct.TransferFunction:
-    """Reference model M(s) from a text specification: proper, stable, finite.
-
-    Parameters
-    ----------
-    spec : str
-        See :func:`parse_transfer_function`.
-
-    Returns
-    -------
-    control.TransferFunction
-
-    Raises
-    ------
-    ReferenceSpecError
-
-    Examples
-    --------
-    >>> from hlddc_opt.io import parse_reference
-    >>> M = parse_reference("second-order wn=1 zeta=1")
-    >>> [float(c) for c in M.den[0][0]]
-    [1.0, 2.0, 1.0]
-    >>> parse_reference("1/1,2,1").den[0][0].tolist()
-    [1.0, 2.0, 1.0]
-    """
-    return parse_transfer_function(spec, require_stable=True, name="reference")
-
-
-def parse_plant(spec: str) -> ct.TransferFunction:
-    """Plant model P(s) from a text specification: proper and finite, maybe unstable.
-
-    Parameters
-    ----------
-    spec : str
-        See :func:`parse_transfer_function`.
-
-    Returns
-    -------
-    control.TransferFunction
-    """
-    return parse_transfer_function(spec, require_stable=False, name="plant model")

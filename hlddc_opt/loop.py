@@ -31,13 +31,27 @@ from numpy.typing import NDArray
 from ._models import check_discrete_model, discrete_response
 from .aliasing import sampled_plant
 from .data import FrequencyData, as_frequency_data
-from .exceptions import AliasingWarning
+from .exceptions import AliasingWarning, MIMONotImplementedError
 
 __all__ = ["LoopCheck", "loop_check", "loop_grid", "loop_plant", "nyquist_check"]
 
 
 def loop_grid(sampling_time: float, low: float, n: int = 2000) -> NDArray[np.float64]:
-    """Frequencies (rad/s) covering ``(low, π/T)``: log-spaced near 0, linear near Nyquist."""
+    """Frequencies (rad/s) covering ``(low, π/T)``: log-spaced near 0, linear near Nyquist.
+
+    Parameters
+    ----------
+    sampling_time : float
+        Sampling period T (s).
+    low : float
+        Lowest frequency (rad/s).
+    n : int, optional
+        Number of points.
+
+    Returns
+    -------
+    ndarray
+    """
     nyq = np.pi / sampling_time
     top = nyq * (1 - 1e-6)
     lg = np.logspace(np.log10(low), np.log10(0.5 * nyq), n // 2, endpoint=False)
@@ -59,6 +73,21 @@ def loop_plant(
     The grid stops at the top of the data when they end below Nyquist (nothing is
     evaluated where the plant is not known). `rtol` 1e-6 is ample for the sign and
     winding conditions it serves (the sum to 1e-9 costs about 4 times more terms).
+
+    Parameters
+    ----------
+    data : FrequencyData
+        Continuous plant data.
+    sampling_time : float
+        Sampling period T (s).
+    n : int, optional
+        Grid size (:func:`loop_grid`).
+    aliasing : int or "auto", optional
+        Alias terms (:func:`sampled_plant`).
+    rtol : float, optional
+        Truncation tolerance of ``aliasing="auto"``.
+    feedthrough : float, optional
+        Known plant feedthrough ``P∞``.
 
     Returns
     -------
@@ -177,7 +206,7 @@ def loop_check(
     data = as_frequency_data(data, "data", continuous=True)
     check_discrete_model(controller, "controller")
     if not data.issiso or controller.ninputs != 1 or controller.noutputs != 1:
-        raise ValueError("loop_check() handles SISO plants and controllers.")
+        raise MIMONotImplementedError("loop_check() handles SISO plants and controllers.")
     if plant_discrete is not None:
         return nyquist_check(plant_discrete, controller, circle_tol=circle_tol)
     pd, reasons = loop_plant(data, float(controller.dt), n=n, aliasing=aliasing)

@@ -62,6 +62,17 @@ def state_space_response(
     """``D + C (xI − A)⁻¹ B`` at complex `points`, shape (p, m, N).
 
     Batched solves on the Hessenberg form of ``A``, in chunks of bounded memory.
+
+    Parameters
+    ----------
+    a, b, c, d : ndarray
+        State-space matrices, shapes (n, n), (n, m), (p, n), (p, m).
+    points : ndarray
+        Complex evaluation points.
+
+    Returns
+    -------
+    ndarray, shape (p, m, N)
     """
     pts = np.asarray(points, dtype=complex).ravel()
     p, m = d.shape

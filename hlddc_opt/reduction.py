@@ -20,7 +20,7 @@ import numpy as np
 import scipy.linalg as spla
 from numpy.typing import NDArray
 
-from ._models import ss_matrices
+from ._models import check_positive_int, ss_matrices
 from .data import FrequencyData
 from .realization import block_diagonal_split
 from .stability import DEFAULT_MARGINAL_TOL, is_marginal
@@ -45,9 +45,28 @@ def _gramians(a: NDArray, b: NDArray, c: NDArray, discrete: bool) -> tuple[NDArr
     return p, q
 
 
-def hankel_singular_values(a: NDArray, b: NDArray, c: NDArray, discrete: bool) -> NDArray:
-    """Hankel singular values of a strictly stable ``(A, B, C)``, decreasing."""
-    p, q = _gramians(a, b, c, discrete)
+def hankel_singular_values(sys: ct.LTI) -> NDArray:
+    """Hankel singular values of a strictly stable model, decreasing.
+
+    Parameters
+    ----------
+    sys : control.StateSpace or control.TransferFunction
+        Continuous or discrete, all poles strictly stable (the Gramians are those of
+        the model's own time domain; python-control's ``hsvd`` refuses discrete
+        models).
+
+    Returns
+    -------
+    ndarray
+
+    Examples
+    --------
+    >>> import control as ct, hlddc_opt as ho
+    >>> ho.hankel_singular_values(ct.tf([1], [1, 1])).round(6).tolist()
+    [0.5]
+    """
+    a, b, c, _ = ss_matrices(sys)
+    p, q = _gramians(a, b, c, ct.isdtime(sys, strict=True))
     return np.linalg.svd(_factor(q).T @ _factor(p), compute_uv=False)
 
 
@@ -114,10 +133,7 @@ def balanced_truncation(
     """
     if not isinstance(sys, ct.StateSpace):
         sys = ct.ss(sys)
-    if isinstance(order, bool) or not isinstance(order, int | np.integer):
-        raise TypeError(f"`order` must be a positive integer, got {order!r}.")
-    if order < 1:
-        raise ValueError(f"`order` must be >= 1, got {order}.")
+    order = check_positive_int(order, "order")
     discrete = ct.isdtime(sys, strict=True)
     a, b, c, d = ss_matrices(sys)
     tol = float(marginal_tol)

@@ -30,7 +30,21 @@ DEFAULT_MARGINAL_TOL = 1e-5
 
 
 def is_marginal(p: complex, discrete: bool, tol: float) -> bool:
-    """Pole within `tol` of the stability boundary."""
+    """Pole within `tol` of the stability boundary.
+
+    Parameters
+    ----------
+    p : complex
+        The pole.
+    discrete : bool
+        Unit circle (True) or imaginary axis (False).
+    tol : float
+        ``||p| − 1|`` (discrete) or ``|Re p|/max(1, |p|)`` (continuous) bound.
+
+    Returns
+    -------
+    bool
+    """
     if discrete:
         return abs(abs(p) - 1.0) <= tol
     return abs(p.real) <= tol * max(1.0, abs(p))
@@ -41,7 +55,19 @@ def _is_stable(p: complex, discrete: bool) -> bool:
 
 
 def pole_radius(sys: ct.LTI) -> float:
-    """Largest pole modulus (discrete) or real part (continuous)."""
+    """Stability figure of a model: ``< 1`` (discrete) or ``< 0`` (continuous) when stable.
+
+    Parameters
+    ----------
+    sys : control.LTI
+        Continuous or discrete model.
+
+    Returns
+    -------
+    float
+        The largest pole modulus of a discrete model; for a continuous model the
+        spectral abscissa, the largest real part of its poles.
+    """
     poles = np.atleast_1d(ct.poles(sys))
     if poles.size == 0:
         return 0.0 if ct.isdtime(sys, strict=True) else -np.inf

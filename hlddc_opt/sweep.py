@@ -17,33 +17,25 @@ import time
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
-from typing import Any
 
 import control as ct
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .analysis.sampled import evaluate
+from ._json import jsonable
+from .analysis.assess import Assessment, Candidate, Target, assess
+from .catalogue import AWARE_TARGET, NOTE_TARGET, SWEEP, Route, build, routes
 from .data import FrequencyData, as_frequency_data, check_sampling_time
-from .design import design, tustin_baseline
 from .ideal import ideal_discrete
-from .loop import loop_check, loop_plant
 
 __all__ = ["DEFAULT_METHODS", "SweepResult", "SweepRow", "sampling_sweep", "target_grid"]
 
-NOTE = {"aliasing": 0, "reference_sampling": "note"}
-EXACT = {"aliasing": "auto", "reference_sampling": "zoh"}
+#: (label, method, options) of the sweep (:data:`hlddc_opt.catalogue.SWEEP`): the
+#: note's target and the aliasing-aware one.
+DEFAULT_METHODS: tuple[Route, ...] = routes(SWEEP)
 
-#: (label, method, options): the note's target and the aliasing-aware one.
-DEFAULT_METHODS: tuple[tuple[str, str, dict], ...] = (
-    ("tustin", "tustin", {}),
-    ("loewner", "loewner", NOTE),
-    ("convex", "convex", NOTE),
-    ("nonlinear", "nonlinear", NOTE),
-    ("loewner-aa", "loewner", EXACT),
-    ("convex-aa", "convex", EXACT),
-    ("nonlinear-aa", "nonlinear", EXACT),
-)
+#: The two targets the errors are measured on: SweepRow's ``*_note`` and ``*_exact``.
+_TARGETS = (("note", NOTE_TARGET), ("exact", AWARE_TARGET))
 
 
 def target_grid(
@@ -53,7 +45,35 @@ def target_grid(
 
     The note's rule (n log-spaced points up to ``0.95 ω_N``) applied to measured
     data: the nearest data frequency to each log-spaced point, without repeats.
-    `low` defaults to the lowest data frequency.
+
+    Parameters
+    ----------
+    data : FrequencyData
+        Continuous plant data.
+    sampling_time : float
+        Sampling period T (s).
+    n : int, optional
+        Number of frequencies.
+    low : float, optional
+        Lowest frequency (rad/s); default: the lowest data frequency.
+
+    Returns
+    -------
+    ndarray
+        At most `n` data frequencies, increasing (all of them when there are
+        fewer).
+
+    Raises
+    ------
+    ValueError
+        When no data frequency lies below ``0.95 π/T``.
+
+    Examples
+    --------
+    >>> import numpy as np, hlddc_opt as ho
+    >>> d = ho.FrequencyData(np.logspace(-2, 2, 41), np.ones(41))
+    >>> ho.target_grid(d, 1.0, 3)
+    array([0.01      , 0.15848932, 2.51188643])
     """
     top = 0.95 * np.pi / sampling_time
     avail = data.omega[data.omega < top]
@@ -70,7 +90,41 @@ def target_grid(
 
 @dataclass(frozen=True)
 class SweepRow:
-    """One design at one period (JSON-friendly; NaN where not applicable)."""
+    """One design at one period (JSON-friendly; NaN where not applicable).
+
+    Attributes
+    ----------
+    sampling_time : float
+        The period T (s).
+    label, method : str
+        The route's label and method (:mod:`hlddc_opt.catalogue`).
+    ok : bool
+        Whether the design was made; `error` says why not.
+    error : str or None
+        The design's error, on one line.
+    order : int or None
+        Controller order.
+    poles : list of [float, float]
+        Controller poles as ``[re, im]``.
+    pole_radius, free_pole_radius : float
+        Largest pole modulus, of all poles and of those away from ``z = 1``.
+    stable, spectral_radius, ise, overshoot, settling_time, u_max
+        The exact loop (:class:`~hlddc_opt.Evaluation`), with a plant model.
+    max_error_note, median_error_note : float
+        Relative interpolation error on the note's target.
+    max_error_exact, median_error_exact : float
+        Relative interpolation error on the aliasing-aware target.
+    loop_check_stable : bool or None
+        The data-based loop check.
+    loop_modulus_margin : float
+        Its modulus margin ``min |1 + L|``.
+    design_time : float
+        Time of the design (s).
+    status : str or None
+        The refinement's status.
+    initial_objective, final_objective : float
+        The refinement's objective before and after.
+    """
 
     sampling_time: float
     label: str
@@ -101,7 +155,19 @@ class SweepRow:
 
 @dataclass(frozen=True, eq=False)
 class SweepResult:
-    """All rows of a sweep, with the options used."""
+    """All rows of a sweep, with the options used.
+
+    Attributes
+    ----------
+    rows : list of SweepRow
+        Period by period, method by method.
+    periods : list of float
+        The periods (s).
+    labels : list of str
+        The method labels, in order.
+    options : dict
+        Order, grid, methods, data band and whether a plant model was used.
+    """
 
     rows: list[SweepRow]
     periods: list[float]
@@ -113,19 +179,9 @@ class SweepResult:
         return [r for r in self.rows if r.label == label]
 
     def to_dict(self) -> dict:
-        """JSON-friendly dict (NaN and inf become None)."""
-
-        def clean(v: Any) -> Any:
-            if isinstance(v, float) and not math.isfinite(v):
-                return None
-            if isinstance(v, list):
-                return [clean(x) for x in v]
-            if isinstance(v, dict):
-                return {k: clean(x) for k, x in v.items()}
-            return v
-
+        """JSON-friendly dict (NaN and inf become None, through :mod:`hlddc_opt._json`)."""
         rows = [asdict(r) for r in self.rows]
-        return clean({"options": self.options, "periods": self.periods, "rows": rows})
+        return jsonable({"options": self.options, "periods": self.periods, "rows": rows})
 
     def table(self) -> str:
         """The rows as a fixed-width text table."""
@@ -158,18 +214,18 @@ def _progress_bar(i: int, n: int, label: str) -> None:
     sys.stderr.flush()
 
 
-def _as_methods(methods: Sequence) -> list[tuple[str, str, dict]]:
+def _as_methods(methods: Sequence) -> list[Route]:
     out = []
     for m in methods:
         if isinstance(m, str):
-            match = [d for d in DEFAULT_METHODS if d[0] == m]
+            match = [d for d in DEFAULT_METHODS if d.label == m]
             if not match:
-                names = [d[0] for d in DEFAULT_METHODS]
+                names = [d.label for d in DEFAULT_METHODS]
                 raise ValueError(f"`methods`: unknown label {m!r}; known: {names}.")
             out.append(match[0])
         else:
             label, method, opts = m
-            out.append((str(label), str(method), dict(opts)))
+            out.append(Route(str(label), str(method), dict(opts)))
     return out
 
 
@@ -231,30 +287,30 @@ def sampling_sweep(
     specs = _as_methods(methods)
     design_options = dict(design_options or {})
     if lddc_data is None:
-        lddc_data = data.select(np.unique(np.linspace(0, data.nfreq - 1, 200).astype(int)))
+        lddc_data = data.thin(200)
     report = _progress_bar if progress is True else (progress or None)
     rows: list[SweepRow] = []
     n_total = len(periods) * len(specs)
-    count = 0
     for T in periods:
         g = target_grid(data, T, grid_points, low=grid_low)
-        loop_pd = loop_plant(data, T)[0]  # once per period, for every design
-        targets = {}
-        for key, opts in (("note", NOTE), ("exact", EXACT)):
-            try:
-                targets[key] = ideal_discrete(data, reference, T, grid=g, **opts)
-            except (ValueError, np.linalg.LinAlgError):
-                targets[key] = None
-        for label, method, opts in specs:
-            count += 1
+        made = []
+        for spec in specs:
             if report:
-                report(count, n_total, f"T={T:g} {label}")
-            rows.append(
-                _one_row(
-                    data, lddc_data, reference, T, order, label, method, opts,
-                    design_options.get(method, {}), g, targets, plant, t_final, loop_pd,
-                )
-            )  # fmt: skip
+                report(len(rows) + len(made) + 1, n_total, f"T={T:g} {spec.label}")
+            extra = design_options.get(spec.method, {})
+            made.append(_design(spec, data, reference, T, order, g, lddc_data, extra))
+        # one assessment of the period's designs: the loop check's discrete plant once
+        assessments = assess(
+            [c for c, _ in made],
+            sampling_time=T,
+            reference=reference,
+            plant=plant,
+            data=data,
+            targets=_targets(data, reference, T, g),
+            t_final=t_final,
+        )
+        for spec, (cand, dtime), a in zip(specs, made, assessments, strict=True):
+            rows.append(_one_row(T, spec, cand, dtime, a))
     return SweepResult(
         rows=rows,
         periods=[float(t) for t in periods],
@@ -271,62 +327,79 @@ def sampling_sweep(
     )
 
 
-def _one_row(
-    data, lddc_data, reference, T, order, label, method, opts, extra, g, targets, plant, t_final,
-    loop_pd,
-) -> SweepRow:  # fmt: skip
+def _targets(data: FrequencyData, reference: ct.LTI, T: float, grid: NDArray) -> list[Target]:
+    """The note's target and the aliasing-aware one at period `T` (those that exist)."""
+    out = []
+    for key, opts in _TARGETS:
+        try:
+            tgt = ideal_discrete(data, reference, T, grid=grid, **opts)
+        except (ValueError, np.linalg.LinAlgError):
+            continue
+        out.append(Target(key, key, key, tgt))
+    return out
+
+
+def _design(
+    spec: Route,
+    data: FrequencyData,
+    reference: ct.LTI,
+    T: float,
+    order: int,
+    grid: NDArray,
+    lddc_data: FrequencyData,
+    extra: dict,
+) -> tuple[Candidate, float]:
+    """The route's design at period `T` as a candidate (a failure is a candidate too)."""
     t0 = time.perf_counter()
-    status = None
-    objectives: dict[str, float] = {}
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            if method == "tustin":
-                K = tustin_baseline(lddc_data, reference, T, order)
-            else:
-                res = design(data, reference, T, order, method, grid=g, **opts, **extra)
-                K = res.controller
-                if res.refinement is not None:
-                    status = str(res.refinement.status)
-                    objectives = {
-                        "initial_objective": res.refinement.initial_objective,
-                        "final_objective": res.refinement.final_objective,
-                    }
+            made = build(spec, data, reference, T, order, grid=grid, lddc_data=lddc_data, **extra)
     except (ValueError, RuntimeError, np.linalg.LinAlgError, ArithmeticError) as exc:
+        failure = f"{type(exc).__name__}: {exc}".splitlines()[0][:200]
+        return Candidate(spec.label, failure=failure), time.perf_counter() - t0
+    dtime = time.perf_counter() - t0
+    if isinstance(made, ct.LTI):
+        return Candidate(spec.label, made, kind=spec.kind), dtime
+    return Candidate.from_result(spec.label, made, kind=spec.kind), dtime
+
+
+def _one_row(T: float, spec: Route, cand: Candidate, dtime: float, a: Assessment) -> SweepRow:
+    """The sweep row of one assessed design."""
+    if not cand.available:
         return SweepRow(
             sampling_time=T,
-            label=label,
-            method=method,
+            label=spec.label,
+            method=spec.method,
             ok=False,
-            error=f"{type(exc).__name__}: {exc}".splitlines()[0][:200],
-            design_time=time.perf_counter() - t0,
+            error=cand.failure,
+            design_time=dtime,
         )
-    dtime = time.perf_counter() - t0
-    poles = np.atleast_1d(ct.poles(K))
+    poles = np.atleast_1d(ct.poles(cand.controller))
     free = poles[np.abs(poles - 1.0) > 1e-9]
-    kw: dict[str, Any] = dict(objectives)
-    for key, tgt in targets.items():
-        if tgt is not None:
-            err = tgt.relative_error(K)
-            kw[f"max_error_{key}"] = float(np.max(err))
-            kw[f"median_error_{key}"] = float(np.median(err))
-    if plant is not None:
-        ev = evaluate(plant, reference, K, t_final)
-        kw.update(ev.metrics())
-    if loop_pd is not None:
-        chk = loop_check(data, K, plant_discrete=loop_pd)
-        kw["loop_check_stable"] = chk.stable
-        kw["loop_modulus_margin"] = chk.modulus_margin
+    kw: dict = {}
+    ref = cand.result.refinement if cand.result is not None else None
+    if ref is not None:
+        kw["initial_objective"] = ref.initial_objective
+        kw["final_objective"] = ref.final_objective
+    for key, err in a.errors.items():
+        kw[f"max_error_{key}"] = float(np.max(err))
+        kw[f"median_error_{key}"] = float(np.median(err))
+    if a.evaluation is not None:
+        kw.update(a.evaluation.to_dict())
+    if a.loop is not None:
+        kw["loop_check_stable"] = a.loop.stable
+        kw["loop_modulus_margin"] = a.loop.modulus_margin
     return SweepRow(
         sampling_time=T,
-        label=label,
-        method=method,
+        label=spec.label,
+        method=spec.method,
         ok=True,
         order=int(poles.size),
         poles=[[float(p.real), float(p.imag)] for p in poles],
         pole_radius=float(np.max(np.abs(poles))) if poles.size else 0.0,
         free_pole_radius=float(np.max(np.abs(free))) if free.size else 0.0,
         design_time=dtime,
-        status=status,
+        status=None if ref is None else str(ref.status),
         **kw,
     )

@@ -10,7 +10,9 @@ import numpy as np
 import pytest
 
 import hlddc_opt as ho
-from hlddc_opt import cli
+from hlddc_opt import cli, synthesis
+from hlddc_opt import demo as demo_module
+from hlddc_opt.catalogue import EXAMPLE_ORDERS
 from hlddc_opt.io import write_frequency_data_csv, write_frequency_data_npz
 
 REPO = Path(__file__).resolve().parents[1]
@@ -161,23 +163,23 @@ def test_demo_report_json_matches_the_table(demo, dc):
 
 def test_demo_designs_in_one_place(dc):
     measured = dc.measured_data(200)
-    designs = cli.demo_designs(dc, 2, measured)
+    designs = demo_module.demo_designs(dc, 2, measured)
     assert [d.label for d in designs] == DEMO_LABELS
     assert all(callable(d.build) for d in designs)
 
 
-@pytest.mark.parametrize("exc", [NotImplementedError("later"), ImportError("no cvxpy")])
+@pytest.mark.parametrize("exc", [RuntimeError("solver died"), ValueError("infeasible")])
 def test_demo_refinement_rows_are_guarded(monkeypatch, dc, exc):
     def fake_design(*args, method="loewner", **kwargs):
         raise exc
 
-    monkeypatch.setattr(cli, "design", fake_design)
-    designs = {d.label: d for d in cli.demo_designs(dc, 2, dc.measured_data(200))}
-    cand = cli._candidate(*designs["convex-aa"])
+    monkeypatch.setattr(synthesis, "design", fake_design)  # what catalogue.build calls
+    designs = {d.label: d for d in demo_module.demo_designs(dc, 2, dc.measured_data(200))}
+    cand = demo_module._candidate(*designs["convex-aa"])
     assert not cand.available
-    assert cand.failure.startswith("n/a (not available")
+    assert cand.failure.startswith("n/a (failed")
     with pytest.raises(type(exc)):  # the Loewner rows are not guarded: a bug must show
-        cli._candidate(*designs["loewner"])
+        demo_module._candidate(*designs["loewner"])
 
 
 # ----------------------------------------------------------------------- design
@@ -266,6 +268,25 @@ def test_help(capsys, args):
     assert cli.main(args) == 0
     out = capsys.readouterr().out
     assert out.startswith("usage: hlddc")
+
+
+def test_help_loads_no_heavy_module():
+    """`hlddc --help` loads none of python-control, cvxpy, CasADi and matplotlib."""
+    code = (
+        "import sys; from hlddc_opt import cli; cli.main(['--help']); "
+        "print(sorted(m for m in ('control', 'cvxpy', 'casadi', 'matplotlib') "
+        "if m in sys.modules))"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO, check=True
+    )
+    assert proc.stdout.splitlines()[-1] == "[]"
+
+
+def test_demo_tables_agree_with_the_catalogue():
+    assert list(demo_module.EXAMPLES) == list(demo_module.DEMO_ORDERS) == list(EXAMPLE_ORDERS)
+    for name, make in demo_module.EXAMPLES.items():
+        assert make().name == name
 
 
 # ---------------------------------------------------------------- bad input

@@ -1,9 +1,11 @@
-"""Tests of hlddc_opt.export: SOS, difference equation, JSON, C code, quantisation."""
+"""Tests of hlddc_opt.export (SOS, difference equation, JSON, C code) and of
+hlddc_opt.analysis.quantization, which rebuilds the exported forms."""
 
 import json
 import re
 import shutil
 import subprocess
+from importlib import resources
 
 import control as ct
 import numpy as np
@@ -12,12 +14,11 @@ import scipy.signal as sg
 from numpy.testing import assert_allclose, assert_array_equal
 
 import hlddc_opt as ho
+from hlddc_opt.analysis import QuantizationReport, quantization_check
 from hlddc_opt.export import (
-    QuantizationReport,
     SOSForm,
     difference_equation,
     from_json,
-    quantization_check,
     simulate_sos,
     to_c,
     to_json,
@@ -209,8 +210,8 @@ def test_state_space_input(rng, flex_design):
     b, a = difference_equation(S2)
     assert rel_err(ct.tf(b, a, K.dt)(Z), K(Z)) < 1e-9
     # the design's own state space
-    form_ss = to_sos(flex_design.state_space)
-    ref = flex_design.state_space(Z)
+    form_ss = to_sos(flex_design.system)
+    ref = flex_design.system(Z)
     assert rel_err(form_ss(Z), ref) < 1e-9
     assert form_ss.integrator_section is not None
 
@@ -220,6 +221,14 @@ def test_static_gain():
     assert_array_equal(form.sections, [[1, 0, 0, 1, 0, 0]])
     assert form.gain == 2.5
     assert_allclose(simulate_sos(form, [1.0, -2.0]), [2.5, -5.0])
+
+
+def test_simulate_sos_empty_signal():
+    K = ho.examples.dc_motor().hlddc_note
+    for dtype in (np.float64, np.float32):
+        u = simulate_sos(K, [], dtype=dtype)
+        assert u.shape == (0,)
+        assert u.dtype == dtype
 
 
 # --------------------------------------------------------------------------- simulation
@@ -285,7 +294,7 @@ def test_json_round_trip_tf(tmp_path):
 
 
 def test_json_round_trip_ss(flex_design, tmp_path):
-    S = flex_design.state_space
+    S = flex_design.system
     path = write_json(S, tmp_path / "ss.json")
     back = from_json(path)
     assert isinstance(back, ct.StateSpace)
@@ -295,6 +304,16 @@ def test_json_round_trip_ss(flex_design, tmp_path):
     assert rel_err(tf(Z), S(Z)) < 1e-9
     doc = json.loads(path.read_text())
     assert doc["sos"]["integrator_section"] is not None
+
+
+def test_json_metadata_is_plain_data():
+    # metadata goes through the toolbox's one JSON policy (hlddc_opt._json.jsonable)
+    K = ho.examples.dc_motor().hlddc_note
+    doc = to_json(K, metadata={"grid": np.arange(3), "bad": np.nan, "z": 1 + 2j})
+    assert doc["metadata"] == {"grid": [0, 1, 2], "bad": None, "z": [1.0, 2.0]}
+    json.dumps(doc, allow_nan=False)
+    with pytest.raises(TypeError, match="metadata"):
+        to_json(K, metadata=[1, 2])
 
 
 def test_sos_dict_round_trip():
@@ -400,6 +419,16 @@ def test_c_source_content():
     assert "double" not in src32.split("/* ---- interface")[1]
 
 
+def test_c_template_is_package_data():
+    # read through importlib.resources; installed by pyproject's package-data
+    template = resources.files("hlddc_opt.export") / "templates" / "controller.c"
+    assert template.is_file()
+    assert "${name}_step" in template.read_text(encoding="utf-8")
+    src = to_c(ho.examples.dc_motor().hlddc_note, name="motor")
+    assert "$" not in src  # every placeholder filled in
+    assert src.endswith("}\n")
+
+
 def _compiler():
     cc = shutil.which("cc") or shutil.which("gcc")
     if cc is None:
@@ -501,7 +530,7 @@ def test_quantization_note_flex_printed():
     assert_allclose(rep.nominal_spectral_radius, ev.spectral_radius, rtol=1e-9)
     assert_allclose(rep.row("tf", "float64").spectral_radius, ev.spectral_radius, rtol=1e-9)
     assert_allclose(rep.row("sos", "float64").spectral_radius, ev.spectral_radius, rtol=1e-9)
-    json.dumps(rep.as_dict(), allow_nan=False)
+    json.dumps(rep.to_dict(), allow_nan=False)
     assert "UNSTABLE" not in rep.table()
 
 
@@ -533,6 +562,14 @@ def test_quantization_random_stable_float32(rng):
         row = rep.rows[0]
         assert row.integrator_pole == 1.0
         assert row.max_pole_modulus < 1.0
+
+
+def test_quantization_discrete_plant_with_feedthrough():
+    # the sampler reads y(kT⁻): a discrete plant with D != 0 is not P_d⁻
+    ex = ho.examples.dc_motor()
+    biproper = ct.c2d(ct.ss(ct.tf([1.0, 2.0], [1.0, 1.0])), ex.sampling_time)
+    with pytest.raises(ValueError, match="feedthrough"):
+        quantization_check(ex.hlddc_note, biproper)
 
 
 def test_quantization_discrete_plant_and_sampling_time():

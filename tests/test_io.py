@@ -1,22 +1,13 @@
-"""Reading frequency-data files and parsing model specifications (hlddc_opt.io)."""
-
-import builtins
+"""Reading and writing frequency-data files (hlddc_opt.io)."""
 
 import control as ct
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from hlddc_opt import FrequencyData
-from hlddc_opt.io import (
-    DataFileError,
-    ReferenceSpecError,
-    parse_plant,
-    parse_reference,
-    read_frequency_data,
-    write_frequency_data_csv,
-    write_frequency_data_npz,
-)
+from hlddc_opt import FrequencyData, io
+from hlddc_opt.exceptions import DataFileError
+from hlddc_opt.io import read_frequency_data, write_frequency_data_csv, write_frequency_data_npz
 
 # 17 significant digits in the files: re/im reads back to the last bit, magnitude
 # and phase to a few ulps (exp/log/deg2rad round trips)
@@ -222,106 +213,54 @@ def test_npz_units_flag(tmp_path, data):
         read_frequency_data(path, units="hz")
 
 
-# ------------------------------------------------------------------- references
-def _same_tf(a, b, rtol=1e-12):
-    """Same transfer function: compared on a few points (independent of scaling)."""
-    assert ct.isctime(a, strict=True)
-    s = 1j * np.array([0.0, 0.3, 1.0, 7.0]) + 0.1
-    assert_allclose(a(s), b(s), rtol=rtol, atol=0)
+# ------------------------------------------------- one separator per file (csv)
+@pytest.mark.parametrize(
+    "lines",
+    [
+        ['"omega [rad/s]","re","im"', '"1.0","0.5","-0.5"', '2.0,"0.25",-0.4'],  # quoted
+        ["omega\tre\tim", "1.0\t 0.5 \t-0.5", "2.0  \t0.25\t\t-0.4"],  # tabs, aligned
+        ["omega; re; im", "1.0; 0.5; -0.5", "2.0;0.25;-0.4"],
+    ],
+    ids=["quoted", "tabs", "semicolons"],
+)
+def test_separators_and_quotes(tmp_path, lines):
+    d = read_frequency_data(_lines(tmp_path / "s.csv", *lines))
+    assert_allclose(d.omega, [1.0, 2.0], rtol=0, atol=0)
+    assert_allclose(d.siso, [0.5 - 0.5j, 0.25 - 0.4j], rtol=0, atol=0)
 
 
 @pytest.mark.parametrize(
-    ("spec", "expected"),
+    ("lines", "match"),
     [
-        ("[1]/[1, 2, 1]", ct.tf([1], [1, 2, 1])),
-        ("1/1,2,1", ct.tf([1], [1, 2, 1])),
-        ("[0.5, 1] / [1, 3, 2]", ct.tf([0.5, 1], [1, 3, 2])),
-        ("(2, 1e-1)/(1, 5e-1, 2)", ct.tf([2, 0.1], [1, 0.5, 2])),
-        ("zpk zeros=[] poles=[-1,-1] gain=1", ct.tf([1], [1, 2, 1])),
-        ("zpk zeros=[-3] poles=[-1+2j, -1-2j] gain=2", ct.zpk([-3], [-1 + 2j, -1 - 2j], 2)),
-        ("ZPK poles=[-2]", ct.tf([1], [1, 2])),
-        ("second-order wn=1 zeta=1", ct.tf([1], [1, 2, 1])),
-        ("second-order wn=2 zeta=0.7 gain=3", ct.tf([12], [1, 2.8, 4])),
-        ("first-order tau=0.5", ct.tf([1], [0.5, 1])),
-        ("first_order tau=0.5, gain=2", ct.tf([2], [0.5, 1])),
+        # the header's separator holds for every line: no per-line guess
+        (["omega,re,im", "1;0.5;-0.5"], "line 2 has 1 values but the header has 3 columns"),
+        (["omega;re;im", "1,5;0.5;-0.5"], r"line 2: non-numeric value '1,5' in column 'omega'"),
+        (["omega,re,im", '1,"0.5,-0.5'], "line 2: cannot split it into fields"),
     ],
 )
-def test_parse_reference_forms(spec, expected):
-    m = parse_reference(spec)
-    assert isinstance(m, ct.TransferFunction)
-    _same_tf(m, expected)
+def test_one_separator_per_file(tmp_path, lines, match):
+    with pytest.raises(DataFileError, match=match):
+        read_frequency_data(_lines(tmp_path / "s.csv", *lines))
 
 
-BAD_SPECS = {
-    "improper": ("[1, 0, 0]/[1, 1]", "not proper"),
-    "unstable": ("[1]/[1, -1]", "not stable"),
-    "marginal": ("[1]/[1, 0]", "not stable"),
-    "undamped": ("second-order wn=1 zeta=0", "not stable"),
-    "zero denominator": ("1/0", "denominator is zero"),
-    "zero numerator": ("0/[1, 1]", "numerator is zero"),
-    "infinite": ("1e999/[1, 1]", "finite"),
-    "nan name": ("[1, nan]/[1, 1]", "not a number"),
-    "complex coefficient": ("[1j]/[1, 1]", "must be real"),
-    "boolean": ("[True]/[1, 1]", "numbers only"),
-    "unpaired pole": ("zpk poles=[-1+1j]", "conjugate pairs"),
-    "no poles": ("zpk zeros=[] gain=1", "`poles=` is missing"),
-    "unknown key": ("zpk poles=[-1] foo=2", "unknown key"),
-    "negative wn": ("second-order wn=-1 zeta=1", "`wn` must be > 0"),
-    "missing zeta": ("second-order wn=1", "`zeta=` is missing"),
-    "zero tau": ("first-order tau=0", "`tau` must be > 0"),
-    "list as scalar": ("first-order tau=[1, 2]", "one number"),
-    "unknown form": ("third-order x=1", "cannot read"),
-    "no form name": ("wn=1 zeta=1", "missing the form name"),
-    "empty": ("   ", "empty specification"),
-    "unclosed": ("[1]/[1, 2", "not a number|not closed"),
-    "two slashes": ("1/2/3", "cannot read"),
-    "garbage keyword value": ("first-order tau=1 )", "cannot read"),
-    "code": ("__import__('os').system('echo hi')/[1]", "not a number"),
-    "code in list": ("[1]/[__import__('os').getpid(), 1]", "not a number"),
-    "lambda": ("zpk poles=[(lambda: -1)()]", "not a number"),
-    "arithmetic": ("[2*3]/[1, 1]", "not a number"),
-}
+def test_scan_keeps_line_numbers_and_units_comment():
+    text = "# units: Hz\n\nfreq; re ;im\n# inside\n1;2;3\n# units: rad/s\n\n4;5;6\n"
+    table = io._scan("f.csv", text)
+    assert table.header == ["freq", "re", "im"]
+    assert table.header_line == 3
+    assert table.rows == [(5, ["1", "2", "3"]), (8, ["4", "5", "6"])]
+    assert table.comment_units == "hz"  # a units comment after the header is a comment
 
 
-@pytest.mark.parametrize("case", sorted(BAD_SPECS))
-def test_bad_reference_specs(case):
-    spec, match = BAD_SPECS[case]
-    with pytest.raises(ReferenceSpecError, match=match) as info:
-        parse_reference(spec)
-    assert "\n" not in str(info.value)
-    assert isinstance(info.value, ValueError)
-
-
-def test_specs_are_never_evaluated(tmp_path, monkeypatch):
-    """No eval/exec: a spec that would create a file if run as code is refused, and
-    parsing works with eval and exec removed."""
-    monkeypatch.chdir(tmp_path)
-
-    def forbidden(*args, **kwargs):
-        raise AssertionError("eval/exec must not be called")
-
-    monkeypatch.setattr(builtins, "eval", forbidden)
-    monkeypatch.setattr(builtins, "exec", forbidden)
-    _same_tf(parse_reference("zpk zeros=[-3] poles=[-1+2j, -1-2j] gain=2"),
-             ct.zpk([-3], [-1 + 2j, -1 - 2j], 2))  # fmt: skip
-    for spec in (
-        "__import__('pathlib').Path('PWNED').touch()/[1]",
-        "zpk poles=[__import__('pathlib').Path('PWNED').touch()]",
-        "first-order tau=__import__('pathlib').Path('PWNED').touch()",
-    ):
-        with pytest.raises(ReferenceSpecError):
-            parse_reference(spec)
-    assert not (tmp_path / "PWNED").exists()
-
-
-def test_parse_reference_rejects_non_strings():
-    with pytest.raises(TypeError, match="`spec` must be a string"):
-        parse_reference(["1", "1,1"])
-
-
-def test_parse_plant_allows_unstable_but_not_improper():
-    _same_tf(parse_plant("[1]/[1, -1]"), ct.tf([1], [1, -1]))
-    _same_tf(parse_plant("zpk zeros=[140.5] poles=[-1, 2] gain=0.5"),
-             ct.zpk([140.5], [-1, 2], 0.5))  # fmt: skip
-    with pytest.raises(ReferenceSpecError, match=r"plant model .*not proper"):
-        parse_plant("[1, 0]/[1]")
+def test_resolve_columns_and_to_values():
+    table = io._scan("f.csv", "w;coherence;magnitude;phase (rad)\n1;0.9;2;0.5\n3;0.8;4;-0.5\n")
+    cols = io._resolve_columns("f.csv", table, None)
+    assert cols.roles == ("omega", "mag", "phase_rad")
+    assert cols.index == (0, 2, 3)
+    assert cols.names == ("w", "magnitude", "phase (rad)")
+    assert cols.freq_units == "rad/s"
+    lines, values = io._to_values("f.csv", table, cols)
+    assert lines.tolist() == [2, 3]
+    assert_allclose(values, [[1, 2, 0.5], [3, 4, -0.5]], rtol=0, atol=0)
+    with pytest.raises(DataFileError, match="units do not add up"):
+        io._resolve_columns("f.csv", table, "hz")

@@ -21,9 +21,9 @@ def test_discrete_hsv_match_continuous_counterpart(rng):
     q, _ = np.linalg.qr(rng.standard_normal((6, 6)))
     A = q @ np.diag([0.9, -0.7, 0.5, 0.3, -0.2, 0.1]) @ q.T
     B, C = rng.standard_normal((6, 1)), rng.standard_normal((1, 6))
-    hd = hankel_singular_values(A, B, C, discrete=True)
+    hd = hankel_singular_values(ct.ss(A, B, C, np.zeros((1, 1)), 1.0))
     Ac, Bc, Cc = _bilinear_to_continuous(A, B, C, np.zeros((1, 1)))
-    hc = hankel_singular_values(Ac, Bc, Cc, discrete=False)
+    hc = hankel_singular_values(ct.ss(Ac, Bc, Cc, np.zeros((1, 1))))
     assert_allclose(hd, hc, rtol=1e-8)
 
 

@@ -1,6 +1,5 @@
 """Refinement: fixed-order fits under explicit stability constraints."""
 
-import sys
 import warnings
 
 import control as ct
@@ -10,11 +9,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import hlddc_opt as ho
-from hlddc_opt.design import _loewner_route
 from hlddc_opt.refine import convex as convex_mod
 from hlddc_opt.refine import fits_structure
 from hlddc_opt.refine import nonlinear as nonlinear_mod
 from hlddc_opt.refine.convex import PartialFractions
+from hlddc_opt.synthesis import _loewner_route
 
 EXACT = {"aliasing": "auto", "reference_sampling": "zoh"}
 
@@ -166,7 +165,7 @@ def test_structure_options(dc, dc_measured):
         dc_measured, dc.reference, T, 2, "convex", grid=dc.omega, strictly_proper=True, **EXACT
     )
     assert abs(sp.controller.num[0][0][0]) < 1e-14 or len(sp.controller.num[0][0]) < 3
-    assert abs(np.asarray(sp.state_space.D)[0, 0]) < 1e-12
+    assert abs(np.asarray(sp.system.D)[0, 0]) < 1e-12
     no_int = ho.design(
         dc_measured, dc.reference, T, 2, "convex", grid=dc.omega, integrator=False, **EXACT
     )
@@ -226,7 +225,7 @@ def test_failed_ipopt_solve_raises(dc, dc_measured, monkeypatch):
         out.status = "Infeasible_Problem_Detected"
         return out
 
-    monkeypatch.setattr(sys.modules["hlddc_opt.refine"], "solve_nonlinear", failing)
+    monkeypatch.setattr(nonlinear_mod, "solve_nonlinear", failing)
     with pytest.raises(ho.RefinementError, match="IPOPT failed"):
         ho.design(dc_measured, dc.reference, dc.sampling_time, 2, "nonlinear", grid=dc.omega)
 

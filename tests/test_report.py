@@ -11,16 +11,9 @@ import pytest
 from matplotlib.image import imread
 
 import hlddc_opt as ho
-from hlddc_opt import plots
-from hlddc_opt.report import (
-    Candidate,
-    Target,
-    assess,
-    comparison_table,
-    jsonable,
-    versions,
-    write_report,
-)
+from hlddc_opt._json import jsonable, versions
+from hlddc_opt.analysis import Candidate, Target, assess
+from hlddc_opt.report import comparison_table, figures, write_report
 from hlddc_opt.sweep import SweepResult, SweepRow
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -37,17 +30,16 @@ def strict_json(text):
 
 
 class _Refinement:
-    """A refinement result as the report sees it: some attributes, one that raises."""
+    """A refinement result as the report sees it: its plain data, some of it not JSON."""
 
-    status = "converged"
-    iterations = 7
-    initial_objective = 0.5
-    final_objective = math.nan
-    guarantees = SimpleNamespace(loop="checked on 4000 points")  # not JSON by itself
-
-    @property
-    def solve_time(self):
-        raise RuntimeError("not recorded")
+    def to_dict(self):
+        return {
+            "status": "converged",
+            "iterations": 7,
+            "initial_objective": 0.5,
+            "final_objective": math.nan,
+            "guarantees": SimpleNamespace(loop="checked on 4000 points"),  # not JSON by itself
+        }
 
 
 @pytest.fixture(scope="module")
@@ -113,7 +105,7 @@ def test_design_entries(report):
     assert all(len(z) == 2 for z in lw["controller"]["zeros"])
     ev = report.assessments[1].evaluation
     assert lw["metrics"]["ise"] == pytest.approx(ev.ise, rel=1e-15)
-    assert set(ev.metrics()) <= set(lw["metrics"])
+    assert set(ev.to_dict()) <= set(lw["metrics"])
     err = lw["interpolation_error"]["note"]
     assert err["max"] == pytest.approx(report.res.max_error, rel=1e-12)
     assert err["median"] == pytest.approx(report.res.median_error, rel=1e-12)
@@ -129,14 +121,14 @@ def test_design_entries(report):
     assert "ImportError" in by["unavailable"]["failure"]
 
 
-def test_refinement_read_defensively(report):
+def test_refinement_entry_from_to_dict(report):
     doc = strict_json(report.files.json.read_text(encoding="utf-8"))
     ref = {d["label"]: d for d in doc["designs"]}["pretend-refined"]["design"]["refinement"]
+    assert ref["type"] == "_Refinement"
     assert ref["status"] == "converged"
     assert ref["iterations"] == 7
     assert ref["initial_objective"] == 0.5
     assert ref["final_objective"] is None  # NaN -> null
-    assert ref["solve_time"] == "unavailable (RuntimeError: not recorded)"  # it raised
     assert ref["guarantees"] == {"loop": "checked on 4000 points"}
 
 
@@ -238,7 +230,7 @@ def test_plot_sweep_marks_unstable_points(tmp_path):
         )
     rows.append(SweepRow(2.0, "loewner", "loewner", False, error="ValueError: no data"))
     result = SweepResult(rows, [0.1, 0.3, 1.0, 2.0], ["tustin", "loewner"], {"order": 2})
-    path = plots.plot_sweep(result, tmp_path / "sweep.png")
+    path = figures.save_figure(figures.plot_sweep(result), tmp_path / "sweep.png")
     img = imread(path)
     assert img.shape[0] > 400
     assert img.shape[1] > 600
@@ -255,14 +247,37 @@ def test_plot_sweep_marks_unstable_points(tmp_path):
         )
         for T in (0.1, 0.3, 1.0)
     ]
-    path = plots.plot_sweep(SweepResult(rows, [0.1, 0.3, 1.0], ["x"], {}), tmp_path / "s2.png")
+    fig = figures.plot_sweep(SweepResult(rows, [0.1, 0.3, 1.0], ["x"], {}))
+    path = figures.save_figure(fig, tmp_path / "s2.png")
     assert path.read_bytes().startswith(PNG_SIGNATURE)
 
 
-def test_plot_functions_refuse_empty_input(tmp_path):
+def test_plot_functions_refuse_empty_input():
     with pytest.raises(ValueError, match="`evaluations` is empty"):
-        plots.plot_step_responses([], tmp_path / "x.png")
+        figures.plot_step_responses([])
     with pytest.raises(ValueError, match="`fits` is empty"):
-        plots.plot_singular_values([], tmp_path / "x.png")
+        figures.plot_singular_values([])
     with pytest.raises(ValueError, match="`panels` is empty"):
-        plots.plot_interpolation_errors([], tmp_path / "x.png")
+        figures.plot_interpolation_errors([])
+
+
+def test_figures_compose(report):
+    """A plot draws into the axes or the empty figure it is given and returns the figure."""
+    from matplotlib.figure import Figure
+
+    res = report.res
+    fig = Figure(figsize=(10, 4))
+    left, right = fig.subplots(1, 2)
+    out = figures.plot_singular_values([("loewner", res.loewner.fit, res.order)], ax=right)
+    assert out is fig
+    assert right.get_title() == "Loewner singular values (normalised)"
+    assert not left.has_data()
+    empty = Figure()
+    out = figures.plot_frequency_responses(
+        res.sampling_time, controllers=[("loewner", res.controller)], fig=empty
+    )
+    assert out is empty
+    assert len(empty.axes) == 2
+    assert isinstance(
+        figures.plot_step_responses([("x", report.assessments[1].evaluation)]), Figure
+    )

@@ -8,6 +8,20 @@
   benchmarks.
 """
 
+from .assess import Assessment, Candidate, Target, assess
+from .quantization import QuantizationReport, QuantizationRow, quantization_check
 from .sampled import DiscreteLoop, Evaluation, closed_loop, evaluate
 
-__all__ = ["DiscreteLoop", "Evaluation", "closed_loop", "evaluate"]
+__all__ = [
+    "Assessment",
+    "Candidate",
+    "DiscreteLoop",
+    "Evaluation",
+    "QuantizationReport",
+    "QuantizationRow",
+    "Target",
+    "assess",
+    "closed_loop",
+    "evaluate",
+    "quantization_check",
+]

@@ -19,6 +19,7 @@ import scipy.linalg as spla
 from numpy.typing import NDArray
 
 from .._models import check_continuous_model, check_discrete_model, dc_gain, ss_matrices
+from ..exceptions import MIMONotImplementedError
 from ..sampling import discretize
 
 __all__ = ["DiscreteLoop", "Evaluation", "closed_loop", "evaluate"]
@@ -74,7 +75,7 @@ class Evaluation:
     u_samples: NDArray = field(repr=False)
     closed_loop: ct.StateSpace = field(repr=False)
 
-    def metrics(self) -> dict[str, float | bool]:
+    def to_dict(self) -> dict[str, float | bool]:
         """The scalar metrics as a plain dict (JSON-friendly)."""
         return {
             "stable": bool(self.stable),
@@ -139,7 +140,7 @@ def evaluate(
     check_discrete_model(controller, "controller")
     for sys, name in ((plant, "plant"), (reference, "reference"), (controller, "controller")):
         if sys.ninputs != 1 or sys.noutputs != 1:
-            raise ValueError(f"`{name}` must be SISO for evaluate().")
+            raise MIMONotImplementedError(f"`{name}` must be SISO for evaluate().")
     T = float(controller.dt)
     if t_final is None:
         t_final = _default_t_final(reference, T)

@@ -43,8 +43,9 @@ import numpy as np
 import scipy.linalg as spla
 from numpy.typing import NDArray
 
-from .polynomials import project_roots
-from .problem import EPS_LOOP, EPS_POLE, Problem, RefinementError
+from ..exceptions import RefinementError
+from .problem import EPS_LOOP, EPS_POLE, ConditionGrids, Problem
+from .structure import project_roots
 
 __all__ = ["ConvexOutcome", "PartialFractions", "solve_convex"]
 
@@ -81,6 +82,11 @@ class PartialFractions:
     input-normal form (``A Aᵀ + b bᵀ = I``), as in orthonormal vector fitting. Plain
     partial fractions of clustered poles are nearly dependent (the least-squares
     matrix reached cond 1e13 at small T, and its solution broke the constraints).
+
+    Parameters
+    ----------
+    poles : ndarray
+        The prescribed poles, closed under conjugation.
     """
 
     def __init__(self, poles: NDArray) -> None:
@@ -132,18 +138,39 @@ class PartialFractions:
 
 @dataclass
 class ConvexOutcome:
-    """What the convex iterations found."""
+    """What the convex iterations found.
+
+    Attributes
+    ----------
+    controller : control.StateSpace or None
+        The best verified iterate (None if none beat the admissible start).
+    objective : float
+        Its objective (or that of the admissible start).
+    history : list of float
+        Objective of each verified iterate.
+    iterations : int
+    status : str
+        ``"converged"``, ``"max_iter"`` or ``"stopped: ..."``.
+    solve_time : float
+        Time in Clarabel (s).
+    central : str
+        Name of the first loop central for which the QP was feasible.
+    margin : float
+        The modulus margin imposed.
+    grids : ConditionGrids
+        The condition grids as the iterations left them (the nonlinear method and
+        the guarantees use the same loop points).
+    """
 
     controller: ct.StateSpace | None
     objective: float
     history: list = field(default_factory=list)
     iterations: int = 0
     status: str = ""
-    solver_status: str = ""
     solve_time: float = 0.0
     central: str = ""
-    repairs: int = 0
     margin: float = 0.0
+    grids: ConditionGrids = field(default_factory=ConditionGrids)
 
 
 class _Layout:
@@ -286,6 +313,7 @@ def _rows(
     central: ct.LTI,
     prev_k: NDArray,
     margin: float,
+    grids: ConditionGrids,
 ):
     """Objective and constraint matrices for the current basis and centrals."""
     z = problem.z
@@ -304,7 +332,7 @@ def _rows(
         u0 = -alpha * m
     A, b = _stack(U), np.concatenate([u0.real, u0.imag])
     # controller condition: Re σ(ζ) >= ε on |ζ| = ρ_c
-    zeta = problem.pole_points(basis.poles)
+    zeta = problem.pole_points(basis.poles, grids.cut_angles)
     Gp = np.zeros((zeta.size, lay.size))
     Gp[:, lay.n_h :] = basis.values(zeta).real
     hp = np.full(zeta.size, EPS_POLE - 1.0)
@@ -313,9 +341,9 @@ def _rows(
         # loop condition: Re{C (σ + P h)} >= ε with C = Π(1 − c_k/z)(1 − 1/z)^f / φ̃_c,
         # and the modulus margin |1 + K P| = |σ + P h|/|σ| >= m through its convex inner
         # approximation Re{Ĉ (σ + P h)} >= m |σ| (Ĉ = C/|C|, Cauchy–Schwarz)
-        wl = problem.loop_points
+        wl = problem.loop_points(grids.loop_stride)
         zl = np.exp(1j * wl * problem.sampling_time)
-        pd = problem.loop_values
+        pd = problem.loop_values(grids.loop_stride)
         C = np.ones(zl.size, dtype=complex)
         for c in basis.poles:
             C *= 1 - c / zl
@@ -338,6 +366,101 @@ def _rows(
     return A, b, Gp, hp, loop
 
 
+class _Iterations:
+    """State of one run of the SK iterations: basis, previous controller, QP, grids."""
+
+    def __init__(self, problem: Problem, poles0: NDArray, initial: ct.LTI, opts: dict) -> None:
+        self.problem = problem
+        self.opts = opts
+        self.lay = _Layout(problem)
+        self.grids = ConditionGrids()
+        self.qp = self._new_qp()
+        self.basis = PartialFractions(project_roots(poles0, problem.rc * (1 - 1e-4)))
+        self.prev_k = problem.response(initial)
+        # objective scale: that of the zero controller (the data's own size), not of
+        # the initial one, which can fit the target to rounding error
+        zero = problem.residual_of(np.zeros(problem.target.nfreq))
+        self.scale = np.sqrt(np.sum(np.abs(zero) ** 2))
+        self.margin = 0.0
+        self.solve_time = 0.0
+
+    def _new_qp(self) -> _QP:
+        pts = self.problem.loop_points(self.grids.loop_stride)
+        return _QP(self.lay.size, self.problem.n_pole_rows, 0 if pts is None else pts.size)
+
+    def margin_of(self, k: ct.LTI) -> float:
+        """``min |1 + P_d K|`` on the loop condition points."""
+        pts = self.problem.loop_points(self.grids.loop_stride)
+        if pts is None:
+            return 0.0
+        kv = self.problem.response(k, pts)
+        return float(np.min(np.abs(1 + self.problem.loop_values(self.grids.loop_stride) * kv)))
+
+    def solve(self, central: ct.LTI) -> tuple[NDArray | None, str]:
+        """One QP in the current basis with `central` as the loop central."""
+        problem, lay = self.problem, self.lay
+        A, b, Gp, hp, loop = _rows(
+            problem, lay, self.basis, central, self.prev_k, self.margin, self.grids
+        )
+        # reference point of the regularisation: the previous controller in this
+        # basis (σ = 1, h fitted to K_prev by least squares)
+        H = lay.h_matrix(self.basis, problem.z)
+        kk = np.concatenate([self.prev_k.real, self.prev_k.imag])
+        h_ref = np.linalg.lstsq(_stack(H), kk, rcond=None)[0]
+        x_ref = np.concatenate([h_ref, np.zeros(lay.n)])
+        self.qp.set(A / self.scale, b / self.scale, Gp, hp, loop, x_ref=x_ref)
+        x, status, dt = self.qp.solve(self.opts)
+        self.solve_time += dt
+        return x, status
+
+    def verify(self, x: NDArray) -> tuple[ct.StateSpace, bool, bool, NDArray]:
+        """The iterate as a controller, and whether it passes the exact checks:
+        (controller, poles ok, loop ok, poles)."""
+        problem = self.problem
+        k = self.lay.realize(self.basis, x, problem.sampling_time)
+        ok_p, _, poles = problem.poles_ok(k)
+        chk = problem.loop_ok(k) if ok_p else None
+        # stable, and the margin held between the condition points too (5 % slack)
+        ok_l = chk is None or (chk.stable and chk.modulus_margin >= 0.95 * self.margin)
+        return k, ok_p, ok_p and ok_l, poles
+
+    def repair(self, ok_poles: bool, poles: NDArray) -> str | None:
+        """A condition held on its points but not between them: cut the escaped roots
+        off (controller) or densify the loop grid. Returns why it cannot, or None."""
+        problem = self.problem
+        if not ok_poles:
+            if not self.grids.add_cuts(poles, problem.stability_radius, problem.rc):
+                return "stopped: no room left for cutting planes"
+            return None
+        self.grids.loop_stride = max(1, self.grids.loop_stride // 2)
+        self.qp = self._new_qp()
+        return None
+
+    def relocate(self, k: ct.StateSpace, poles: NDArray) -> None:
+        """The next basis is built on the zeros of σ; the iterate becomes the central."""
+        self.basis = PartialFractions(project_roots(poles, self.problem.rc * (1 - 1e-4)))
+        self.prev_k = self.problem.response(k)
+
+
+def _first_solve(
+    it: _Iterations, centrals: list[tuple[str, ct.LTI]], initial: ct.LTI, modulus_margin: float
+) -> tuple[NDArray, ct.LTI, str]:
+    """The first QP, from the first central controller for which it is feasible."""
+    tried = []
+    for name, cand in centrals or [("none", initial)]:
+        # the margin imposed at every iteration: min(m, 0.99 × the first central's), so
+        # that the central and every later iterate (the next centrals) are feasible
+        it.margin = min(modulus_margin, 0.99 * it.margin_of(cand)) if modulus_margin > 0 else 0.0
+        x, status = it.solve(cand)
+        tried.append(f"{name}: {status}")
+        if x is not None:
+            return x, cand, name
+    raise RefinementError(
+        "the convex refinement is infeasible from every stabilising central controller "
+        f"({'; '.join(tried)})."
+    )
+
+
 def solve_convex(
     problem: Problem,
     poles0: NDArray,
@@ -355,6 +478,7 @@ def solve_convex(
     Parameters
     ----------
     problem : Problem
+        The refinement problem.
     poles0 : ndarray
         ``n_D`` starting poles (the central polynomial), closed under conjugation.
     centrals : list of (name, controller)
@@ -364,81 +488,43 @@ def solve_convex(
     best_initial : float
         Objective of the initial controller when it is admissible: no iterate
         worse than it is returned.
+    max_iter : int
+        Iteration limit.
+    rtol : float
+        Stop when the best objective gained less than `rtol` (relative) in 3 iterations.
     modulus_margin : float
         Target ``m`` of ``min |1 + P_d K|`` on the loop grid; every iteration imposes
         ``min(m, 0.99 × the first central's margin)``, which the central and every
         later iterate satisfy.
+    solver_options : dict, optional
+        Clarabel options.
+
+    Returns
+    -------
+    ConvexOutcome
+
+    Raises
+    ------
+    RefinementError
+        The first QP is infeasible from every central.
     """
-    opts = dict(solver_options or {})
-    lay = _Layout(problem)
-    n_loop = 0 if problem.loop_plant is None else problem.loop_points.size
-    qp = _QP(lay.size, problem.n_pole_rows, n_loop)
-    out = ConvexOutcome(controller=None, objective=best_initial)
-    basis = PartialFractions(project_roots(poles0, problem.rc * (1 - 1e-4)))
-    prev_k = problem.response(initial)
-    # objective scale: that of the zero controller (the data's own size), not of the
-    # initial one, which can fit the target to rounding error
-    scale = np.sqrt(np.sum(np.abs(problem.residual_of(np.zeros(problem.target.nfreq))) ** 2))
-
-    def margin_of(k: ct.LTI) -> float:
-        if problem.loop_plant is None:
-            return 0.0
-        kv = problem.response(k, problem.loop_points)
-        return float(np.min(np.abs(1 + problem.loop_values * kv)))
-
-    def solve(central: ct.LTI) -> tuple[NDArray | None, str]:
-        A, b, Gp, hp, loop = _rows(problem, lay, basis, central, prev_k, out.margin)
-        # reference point of the regularisation: the previous controller in this
-        # basis (σ = 1, h fitted to K_prev by least squares)
-        H = lay.h_matrix(basis, problem.z)
-        h_ref = np.linalg.lstsq(_stack(H), np.concatenate([prev_k.real, prev_k.imag]),
-                                rcond=None)[0]  # fmt: skip
-        x_ref = np.concatenate([h_ref, np.zeros(lay.n)])
-        qp.set(A / scale, b / scale, Gp, hp, loop, x_ref=x_ref)
-        x, status, dt = qp.solve(opts)
-        out.solve_time += dt
-        return x, status
-
-    # first iteration: find a central controller for which the QP is feasible
-    x_new, status, central = None, "", initial
-    tried = []
-    for name, cand in centrals or [("none", initial)]:
-        central = cand
-        # the margin imposed at every iteration: min(m, 0.99 × the first central's), so
-        # that the central and every later iterate (the next centrals) are feasible
-        out.margin = min(modulus_margin, 0.99 * margin_of(cand)) if modulus_margin > 0 else 0.0
-        x_new, status = solve(central)
-        tried.append(f"{name}: {status}")
-        if x_new is not None:
-            out.central = name
-            break
-    if x_new is None:
-        raise RefinementError(
-            "the convex refinement is infeasible from every stabilising central controller "
-            f"({'; '.join(tried)})."
-        )
-    out.solver_status = status
+    it = _Iterations(problem, poles0, initial, dict(solver_options or {}))
+    out = ConvexOutcome(controller=None, objective=best_initial, grids=it.grids)
+    x_new, central, out.central = _first_solve(it, centrals, initial, modulus_margin)
+    out.margin = it.margin
     best_hist: list[float] = []
-    it = 0
+    repairs = 0
+    n = 0
     while True:
-        it += 1
-        k_new = lay.realize(basis, x_new, problem.sampling_time)
-        ok_p, _, poles_new = problem.poles_ok(k_new)
-        chk = problem.loop_ok(k_new) if ok_p else None
-        # stable, and the margin held between the condition points too (5 % slack)
-        ok = ok_p and (chk is None or (chk.stable and chk.modulus_margin >= 0.95 * out.margin))
-        if not ok and out.repairs < MAX_REPAIRS:
-            # a condition held on its points but not between them: cut the escaped
-            # roots off (controller) or densify the loop grid, and re-solve
-            out.repairs += 1
-            if not ok_p:
-                if not problem.add_cuts(poles_new):
-                    out.status = "stopped: no room left for cutting planes"
-                    break
-            else:
-                problem.loop_stride = max(1, problem.loop_stride // 2)
-                qp = _QP(lay.size, problem.n_pole_rows, problem.loop_points.size)
-            x_new, status = solve(central)
+        n += 1
+        k_new, ok_p, ok, poles_new = it.verify(x_new)
+        if not ok and repairs < MAX_REPAIRS:
+            repairs += 1
+            why = it.repair(ok_p, poles_new)
+            if why is not None:
+                out.status = why
+                break
+            x_new, status = it.solve(central)
             if x_new is None:
                 out.status = f"stopped: {status} after repairing the condition grids"
                 break
@@ -450,7 +536,7 @@ def solve_convex(
         if not ok:
             out.status = "stopped: an iterate failed the a posteriori check"
             break
-        if it >= max_iter:
+        if n >= max_iter:
             out.status = "max_iter"
             break
         best_hist.append(min(j, best_hist[-1]) if best_hist else j)
@@ -458,14 +544,12 @@ def solve_convex(
         if len(best_hist) > 3 and best_hist[-4] - best_hist[-1] <= rtol * best_hist[-1]:
             out.status = "converged"
             break
-        # relocate: the new basis is built on the zeros of σ, the iterate is the central
-        basis = PartialFractions(project_roots(poles_new, problem.rc * (1 - 1e-4)))
-        prev_k = problem.response(k_new)
+        it.relocate(k_new, poles_new)
         central = k_new
-        x_new, status = solve(central)
-        out.solver_status = status
+        x_new, status = it.solve(central)
         if x_new is None:
             out.status = f"stopped: solver returned {status}"
             break
-    out.iterations = it
+    out.iterations = n
+    out.solve_time = it.solve_time
     return out

@@ -34,20 +34,14 @@ from numpy.typing import NDArray
 
 from .problem import EPS_LOOP, Problem
 
-__all__ = ["NonlinearOutcome", "solve_nonlinear"]
+__all__ = ["ACCEPTED", "FAILED", "NonlinearOutcome", "solve_nonlinear"]
 
 K_MARGIN = 1e-9
 
-#: IPOPT return statuses: converged (to tolerance, or as far as the numerics allow)
+#: IPOPT return statuses: converged (to tolerance, or as far as the numerics allow).
+#: Any status in neither tuple (iteration or time limits, ...) is an early stop: the
+#: result is kept if it is better, with a warning.
 ACCEPTED = ("Solve_Succeeded", "Solved_To_Acceptable_Level", "Search_Direction_Becomes_Too_Small")
-#: stopped before convergence: the result is kept if it is better, with a warning
-STOPPED_EARLY = (
-    "Maximum_Iterations_Exceeded",
-    "Maximum_CpuTime_Exceeded",
-    "Maximum_WallTime_Exceeded",
-    "User_Requested_Stop",
-    "Feasible_Point_Found",
-)
 #: failures: an error
 FAILED = (
     "Infeasible_Problem_Detected",
@@ -66,16 +60,27 @@ FAILED = (
 
 @dataclass
 class NonlinearOutcome:
-    """What IPOPT found."""
+    """What IPOPT found.
+
+    Attributes
+    ----------
+    x : ndarray
+        Structure parameters ``[n; d]`` (monomial form) of the result.
+    objective : float
+        Its objective.
+    status : str
+        IPOPT's return status.
+    iterations : int
+        IPOPT iterations.
+    solve_time : float
+        Time in IPOPT (s).
+    """
 
     x: NDArray
     objective: float
-    start_objective: float
     status: str
     iterations: int
     solve_time: float
-    accepted: bool
-    success: bool
 
 
 class _Denominator:
@@ -165,73 +170,51 @@ def _cmul(ar, ai, br, bi):
     return ar * br - ai * bi, ar * bi + ai * br
 
 
-def solve_nonlinear(
-    problem: Problem,
-    x0: NDArray,
-    central: ct.LTI,
-    *,
-    loop: bool,
-    parametrization: str = "reflection",
-    hessian: str = "exact",
-    projection: bool = True,
-    modulus_margin: float = 0.0,
-    symbolic: str = "MX",
-    solver_options: dict[str, Any] | None = None,
-) -> NonlinearOutcome:
-    """Minimise the exact objective from the feasible start `x0`.
+class _NLP:
+    """The nonlinear program of :func:`solve_nonlinear`, assembled in CasADi MX.
 
-    Parameters
-    ----------
-    problem : Problem
-    x0 : ndarray
-        Feasible start (the convex solution), parameters of ``problem.structure``.
-    central : control.LTI
-        Central controller of the loop condition (the start itself).
-    loop : bool
-        Impose the loop condition.
-    parametrization : {"reflection", "polar"}
-        Of the denominator, see :class:`_Denominator`.
-    hessian : {"exact", "gauss-newton"}
-        Hessian of the objective given to IPOPT (the constraints' is exact).
-    modulus_margin : float
-        Impose ``|1 + P_d K| >= m`` on the loop grid (with `loop`).
-    projection : bool
-        Variable projection for the interpolation objective: the numerator is
-        the least-squares optimum for the current denominator, eliminated in
-        closed form, and IPOPT works on the denominator parameters only.
-    solver_options : dict, optional
-        IPOPT options (with or without the ``ipopt.`` prefix).
+    ``x`` is the vector of IPOPT variables (the denominator parameters, and the
+    whitened numerator when it is not eliminated), ``objective`` and ``g`` the
+    objective and the constraints ``g >= lbg``, ``numerator(z)`` maps a solution to
+    the numerator coefficients.
     """
-    st = problem.structure
-    rho = problem.stability_radius
-    n_num = st.n_num
-    j0 = problem.objective_value(x0)
-    _, d0 = st.split(x0)
-    den = _Denominator(d0, rho, parametrization)
 
-    # whitened numerator coordinates: n = rinv @ y
-    dz0 = problem.zD + problem.VD @ d0[1:]
-    lsq = (problem.weights / (problem.Fz * dz0))[:, None] * problem.VN
-    _, r = np.linalg.qr(np.vstack([lsq.real, lsq.imag]))
-    r = r * np.where(np.diag(r) < 0, -1.0, 1.0)[:, None]
-    rinv = np.linalg.solve(r, np.eye(r.shape[0]))
-    y0 = r @ x0[:n_num]
+    def __init__(self, problem: Problem, x0: NDArray, den: _Denominator) -> None:
+        st = problem.structure
+        self.problem, self.den = problem, den
+        self.n_num = st.n_num
+        self.j0 = problem.objective_value(x0)
+        _, d0 = st.split(x0)
+        # whitened numerator coordinates: n = rinv @ y
+        dz0 = problem.zD + problem.VD @ d0[1:]
+        lsq = (problem.weights / (problem.Fz * dz0))[:, None] * problem.VN
+        _, r = np.linalg.qr(np.vstack([lsq.real, lsq.imag]))
+        r = r * np.where(np.diag(r) < 0, -1.0, 1.0)[:, None]
+        self.rinv = np.linalg.solve(r, np.eye(r.shape[0]))
+        self.y0 = r @ x0[: self.n_num]
+        self.yv = ca.MX.sym("y", self.n_num)
+        self.pv = ca.MX.sym("d", den.size)
+        self.coefs = den.factors([self.pv[i] for i in range(den.size)])
+        # variable projection for the interpolation objective: the numerator is the
+        # least-squares optimum for the current denominator, eliminated in closed form
+        self.varpro = problem.objective == "interpolation"
+        self.nv = None if self.varpro else ca.mtimes(ca.DM(self.rinv), self.yv)
+        self.res = self._residual()
+        self.objective = ca.dot(self.res, self.res)
+        self.g = ca.MX(0, 1)
+        self.lbg = np.zeros(0)
 
-    sym = ca.MX if symbolic == "MX" else ca.SX
-    yv = sym.sym("y", n_num)
-    pv = sym.sym("d", den.size)
-    coefs = den.factors([pv[i] for i in range(den.size)])
-    varpro = projection and problem.objective == "interpolation"
-    if not varpro:
-        nv = ca.mtimes(ca.DM(rinv), yv)
+    @property
+    def x(self):
+        return self.pv if self.varpro else ca.vertcat(self.yv, self.pv)
 
-    def dvalue(z: NDArray) -> tuple:
+    def dvalue(self, z: NDArray) -> tuple:
         """Real and imaginary parts of ``D(z)``, the product of its factors."""
         re, im = ca.DM.ones(z.size), ca.DM.zeros(z.size)
         c1, s1 = ca.DM(z.real), ca.DM(z.imag)
         z2 = z**2
         c2, s2 = ca.DM(z2.real), ca.DM(z2.imag)
-        for cf in coefs:
+        for cf in self.coefs:
             if len(cf) == 2:
                 fr, fi = c2 + cf[0] * c1 + cf[1], s2 + cf[0] * s1
             else:
@@ -239,55 +222,57 @@ def solve_nonlinear(
             re, im = _cmul(re, im, fr, fi)
         return re, im
 
-    def nvalue(vn: NDArray) -> tuple:
-        return ca.mtimes(ca.DM(vn.real), nv), ca.mtimes(ca.DM(vn.imag), nv)
+    def nvalue(self, vn: NDArray) -> tuple:
+        """Real and imaginary parts of ``N`` from its Vandermonde rows `vn`."""
+        return ca.mtimes(ca.DM(vn.real), self.nv), ca.mtimes(ca.DM(vn.imag), self.nv)
 
-    dr, di = dvalue(problem.z)
-    gr, gi = _cmul(ca.DM(problem.Fz.real), ca.DM(problem.Fz.imag), dr, di)  # G = F D
-    w = ca.DM(problem.weights)
-    if varpro:
-        # variable projection (Golub–Pereyra): for fixed D the error is linear in the
-        # numerator, whose least-squares optimum y*(D) is eliminated in closed form
-        mod2_ = gr * gr + gi * gi
-        br = (w * gr / mod2_) * ca.DM((problem.VN @ rinv).real) + (w * gi / mod2_) * ca.DM(
-            (problem.VN @ rinv).imag
-        )
-        bi = (w * gr / mod2_) * ca.DM((problem.VN @ rinv).imag) - (w * gi / mod2_) * ca.DM(
-            (problem.VN @ rinv).real
-        )
-        bmat = ca.vertcat(br, bi)
-        psi_ = problem.target.siso
-        cvec = ca.DM(np.concatenate([problem.weights * psi_.real, problem.weights * psi_.imag]))
-        ystar = ca.solve(ca.mtimes(bmat.T, bmat), ca.mtimes(bmat.T, cvec))
-        nv = ca.mtimes(ca.DM(rinv), ystar)
-    nr, ni = nvalue(problem.VN)
-    if problem.objective == "interpolation":
-        psi = problem.target.siso
-        pgr, pgi = _cmul(ca.DM(psi.real), ca.DM(psi.imag), gr, gi)
-        er, ei = nr - pgr, ni - pgi  # w (N − Ψ G)/G
-        mod2 = gr * gr + gi * gi
-    else:
-        m = problem.reference_grid.siso
-        p = problem.plant_grid.siso
-        pnr, pni = _cmul(ca.DM(p.real), ca.DM(p.imag), nr, ni)
-        phr, phi_ = gr + pnr, gi + pni  # φ = G + P N
-        mr, mi = _cmul(ca.DM(m.real), ca.DM(m.imag), phr, phi_)
-        er, ei = mr - pnr, mi - pni  # w (M φ − P N)/φ
-        mod2 = phr * phr + phi_ * phi_
-    sq = ca.sqrt(mod2 * j0)
-    res = ca.vertcat(w * er / sq, w * ei / sq)  # objective ‖res‖², equal to 1 at the start
-    obj = ca.dot(res, res)
-    g = sym(0, 1)
-    lbg = np.zeros(0)
-    if loop and problem.loop_plant is not None:
-        zl = np.exp(1j * problem.loop_points * problem.sampling_time)
-        pd = problem.loop_values
-        phi_c = problem.phi_tilde(central, problem.loop_points, pd)
+    def _residual(self):
+        """Weighted residuals, scaled so that the objective is 1 at the start."""
+        problem = self.problem
+        dr, di = self.dvalue(problem.z)
+        gr, gi = _cmul(ca.DM(problem.Fz.real), ca.DM(problem.Fz.imag), dr, di)  # G = F D
+        w = ca.DM(problem.weights)
+        if self.varpro:
+            # variable projection (Golub–Pereyra): for fixed D the error is linear in
+            # the numerator, whose least-squares optimum y*(D) is eliminated in closed form
+            vr = problem.VN @ self.rinv
+            mod2_ = gr * gr + gi * gi
+            br = (w * gr / mod2_) * ca.DM(vr.real) + (w * gi / mod2_) * ca.DM(vr.imag)
+            bi = (w * gr / mod2_) * ca.DM(vr.imag) - (w * gi / mod2_) * ca.DM(vr.real)
+            bmat = ca.vertcat(br, bi)
+            wpsi = problem.weights * problem.target.siso
+            cvec = ca.DM(np.concatenate([wpsi.real, wpsi.imag]))
+            ystar = ca.solve(ca.mtimes(bmat.T, bmat), ca.mtimes(bmat.T, cvec))
+            self.nv = ca.mtimes(ca.DM(self.rinv), ystar)
+        nr, ni = self.nvalue(problem.VN)
+        if problem.objective == "interpolation":
+            psi = problem.target.siso
+            pgr, pgi = _cmul(ca.DM(psi.real), ca.DM(psi.imag), gr, gi)
+            er, ei = nr - pgr, ni - pgi  # w (N − Ψ G)/G
+            mod2 = gr * gr + gi * gi
+        else:
+            m = problem.reference_grid.siso
+            p = problem.plant_grid.siso
+            pnr, pni = _cmul(ca.DM(p.real), ca.DM(p.imag), nr, ni)
+            phr, phi_ = gr + pnr, gi + pni  # φ = G + P N
+            mr, mi = _cmul(ca.DM(m.real), ca.DM(m.imag), phr, phi_)
+            er, ei = mr - pnr, mi - pni  # w (M φ − P N)/φ
+            mod2 = phr * phr + phi_ * phi_
+        sq = ca.sqrt(mod2 * self.j0)
+        return ca.vertcat(w * er / sq, w * ei / sq)  # objective ‖res‖², 1 at the start
+
+    def add_loop(
+        self, central: ct.LTI, omega: NDArray, pd: NDArray, modulus_margin: float
+    ) -> None:
+        """``Re{φ z^{−n} / φ̃_c} >= ε`` on the loop points, and the modulus margin."""
+        problem, st = self.problem, self.problem.structure
+        zl = np.exp(1j * omega * problem.sampling_time)
+        phi_c = problem.phi_tilde(central, omega, pd)
         q = zl ** (-st.order) / phi_c  # Re{q φ} >= ε with φ = F D + P N
         vnl, _, _, fl = st.vandermonde(zl)
-        dlr, dli = dvalue(zl)
+        dlr, dli = self.dvalue(zl)
         flr, fli = _cmul(ca.DM(fl.real), ca.DM(fl.imag), dlr, dli)
-        pnr_, pni_ = _cmul(ca.DM(pd.real), ca.DM(pd.imag), *nvalue(vnl))
+        pnr_, pni_ = _cmul(ca.DM(pd.real), ca.DM(pd.imag), *self.nvalue(vnl))
         phr_, phi2 = flr + pnr_, fli + pni_  # φ = F D + P N
         qr, qi = ca.DM(q.real), ca.DM(q.imag)
         g = qr * phr_ - qi * phi2  # Re{q φ}
@@ -296,8 +281,9 @@ def solve_nonlinear(
             # |1 + K P| = |φ|/|F D| >= m, scaled by |q|² (O(1) near the start); only
             # where the start is within a factor 2 of the bound (elsewhere a local
             # solve does not get there; the result is checked on the whole grid)
-            near = np.flatnonzero(np.abs(1 + pd * problem.response(central, problem.loop_points))
-                                  < 2 * modulus_margin)  # fmt: skip
+            near = np.flatnonzero(
+                np.abs(1 + pd * problem.response(central, omega)) < 2 * modulus_margin
+            )
             if near.size:
                 aq = ca.DM(np.abs(q[near]) ** 2)
                 g2 = aq * (phr_[near] ** 2 + phi2[near] ** 2) - modulus_margin**2 * aq * (
@@ -305,6 +291,33 @@ def solve_nonlinear(
                 )
                 g = ca.vertcat(g, g2)
                 lbg = np.concatenate([lbg, np.zeros(near.size)])
+        self.g, self.lbg = g, lbg
+
+    def gauss_newton_hessian(self) -> ca.Function:
+        """IPOPT's Lagrangian Hessian with the objective's part in Gauss–Newton form."""
+        xv = self.x
+        lam_f = ca.MX.sym("lam_f")
+        lam_g = ca.MX.sym("lam_g", self.g.shape[0])
+        jac = ca.jacobian(self.res, xv)
+        hess = 2 * lam_f * ca.mtimes(jac.T, jac)
+        if self.g.shape[0]:
+            hess = hess + ca.hessian(ca.dot(lam_g, self.g), xv)[0]
+        return ca.Function(
+            "hess_lag",
+            [xv, ca.MX.sym("p", 0), lam_f, lam_g],
+            [ca.triu(hess)],
+            ["x", "p", "lam_f", "lam_g"],
+            ["triu_hess_gamma_x_x"],
+        )
+
+    def numerator(self, zopt: NDArray) -> NDArray:
+        """Numerator coefficients at the solution."""
+        if self.varpro:
+            return np.asarray(ca.Function("nstar", [self.pv], [self.nv])(zopt)).ravel()
+        return self.rinv @ zopt[: self.n_num]
+
+
+def _ipopt_options(solver_options: dict[str, Any] | None) -> dict[str, Any]:
     opts = {
         "ipopt.print_level": 0,
         "print_time": False,
@@ -331,45 +344,83 @@ def solve_nonlinear(
     }
     opts.update({k if "." in k or k == "print_time" else f"ipopt.{k}": v
                  for k, v in (solver_options or {}).items()})  # fmt: skip
-    xv = pv if varpro else ca.vertcat(yv, pv)
-    if hessian == "gauss-newton":
-        lam_f = sym.sym("lam_f")
-        lam_g = sym.sym("lam_g", g.shape[0])
-        jac = ca.jacobian(res, xv)
-        hess = 2 * lam_f * ca.mtimes(jac.T, jac)
-        if g.shape[0]:
-            hess = hess + ca.hessian(ca.dot(lam_g, g), xv)[0]
-        opts["hess_lag"] = ca.Function(
-            "hess_lag",
-            [xv, sym.sym("p", 0), lam_f, lam_g],
-            [ca.triu(hess)],
-            ["x", "p", "lam_f", "lam_g"],
-            ["triu_hess_gamma_x_x"],
-        )
-    elif hessian != "exact":
+    return opts
+
+
+def solve_nonlinear(
+    problem: Problem,
+    x0: NDArray,
+    central: ct.LTI,
+    *,
+    loop: bool,
+    loop_stride: int = 4,
+    parametrization: str = "reflection",
+    hessian: str = "exact",
+    modulus_margin: float = 0.0,
+    solver_options: dict[str, Any] | None = None,
+) -> NonlinearOutcome:
+    """Minimise the exact objective from the feasible start `x0`.
+
+    For the interpolation objective the numerator is eliminated by variable
+    projection (the least-squares optimum for the current denominator, in closed
+    form) and IPOPT works on the denominator parameters only.
+
+    Parameters
+    ----------
+    problem : Problem
+        The refinement problem.
+    x0 : ndarray
+        Feasible start (the convex solution), parameters of ``problem.structure``.
+    central : control.LTI
+        Central controller of the loop condition (the start itself).
+    loop : bool
+        Impose the loop condition.
+    loop_stride : int, optional
+        Loop condition on every `loop_stride`-th point of the dense loop grid (the
+        convex method's final grid).
+    parametrization : {"reflection", "polar"}
+        Of the denominator, see :class:`_Denominator`.
+    hessian : {"exact", "gauss-newton"}
+        Hessian of the objective given to IPOPT (the constraints' is exact).
+    modulus_margin : float
+        Impose ``|1 + P_d K| >= m`` on the loop grid (with `loop`).
+    solver_options : dict, optional
+        IPOPT options (with or without the ``ipopt.`` prefix).
+
+    Returns
+    -------
+    NonlinearOutcome
+    """
+    if hessian not in ("exact", "gauss-newton"):
         raise ValueError(f"`hessian` must be 'exact' or 'gauss-newton', got {hessian!r}.")
-    solver = ca.nlpsol("hlddc_refine", "ipopt", {"x": xv, "f": obj, "g": g}, opts)
-    n_free = 0 if varpro else n_num
+    _, d0 = problem.structure.split(x0)
+    den = _Denominator(d0, problem.stability_radius, parametrization)
+    nlp = _NLP(problem, x0, den)
+    if loop and problem.loop_plant is not None:
+        nlp.add_loop(
+            central,
+            problem.loop_points(loop_stride),
+            problem.loop_values(loop_stride),
+            modulus_margin,
+        )
+    opts = _ipopt_options(solver_options)
+    if hessian == "gauss-newton":
+        opts["hess_lag"] = nlp.gauss_newton_hessian()
+    solver = ca.nlpsol("hlddc_refine", "ipopt", {"x": nlp.x, "f": nlp.objective, "g": nlp.g}, opts)
+    n_free = 0 if nlp.varpro else nlp.n_num
     lbx = np.concatenate([np.full(n_free, -np.inf), den.lb])
     ubx = np.concatenate([np.full(n_free, np.inf), den.ub])
-    start = den.p0 if varpro else np.concatenate([y0, den.p0])
+    start = den.p0 if nlp.varpro else np.concatenate([nlp.y0, den.p0])
     t0 = time.perf_counter()
-    sol = solver(x0=start, lbx=lbx, ubx=ubx, lbg=lbg, ubg=np.inf)
+    sol = solver(x0=start, lbx=lbx, ubx=ubx, lbg=nlp.lbg, ubg=np.inf)
     dt = time.perf_counter() - t0
     stats = solver.stats()
     zopt = np.asarray(sol["x"]).ravel()
-    if varpro:
-        num = np.asarray(ca.Function("nstar", [pv], [nv])(zopt)).ravel()
-    else:
-        num = rinv @ zopt[:n_num]
-    xf = np.concatenate([num, den.polynomial(zopt[n_free:])[1:]])
+    xf = np.concatenate([nlp.numerator(zopt), den.polynomial(zopt[n_free:])[1:]])
     return NonlinearOutcome(
         x=xf,
         objective=problem.objective_value(xf),
-        start_objective=j0,
         status=str(stats.get("return_status", "unknown")),
         iterations=int(stats.get("iter_count", -1)),
         solve_time=dt,
-        accepted=False,
-        success=bool(stats.get("success", False)),
     )

@@ -14,8 +14,12 @@ Stability conditions, sufficient on their grids and verified a posteriori:
   denominator; for a stable plant the loop is stable iff ``φ̃`` winds zero times
   around 0 on the unit circle. ``Re{φ̃/φ̃_c} > 0`` with a stabilising central ``φ̃_c``
   (Karimi-style) keeps it so. ``P_d`` is the exact discrete plant on a grid
-  covering ``(0, π/T)`` (DESIGN.md §4: on the note's band with ``P R`` instead, the
-  condition returned an unstable loop).
+  covering ``(0, π/T)`` (measured: imposed only on the note's band with ``P R``
+  instead, the condition returned an unstable loop on the DC motor, ρ = 1.002).
+
+The :class:`Problem` is immutable and shared by both methods; where the convex
+method densifies its condition grids (cutting planes, a finer loop grid), that
+state lives in a :class:`ConditionGrids` it owns and returns.
 """
 
 from __future__ import annotations
@@ -26,18 +30,12 @@ import control as ct
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._models import discrete_response
 from ..data import FrequencyData
-from ..exceptions import LoopGuaranteeWarning, RefinementError, RefinementWarning
-from ..loop import LoopCheck, loop_check, loop_plant
-from .polynomials import Structure, project_roots
+from ..loop import LoopCheck, nyquist_check
+from .structure import Structure, free_poles, project_roots
 
-__all__ = [
-    "LoopGuaranteeWarning",
-    "Problem",
-    "RefinementError",
-    "RefinementWarning",
-    "resolve_weight",
-]
+__all__ = ["ConditionGrids", "Problem", "initial_poles", "resolve_weight"]
 
 
 EPS_POLE = 1e-3  # Re σ >= ε on the controller circle
@@ -58,6 +56,19 @@ def resolve_weight(
     ``"relative"``: ``1/|Ψ_i|``; ``"uniform"``: 1; ``"model_matching"``:
     ``|(1 − M_i)² P_i|``, the first-order effect of a controller error on the loop
     (``∂T/∂K = P (1 − T)²``); or an array of positive numbers.
+
+    Parameters
+    ----------
+    weight : str or array_like
+        The rule, or the weights themselves.
+    target : FrequencyData
+        Ideal controller data ``Ψ_i``.
+    plant_grid, reference_grid : FrequencyData or None
+        Discrete plant and reference on the target grid (for ``"model_matching"``).
+
+    Returns
+    -------
+    ndarray, shape (N,)
     """
     psi = target.siso
     if isinstance(weight, str):
@@ -79,19 +90,80 @@ def resolve_weight(
     return w
 
 
-def free_poles(controller: ct.LTI, integrator: bool, tol: float = 1e-9) -> NDArray:
-    """Controller poles, without the one at ``z = 1`` when the structure fixes it."""
-    poles = np.atleast_1d(ct.poles(controller))
-    if integrator and poles.size:
-        i = int(np.argmin(np.abs(poles - 1.0)))
-        if abs(poles[i] - 1.0) <= tol:
-            poles = np.delete(poles, i)
-    return poles
-
-
 @dataclass
+class ConditionGrids:
+    """Where the convex conditions are imposed; the convex method refines them.
+
+    Attributes
+    ----------
+    loop_stride : int
+        The loop condition uses every `loop_stride`-th point of the dense loop grid.
+    cut_angles : list of float
+        Cutting-plane angles of the controller condition (:meth:`add_cuts`).
+    """
+
+    loop_stride: int = 4
+    cut_angles: list = field(default_factory=list)
+
+    def add_cuts(self, poles: NDArray, radius: float, rc: float) -> int:
+        """Add condition points at the angles of `poles` beyond `radius`.
+
+        A root that slipped out between points turns the phase of ``σ`` within an
+        angular window of the order of its distance to the circle; points at its
+        angle (and just beside it) exclude it at the next solve (a cutting plane).
+
+        Parameters
+        ----------
+        poles : ndarray
+            Poles of the last iterate.
+        radius : float
+            The stability radius ``ρ``.
+        rc : float
+            Radius of the condition circle.
+
+        Returns
+        -------
+        int
+            The number of angles added.
+        """
+        added = 0
+        for r in np.atleast_1d(poles):
+            if abs(r) > radius * (1 + 1e-9) and r.imag >= 0:
+                width = abs(r) - rc
+                for off in (-0.5, -0.25, 0.0, 0.25, 0.5):
+                    if len(self.cut_angles) < MAX_CUTS:
+                        self.cut_angles.append(float(np.clip(np.angle(r) + off * width, 0, np.pi)))
+                        added += 1
+        return added
+
+
+@dataclass(frozen=True, eq=False)
 class Problem:
-    """Data of one refinement problem (built once, shared by both methods)."""
+    """Data of one refinement problem (built once, shared by both methods, immutable).
+
+    Parameters
+    ----------
+    target : FrequencyData
+        Ideal controller data ``Ψ_i`` (discrete).
+    structure : Structure
+        Order, fixed factor and properness of ``K``.
+    weights : ndarray
+        ``w_i``.
+    objective : str
+        ``"interpolation"`` or ``"model_matching"``.
+    stability_radius : float
+        ``ρ``.
+    plant_grid, reference_grid : FrequencyData, optional
+        Discrete plant and reference on the target grid.
+    loop_plant : FrequencyData, optional
+        ``P_d⁻`` on a dense grid over ``(0, π/T)`` (the loop condition and check).
+    loop_exact : bool
+        Whether `loop_plant` covers the band from data alone.
+    loop_reasons : list of str
+        Why it does not.
+    n_pole : int
+        Uniform points of the controller condition on the half circle.
+    """
 
     target: FrequencyData
     structure: Structure
@@ -104,8 +176,6 @@ class Problem:
     loop_exact: bool = False
     loop_reasons: list = field(default_factory=list)
     n_pole: int = 256
-    loop_stride: int = 4
-    cut_angles: list = field(default_factory=list)
     # derived
     z: NDArray = field(init=False, repr=False)
     VN: NDArray = field(init=False, repr=False)
@@ -114,8 +184,11 @@ class Problem:
     Fz: NDArray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        self.z = self.target.points
-        self.VN, self.VD, self.zD, self.Fz = self.structure.vandermonde(self.z)
+        z = self.target.points
+        object.__setattr__(self, "z", z)
+        matrices = self.structure.vandermonde(z)
+        for name, value in zip(("VN", "VD", "zD", "Fz"), matrices, strict=True):
+            object.__setattr__(self, name, value)
         if self.objective == "model_matching" and (
             self.plant_grid is None or self.reference_grid is None
         ):
@@ -134,8 +207,7 @@ class Problem:
     def response(self, controller: ct.LTI, omega: NDArray | None = None) -> NDArray:
         """``K(e^{jωT})`` on the target grid (or at `omega`), from a state space."""
         w = self.target.omega if omega is None else omega
-        grid = FrequencyData(w, np.ones(w.size), self.sampling_time)
-        return grid.evaluate(controller)[0, 0]
+        return discrete_response(controller, w)[0, 0]
 
     def residual_of(self, k: NDArray) -> NDArray[np.complex128]:
         """Weighted residual from controller values ``K(z_i)``."""
@@ -160,7 +232,9 @@ class Problem:
         """Rows of the controller condition: uniform grid, 32 per free root, cuts."""
         return self.n_pole + ADAPTIVE_PER_ROOT * self.structure.n_d + MAX_CUTS
 
-    def pole_points(self, central_roots: NDArray) -> NDArray[np.complex128]:
+    def pole_points(
+        self, central_roots: NDArray, cut_angles: list | tuple = ()
+    ) -> NDArray[np.complex128]:
         """Points on the upper half of ``|ζ| = ρ_c`` for the controller condition.
 
         The circle is a little inside ``ρ`` so that roots held on it by an active
@@ -168,7 +242,7 @@ class Problem:
         32 points cluster around the angle of each central root, geometrically spaced
         from its distance to the circle (where ``σ`` has a pole close by, it turns
         fast), and
-        the cutting-plane angles of :meth:`add_cuts`. The size is fixed.
+        the cutting-plane angles of :meth:`ConditionGrids.add_cuts`. The size is fixed.
         """
         rc = self.rc
         theta = [np.linspace(0.0, np.pi, self.n_pole)]
@@ -179,42 +253,22 @@ class Problem:
             # the fast turn next to the root and roots that slip out a little further
             off = np.geomspace(0.1 * dist, max(0.2, 10 * dist), half)
             theta.append(np.clip(abs(np.angle(r)) + np.concatenate([-off, off]), 0, np.pi))
-        theta.append(np.asarray(self.cut_angles, dtype=float))
+        theta.append(np.asarray(cut_angles, dtype=float))
         th = np.concatenate(theta)
         th = np.concatenate([th, np.zeros(self.n_pole_rows - th.size)])
         return rc * np.exp(1j * th)
 
-    def add_cuts(self, poles: NDArray) -> int:
-        """Add condition points at the angles of `poles` beyond the radius.
-
-        A root that slipped out between points turns the phase of ``σ`` within an
-        angular window of the order of its distance to the circle; points at its
-        angle (and just beside it) exclude it at the next solve (a cutting plane).
-        Returns the number of angles added.
-        """
-        added = 0
-        for r in np.atleast_1d(poles):
-            if abs(r) > self.stability_radius * (1 + 1e-9) and r.imag >= 0:
-                width = abs(r) - self.rc
-                for off in (-0.5, -0.25, 0.0, 0.25, 0.5):
-                    if len(self.cut_angles) < MAX_CUTS:
-                        self.cut_angles.append(float(np.clip(np.angle(r) + off * width, 0, np.pi)))
-                        added += 1
-        return added
-
-    @property
-    def loop_points(self) -> NDArray[np.float64] | None:
-        """Frequencies (rad/s) of the loop condition (a subset of the dense grid)."""
+    def loop_points(self, stride: int) -> NDArray[np.float64] | None:
+        """Frequencies (rad/s) of the loop condition: every `stride`-th of the dense grid."""
         if self.loop_plant is None:
             return None
-        return self.loop_plant.omega[:: self.loop_stride]
+        return self.loop_plant.omega[::stride]
 
-    @property
-    def loop_values(self) -> NDArray[np.complex128] | None:
-        """``P_d⁻`` at :attr:`loop_points`."""
+    def loop_values(self, stride: int) -> NDArray[np.complex128] | None:
+        """``P_d⁻`` at :meth:`loop_points`."""
         if self.loop_plant is None:
             return None
-        return self.loop_plant.siso[:: self.loop_stride]
+        return self.loop_plant.siso[::stride]
 
     def phi_tilde(self, controller: ct.LTI, omega: NDArray, pd: NDArray) -> NDArray:
         """``φ̃ = Π_j (1 − p_j/z) (1 + P_d K)`` of a controller, at `omega` (rad/s).
@@ -245,19 +299,7 @@ class Problem:
         """Dense a posteriori check of the loop on the data (None without loop data)."""
         if self.loop_plant is None:
             return None
-        return loop_check(
-            FrequencyData(self.loop_plant.omega, np.ones(self.loop_plant.nfreq)),
-            controller,
-            plant_discrete=self.loop_plant,
-        )
-
-
-def build_loop_plant(
-    data: FrequencyData, sampling_time: float, *, n: int = 2000, feedthrough=None
-) -> tuple[FrequencyData, bool, list[str]]:
-    """``P_d⁻`` over ``(0, π/T)`` (:func:`hlddc_opt.loop_plant`), whether it is exact, why not."""
-    pd, reasons = loop_plant(data, sampling_time, n=n, feedthrough=feedthrough)
-    return pd, not reasons, reasons
+        return nyquist_check(self.loop_plant, controller)
 
 
 def initial_poles(controller: ct.LTI, structure: Structure, radius: float) -> NDArray:
@@ -266,6 +308,20 @@ def initial_poles(controller: ct.LTI, structure: Structure, radius: float) -> ND
     The integrator is removed when the structure has it; missing poles go to 0,
     extra ones (smallest first) are dropped, conjugate pairs kept together; poles
     are projected radially inside ``0.99 ρ``.
+
+    Parameters
+    ----------
+    controller : control.LTI
+        Any discrete controller.
+    structure : Structure
+        The structure to start.
+    radius : float
+        The stability radius ``ρ``.
+
+    Returns
+    -------
+    ndarray
+        ``n_D`` poles, closed under conjugation.
     """
     poles = list(free_poles(controller, structure.integrator, tol=1e-3))
     chosen: list[complex] = []

@@ -6,11 +6,14 @@ part (discrete, causal constants kept, integrator kept as a marginal mode) and
 balanced truncation to the requested order. ``method="convex"`` and
 ``method="nonlinear"`` refine that controller at fixed order under explicit
 stability constraints (:mod:`hlddc_opt.refine`).
+
+Every step is a function of the layer below; nothing here is called back by them.
 """
 
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -18,47 +21,41 @@ import control as ct
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._models import check_discrete_model
+from ._models import check_positive_int, check_same_dt, to_transfer_function
 from .aliasing import AliasingReport
 from .data import FrequencyData, as_frequency_data, check_sampling_time
+from .exceptions import MIMONotImplementedError
 from .ideal import check_grid, check_reference, ideal_continuous, ideal_discrete
-from .loewner import DEFAULT_TOL, Loewner, LoewnerFit
+from .interpolation import DEFAULT_TOL, Loewner, LoewnerFit
 from .reduction import ReductionResult, balanced_truncation
+from .refine import RefinementResult, RefineOptions, refine
 from .stability import DEFAULT_MARGINAL_TOL, ProjectionResult, stable_projection
 
-__all__ = ["DesignResult", "design", "design_lddc", "to_transfer_function", "tustin_baseline"]
+__all__ = ["DesignResult", "LoewnerRoute", "design", "design_lddc", "tustin_baseline"]
 
 Method = Literal["loewner", "convex", "nonlinear"]
 METHODS = ("loewner", "convex", "nonlinear")
 
 
-def to_transfer_function(sys: ct.LTI) -> ct.TransferFunction:
-    """SISO model as a ``TransferFunction`` with a monic denominator."""
-    tf = sys if isinstance(sys, ct.TransferFunction) else ct.tf(sys)
-    num = np.atleast_1d(np.asarray(tf.num[0][0], dtype=float))
-    den = np.atleast_1d(np.asarray(tf.den[0][0], dtype=float))
-    den_t = np.trim_zeros(den, "f")
-    lead = den_t[0]
-    num = num / lead
-    den_t = den_t / lead
-    if num.size > den_t.size:
-        num = num[num.size - den_t.size :]
-    return ct.tf(num, den_t, tf.dt)
-
-
 def _check_order(order: Any) -> int | None:
-    if order is None:
-        return None
-    if isinstance(order, bool) or not isinstance(order, int | np.integer):
-        raise TypeError(f"`order` must be a positive integer or None, got {order!r}.")
-    if order < 1:
-        raise ValueError(f"`order` must be >= 1, got {order}.")
-    return int(order)
+    return check_positive_int(order, "order", none=True)
 
 
 @dataclass(frozen=True, eq=False)
 class LoewnerRoute:
-    """The three steps of the note's route and their diagnostics."""
+    """The three steps of the note's route and their diagnostics.
+
+    Attributes
+    ----------
+    fit : LoewnerFit
+        The full-order Loewner interpolant.
+    projection : ProjectionResult
+        Its stable projection.
+    reduction : ReductionResult or None
+        The balanced truncation to the requested order (None when not needed).
+    system : control.StateSpace
+        The resulting controller.
+    """
 
     fit: LoewnerFit
     projection: ProjectionResult
@@ -164,6 +161,10 @@ def tustin_baseline(
     order : int, optional
         McMillan degree of the continuous controller (stable projection and
         balanced truncation, see :func:`design_lddc`).
+    tol : float, optional
+        Relative singular-value tolerance of the Loewner step.
+    marginal_tol : float, optional
+        Tolerance for marginal poles (the integrator).
 
     Returns
     -------
@@ -191,8 +192,9 @@ class DesignResult:
     ----------
     controller : control.TransferFunction
         The controller ``K_d(z)``, dt = T, monic denominator.
-    state_space : control.StateSpace
-        The same controller as computed (better conditioned than the TF).
+    system : control.StateSpace
+        The same controller as computed (better conditioned than the TF);
+        ``state_space`` is its former name.
     method : str
         ``"loewner"``, ``"convex"`` or ``"nonlinear"``.
     sampling_time : float
@@ -209,8 +211,8 @@ class DesignResult:
     initial : control.TransferFunction
         The controller the refinement started from (the Loewner design or the
         user's ``initial``); the controller itself for ``method="loewner"``.
-    refinement : object or None
-        :class:`hlddc_opt.refine.RefinementResult` for convex/nonlinear.
+    refinement : RefinementResult or None
+        The refinement's story for convex/nonlinear.
     aliasing : AliasingReport
         How the discrete plant was obtained.
     options : dict
@@ -222,7 +224,7 @@ class DesignResult:
     """
 
     controller: ct.TransferFunction = field(repr=False)
-    state_space: ct.StateSpace = field(repr=False)
+    system: ct.StateSpace = field(repr=False)
     method: str
     sampling_time: float
     order: int
@@ -231,11 +233,21 @@ class DesignResult:
     error: NDArray = field(repr=False)
     loewner: LoewnerRoute = field(repr=False)
     initial: ct.TransferFunction = field(repr=False)
-    refinement: Any = field(repr=False)
+    refinement: RefinementResult | None = field(repr=False)
     aliasing: AliasingReport = field(repr=False)
     options: dict = field(repr=False)
     data_usage: dict = field(repr=False)
     design_time: float
+
+    @property
+    def state_space(self) -> ct.StateSpace:
+        """Former name of :attr:`system` (deprecated)."""
+        warnings.warn(
+            "DesignResult.state_space is deprecated; use DesignResult.system.",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return self.system
 
     @property
     def max_error(self) -> float:
@@ -250,7 +262,7 @@ class DesignResult:
     @property
     def poles(self) -> NDArray[np.complex128]:
         """Controller poles."""
-        return np.atleast_1d(ct.poles(self.state_space))
+        return np.atleast_1d(ct.poles(self.system))
 
     @property
     def zeros(self) -> NDArray[np.complex128]:
@@ -261,6 +273,49 @@ class DesignResult:
     def grid(self) -> NDArray[np.float64]:
         """Target frequencies (rad/s)."""
         return self.target.omega
+
+    def to_dict(self) -> dict:
+        """How the controller was obtained, as plain data (the report's design entry)."""
+        fit = self.loewner.fit
+        proj = self.loewner.projection
+        red = self.loewner.reduction
+        ref = self.refinement
+        return {
+            "method": self.method,
+            "order": self.order,
+            "sampling_time": self.sampling_time,
+            "design_time": self.design_time,
+            "options": self.options,
+            "data_usage": self.data_usage,
+            "grid": {
+                "points": int(self.target.nfreq),
+                "band": [float(self.target.omega[0]), float(self.target.omega[-1])],
+            },
+            "interpolation_error": {"max": self.max_error, "median": self.median_error},
+            "aliasing": self.aliasing.to_dict(),
+            "loewner": {
+                "rank": fit.rank,
+                "mcmillan_degree": fit.mcmillan_degree,
+                "order": fit.order,
+                "descriptor_order": fit.descriptor_order,
+                "feedthrough_rank": fit.feedthrough_rank,
+                "tol": fit.tol,
+                "e_condition": fit.e_condition,
+                "singular_values": np.asarray(fit.singular_values),
+            },
+            "stable_projection": {
+                "stable_poles": proj.stable_poles,
+                "marginal_poles": proj.marginal_poles,
+                "unstable_poles": proj.unstable_poles,
+                "max_error": proj.max_error,
+                "median_error": proj.median_error,
+            },
+            "reduction": None
+            if red is None
+            else {"order": red.order, "error_bound": red.error_bound},
+            "initial_controller": self.initial,
+            "refinement": None if ref is None else {"type": type(ref).__name__, **ref.to_dict()},
+        }
 
     def __repr__(self) -> str:
         return (
@@ -362,6 +417,11 @@ def design(
     initial : control.LTI, optional
         Discrete controller (dt = T) to start the refinement from, instead of
         the Loewner design.
+    **refine_options
+        For ``method="convex"`` or ``"nonlinear"``: the fields of
+        :class:`hlddc_opt.refine.RefineOptions` (``integrator``, ``weight``,
+        ``stability_radius``, ``modulus_margin``, ``objective``, ``loop``,
+        ``max_iter``, ``rtol``, ``solver_options`` ...).
 
     Returns
     -------
@@ -378,21 +438,20 @@ def design(
     t0 = time.perf_counter()
     data = as_frequency_data(data, "data", continuous=True)
     t = check_sampling_time(sampling_time)
+    if not data.issiso:
+        raise MIMONotImplementedError("design() handles SISO plants; `data` is MIMO.")
     check_reference(reference, data.shape[0])
     order = _check_order(order)
     if method not in METHODS:
         raise ValueError(f"`method` must be one of {METHODS}, got {method!r}.")
-    if not data.issiso:
-        raise NotImplementedError("design() handles SISO plants; `data` is MIMO.")
     if method == "loewner" and refine_options:
         raise TypeError(
             f"design(method='loewner') got refinement options {sorted(refine_options)}; "
             "they apply to method='convex' or 'nonlinear'."
         )
+    opts = RefineOptions.from_kwargs("design()", **refine_options)
     if initial is not None:
-        check_discrete_model(initial, "initial")
-        if not np.isclose(float(initial.dt), t, rtol=1e-12, atol=0):
-            raise ValueError(f"`initial` must have dt = sampling_time = {t}, got {initial.dt}.")
+        check_same_dt(initial, t, "initial")
     w, usage = _resolve_grid(data, grid, t, aliasing)
     target, info = ideal_discrete(
         data,
@@ -409,18 +468,9 @@ def design(
     refinement = None
     start = to_transfer_function(sys if initial is None else initial)
     if method != "loewner":
-        from .refine import OPTIONS, refine
-
-        unknown = sorted(set(refine_options) - set(OPTIONS))
-        if unknown:
-            raise TypeError(
-                f"design() got unexpected keyword argument(s) {unknown}; refinement options "
-                f"are {list(OPTIONS)}."
-            )
 
         def tustin() -> ct.TransferFunction:
-            thin = data.select(np.unique(np.linspace(0, data.nfreq - 1, 200).astype(int)))
-            return tustin_baseline(thin, reference, t, order, tol=tol)
+            return tustin_baseline(data.thin(200), reference, t, order, tol=tol)
 
         centrals = [("loewner", sys), ("tustin", tustin)]
         if initial is not None:
@@ -436,10 +486,9 @@ def design(
             reference=reference,
             centrals=centrals,
             feedthrough=feedthrough,
-            **refine_options,
+            options=opts,
         )
         sys = refinement.system
-    controller = to_transfer_function(sys)
     options = {
         "method": method,
         "order": order,
@@ -452,12 +501,13 @@ def design(
         "initial": "user" if initial is not None else "loewner",
         **{k: v for k, v in refine_options.items() if k != "solver_options"},
     }
+    system = sys if isinstance(sys, ct.StateSpace) else ct.ss(sys)
     return DesignResult(
-        controller=controller,
-        state_space=sys if isinstance(sys, ct.StateSpace) else ct.ss(sys),
+        controller=to_transfer_function(sys),
+        system=system,
         method=method,
         sampling_time=t,
-        order=int(ct.ss(sys).nstates),
+        order=int(system.nstates),
         target=target,
         plant_discrete=info["plant"],
         error=target.relative_error(sys),

@@ -1,8 +1,10 @@
 """Figures in the style of the note: step responses, frequency responses, diagnostics.
 
-Every function draws one figure, saves it as PNG (``dpi=120``) at `path` and
-returns the path. They draw on standalone ``Figure`` objects (no pyplot), so they
-work without a display and never change the caller's backend. Colours follow the
+Every function draws one figure and returns it (a ``matplotlib.figure.Figure``);
+:func:`save_figure` writes it as PNG (``dpi=120``). A function draws into the
+`ax` (one panel) or the empty `fig` (several panels) it is given, so a notebook
+can compose them; without one it makes a standalone ``Figure`` (no pyplot), so it
+works without a display and never changes the caller's backend. Colours follow the
 order of the designs; pass the same `colors` mapping (:func:`design_colors`) to
 every figure of a report so that a design has the same colour everywhere.
 """
@@ -22,21 +24,27 @@ import matplotlib.ticker as mticker
 import numpy as np
 from numpy.typing import NDArray
 
-from ._models import evaluate_model
-from .analysis.sampled import Evaluation
-from .data import FrequencyData
-from .sampling import holder
+from .._models import discrete_response
+from ..analysis.sampled import Evaluation
+from ..data import FrequencyData
+from ..interpolation import LoewnerFit
+from ..sampling import holder
+from ..sweep import SweepResult
 
 __all__ = [
+    "DPI",
     "design_colors",
     "plot_frequency_responses",
     "plot_interpolation_errors",
     "plot_singular_values",
     "plot_step_responses",
     "plot_sweep",
+    "save_figure",
 ]
 
 DPI = 120
+#: The figure class every function returns (standalone: no pyplot).
+Figure = matplotlib.figure.Figure
 _RC = {
     "font.size": 10,
     "axes.titlesize": 11,
@@ -85,17 +93,43 @@ def _style(i: int, label: str, colors: Mapping[str, str] | None) -> dict:
     return {"color": color, "linestyle": _LINESTYLES[(i // 2) % len(_LINESTYLES)]}
 
 
-def _subplots(*args, figsize: tuple[float, float], **kwargs):
-    """``(figure, axes)`` on a standalone Figure: no pyplot, no global backend change,
-    nothing left open (importing the package never touches a notebook's backend)."""
-    fig = matplotlib.figure.Figure(figsize=figsize)
+def _subplots(fig: matplotlib.figure.Figure | None, *args, figsize: tuple[float, float], **kwargs):
+    """``(figure, axes)`` on `fig`, or on a standalone Figure: no pyplot, no global
+    backend change, nothing left open (importing the package never touches a
+    notebook's backend)."""
+    if fig is None:
+        fig = matplotlib.figure.Figure(figsize=figsize)
     return fig, fig.subplots(*args, **kwargs)
 
 
-def _save(fig: matplotlib.figure.Figure, path: str | os.PathLike) -> Path:
+def _one_axes(
+    ax: matplotlib.axes.Axes | None, figsize: tuple[float, float]
+) -> tuple[matplotlib.figure.Figure, matplotlib.axes.Axes, bool]:
+    """``(figure, axes, own)``: the given axes and its figure, or a new standalone pair."""
+    if ax is not None:
+        return ax.figure, ax, False
+    fig, ax = _subplots(None, figsize=figsize)
+    return fig, ax, True
+
+
+def save_figure(fig: matplotlib.figure.Figure, path: str | os.PathLike) -> Path:
+    """Write `fig` as PNG (``dpi=120``, tight bounding box); return the path.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        A figure of this module (drawn with its style, which saving keeps).
+    path : str or path-like
+        File to write; its directory is created if needed.
+
+    Returns
+    -------
+    pathlib.Path
+    """
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=DPI, bbox_inches="tight")
+    with mpl.rc_context(_RC):
+        fig.savefig(out, dpi=DPI, bbox_inches="tight")
     return out
 
 
@@ -132,11 +166,11 @@ def _finite_limits(arrays: Sequence[NDArray], pad: float = 0.08) -> tuple[float,
 # ======================================================================= step
 def plot_step_responses(
     evaluations: Sequence[tuple[str, Evaluation]],
-    path: str | os.PathLike,
     *,
     title: str | None = None,
     colors: Mapping[str, str] | None = None,
-) -> Path:
+    fig: matplotlib.figure.Figure | None = None,
+) -> matplotlib.figure.Figure:
     """Step responses of the hybrid loops: continuous output and held control.
 
     Parameters
@@ -144,16 +178,16 @@ def plot_step_responses(
     evaluations : sequence of (str, Evaluation)
         Label and :func:`hlddc_opt.evaluate` result of each design; the
         reference's step response is taken from the first one.
-    path : str or path-like
-        PNG file to write.
     title : str, optional
         Figure title.
     colors : mapping, optional
         Colour per label (:func:`design_colors`).
+    fig : matplotlib.figure.Figure, optional
+        Empty figure to draw the three panels into (default: a new one).
 
     Returns
     -------
-    pathlib.Path
+    matplotlib.figure.Figure
 
     Notes
     -----
@@ -167,6 +201,7 @@ def plot_step_responses(
         raise ValueError("`evaluations` is empty: nothing to plot.")
     with mpl.rc_context(_RC):
         fig, (ax_y, ax_e, ax_u) = _subplots(
+            fig,
             3,
             1,
             figsize=(8.0, 8.2),
@@ -226,7 +261,7 @@ def plot_step_responses(
         ax_u.set_title("control signal held by the zero-order hold", fontsize=9.5)
         fig.tight_layout()
         _legend(ax_y, len(evaluations) + 2, loc="lower right")
-        return _save(fig, path)
+    return fig
 
 
 # ================================================================== frequency
@@ -243,22 +278,20 @@ def _phase_deg(h: NDArray) -> NDArray:
 
 
 def plot_frequency_responses(
-    path: str | os.PathLike,
-    *,
     sampling_time: float,
+    *,
     controllers: Sequence[tuple[str, ct.LTI]] = (),
     ideal: FrequencyData | None = None,
     targets: Sequence[tuple[str, FrequencyData]] = (),
     omega_max: float | None = None,
     title: str | None = None,
     colors: Mapping[str, str] | None = None,
-) -> Path:
+    fig: matplotlib.figure.Figure | None = None,
+) -> matplotlib.figure.Figure:
     """Bode diagram of K* and of the discrete controllers completed by the holder.
 
     Parameters
     ----------
-    path : str or path-like
-        PNG file to write.
     sampling_time : float
         Sampling period T (s); the Nyquist frequency π/T is a dashed line.
     controllers : sequence of (str, control.LTI)
@@ -274,11 +307,15 @@ def plot_frequency_responses(
         top of `ideal`, whichever is smaller. The discrete curves stop at the
         Nyquist frequency: ``K_d(e^{jωT})`` only mirrors itself beyond it.
     title : str, optional
+        Figure title.
     colors : mapping, optional
+        Colour per label (:func:`design_colors`).
+    fig : matplotlib.figure.Figure, optional
+        Empty figure to draw the two panels into (default: a new one).
 
     Returns
     -------
-    pathlib.Path
+    matplotlib.figure.Figure
     """
     T = float(sampling_time)
     nyq = np.pi / T
@@ -295,7 +332,7 @@ def plot_frequency_responses(
     r_disc = holder(1j * w_disc, T)
 
     with mpl.rc_context(_RC):
-        fig, (ax_m, ax_p) = _subplots(2, 1, figsize=(8.0, 6.6), sharex=True)
+        fig, (ax_m, ax_p) = _subplots(fig, 2, 1, figsize=(8.0, 6.6), sharex=True)
         mags, disc_mags = [], []
         if ideal is not None:
             sel = ideal.omega <= w_hi * (1 + 1e-12)
@@ -324,7 +361,7 @@ def plot_frequency_responses(
             mags.append(_db(h))
         for i, (label, k) in enumerate(controllers):
             st = _style(i, label, colors)
-            kz = evaluate_model(k, np.exp(1j * w_disc * T))[0, 0] * r_disc
+            kz = discrete_response(k, w_disc)[0, 0] * r_disc
             ax_m.semilogx(w_disc, _db(kz), lw=1.3, label=label, **st)
             ax_p.semilogx(w_disc, _phase_deg(kz), lw=1.3, **st)
             disc_mags.append(_db(kz))
@@ -351,17 +388,17 @@ def plot_frequency_responses(
         )
         fig.tight_layout()
         _legend(ax_m, len(controllers) + len(targets) + 2)
-        return _save(fig, path)
+    return fig
 
 
 # ============================================================ singular values
 def plot_singular_values(
-    fits: Sequence[tuple[str, object, int | None]],
-    path: str | os.PathLike,
+    fits: Sequence[tuple[str, LoewnerFit, int | None]],
     *,
     title: str | None = None,
     colors: Mapping[str, str] | None = None,
-) -> Path:
+    ax: matplotlib.axes.Axes | None = None,
+) -> matplotlib.figure.Figure:
     """Normalised singular values of the Loewner pencil, tolerance and chosen order.
 
     Parameters
@@ -369,18 +406,22 @@ def plot_singular_values(
     fits : sequence of (str, LoewnerFit, int or None)
         Label, :class:`hlddc_opt.LoewnerFit` (``DesignResult.loewner.fit``) and
         the controller order chosen (``DesignResult.order``).
-    path : str or path-like
     title : str, optional
+        Axes title.
     colors : mapping, optional
+        Colour per label (:func:`design_colors`).
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw into (default: those of a new figure).
 
     Returns
     -------
-    pathlib.Path
+    matplotlib.figure.Figure
+        The figure of `ax` when given.
     """
     if not fits:
         raise ValueError("`fits` is empty: nothing to plot.")
     with mpl.rc_context(_RC):
-        fig, ax = _subplots(figsize=(8.0, 4.6))
+        fig, ax, own = _one_axes(ax, (8.0, 4.6))
         tols = set()
         floor = np.inf
         orders: dict[int, list[str]] = {}
@@ -419,20 +460,21 @@ def plot_singular_values(
         ax.set_xlabel("index i")
         ax.set_ylabel(r"$\sigma_i/\sigma_1$ of $[\mathbb{L}\ \ \sigma\mathbb{L}]$ (–)")
         ax.set_title(title or "Loewner singular values (normalised)")
-        fig.tight_layout()
+        if own:
+            fig.tight_layout()
         _legend(ax, len(fits) + len(orders) + len(tols), loc="upper right")
-        return _save(fig, path)
+    return fig
 
 
 # ======================================================== interpolation error
 def plot_interpolation_errors(
     panels: Sequence[tuple[str, Sequence[tuple[str, NDArray, NDArray]]]],
-    path: str | os.PathLike,
     *,
     sampling_time: float | None = None,
     title: str | None = None,
     colors: Mapping[str, str] | None = None,
-) -> Path:
+    fig: matplotlib.figure.Figure | None = None,
+) -> matplotlib.figure.Figure:
     """Relative interpolation error ``|K(z_i) − Ψ_i|/|Ψ_i|`` against frequency.
 
     Parameters
@@ -440,21 +482,24 @@ def plot_interpolation_errors(
     panels : sequence of (str, sequence of (str, ndarray, ndarray))
         One panel per target: its title and, for each design, the label, the
         frequencies ω_i (rad/s) and the relative errors.
-    path : str or path-like
     sampling_time : float, optional
         Marks the Nyquist frequency.
     title : str, optional
+        Figure title.
     colors : mapping, optional
+        Colour per label (:func:`design_colors`).
+    fig : matplotlib.figure.Figure, optional
+        Empty figure to draw the panels into (default: a new one).
 
     Returns
     -------
-    pathlib.Path
+    matplotlib.figure.Figure
     """
     if not panels:
         raise ValueError("`panels` is empty: nothing to plot.")
     with mpl.rc_context(_RC):
         fig, axes = _subplots(
-            len(panels), 1, figsize=(8.0, 3.3 * len(panels) + 0.6), sharex=True, squeeze=False
+            fig, len(panels), 1, figsize=(8.0, 3.3 * len(panels) + 0.6), sharex=True, squeeze=False
         )
         labels = []
         for _, curves in panels:
@@ -477,24 +522,30 @@ def plot_interpolation_errors(
         fig.tight_layout()
         for ax, (_, curves) in zip(axes[:, 0], panels, strict=True):
             _legend(ax, len(curves) + 1)
-        return _save(fig, path)
+    return fig
 
 
 # ====================================================================== sweep
-def plot_sweep(result: object, path: str | os.PathLike, *, title: str | None = None) -> Path:
+def plot_sweep(
+    result: SweepResult,
+    *,
+    title: str | None = None,
+    fig: matplotlib.figure.Figure | None = None,
+) -> matplotlib.figure.Figure:
     """ISE and closed-loop spectral radius against the sampling period, per method.
 
     Parameters
     ----------
     result : SweepResult
         :func:`hlddc_opt.sweep.sampling_sweep` result.
-    path : str or path-like
-        PNG file to write.
     title : str, optional
+        Figure title.
+    fig : matplotlib.figure.Figure, optional
+        Empty figure to draw the two panels into (default: a new one).
 
     Returns
     -------
-    pathlib.Path
+    matplotlib.figure.Figure
 
     Notes
     -----
@@ -531,7 +582,7 @@ def plot_sweep(result: object, path: str | os.PathLike, *, title: str | None = N
     bottom_attr = "spectral_radius" if exact else "loop_modulus_margin"
     colors = design_colors(labels)
     with mpl.rc_context(_RC):
-        fig, (ax_t, ax_b) = _subplots(2, 1, figsize=(8.0, 6.6), sharex=True)
+        fig, (ax_t, ax_b) = _subplots(fig, 2, 1, figsize=(8.0, 6.6), sharex=True)
         marked = False
         for i, label in enumerate(labels):
             st = _style(i, label, colors)
@@ -586,10 +637,10 @@ def plot_sweep(result: object, path: str | os.PathLike, *, title: str | None = N
                 ax_t.legend(handles, labs, loc="best", framealpha=0.9)
         if not any_finite(top_attr):
             ax_t.text(0.5, 0.5, "no data", transform=ax_t.transAxes, ha="center")
-        order = result.options.get("order") if hasattr(result, "options") else None
+        order = result.options.get("order")
         what = "exact loop from the plant model" if exact else "data-based loop check"
         ax_t.set_title(
             title or f"Sampling-period sweep{f', order {order}' if order else ''} ({what})"
         )
         fig.tight_layout()
-        return _save(fig, path)
+    return fig

@@ -31,6 +31,7 @@ import control as ct
 import numpy as np
 from numpy.typing import NDArray
 
+from ._models import check_positive_int
 from .data import FrequencyData, as_frequency_data
 
 __all__ = ["Loewner", "LoewnerFit", "loewner"]
@@ -219,14 +220,7 @@ class Loewner:
         p, m = self.target.shape
         k_sys, n_l = self.rank(tol)
         n_d = 0 if feedthrough == "none" else int(np.clip(k_sys - n_l, 0, min(p, m)))
-        if order is None:
-            order = max(n_l, 1)
-        else:
-            if isinstance(order, bool) or not isinstance(order, int | np.integer):
-                raise TypeError(f"`order` must be a positive integer, got {order!r}.")
-            if order < 1:
-                raise ValueError(f"`order` must be >= 1, got {order}.")
-        order = int(order)
+        order = max(n_l, 1) if order is None else check_positive_int(order, "order")
         k = order + n_d
         if k > self.max_order:
             raise ValueError(

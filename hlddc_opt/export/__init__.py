@@ -1,0 +1,27 @@
+"""Controllers ready to implement: second-order sections, difference equation, JSON, C.
+
+* :mod:`.sos`: :class:`SOSForm`, :func:`to_sos`, :func:`difference_equation`,
+  :func:`simulate_sos` (the forms, and the cascade as it runs);
+* :mod:`.serialize`: :func:`to_json` / :func:`write_json` / :func:`from_json`, a
+  plain JSON document with all forms;
+* :mod:`.c`: :func:`to_c` / :func:`write_c`, a self-contained C99 source.
+
+What rounding the implemented coefficients does to the controller and the loop
+is analysis: :func:`hlddc_opt.analysis.quantization_check`.
+"""
+
+from .c import to_c, write_c
+from .serialize import from_json, to_json, write_json
+from .sos import SOSForm, difference_equation, simulate_sos, to_sos
+
+__all__ = [
+    "SOSForm",
+    "difference_equation",
+    "from_json",
+    "simulate_sos",
+    "to_c",
+    "to_json",
+    "to_sos",
+    "write_c",
+    "write_json",
+]

@@ -1,0 +1,460 @@
+"""The refinement driver: structure, problem, central controller, solves, verification.
+
+``K(z) = N(z)/(F(z) D(z))`` of total order ``order`` (``F`` the integrator when on)
+is fitted to the ideal controller data by minimising the weighted error on the unit
+circle (see :mod:`.problem` for the objective and constraints):
+
+* ``method="convex"``: Sanathanan–Koerner iterations of convex QPs (cvxpy and
+  Clarabel) with the central-polynomial conditions (:mod:`.convex`);
+* ``method="nonlinear"``: the exact objective with CasADi and IPOPT, poles inside
+  the radius by construction (reflection coefficients), warm-started from the
+  convex result (:mod:`.nonlinear`).
+
+The solver modules are imported when a refinement runs, not with the package:
+cvxpy and CasADi take about a second to import.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import control as ct
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .._models import to_transfer_function
+from ..data import FrequencyData, as_frequency_data
+from ..exceptions import (
+    LoopGuaranteeWarning,
+    MIMONotImplementedError,
+    RefinementError,
+    RefinementWarning,
+)
+from ..loop import LoopCheck, loop_plant
+from .options import RefineOptions
+from .problem import Problem, initial_poles, resolve_weight
+from .structure import Structure, fits_structure, needs_integrator, structure_parameters
+
+__all__ = ["RefinementResult", "refine"]
+
+Central = tuple[str, ct.LTI | Callable[[], ct.LTI]]
+
+
+@dataclass(frozen=True, eq=False)
+class RefinementResult:
+    """A refined controller and the story of its solve.
+
+    Attributes
+    ----------
+    system : control.StateSpace
+        The controller (dt = T).
+    controller : control.TransferFunction
+        The same as a transfer function ``N/(F D)``.
+    method : str
+        ``"convex"`` or ``"nonlinear"``.
+    structure : Structure
+        Order, fixed factor (integrator) and properness.
+    objective : str
+        ``"interpolation"`` or ``"model_matching"``.
+    weights : ndarray, shape (N,)
+        ``w_i``.
+    initial_objective, final_objective : float
+        ``J`` of the starting controller and of the result (same weights).
+    history : list of float
+        ``J`` of each iterate (convex iterations, then the nonlinear solve).
+    iterations : int
+        Convex iterations, plus IPOPT iterations for the nonlinear method.
+    status : str
+        ``"converged"``, ``"max_iter"``, IPOPT's return status, ...
+    solver : str
+        ``"CLARABEL"`` or ``"CLARABEL+IPOPT"``.
+    solve_time, run_time : float
+        Time in the solvers, and of the whole refinement (s).
+    error : ndarray, shape (N,)
+        Relative interpolation error per frequency.
+    poles : ndarray
+        Controller poles.
+    stability_radius : float
+    guarantees : dict of str
+        What holds and how it was established (``controller_poles``, ``loop``).
+    loop_check : LoopCheck or None
+        A posteriori data-based check of the loop on the dense grid.
+    central : str
+        Which stabilising controller served as the first loop central.
+    """
+
+    system: ct.StateSpace = field(repr=False)
+    controller: ct.TransferFunction = field(repr=False)
+    method: str
+    structure: Structure = field(repr=False)
+    objective: str
+    weights: NDArray = field(repr=False)
+    initial_objective: float
+    final_objective: float
+    history: list = field(repr=False)
+    iterations: int
+    status: str
+    solver: str
+    solve_time: float
+    run_time: float
+    error: NDArray = field(repr=False)
+    poles: NDArray = field(repr=False)
+    stability_radius: float
+    guarantees: dict = field(repr=False)
+    loop_check: LoopCheck | None = field(repr=False)
+    central: str
+
+    @property
+    def improvement(self) -> float:
+        """Relative decrease of the objective, ``1 − J_final/J_initial``."""
+        return 1.0 - self.final_objective / self.initial_objective
+
+    def to_dict(self) -> dict:
+        """The scalar story of the solve as plain data."""
+        return {
+            "method": self.method,
+            "objective": self.objective,
+            "initial_objective": self.initial_objective,
+            "final_objective": self.final_objective,
+            "improvement": self.improvement,
+            "iterations": self.iterations,
+            "status": self.status,
+            "solver": self.solver,
+            "solve_time": self.solve_time,
+            "run_time": self.run_time,
+            "stability_radius": self.stability_radius,
+            "integrator": self.structure.integrator,
+            "strictly_proper": self.structure.strictly_proper,
+            "guarantees": dict(self.guarantees),
+            "central": self.central,
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class _Setup:
+    """What the solves need, built once."""
+
+    problem: Problem
+    options: RefineOptions
+    loop_on: bool
+    initial_objective: float
+    initial_ok: bool
+
+
+def _structure(
+    target: FrequencyData,
+    order: int,
+    integrator: bool | str,
+    strictly_proper: bool,
+    reference: ct.LTI | None,
+    plant: FrequencyData | None,
+) -> Structure:
+    """The controller structure: order, integrator (decided when "auto"), properness."""
+    if integrator == "auto":
+        if reference is not None and plant is not None:
+            integrator = needs_integrator(reference, plant)
+        else:
+            integrator = needs_integrator(target=target)
+    fixed = np.array([1.0, -1.0]) if integrator else np.array([1.0])
+    if order < fixed.size - 1 or order < 1:
+        raise ValueError(f"`order` = {order} leaves no room for the integrator.")
+    return Structure(order=int(order), fixed=fixed, strictly_proper=bool(strictly_proper))
+
+
+def _loop_data(
+    plant: FrequencyData | None, sampling_time: float, opts: RefineOptions, feedthrough: Any
+) -> tuple[bool, FrequencyData | None, bool, list[str]]:
+    """Whether the loop condition is on, and ``P_d⁻`` on the dense grid, exact or why not."""
+    loop_on = plant is not None if opts.loop == "auto" else bool(opts.loop)
+    if not loop_on:
+        return False, None, False, []
+    if plant is None:
+        raise ValueError("`loop=True` needs the continuous plant data `plant`.")
+    plant = as_frequency_data(plant, "plant", continuous=True)
+    pd, reasons = loop_plant(plant, sampling_time, n=opts.loop_grid_size, feedthrough=feedthrough)
+    if reasons:
+        warnings.warn(
+            "the closed-loop stability guarantee is approximate: " + "; ".join(reasons),
+            LoopGuaranteeWarning,
+            stacklevel=4,  # the caller of refine()
+        )
+    return True, pd, not reasons, reasons
+
+
+def _pick_central(problem: Problem, centrals: Sequence[Central]) -> list[tuple[str, ct.LTI]]:
+    """The first candidate (evaluated only when needed) that stabilises the loop."""
+    for name, cand in centrals:
+        k = cand() if callable(cand) and not isinstance(cand, ct.LTI) else cand
+        if k is not None and problem.loop_ok(k).stable:
+            return [(name, k)]
+    names = ", ".join(n for n, _ in centrals) or "none given"
+    raise RefinementError(
+        "no controller stabilises the loop on these data to start from "
+        f"(tried: {names}); pass a stabilising `initial=` controller."
+    )
+
+
+def _warn_convex_stop(status: str, opts: RefineOptions) -> None:
+    if status == "max_iter":
+        warnings.warn(
+            f"the convex iterations stopped at max_iter={opts.max_iter} before the relative "
+            f"decrease fell below rtol={opts.rtol}.",
+            RefinementWarning,
+            stacklevel=3,  # the caller of refine()
+        )
+    elif status.startswith("stopped"):
+        warnings.warn(
+            f"the convex iterations {status}; the result is the best verified iterate.",
+            RefinementWarning,
+            stacklevel=3,
+        )
+
+
+def _run_nonlinear(setup: _Setup, conv: Any, best: ct.LTI, j_best: float) -> tuple:
+    """IPOPT from the convex result; its point replaces it only if better and verified.
+
+    Returns ``(best, j_best, status, iterations, solve_time, objective)``.
+    """
+    from . import nonlinear  # CasADi, imported when used
+
+    problem, opts = setup.problem, setup.options
+    x0 = structure_parameters(best, problem.structure)
+    nl = nonlinear.solve_nonlinear(
+        problem,
+        x0,
+        best,
+        loop=setup.loop_on,
+        loop_stride=conv.grids.loop_stride,
+        parametrization=opts.parametrization,
+        hessian=opts.hessian,
+        modulus_margin=conv.margin,
+        solver_options=opts.solver_options,
+    )
+    status = nl.status
+    if nl.status in nonlinear.FAILED:
+        raise RefinementError(f"IPOPT failed: {nl.status}.")
+    if nl.status not in nonlinear.ACCEPTED:
+        warnings.warn(
+            f"IPOPT stopped early ({nl.status}); the result is the best verified point.",
+            RefinementWarning,
+            stacklevel=3,  # the caller of refine()
+        )
+    k_nl = ct.ss(problem.controller(nl.x))
+    ok = problem.poles_ok(k_nl)[0]
+    if ok and setup.loop_on:
+        chk_nl = problem.loop_ok(k_nl)
+        ok = chk_nl.stable and chk_nl.modulus_margin >= 0.95 * conv.margin
+    j_nl = problem.objective_of(k_nl)
+    if ok and j_nl < j_best:
+        best, j_best = k_nl, j_nl
+    elif not ok:
+        status += " (IPOPT point failed the a posteriori check; convex result kept)"
+    return best, j_best, status, max(nl.iterations, 0), nl.solve_time, nl.objective
+
+
+def _guarantees(
+    setup: _Setup,
+    sys: ct.StateSpace,
+    chk: LoopCheck | None,
+    conv: Any,
+    reasons: list[str],
+) -> dict[str, str]:
+    """What holds for the result and how it was established, in words."""
+    problem, opts = setup.problem, setup.options
+    _, rad, _ = problem.poles_ok(sys)
+    out = {
+        "controller_poles": (
+            f"free poles inside |z| <= {opts.stability_radius} (max {rad:.6f}, verified from "
+            "the eigenvalues)"
+            + ("; integrator exactly at z = 1" if problem.structure.integrator else "")
+        ),
+    }
+    if not setup.loop_on:
+        out["loop"] = "not constrained (no plant data given)"
+    elif problem.loop_exact:
+        n_points = problem.loop_points(conv.grids.loop_stride).size
+        out["loop"] = (
+            f"constrained on {n_points} frequencies over (0, π/T) with the "
+            f"discrete plant from the data, verified a posteriori on "
+            f"{problem.loop_plant.nfreq} (winding number; modulus margin "
+            f"{chk.modulus_margin:.3g}, imposed >= {conv.margin:.3g})"
+        )
+    else:
+        out["loop"] = "approximate: " + "; ".join(reasons)
+    return out
+
+
+def _setup(
+    target: FrequencyData,
+    initial: ct.LTI,
+    order: int,
+    plant: FrequencyData | None,
+    plant_grid: FrequencyData | None,
+    reference_grid: FrequencyData | None,
+    reference: ct.LTI | None,
+    feedthrough: Any,
+    opts: RefineOptions,
+) -> _Setup:
+    structure = _structure(target, order, opts.integrator, opts.strictly_proper, reference, plant)
+    weights = resolve_weight(opts.weight, target, plant_grid, reference_grid)
+    loop_on, pd, loop_exact, reasons = _loop_data(plant, target.sampling_time, opts, feedthrough)
+    problem = Problem(
+        target=target,
+        structure=structure,
+        weights=weights,
+        objective=opts.objective,
+        stability_radius=float(opts.stability_radius),
+        plant_grid=plant_grid,
+        reference_grid=reference_grid,
+        loop_plant=pd,
+        loop_exact=loop_exact,
+        loop_reasons=reasons,
+    )
+    # is the initial controller itself admissible (so that nothing worse is returned)?
+    # (it must also have the requested structure: order, integrator, properness)
+    init_ok = fits_structure(initial, structure) and problem.poles_ok(initial)[0]
+    if init_ok and loop_on:
+        init_ok = problem.loop_ok(initial).stable
+    return _Setup(problem, opts, loop_on, problem.objective_of(initial), init_ok)
+
+
+def refine(
+    target: FrequencyData,
+    initial: ct.LTI,
+    *,
+    order: int,
+    method: Literal["convex", "nonlinear"] = "convex",
+    plant: FrequencyData | None = None,
+    plant_grid: FrequencyData | None = None,
+    reference_grid: FrequencyData | None = None,
+    reference: ct.LTI | None = None,
+    centrals: Sequence[Central] = (),
+    feedthrough: ArrayLike | None = None,
+    options: RefineOptions | None = None,
+    **option_values: Any,
+) -> RefinementResult:
+    """Refine a discrete controller at fixed order under stability constraints.
+
+    Parameters
+    ----------
+    target : FrequencyData
+        Ideal controller data ``Ψ_i`` on ``e^{jω_iT}`` (discrete).
+    initial : control.LTI
+        Starting controller (dt = T), e.g. the Loewner design; any order.
+    order : int
+        Total order of the result (integrator included).
+    method : {"convex", "nonlinear"}
+        Convex iterations (Clarabel), or IPOPT warm-started from them.
+    plant : FrequencyData, optional
+        Continuous plant data for the closed-loop condition; they should reach
+        beyond Nyquist (else the loop guarantee is approximate and a
+        `LoopGuaranteeWarning` is issued).
+    plant_grid, reference_grid : FrequencyData, optional
+        Discrete plant and reference on the target grid (for
+        ``weight="model_matching"`` and ``objective="model_matching"``).
+    reference : control.LTI, optional
+        Reference model, for ``integrator="auto"``.
+    centrals : sequence of (name, controller or callable)
+        Stabilising candidates for the loop central, in order of preference
+        (callables are evaluated only when needed).
+    feedthrough : float, optional
+        Known plant feedthrough ``P∞`` for the discrete plant of the loop condition.
+    options : RefineOptions, optional
+        All options at once; or give them as keywords.
+    **option_values
+        Fields of :class:`RefineOptions` (``integrator``, ``weight``,
+        ``stability_radius``, ``modulus_margin`` ...).
+
+    Returns
+    -------
+    RefinementResult
+
+    Raises
+    ------
+    RefinementError
+        No stabilising central controller, an infeasible problem, or a failed
+        solve.
+
+    Warns
+    -----
+    RefinementWarning
+        The iterations or IPOPT stopped early.
+    LoopGuaranteeWarning
+        The loop condition could only be imposed approximately.
+    """
+    t_start = time.perf_counter()
+    target = as_frequency_data(target, "target", continuous=False)
+    if not target.issiso:
+        raise MIMONotImplementedError("refine() handles SISO controllers.")
+    if method not in ("convex", "nonlinear"):
+        raise ValueError(f"`method` must be 'convex' or 'nonlinear', got {method!r}.")
+    if options is not None and option_values:
+        raise TypeError("give the refinement options as `options=` or as keywords, not both.")
+    opts = options or RefineOptions.from_kwargs(**option_values)
+    setup = _setup(
+        target, initial, order, plant, plant_grid, reference_grid, reference, feedthrough, opts
+    )
+    problem = setup.problem
+    central_list = _pick_central(problem, centrals) if setup.loop_on else []
+
+    from .convex import solve_convex  # cvxpy, imported when used
+
+    conv = solve_convex(
+        problem,
+        initial_poles(initial, problem.structure, opts.stability_radius),
+        central_list,
+        initial,
+        best_initial=setup.initial_objective if setup.initial_ok else np.inf,
+        max_iter=opts.max_iter,
+        rtol=opts.rtol,
+        modulus_margin=float(opts.modulus_margin) if setup.loop_on else 0.0,
+        solver_options=opts.solver_options if method == "convex" else None,
+    )
+    history, iterations, solve_time = list(conv.history), conv.iterations, conv.solve_time
+    status, solver = conv.status, "CLARABEL"
+    best, j_best = conv.controller, conv.objective
+    if method == "nonlinear" and best is not None:
+        best, j_best, status, n_it, t_nl, j_nl = _run_nonlinear(setup, conv, best, j_best)
+        solver, solve_time, iterations = "CLARABEL+IPOPT", solve_time + t_nl, iterations + n_it
+        history.append(j_nl)
+    elif method != "nonlinear" or best is None:
+        _warn_convex_stop(status, opts)
+    if best is None:
+        if not setup.initial_ok:
+            raise RefinementError(f"the refinement found no admissible controller ({status}).")
+        warnings.warn(
+            "the refinement did not improve on the initial controller; it is returned.",
+            RefinementWarning,
+            stacklevel=2,
+        )
+        best = initial
+        status += " (initial controller kept)"
+    sys = best if isinstance(best, ct.StateSpace) else ct.ss(best)
+    chk = problem.loop_ok(sys) if setup.loop_on else None
+    k_resp = problem.response(sys)
+    return RefinementResult(
+        system=sys,
+        controller=to_transfer_function(sys),
+        method=method,
+        structure=problem.structure,
+        objective=opts.objective,
+        weights=problem.weights,
+        initial_objective=setup.initial_objective,
+        final_objective=problem.objective_of(sys),
+        history=history,
+        iterations=iterations,
+        status=status,
+        solver=solver,
+        solve_time=solve_time,
+        run_time=time.perf_counter() - t_start,
+        error=np.abs(k_resp - target.siso) / np.abs(target.siso),
+        poles=np.atleast_1d(ct.poles(sys)),
+        stability_radius=float(opts.stability_radius),
+        guarantees=_guarantees(setup, sys, chk, conv, problem.loop_reasons),
+        loop_check=chk,
+        central=conv.central,
+    )

@@ -1,0 +1,227 @@
+"""Fixed-order controller structure ``K(z) = N(z)/(F(z) D(z))``: degrees, fixed factor, fit.
+
+Coefficients are in descending powers of ``z`` (NumPy's convention). ``F`` holds
+the fixed factors (the integrator ``z − 1``), ``D`` is monic of degree
+``n_D = order − deg F``, ``N`` has degree ``order`` (proper) or ``order − 1``
+(strictly proper). The free parameters (the nonlinear method's monomial form) are
+``x = [n; d_1 … d_{n_D}]``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control as ct
+import numpy as np
+from numpy.typing import NDArray
+
+from .._models import discrete_response
+from ..data import FrequencyData
+
+__all__ = [
+    "Structure",
+    "fits_structure",
+    "free_poles",
+    "needs_integrator",
+    "project_roots",
+    "structure_parameters",
+]
+
+
+@dataclass(frozen=True)
+class Structure:
+    """Degrees and fixed factor of ``K = N/(F D)``.
+
+    Attributes
+    ----------
+    order : int
+        Total McMillan degree ``deg F + deg D``.
+    fixed : ndarray
+        ``F`` (descending coefficients), ``[1.0]`` when there is none.
+    strictly_proper : bool
+        ``deg N <= order − 1``.
+    """
+
+    order: int
+    fixed: NDArray
+    strictly_proper: bool = False
+
+    @property
+    def n_d(self) -> int:
+        """Degree of the free monic denominator ``D``."""
+        return self.order - (self.fixed.size - 1)
+
+    @property
+    def n_num(self) -> int:
+        """Number of free numerator coefficients."""
+        return self.order + (0 if self.strictly_proper else 1)
+
+    @property
+    def integrator(self) -> bool:
+        """Whether ``F`` contains ``z − 1``."""
+        return self.fixed.size > 1 and abs(np.polyval(self.fixed, 1.0)) < 1e-12
+
+    def split(self, x: NDArray) -> tuple[NDArray, NDArray]:
+        """Parameters -> (numerator of degree ``order``, monic ``D``)."""
+        num = x[: self.n_num]
+        if self.strictly_proper:
+            num = np.concatenate([[0.0], num])
+        return num, np.concatenate([[1.0], x[self.n_num :]])
+
+    def denominator(self, d: NDArray) -> NDArray:
+        """Full denominator ``F D``."""
+        return np.polymul(self.fixed, d)
+
+    def vandermonde(self, z: NDArray) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+        """Evaluation matrices at points `z`.
+
+        Returns ``(VN, VD, zD, Fz)``: ``N(z) = VN @ n``, ``D(z) = zD + VD @ d``
+        (``d`` the non-leading coefficients), and ``F(z)``.
+        """
+        z = np.asarray(z, dtype=complex)
+        deg_n = self.n_num - 1
+        VN = z[:, None] ** np.arange(deg_n, -1, -1)[None, :]
+        VD = z[:, None] ** np.arange(self.n_d - 1, -1, -1)[None, :]
+        return VN, VD, z**self.n_d, np.polyval(self.fixed, z)
+
+
+def project_roots(roots: NDArray, radius: float) -> NDArray:
+    """Move roots with modulus above `radius` radially onto `radius`.
+
+    Parameters
+    ----------
+    roots : ndarray
+        Complex roots.
+    radius : float
+        Largest modulus allowed.
+
+    Returns
+    -------
+    ndarray
+        The roots, those outside the circle moved onto it along their ray.
+    """
+    r = np.asarray(roots, dtype=complex)
+    mod = np.abs(r)
+    scale = np.where(mod > radius, radius / np.maximum(mod, 1e-300), 1.0)
+    return r * scale
+
+
+def free_poles(controller: ct.LTI, integrator: bool, tol: float = 1e-9) -> NDArray:
+    """Controller poles, without the one at ``z = 1`` when the structure fixes it.
+
+    Parameters
+    ----------
+    controller : control.LTI
+        Discrete controller.
+    integrator : bool
+        Whether the structure fixes ``z − 1``.
+    tol : float, optional
+        Distance from ``z = 1`` within which a pole is the integrator.
+
+    Returns
+    -------
+    ndarray
+        The free poles.
+    """
+    poles = np.atleast_1d(ct.poles(controller))
+    if integrator and poles.size:
+        i = int(np.argmin(np.abs(poles - 1.0)))
+        if abs(poles[i] - 1.0) <= tol:
+            poles = np.delete(poles, i)
+    return poles
+
+
+def structure_parameters(controller: ct.LTI, structure: Structure) -> NDArray:
+    """Monomial parameters ``x = [n; d]`` of a controller that fits `structure`.
+
+    ``D`` from the free poles (eigenvalues); ``N = K F D`` by least squares on 4·order
+    points evenly spread on the unit circle, where the Vandermonde matrix is unitary.
+
+    Parameters
+    ----------
+    controller : control.LTI
+        Discrete controller with the structure's order and fixed factor.
+    structure : Structure
+        The structure.
+
+    Returns
+    -------
+    ndarray
+        ``[n; d_1 … d_{n_D}]``.
+    """
+    p = free_poles(controller, structure.integrator)
+    d = np.real(np.poly(p)) if p.size else np.array([1.0])
+    m = 4 * (structure.order + 1)
+    z = np.exp(2j * np.pi * (np.arange(m) + 0.5) / m)
+    T = float(controller.dt)
+    k = discrete_response(controller, np.angle(z[: m // 2]) / T)[0, 0]
+    k = np.concatenate([k, np.conj(k[::-1])])
+    rhs = k * np.polyval(structure.fixed, z) * np.polyval(d, z)
+    deg = structure.n_num - 1
+    V = z[:, None] ** np.arange(deg, -1, -1)[None, :]
+    num = np.linalg.lstsq(V, rhs, rcond=None)[0].real
+    return np.concatenate([num, d[1:]])
+
+
+def fits_structure(controller: ct.LTI, structure: Structure) -> bool:
+    """Whether a controller has the structure's order, fixed integrator and properness.
+
+    Parameters
+    ----------
+    controller : control.LTI
+        Discrete controller.
+    structure : Structure
+        The structure.
+
+    Returns
+    -------
+    bool
+    """
+    sys = controller if isinstance(controller, ct.StateSpace) else ct.ss(controller)
+    if sys.nstates != structure.order:
+        return False
+    poles = np.atleast_1d(ct.poles(sys))
+    has_int = poles.size > 0 and np.min(np.abs(poles - 1.0)) <= 1e-9
+    if has_int != structure.integrator:
+        return False
+    return not (structure.strictly_proper and abs(float(np.asarray(sys.D)[0, 0])) > 1e-12)
+
+
+def _low_slope(omega: NDArray, mag: NDArray, n: int = 5) -> float:
+    k = min(n, omega.size)
+    if k < 2 or np.any(mag[:k] <= 0):
+        return 0.0
+    return float(np.polyfit(np.log(omega[:k]), np.log(mag[:k]), 1)[0])
+
+
+def needs_integrator(
+    reference: ct.LTI | None = None,
+    plant: FrequencyData | None = None,
+    target: FrequencyData | None = None,
+) -> bool:
+    """Whether the ideal controller needs integral action.
+
+    With a reference and plant data: the reference has unit static gain and the
+    plant a finite one (its data flatten at low frequency). From the target data
+    alone: ``|Ψ|`` grows like ``1/ω`` at low frequency.
+
+    Parameters
+    ----------
+    reference : control.LTI, optional
+        Continuous reference model M.
+    plant : FrequencyData, optional
+        Continuous plant data.
+    target : FrequencyData, optional
+        Ideal controller data, used when `reference` or `plant` is missing.
+
+    Returns
+    -------
+    bool
+    """
+    if reference is not None and plant is not None:
+        m0 = complex(np.asarray(reference(0.0)).ravel()[0])
+        finite = _low_slope(plant.omega, np.abs(plant.siso)) > -0.5
+        return bool(abs(m0 - 1.0) < 1e-6 and finite)
+    if target is not None:
+        return bool(_low_slope(target.omega, np.abs(target.siso)) < -0.5)
+    raise ValueError("needs_integrator() needs a reference and plant data, or target data.")

@@ -1,0 +1,42 @@
+"""Renderers of what the analysis measured: tables, figures and report files.
+
+* :mod:`.tables`: the comparison table as text (:func:`comparison_table`, what the
+  command line prints) and as Markdown;
+* :mod:`.figures`: matplotlib figures (each function returns a ``Figure``;
+  :func:`save_figure` writes it);
+* :mod:`.write`: ``report.json``, ``report.md`` and the PNG figures
+  (:func:`write_report`), ``sweep.json`` and ``sweep.png`` (:func:`write_sweep`).
+
+Nothing here measures anything: the numbers come from
+:func:`hlddc_opt.analysis.assess` and the results' ``to_dict()``.
+"""
+
+from .figures import (
+    design_colors,
+    plot_frequency_responses,
+    plot_interpolation_errors,
+    plot_singular_values,
+    plot_step_responses,
+    plot_sweep,
+    save_figure,
+)
+from .tables import comparison_table, markdown_table, sweep_loop_table
+from .write import ReportFiles, data_summary, model_summary, write_report, write_sweep
+
+__all__ = [
+    "ReportFiles",
+    "comparison_table",
+    "data_summary",
+    "design_colors",
+    "markdown_table",
+    "model_summary",
+    "plot_frequency_responses",
+    "plot_interpolation_errors",
+    "plot_singular_values",
+    "plot_step_responses",
+    "plot_sweep",
+    "save_figure",
+    "sweep_loop_table",
+    "write_report",
+    "write_sweep",
+]

@@ -1,0 +1,277 @@
+"""The comparison table: one row model, rendered as fixed-width text or as Markdown.
+
+:func:`comparison_table` is what ``hlddc demo`` and ``hlddc design`` print;
+:func:`markdown_table` is the same table in ``report.md``. Both read one
+:class:`Row` per assessment (the numbers of :meth:`Assessment.to_dict
+<hlddc_opt.analysis.Assessment.to_dict>`) and share the number formatting and
+the wording of the data-based loop verdict; only the spelling differs (a text
+terminal has ``-`` and ``inf``, Markdown ``–`` and ``∞``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..analysis.assess import Assessment, Target
+from ..sweep import SweepResult
+
+__all__ = ["Row", "comparison_table", "markdown_table", "rows", "sweep_loop_table"]
+
+
+@dataclass(frozen=True)
+class Row:
+    """One line of the comparison table.
+
+    Attributes
+    ----------
+    label : str
+        The candidate's label.
+    failure : str or None
+        Why there is no controller (the row then says only this).
+    metrics : dict or None
+        Exact-loop metrics (``stable``, ``spectral_radius``, ``ise``, ...);
+        ``None`` without a plant model.
+    errors : dict of str to (float, float)
+        Largest and median interpolation error by target key.
+    loop : dict or None
+        The data-based check (``stable``, ``approximate``, ``modulus_margin``).
+    controller : dict or None
+        ``num``, ``den``, ``poles``, ``zeros``, ``pole_radius``.
+    """
+
+    label: str
+    failure: str | None = None
+    metrics: dict | None = None
+    errors: dict = field(default_factory=dict)
+    loop: dict | None = None
+    controller: dict | None = None
+
+    @property
+    def available(self) -> bool:
+        """True when there is a controller."""
+        return self.controller is not None
+
+    @classmethod
+    def from_assessment(cls, a: Assessment) -> Row:
+        """The row of an assessment."""
+        d = a.to_dict()
+        if not d["available"]:
+            return cls(label=d["label"], failure=d["failure"] or "n/a")
+        errors = {k: (v["max"], v["median"]) for k, v in d["interpolation_error"].items()}
+        return cls(
+            label=d["label"],
+            metrics=d["metrics"],
+            errors=errors,
+            loop=d["loop_check"],
+            controller=d["controller"],
+        )
+
+
+def rows(assessments: Sequence[Assessment]) -> list[Row]:
+    """One :class:`Row` per assessment.
+
+    Parameters
+    ----------
+    assessments : sequence of Assessment
+        From :func:`~hlddc_opt.analysis.assess`.
+
+    Returns
+    -------
+    list of Row
+    """
+    return [Row.from_assessment(a) for a in assessments]
+
+
+# ============================================================ shared spelling
+@dataclass(frozen=True)
+class _Spelling:
+    missing: str
+    inf: str
+    neg_inf: str
+    true: str
+    false: str
+    stable: str
+    unstable: str
+    approximate: str
+
+
+_TEXT = _Spelling("-", "inf", "inf", "True", "False", "yes", "NO", "~")
+_MARKDOWN = _Spelling("–", "∞", "−∞", "yes", "**NO**", "stable", "**UNSTABLE**", " (approximate)")
+
+
+def _num(x: Any, spec: str, sp: _Spelling, width: int = 0) -> str:
+    """`x` formatted with `spec`, right-aligned to `width`; ``None`` and NaN are missing."""
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        s = sp.missing
+    elif isinstance(x, bool | np.bool_):
+        s = sp.true if x else sp.false
+    elif isinstance(x, float) and math.isinf(x):
+        s = sp.inf if x > 0 else sp.neg_inf
+    elif isinstance(x, int | float):
+        s = f"{x:{spec}}"
+    else:
+        s = str(x)
+    return f"{s:>{width}}"
+
+
+def _loop_word(row: Row, sp: _Spelling) -> str:
+    """The verdict of the data-based check: stable or not, and whether approximate."""
+    if row.loop is None:
+        return sp.missing
+    word = sp.stable if row.loop["stable"] else sp.unstable
+    return word + (sp.approximate if row.loop["approximate"] else "")
+
+
+def _error_pair(row: Row, key: str) -> tuple[float | None, float | None]:
+    return row.errors.get(key, (None, None))
+
+
+def fmt_poly(c: Sequence[float]) -> str:
+    """Polynomial coefficients as ``[a, b, ...]`` with 5 significant digits."""
+    return "[" + ", ".join(f"{x:.5g}" for x in np.atleast_1d(c)) + "]"
+
+
+#: Exact-loop columns: key of the metrics, text heading and width, Markdown heading, format.
+_METRICS = (
+    ("spectral_radius", "rho", 7, "ρ", ".4f"),
+    ("ise", "ISE", 9, "ISE", ".3e"),
+    ("overshoot", "OS %", 6, "overshoot %", ".2f"),
+    ("settling_time", "t_s", 6, "settling s", ".2f"),
+    ("u_max", "u_max", 7, "max abs u", ".3f"),
+)
+
+
+# ======================================================================= text
+def comparison_table(assessments: Sequence[Assessment], targets: Sequence[Target] = ()) -> str:
+    """The assessments as a fixed-width text table, then the controllers.
+
+    Parameters
+    ----------
+    assessments : sequence of Assessment
+        From :func:`~hlddc_opt.analysis.assess`.
+    targets : sequence of Target, optional
+        One pair of error columns (largest, median) per target.
+
+    Returns
+    -------
+    str
+        Columns: exact-loop stability, spectral radius, ISE, overshoot (%),
+        settling time (s) and ``max |u_k|`` (with a plant model; ``-``
+        otherwise), the relative interpolation errors on each target, and the
+        data-based loop check (``~``: approximate); then each controller's
+        coefficients and a legend of the symbols.
+    """
+    table = rows(assessments)
+    head = f"{'design':<18} {'stable':>6}" + "".join(
+        f" {name:>{w}}" for _, name, w, _, _ in _METRICS
+    )
+    for tgt in targets:
+        head += f" {'max ' + tgt.symbol:>8} {'med ' + tgt.symbol:>8}"
+    head += f" {'loop':>5}"
+    lines = [head, "-" * len(head)]
+    for row in table:
+        if not row.available:
+            lines.append(f"{row.label:<18} {row.failure}"[: len(head) + 40])
+            continue
+        m = row.metrics or {}
+        line = f"{row.label:<18} {_num(m.get('stable'), '', _TEXT, 6)}"
+        line += "".join(f" {_num(m.get(k), spec, _TEXT, w)}" for k, _, w, _, spec in _METRICS)
+        for tgt in targets:
+            mx, md = _error_pair(row, tgt.key)
+            line += f" {_num(mx, '.3f', _TEXT, 8)} {_num(md, '.4f', _TEXT, 8)}"
+        lines.append(line + f" {_loop_word(row, _TEXT):>5}")
+    lines.append("")
+    for row in table:
+        if row.available:
+            lines.append(f"{row.label:<18} num {fmt_poly(row.controller['num'])}")
+            lines.append(f"{'':<18} den {fmt_poly(row.controller['den'])}")
+    lines.append("")
+    for tgt in targets:
+        lines.append(f"{tgt.symbol}: relative interpolation error on {tgt.title}")
+    lines.append(
+        "loop: data-based discrete Nyquist check (no plant model used); ~ approximate, "
+        "see the report"
+    )
+    if not any(row.metrics is not None for row in table):
+        lines.append("stable..u_max: need a plant model (--plant-model)")
+    return "\n".join(lines)
+
+
+# =================================================================== markdown
+def markdown_table(assessments: Sequence[Assessment], targets: Sequence[Target] = ()) -> list[str]:
+    """The comparison table as Markdown lines (``report.md``).
+
+    Parameters
+    ----------
+    assessments : sequence of Assessment
+        From :func:`~hlddc_opt.analysis.assess`.
+    targets : sequence of Target, optional
+        One pair of error columns (largest, median) per target.
+
+    Returns
+    -------
+    list of str
+        The header, the separator and one line per assessment; the exact-loop
+        columns only when some loop was simulated.
+    """
+    table = rows(assessments)
+    has_ev = any(row.metrics is not None for row in table)
+    head = ["design"]
+    if has_ev:
+        head += ["stable", *(md for _, _, _, md, _ in _METRICS)]
+    for t in targets:
+        head += [f"max {t.symbol}", f"median {t.symbol}"]
+    head += ["loop check (data)", "modulus margin"]
+    lines = ["| " + " | ".join(head) + " |", "|" + " --- |" * len(head)]
+    for row in table:
+        if not row.available:
+            rest = [_MARKDOWN.missing] * (len(head) - 2)
+            lines.append("| " + " | ".join([row.label, row.failure, *rest]) + " |")
+            continue
+        cells = [row.label]
+        if has_ev:
+            m = row.metrics or {}
+            cells.append(_num(m.get("stable"), "", _MARKDOWN))
+            cells += [_num(m.get(k), spec, _MARKDOWN) for k, _, _, _, spec in _METRICS]
+        for t in targets:
+            cells += [_num(x, ".3g", _MARKDOWN) for x in _error_pair(row, t.key)]
+        margin = None if row.loop is None else row.loop["modulus_margin"]
+        cells += [_loop_word(row, _MARKDOWN), _num(margin, ".3f", _MARKDOWN)]
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
+# ====================================================================== sweep
+def sweep_loop_table(result: SweepResult) -> str:
+    """The data-based loop check of each sweep row, as text.
+
+    Parameters
+    ----------
+    result : SweepResult
+        From :func:`~hlddc_opt.sampling_sweep`; without a plant model its own
+        table's exact columns are empty, and this one says what the data tell.
+
+    Returns
+    -------
+    str
+        A blank line, a title and ``T``, method, verdict, modulus margin per
+        designed row.
+    """
+    lines = [
+        "",
+        "data-based loop check (no plant model): stable? and modulus margin min|1 + L|",
+        f"{'T':>7} {'method':<13} {'loop':>5} {'margin':>7}",
+    ]
+    for r in result.rows:
+        if not r.ok:
+            continue
+        st = "-" if r.loop_check_stable is None else ("yes" if r.loop_check_stable else "NO")
+        m = r.loop_modulus_margin
+        ms = "-" if m is None or not np.isfinite(m) else f"{m:.3f}"
+        lines.append(f"{r.sampling_time:7.4g} {r.label:<13} {st:>5} {ms:>7}")
+    return "\n".join(lines)

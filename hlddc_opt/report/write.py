@@ -1,0 +1,531 @@
+"""Report files a person can read and trust: one JSON, one Markdown page and the figures.
+
+:func:`write_report` writes what :func:`~hlddc_opt.analysis.assess` measured:
+``report.json`` (strict JSON through :mod:`hlddc_opt._json`: no NaN/Infinity,
+``null`` instead; complex numbers as ``[re, im]``), ``report.md`` (tables and the
+figures embedded by relative path) and the PNG figures of
+:mod:`hlddc_opt.report.figures`. :func:`write_sweep` writes a sampling-period
+sweep (``sweep.json`` and ``sweep.png``). Nothing is measured here: the numbers
+come from the assessments' and the results' ``to_dict()``.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import os
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import control as ct
+import numpy as np
+
+from .._json import jsonable, versions, write
+from ..analysis.assess import Assessment, Target
+from ..data import FrequencyData
+from ..ideal import ideal_continuous
+from ..sweep import SweepResult
+from . import figures
+from .tables import fmt_poly, markdown_table
+
+if TYPE_CHECKING:
+    pass
+
+__all__ = ["ReportFiles", "data_summary", "model_summary", "write_report", "write_sweep"]
+
+#: Captions of the figures in ``report.md``.
+CAPTIONS = {
+    "step_response": "Step responses: reference, continuous outputs (sample instants "
+    "marked) and held control signals.",
+    "frequency_response": "Frequency responses of the ideal continuous controller "
+    "K\\* and of the discrete controllers completed with the response of the ideal holder "
+    "R(jω) = (1 − e^{−jωT})/(jωT); Nyquist frequency dashed.",
+    "singular_values": "Normalised singular values of the Loewner pencil [𝕃 σ𝕃], the "
+    "tolerance and the controller order.",
+    "interpolation_error": "Relative interpolation error on the target data.",
+}
+
+#: How the report's numbers are to be read (recorded in ``report.json``).
+CONVENTIONS = {
+    "sampler": "y_k = y(kT-), just before the hold switches",
+    "discrete_plant": "P_d-(z) = P_d(z) - P_inf (1 - z^-1)",
+    "holder": "R(s) = (1 - exp(-sT))/(sT)",
+    "interpolation_error": "|K(z_i) - Psi_i| / |Psi_i|",
+    "complex_numbers": "[re, im]",
+}
+
+
+@dataclass(frozen=True)
+class ReportFiles:
+    """Paths written by :func:`write_report`.
+
+    Attributes
+    ----------
+    directory : pathlib.Path
+    json : pathlib.Path
+        ``report.json``.
+    markdown : pathlib.Path
+        ``report.md``.
+    figures : dict of str to pathlib.Path
+        The PNG files by figure key (``step_response``, ...).
+    """
+
+    directory: Path
+    json: Path
+    markdown: Path
+    figures: dict
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(f"{type(exc).__name__}: {exc}".split())
+
+
+# ===================================================================== inputs
+def model_summary(model: ct.LTI) -> dict[str, Any]:
+    """Numerator and denominator of a SISO model, for a report's inputs.
+
+    Parameters
+    ----------
+    model : control.LTI
+        SISO model.
+
+    Returns
+    -------
+    dict
+        ``{"num", "den"}`` (arrays).
+    """
+    t = model if isinstance(model, ct.TransferFunction) else ct.tf(model)
+    return {"num": np.asarray(t.num[0][0]), "den": np.asarray(t.den[0][0])}
+
+
+def data_summary(data: FrequencyData) -> dict[str, Any]:
+    """Points, band and shape of frequency data, for a report's inputs.
+
+    Parameters
+    ----------
+    data : FrequencyData
+        The data.
+
+    Returns
+    -------
+    dict
+        ``{"points", "band_rad_s", "shape"}``.
+    """
+    return {
+        "points": data.nfreq,
+        "band_rad_s": [float(data.omega[0]), float(data.omega[-1])],
+        "shape": list(data.shape),
+    }
+
+
+# ==================================================================== entries
+def _entry(a: Assessment, targets: Sequence[Target]) -> dict:
+    """The assessment's plain data, the target titles and the design's diagnostics."""
+    out = a.to_dict()
+    if not out["available"]:
+        return out
+    titles = {t.key: t.title for t in targets}
+    out["interpolation_error"] = {
+        k: {**v, "target": titles.get(k)} for k, v in out["interpolation_error"].items()
+    }
+    res = a.candidate.result
+    out["design"] = res.to_dict() if res is not None else None
+    return out
+
+
+def _document(
+    title: str,
+    assessments: Sequence[Assessment],
+    *,
+    sampling_time: float,
+    reference: ct.LTI,
+    inputs: Mapping[str, Any],
+    targets: Sequence[Target],
+    figs: dict[str, str],
+    problems: list[str],
+    extra: Mapping[str, Any] | None,
+) -> dict:
+    num_den = jsonable(reference)
+    doc = {
+        "report": "hlddc_opt",
+        "title": title,
+        "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+        "inputs": dict(inputs),
+        "reference_model": {"num": num_den["num"], "den": num_den["den"]},
+        "sampling_time": float(sampling_time),
+        "nyquist_frequency": float(np.pi / sampling_time),
+        "targets": [
+            {
+                "key": t.key,
+                "title": t.title,
+                "symbol": t.symbol,
+                "points": int(t.data.nfreq),
+                "band": [float(t.data.omega[0]), float(t.data.omega[-1])],
+            }
+            for t in targets
+        ],
+        "designs": [_entry(a, targets) for a in assessments],
+        "figures": figs,
+        "problems": problems,
+        "versions": versions(),
+        "conventions": dict(CONVENTIONS),
+    }
+    if extra:
+        doc["extra"] = dict(extra)
+    return doc
+
+
+# ==================================================================== figures
+def _fit_groups(assessments: Sequence[Assessment]) -> list[tuple[list[str], Any, int]]:
+    """Designs that share one Loewner fit (same singular values) drawn as one curve."""
+    fits: list[tuple[list[str], Any, int]] = []
+    for a in assessments:
+        res = a.candidate.result
+        if res is None:
+            continue
+        sv = np.asarray(res.loewner.fit.singular_values)
+        for group in fits:
+            other = np.asarray(group[1].singular_values)
+            if other.shape == sv.shape and np.allclose(other, sv, rtol=1e-9, atol=0):
+                group[0].append(a.label)
+                break
+        else:
+            fits.append(([a.label], res.loewner.fit, res.order))
+    return fits
+
+
+def _figure_makers(
+    assessments: Sequence[Assessment],
+    *,
+    sampling_time: float,
+    targets: Sequence[Target],
+    ideal: FrequencyData | None,
+    name: str,
+) -> dict[str, Callable[[], figures.Figure]]:
+    """The report's figures, by key, as functions that draw them (in report order)."""
+    name = name.replace("$", r"\$")  # a file name is not mathtext
+    T = sampling_time
+    avail = [a for a in assessments if a.candidate.available]
+    colors = figures.design_colors([a.label for a in assessments])
+    makers: dict[str, Callable[[], figures.Figure]] = {}
+    evs = [(a.label, a.evaluation) for a in avail if a.evaluation is not None]
+    if evs:
+        makers["step_response"] = lambda: figures.plot_step_responses(
+            evs, colors=colors, title=f"{name}: step responses (T = {T:g} s)"
+        )
+    makers["frequency_response"] = lambda: figures.plot_frequency_responses(
+        T,
+        controllers=[(a.label, a.candidate.controller) for a in avail],
+        ideal=ideal,
+        targets=[(f"target Ψ·R, {t.short or t.key}", t.data) for t in targets],
+        colors=colors,
+        title=f"{name}: frequency responses (T = {T:g} s)",
+    )
+    fits = _fit_groups(avail)
+    if fits:
+        makers["singular_values"] = lambda: figures.plot_singular_values(
+            [(" / ".join(labs), fit, order) for labs, fit, order in fits],
+            colors={" / ".join(labs): colors[labs[0]] for labs, _, _ in fits},
+            title=f"{name}: Loewner singular values (normalised)",
+        )
+    panels = []
+    for t in targets:
+        curves = [(a.label, t.data.omega, a.errors[t.key]) for a in avail if t.key in a.errors]
+        if curves:
+            panels.append((f"on {t.title} ({t.symbol})", curves))
+    if panels:
+        makers["interpolation_error"] = lambda: figures.plot_interpolation_errors(
+            panels,
+            sampling_time=T,
+            colors=colors,
+            title=f"{name}: relative interpolation error " + r"$|K(z_i)-\Psi_i|/|\Psi_i|$",
+        )
+    return makers
+
+
+def _write_figures(
+    out: Path, makers: Mapping[str, Callable[[], figures.Figure]]
+) -> tuple[dict[str, str], list[str]]:
+    """Draw and save each figure as ``<key>.png``; a figure that fails is a problem line."""
+    figs: dict[str, str] = {}
+    problems: list[str] = []
+    for key, make in makers.items():
+        filename = f"{key}.png"
+        try:
+            figures.save_figure(make(), out / filename)
+            figs[key] = filename
+        except (ValueError, np.linalg.LinAlgError, OverflowError) as exc:
+            problems.append(f"figure {filename} not drawn: {_one_line(exc)}")
+    return figs, problems
+
+
+# =================================================================== markdown
+def _md_complex(values: Sequence[complex]) -> str:
+    parts = []
+    for v in np.atleast_1d(values):
+        v = complex(v)
+        if abs(v.imag) < 1e-12 * max(1.0, abs(v)):
+            parts.append(f"{v.real:.5g}")
+        else:
+            parts.append(f"{v.real:.5g}{v.imag:+.5g}j")
+    return ", ".join(parts) if parts else "–"
+
+
+def _md_value(v: Any) -> str:
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    if isinstance(v, list | tuple):
+        return "[" + ", ".join(_md_value(x) for x in v) + "]"
+    return "–" if v is None else str(v).replace("|", "\\|")
+
+
+def _md_inputs(inputs: Mapping[str, Any]) -> list[str]:
+    lines = ["| input | value |", "| --- | --- |"]
+    for k, v in inputs.items():
+        if isinstance(v, Mapping):
+            v = ", ".join(f"{kk}={_md_value(vv)}" for kk, vv in v.items())
+        else:
+            v = _md_value(v)
+        lines.append(f"| {k} | {v} |")
+    return lines
+
+
+def _md_head(title: str, doc: dict) -> list[str]:
+    return [
+        f"# {title}",
+        "",
+        f"Written by hlddc_opt {doc['versions'].get('hlddc_opt') or ''} on {doc['created']}. "
+        "The same numbers, with more digits, are in `report.json`.",
+        "",
+        "## Inputs",
+        "",
+        *_md_inputs(doc["inputs"]),
+        "",
+        "## Comparison",
+        "",
+    ]
+
+
+def _md_notes(has_ev: bool, targets: Sequence[Target]) -> list[str]:
+    if has_ev:
+        notes = [
+            "ρ: spectral radius of the discrete closed loop (stable iff < 1); ISE: "
+            "∫(y − y_M)² dt for a unit step, intersample behaviour included; settling "
+            "time: 2 % band; max abs u: largest |u_k|."
+        ]
+    else:
+        notes = [
+            "No plant model was given: the step response and the exact stability "
+            "cannot be computed; the loop is checked from the data only."
+        ]
+    for t in targets:
+        notes.append(
+            f"{t.symbol}: relative interpolation error |K(z_i) − Ψ_i|/|Ψ_i| on {t.title}."
+        )
+    notes.append(
+        "Loop check (data): discrete Nyquist criterion on 1 + P_d⁻(e^{jωT}) K(e^{jωT}), with "
+        "P_d⁻ computed from the plant data (aliasing sum); the modulus margin "
+        "min |1 + L| says how fragile the verdict is. It assumes a stable plant."
+    )
+    return [f"* {n}" for n in notes]
+
+
+def _md_design(entry: dict) -> list[str]:
+    """The design and refinement lines of a controller (from its JSON entry)."""
+    d = entry["design"]
+    grid = d["grid"]
+    lines = [
+        f"* design: method `{d['method']}`, order {d['order']}, target on "
+        f"{grid['points']} points in [{grid['band'][0]:.4g}, {grid['band'][1]:.4g}] rad/s, "
+        f"aliasing terms {d['aliasing']['aliasing']}, reference sampling "
+        f"`{d['options'].get('reference_sampling')}`; Loewner rank {d['loewner']['rank']} at "
+        f"tol {d['loewner']['tol']:g}; {d['design_time']:.3g} s"
+    ]
+    ref = d["refinement"]
+    if ref is not None:
+        bits = ", ".join(
+            f"{k} {_md_value(v)}" for k, v in ref.items() if k not in ("type", "guarantees")
+        )
+        lines.append(f"* refinement ({ref['type']}): {bits}")
+        g = ref.get("guarantees")
+        if isinstance(g, dict):
+            lines.append("* guarantees:")
+            lines += [f"    * {k}: {_md_value(v)}" for k, v in g.items()]
+        elif g is not None:
+            lines.append(f"* guarantees: {_md_value(g)}")
+    return lines
+
+
+def _md_controllers(assessments: Sequence[Assessment], entries: Sequence[dict]) -> list[str]:
+    lines = ["", "## Controllers", ""]
+    for a, entry in zip(assessments, entries, strict=True):
+        if not entry["available"]:
+            continue
+        k = entry["controller"]
+        poles = [complex(*p) for p in k["poles"]]  # strict JSON keeps them as [re, im]
+        zeros = [complex(*z) for z in k["zeros"]]
+        lines += [
+            f"### {entry['label']}",
+            "",
+            f"* K(z) numerator: `{fmt_poly(k['num'])}`",
+            f"* K(z) denominator: `{fmt_poly(k['den'])}`",
+            f"* poles: {_md_complex(poles)} (largest modulus {k['pole_radius']:.6g})",
+            f"* zeros: {_md_complex(zeros)}",
+        ]
+        if entry["design"] is not None:
+            lines += _md_design(entry)
+        if a.loop_reasons:
+            lines.append(f"* loop check approximate: {'; '.join(a.loop_reasons)}")
+        lines += [f"* note: {n}" for n in a.notes]
+        lines.append("")
+    return lines
+
+
+def _md_figures(figs: Mapping[str, str]) -> list[str]:
+    if not figs:
+        return []
+    lines = ["## Figures", ""]
+    for key, fname in figs.items():
+        lines += [f"![{key.replace('_', ' ')}]({fname})", "", f"*{CAPTIONS.get(key, '')}*", ""]
+    return lines
+
+
+def _md_versions(doc: dict) -> list[str]:
+    lines = ["## Versions", "", "| package | version |", "| --- | --- |"]
+    lines += [f"| {k} | {v or '–'} |" for k, v in doc["versions"].items()]
+    return [
+        *lines,
+        "",
+        "Sampling convention: the sampler reads y(kT⁻), just before the hold switches; "
+        "the discrete plant is P_d⁻(z) = P_d(z) − P∞(1 − z⁻¹).",
+        "",
+    ]
+
+
+def _markdown(
+    title: str, doc: dict, assessments: Sequence[Assessment], targets: Sequence[Target]
+) -> str:
+    """``report.md`` from the strict-JSON document and the assessments."""
+    has_ev = any(a.evaluation is not None for a in assessments)
+    lines = _md_head(title, doc)
+    lines += markdown_table(assessments, targets)
+    lines += ["", *_md_notes(has_ev, targets)]
+    lines += _md_controllers(assessments, doc["designs"])
+    lines += _md_figures(doc["figures"])
+    lines += _md_versions(doc)
+    return "\n".join(lines)
+
+
+# ===================================================================== write
+def write_report(
+    out_dir: str | os.PathLike,
+    assessments: Sequence[Assessment],
+    *,
+    sampling_time: float,
+    reference: ct.LTI,
+    inputs: Mapping[str, Any],
+    targets: Sequence[Target] = (),
+    data: FrequencyData | None = None,
+    title: str = "hlddc report",
+    extra: Mapping[str, Any] | None = None,
+) -> ReportFiles:
+    """Write ``report.json``, ``report.md`` and the PNG figures into `out_dir`.
+
+    Parameters
+    ----------
+    out_dir : str or path-like
+        Directory, created if needed.
+    assessments : sequence of Assessment
+        From :func:`~hlddc_opt.analysis.assess`.
+    sampling_time : float
+        Sampling period T (s).
+    reference : control.LTI
+        Continuous reference model M (recorded with the inputs).
+    inputs : mapping
+        What the report was made from: data file, band and points, the
+        reference's text, T, options... (JSON-able; written as given).
+    targets : sequence of Target
+        The targets of the interpolation errors (drawn in the figures).
+    data : FrequencyData, optional
+        Continuous plant data, for ``K*(jω)`` in the frequency-response figure.
+    title : str, optional
+        Title of the Markdown page and prefix of the figure titles.
+    extra : mapping, optional
+        More JSON-able content, stored under ``"extra"``.
+
+    Returns
+    -------
+    ReportFiles
+
+    Raises
+    ------
+    OSError
+        When `out_dir` cannot be written.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    ideal, problems = None, []
+    if data is not None:
+        try:  # the ideal controller drawn in the frequency-response figure
+            ideal = ideal_continuous(data, reference)
+        except (ValueError, np.linalg.LinAlgError) as exc:
+            problems.append(f"K*(jω) not computed: {_one_line(exc)}")
+    makers = _figure_makers(
+        assessments, sampling_time=sampling_time, targets=targets, ideal=ideal, name=title
+    )
+    figs, fig_problems = _write_figures(out, makers)
+    doc = _document(
+        title,
+        assessments,
+        sampling_time=sampling_time,
+        reference=reference,
+        inputs=inputs,
+        targets=targets,
+        figs=figs,
+        problems=problems + fig_problems,
+        extra=extra,
+    )
+    clean = jsonable(doc)
+    json_path = write(out / "report.json", clean)
+    md_path = out / "report.md"
+    md_path.write_text(_markdown(title, clean, assessments, targets), encoding="utf-8")
+    return ReportFiles(
+        directory=out,
+        json=json_path,
+        markdown=md_path,
+        figures={k: out / v for k, v in figs.items()},
+    )
+
+
+def write_sweep(
+    out_dir: str | os.PathLike,
+    result: SweepResult,
+    *,
+    inputs: Mapping[str, Any],
+    title: str | None = None,
+) -> tuple[Path, Path]:
+    """Write ``sweep.json`` (inputs, the sweep, versions) and ``sweep.png`` into `out_dir`.
+
+    Parameters
+    ----------
+    out_dir : str or path-like
+        Directory, created if needed.
+    result : SweepResult
+        From :func:`~hlddc_opt.sampling_sweep`.
+    inputs : mapping
+        What the sweep was made from (JSON-able; written as given).
+    title : str, optional
+        Title of the figure (:func:`~hlddc_opt.report.figures.plot_sweep`).
+
+    Returns
+    -------
+    (pathlib.Path, pathlib.Path)
+        The JSON file and the figure.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    doc = {"inputs": dict(inputs), **result.to_dict(), "versions": versions()}
+    json_path = write(out / "sweep.json", doc)
+    png = figures.save_figure(figures.plot_sweep(result, title=title), out / "sweep.png")
+    return json_path, png
