@@ -11,12 +11,21 @@ reference). Loops are analysed exactly from the plant model.
 Run:  .venv/bin/python benchmarks/sampling_sweep.py [--quick]
 
 Writes benchmarks/results/sampling_sweep.json and sampling_sweep_<case>.png.
+
+With ``--cluster`` it measures instead the same sweep run serially and on a local
+Dask cluster (DC motor, 12 periods x tustin, loewner-aa, convex-aa, nonlinear-aa,
+two worker processes of one thread each), checks that the rows are identical and
+writes the wall times and the speed-up to benchmarks/results/sweep_cluster.json:
+
+    OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/sampling_sweep.py --cluster
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
+import os
 import platform
 import sys
 import time
@@ -28,6 +37,7 @@ import numpy as np
 import hlddc_opt as ho
 from hlddc_opt import catalogue
 from hlddc_opt._json import dumps, versions
+from hlddc_opt.parallel import dask_executor
 from hlddc_opt.report.figures import plot_sweep, save_figure
 
 RESULTS = Path(__file__).resolve().parent / "results"
@@ -90,12 +100,135 @@ def checks(name: str, result: ho.SweepResult, claim: bool) -> list[tuple[str, bo
     return out
 
 
+#: The cluster comparison: the DC motor's 12 periods, these methods, 2 workers.
+CLUSTER_METHODS = ("tustin", "loewner-aa", "convex-aa", "nonlinear-aa")
+
+
+def row_differences(a: ho.SweepResult, b: ho.SweepResult) -> list[str]:
+    """Fields that differ between the rows of two sweeps (``==`` on floats, NaN == NaN),
+    the wall time of each design left out."""
+    out = []
+    if len(a.rows) != len(b.rows):
+        return [f"{len(a.rows)} rows against {len(b.rows)}"]
+    for k, (ra, rb) in enumerate(zip(a.rows, b.rows, strict=True)):
+        da, db = dataclasses.asdict(ra), dataclasses.asdict(rb)
+        for key in da:
+            x, y = da[key], db[key]
+            nan = isinstance(x, float) and isinstance(y, float) and math.isnan(x) and math.isnan(y)
+            if key != "design_time" and not nan and x != y:
+                out.append(f"row {k} ({ra.sampling_time:g} {ra.label}) {key}: {x!r} != {y!r}")
+    return out
+
+
+def cluster_benchmark(workers: int = 2) -> dict:
+    """The DC-motor sweep serially, then on a local Dask cluster of `workers` processes."""
+    spec = CASES["dc-motor"]
+    ex = spec["example"]()
+    data = ex.measured_data(2000)
+    kw = {
+        "order": spec["order"],
+        "methods": list(CLUSTER_METHODS),
+        "plant": ex.plant,
+        "grid_points": spec["grid_points"],
+        "grid_low": float(ex.omega[0]),
+    }
+    periods = spec["periods"]
+    load = [os.getloadavg()[0]]
+    t0, c0 = time.perf_counter(), time.process_time()
+    serial = ho.sampling_sweep(data, ex.reference, periods, **kw)
+    serial_s, serial_cpu_s = time.perf_counter() - t0, time.process_time() - c0
+    t0 = time.perf_counter()
+    with dask_executor(workers) as pool:
+        start_s = time.perf_counter() - t0
+        t1 = time.perf_counter()
+        cold = ho.sampling_sweep(data, ex.reference, periods, executor=pool, **kw)
+        cold_s = time.perf_counter() - t1
+        t1 = time.perf_counter()
+        warm = ho.sampling_sweep(data, ex.reference, periods, executor=pool, **kw)
+        warm_s = time.perf_counter() - t1
+    load.append(os.getloadavg()[0])
+    diffs = row_differences(serial, cold) + row_differences(serial, warm)
+    return {
+        "case": "dc-motor",
+        "periods": [float(t) for t in periods],
+        "methods": list(CLUSTER_METHODS),
+        "data_points": data.nfreq,
+        "tasks": len(serial.rows),
+        "workers": workers,
+        "threads_per_worker": 1,
+        "openblas_num_threads": os.environ.get("OPENBLAS_NUM_THREADS"),
+        "load_average_1min": load,
+        "serial_s": serial_s,
+        # CPU time of the serial run: below its wall time when other processes took the cores
+        "serial_cpu_s": serial_cpu_s,
+        "cluster_start_s": start_s,
+        "cluster_first_sweep_s": cold_s,
+        "cluster_second_sweep_s": warm_s,
+        "speedup_first_sweep": serial_s / cold_s,
+        "speedup_second_sweep": serial_s / warm_s,
+        "speedup_with_start": serial_s / (start_s + cold_s),
+        "design_time_sum_s": sum(r.design_time for r in serial.rows),
+        "rows_identical": not diffs,
+        "differences": diffs,
+    }
+
+
+def print_cluster(res: dict) -> None:
+    """The cluster comparison as a table."""
+    print(
+        f"\n== {res['case']}: {len(res['periods'])} periods x {len(res['methods'])} methods = "
+        f"{res['tasks']} designs, {res['workers']} Dask workers (1 thread each) =="
+    )
+    rows = [
+        ("serial (this process)", res["serial_s"], 1.0),
+        ("cluster start", res["cluster_start_s"], math.nan),
+        ("cluster, 1st sweep (workers import)", res["cluster_first_sweep_s"],
+         res["speedup_first_sweep"]),
+        ("cluster, 2nd sweep", res["cluster_second_sweep_s"], res["speedup_second_sweep"]),
+        ("cluster start + 1st sweep", res["cluster_start_s"] + res["cluster_first_sweep_s"],
+         res["speedup_with_start"]),
+    ]  # fmt: skip
+    print(f"{'run':<38} {'wall s':>8} {'speed-up':>9}")
+    for name, wall, up in rows:
+        print(f"{name:<38} {wall:8.2f} {'-' if math.isnan(up) else f'{up:.2f}':>9}")
+    print(
+        f"rows identical to the serial run: {'yes' if res['rows_identical'] else 'NO'}; "
+        f"OPENBLAS_NUM_THREADS={res['openblas_num_threads']}; serial CPU time "
+        f"{res['serial_cpu_s']:.2f} s; "
+        f"1-min load average before/after {res['load_average_1min'][0]:.2f}/"
+        f"{res['load_average_1min'][1]:.2f}"
+    )
+    for d in res["differences"][:10]:
+        print("  " + d)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="3 periods per case (smoke run)")
     parser.add_argument("--cases", default=",".join(CASES), help="comma-separated case names")
+    parser.add_argument(
+        "--cluster",
+        action="store_true",
+        help="only the serial vs Dask-cluster comparison (writes sweep_cluster.json)",
+    )
+    parser.add_argument("--workers", type=int, default=2, help="Dask workers of --cluster")
     args = parser.parse_args(argv)
     RESULTS.mkdir(parents=True, exist_ok=True)
+    if args.cluster:
+        res = cluster_benchmark(args.workers)
+        print_cluster(res)
+        out = RESULTS / "sweep_cluster.json"
+        doc = {
+            "script": "benchmarks/sampling_sweep.py --cluster",
+            "date": datetime.now(UTC).isoformat(timespec="seconds"),
+            "machine": platform.platform(),
+            "cpus": os.cpu_count(),
+            "versions": versions(),
+            **res,
+        }
+        out.write_text(dumps(doc, indent=1))
+        print(f"\nwrote {out.relative_to(RESULTS.parent.parent)}")
+        return 0 if res["rows_identical"] else 1
     report: dict = {
         "script": "benchmarks/sampling_sweep.py",
         "date": datetime.now(UTC).isoformat(timespec="seconds"),

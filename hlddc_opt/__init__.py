@@ -13,10 +13,10 @@ refinement). See ARCHITECTURE.md for where each step lives.
 
 >>> import hlddc_opt as ho
 >>> ex = ho.examples.dc_motor()
->>> res = ho.design(ex.data, ex.reference, ex.sampling_time, order=2)
+>>> res = ho.design(ex.measured_data(), ex.reference, ex.sampling_time, order=2)
 >>> ev = ho.evaluate(ex.plant, ex.reference, res.controller)
->>> bool(ev.stable)
-True
+>>> bool(ev.stable), round(ev.ise, 4)
+(True, 0.0012)
 """
 
 from __future__ import annotations
@@ -39,6 +39,9 @@ _NAMES: dict[str, str] = {
     "FrequencyData": "data",
     "AliasingWarning": "exceptions",
     "DataFileError": "exceptions",
+    "DesignError": "exceptions",
+    "UnstableLoopWarning": "exceptions",
+    "UnstablePlantWarning": "exceptions",
     "LoopGuaranteeWarning": "exceptions",
     "MIMONotImplementedError": "exceptions",
     "ModelSpecError": "exceptions",
@@ -58,12 +61,23 @@ _NAMES: dict[str, str] = {
     "hankel_singular_values": "reduction",
     "RefineOptions": "refine.options",
     "RefinementResult": "refine.driver",
-    "needs_integrator": "refine.structure",
+    "needs_integrator": "ideal",
+    "integral_action": "ideal",
+    "plant_integrators": "ideal",
+    "unstable_plant_poles": "ideal",
+    "IntegralAction": "ideal",
     "discretize": "sampling",
     "holder": "sampling",
     "ProjectionResult": "stability",
     "pole_radius": "stability",
     "stable_projection": "stability",
+    "TrackingAccuracyWarning": "exceptions",
+    "TargetWarning": "exceptions",
+    "TrackingObjective": "tracking",
+    "TrackingPrediction": "tracking",
+    "tracking_grid": "tracking",
+    "tracking_ise": "tracking",
+    "conditioned_realization": "realization",
     "SweepResult": "sweep",
     "sampling_sweep": "sweep",
     "target_grid": "sweep",
@@ -96,32 +110,95 @@ def __dir__() -> list[str]:
 
 if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerly
     from . import analysis, examples, export, io, refine, report, specs  # noqa: F401
-    from ._models import to_transfer_function  # noqa: F401
+    from ._models import (  # noqa: F401
+        to_transfer_function,
+    )
     from .aliasing import (  # noqa: F401
         AliasingReport,
         HighFrequencyAsymptote,
         alias_grid,
         sampled_plant,
     )
-    from .analysis.sampled import DiscreteLoop, Evaluation, closed_loop, evaluate  # noqa: F401
-    from .data import FrequencyData  # noqa: F401
+    from .analysis.sampled import (  # noqa: F401
+        DiscreteLoop,
+        Evaluation,
+        closed_loop,
+        evaluate,
+    )
+    from .data import (  # noqa: F401
+        FrequencyData,
+    )
     from .exceptions import (  # noqa: F401
         AliasingWarning,
         DataFileError,
+        DesignError,
         LoopGuaranteeWarning,
         MIMONotImplementedError,
         ModelSpecError,
         RefinementError,
         RefinementWarning,
+        TargetWarning,
+        TrackingAccuracyWarning,
+        UnstableLoopWarning,
+        UnstablePlantWarning,
     )
-    from .ideal import ideal_continuous, ideal_discrete  # noqa: F401
-    from .interpolation import Loewner, LoewnerFit, loewner  # noqa: F401
-    from .loop import LoopCheck, loop_check, loop_plant, nyquist_check  # noqa: F401
-    from .reduction import ReductionResult, balanced_truncation, hankel_singular_values  # noqa: F401
-    from .refine.driver import RefinementResult  # noqa: F401
-    from .refine.options import RefineOptions  # noqa: F401
-    from .refine.structure import needs_integrator  # noqa: F401
-    from .sampling import discretize, holder  # noqa: F401
-    from .stability import ProjectionResult, pole_radius, stable_projection  # noqa: F401
-    from .sweep import SweepResult, sampling_sweep, target_grid  # noqa: F401
-    from .synthesis import DesignResult, design, design_lddc, tustin_baseline  # noqa: F401
+    from .ideal import (  # noqa: F401
+        IntegralAction,
+        ideal_continuous,
+        ideal_discrete,
+        integral_action,
+        needs_integrator,
+        plant_integrators,
+        unstable_plant_poles,
+    )
+    from .interpolation import (  # noqa: F401
+        Loewner,
+        LoewnerFit,
+        loewner,
+    )
+    from .loop import (  # noqa: F401
+        LoopCheck,
+        loop_check,
+        loop_plant,
+        nyquist_check,
+    )
+    from .realization import (  # noqa: F401
+        conditioned_realization,
+    )
+    from .reduction import (  # noqa: F401
+        ReductionResult,
+        balanced_truncation,
+        hankel_singular_values,
+    )
+    from .refine.driver import (  # noqa: F401
+        RefinementResult,
+    )
+    from .refine.options import (  # noqa: F401
+        RefineOptions,
+    )
+    from .sampling import (  # noqa: F401
+        discretize,
+        holder,
+    )
+    from .stability import (  # noqa: F401
+        ProjectionResult,
+        pole_radius,
+        stable_projection,
+    )
+    from .sweep import (  # noqa: F401
+        SweepResult,
+        sampling_sweep,
+        target_grid,
+    )
+    from .synthesis import (  # noqa: F401
+        DesignResult,
+        design,
+        design_lddc,
+        tustin_baseline,
+    )
+    from .tracking import (  # noqa: F401
+        TrackingObjective,
+        TrackingPrediction,
+        tracking_grid,
+        tracking_ise,
+    )

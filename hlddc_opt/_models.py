@@ -18,6 +18,7 @@ __all__ = [
     "dc_gain",
     "discrete_response",
     "evaluate_model",
+    "is_static",
     "ss_matrices",
     "to_transfer_function",
 ]
@@ -25,6 +26,19 @@ __all__ = [
 
 def _is_lti(sys: Any) -> bool:
     return isinstance(sys, ct.TransferFunction | ct.StateSpace)
+
+
+def is_static(sys: ct.LTI) -> bool:
+    """True for a model without dynamics (a constant gain)."""
+    if isinstance(sys, ct.StateSpace):
+        return sys.nstates == 0
+    tf = sys
+    return all(
+        np.trim_zeros(np.atleast_1d(tf.den[i][j]), "f").size <= 1
+        and np.trim_zeros(np.atleast_1d(tf.num[i][j]), "f").size <= 1
+        for i in range(tf.noutputs)
+        for j in range(tf.ninputs)
+    )
 
 
 def check_continuous_model(sys: Any, name: str, *, proper: bool = True) -> ct.LTI:
@@ -37,6 +51,10 @@ def check_continuous_model(sys: Any, name: str, *, proper: bool = True) -> ct.LT
             f"`{name}` must be a continuous-time control.TransferFunction or "
             f"control.StateSpace, got {type(sys).__name__}."
         )
+    if sys.dt is None and is_static(sys):
+        # python-control gives static gains dt=None ("any time base"): that is no
+        # discrete model; the caller decides whether a static model makes sense
+        return sys
     if not ct.isctime(sys, strict=True):
         raise ValueError(
             f"`{name}` must be continuous-time (dt=0), got a discrete-time model (dt={sys.dt})."

@@ -47,6 +47,7 @@ __all__ = [
     "AliasingWarning",
     "HighFrequencyAsymptote",
     "alias_grid",
+    "check_feedthrough",
     "fit_asymptote",
     "sampled_plant",
 ]
@@ -379,6 +380,65 @@ class AliasingReport:
 
 
 # ------------------------------------------------------------------ the main sum
+#: most alias terms on each side (10⁵: with the data band of a 10 kHz analyser and
+#: T = 1 ms that is far beyond what the data cover; larger values only cost time)
+MAX_TERMS = 100_000
+#: most (frequency × term) pairs evaluated at once (bounds the memory of the sum)
+CHUNK = 1_000_000
+#: most (frequency × term) pairs in one sum (time: about 1 s per 10⁷)
+MAX_WORK = 2 * 10**8
+
+
+class _Channel:
+    """One channel of the data: values at any frequency, and its asymptote."""
+
+    def __init__(self, data: FrequencyData, i: int, j: int, k_terms: int, t: float, d) -> None:
+        h = data.response[i, j]
+        self.values = _ChannelValues(data.omega, h)
+        self.asym = None
+        if k_terms:
+            self.asym = fit_asymptote(
+                data.omega, h, pole=np.pi / t, feedthrough=None if d is None else float(d[i, j])
+            )
+
+
+def _chunk_sum(
+    ch: _Channel, data: FrequencyData, t: float, w: NDArray, ks: NDArray, k_terms: int
+) -> dict:
+    """The sum over the terms `ks` at the frequencies `w`, and its error estimates."""
+    ws = 2 * np.pi / t
+    W = w[:, None] + ks[None, :] * ws  # signed alias frequencies (n, 2K+1)
+    absW = np.abs(W)
+    inside = absW <= data.omega[-1] * (1 + 1e-9)
+    z = np.exp(1j * w * t)
+    # R(jω_k) = (1 − e^{−jω_kT})/(jω_kT) and e^{−jω_kT} = z⁻¹ for every k
+    R = (1 - 1 / z)[:, None] / (1j * W * t)
+    vals = np.zeros(W.shape, dtype=complex)
+    err = np.zeros(W.shape)
+    v_in, e_in, exact = ch.values(absW[inside])
+    vals[inside] = np.where(W[inside] >= 0, v_in, np.conj(v_in))
+    err[inside] = e_in
+    out = {"n_data": int(exact.sum()), "n_interp": int((~exact).sum())}
+    out["n_out"] = int((~inside).sum())
+    if k_terms == 0:
+        out.update(value=vals[:, 0] * R[:, 0], interp=err[:, 0] * np.abs(R[:, 0]))
+        return out
+    asym = ch.asym
+    terms = np.where(inside, vals - asym(1j * W), 0.0) * R
+    outer = np.abs(ks) > k_terms / 2
+    w_top = data.omega[-1]
+    # tail beyond the data band: residual ~ ω^-(d+3), R ~ 1/ω
+    tail = asym.top_residual * abs(holder(1j * w_top, t)) * w_top / ws
+    out.update(
+        value=terms.sum(axis=1) + asym.sampled(w, t),
+        trunc=np.abs((terms * outer[None, :]).sum(axis=1)),
+        interp=(err * np.abs(R)).sum(axis=1),
+        extrap=np.where((~inside).sum(axis=1) > 0, tail, 0.0),
+        ferr=asym.feedthrough_uncertainty * np.abs(1 - 1 / z) / 2,
+    )
+    return out
+
+
 def _alias_sum(
     data: FrequencyData,
     t: float,
@@ -386,66 +446,41 @@ def _alias_sum(
     k_terms: int,
     feedthrough: ArrayLike | None,
 ) -> tuple[NDArray, AliasingReport]:
-    """The aliasing sum with `k_terms` terms on each side, and its report."""
+    """The aliasing sum with `k_terms` terms on each side, and its report.
+
+    Evaluated in chunks of frequencies, so that memory stays bounded (about
+    :data:`CHUNK` terms at a time) whatever the number of terms.
+    """
     p, m = data.shape
+    d_given = None
     if feedthrough is not None:
         d_given = np.broadcast_to(np.asarray(feedthrough, dtype=float), (p, m))
-    nyq = np.pi / t
-    ws = 2 * np.pi / t
     ks = np.arange(-k_terms, k_terms + 1)
-    W = w[:, None] + ks[None, :] * ws  # signed alias frequencies (N, 2K+1)
-    absW = np.abs(W)
-    inside = absW <= data.omega[-1] * (1 + 1e-9)
-    z = np.exp(1j * w * t)
-    # R(jω_k) = (1 − e^{−jω_kT})/(jω_kT) and e^{−jω_kT} = z⁻¹ for every k
-    R = (1 - 1 / z)[:, None] / (1j * W * t)
-
+    rows = max(1, CHUNK // ks.size)
     out = np.empty((p, m, w.size), dtype=complex)
-    trunc = np.zeros(w.size)
-    interp = np.zeros(w.size)
-    extrap = np.zeros(w.size)
-    ferr = np.zeros(w.size)
-    n_data = n_interp = 0
+    err = {key: np.zeros(w.size) for key in ("trunc", "interp", "extrap", "ferr")}
+    n_data = n_interp = n_extrap = 0
     asymptotes = []
-    outer = np.abs(ks) > k_terms / 2
     for i in range(p):
         for j in range(m):
-            h = data.response[i, j]
-            values = _ChannelValues(data.omega, h)
-            vals = np.zeros(W.shape, dtype=complex)
-            err = np.zeros(W.shape)
-            v_in, e_in, exact = values(absW[inside])
-            n_data += int(exact.sum())
-            n_interp += int((~exact).sum())
-            vals[inside] = np.where(W[inside] >= 0, v_in, np.conj(v_in))
-            err[inside] = e_in
-            if k_terms == 0:
-                out[i, j] = vals[:, 0] * R[:, 0]
-                interp = np.maximum(interp, err[:, 0] * np.abs(R[:, 0]))
-                continue
-            asym = fit_asymptote(
-                data.omega,
-                h,
-                pole=nyq,
-                feedthrough=None if feedthrough is None else float(d_given[i, j]),
-            )
-            asymptotes.append(asym)
-            resid = np.where(inside, vals - asym(1j * W), 0.0)
-            terms = resid * R
-            out[i, j] = terms.sum(axis=1) + asym.sampled(w, t)
-            trunc = np.maximum(trunc, np.abs((terms * outer[None, :]).sum(axis=1)))
-            interp = np.maximum(interp, (err * np.abs(R)).sum(axis=1))
-            # tail beyond the data band: residual ~ ω^-(d+3), R ~ 1/ω
-            n_out = (~inside).sum(axis=1)
-            w_top = data.omega[-1]
-            tail = asym.top_residual * abs(holder(1j * w_top, t)) * w_top / ws
-            extrap = np.maximum(extrap, np.where(n_out > 0, tail, 0.0))
-            ferr = np.maximum(ferr, asym.feedthrough_uncertainty * np.abs(1 - 1 / z) / 2)
-    n_extrap = int((~inside).sum()) * p * m
+            ch = _Channel(data, i, j, k_terms, t, d_given)
+            if ch.asym is not None:
+                asymptotes.append(ch.asym)
+            for start in range(0, w.size, rows):
+                sl = slice(start, start + rows)
+                part = _chunk_sum(ch, data, t, w[sl], ks, k_terms)
+                out[i, j, sl] = part["value"]
+                n_data += part["n_data"]
+                n_interp += part["n_interp"]
+                n_extrap += part["n_out"]
+                for key in err:
+                    if key in part:
+                        err[key][sl] = np.maximum(err[key][sl], part[key])
     mag = np.max(np.abs(out), axis=(0, 1))
     if k_terms == 0:  # the note's band-limited formula: the aliasing error is not estimated
-        trunc = np.full(w.size, np.nan)
-    rel = (trunc + interp + extrap + ferr) / np.maximum(mag, np.finfo(float).tiny)
+        err["trunc"] = np.full(w.size, np.nan)
+    total = err["trunc"] + err["interp"] + err["extrap"] + err["ferr"]
+    ws = 2 * np.pi / t
     report = AliasingReport(
         aliasing=k_terms,
         sampling_time=t,
@@ -454,14 +489,64 @@ def _alias_sum(
         from_data=n_data,
         interpolated=n_interp,
         extrapolated=n_extrap,
-        highest_frequency=float(absW.max()),
-        truncation_error=trunc,
-        interpolation_error=interp,
-        extrapolation_error=extrap,
-        feedthrough_error=ferr,
-        relative_error=rel,
+        highest_frequency=float(max(abs(w[-1] + k_terms * ws), abs(w[0] - k_terms * ws))),
+        truncation_error=err["trunc"],
+        interpolation_error=err["interp"],
+        extrapolation_error=err["extrap"],
+        feedthrough_error=err["ferr"],
+        relative_error=total / np.maximum(mag, np.finfo(float).tiny),
     )
     return out, report
+
+
+def _check_work(k_terms: int, n: int, name: str = "aliasing") -> None:
+    """Refuse sums too large to be computed in reasonable time, before computing them."""
+    if k_terms > MAX_TERMS:
+        raise ValueError(
+            f"`{name}` = {k_terms} alias terms on each side is above the limit of {MAX_TERMS}: "
+            "the sum converges long before (use 'auto', which stops when it has)."
+        )
+    work = n * (2 * k_terms + 1)
+    if work > MAX_WORK:
+        raise ValueError(
+            f"`{name}` = {k_terms} terms on {n} frequencies is {work:.3g} plant evaluations, "
+            f"above the limit of {MAX_WORK:.0e}: use fewer target frequencies (`grid`/`omega`) "
+            "or fewer terms."
+        )
+
+
+def check_feedthrough(feedthrough: object, shape: tuple[int, int]) -> NDArray | None:
+    """A known plant feedthrough ``P∞``: None, a real number, or a real (p, m) array.
+
+    Parameters
+    ----------
+    feedthrough : float or array_like or None
+        The value given.
+    shape : tuple of int
+        ``(p, m)`` of the plant.
+
+    Returns
+    -------
+    ndarray of shape (p, m) or None
+    """
+    if feedthrough is None:
+        return None
+    try:
+        d = np.asarray(feedthrough, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(
+            "`feedthrough` must be a real number, P∞ = P(j∞) (or a (p, m) array of them), "
+            f"got {feedthrough!r}."
+        ) from None
+    try:
+        d = np.broadcast_to(d, shape)
+    except ValueError:
+        raise ValueError(
+            f"`feedthrough` must be a scalar or have shape {shape}, got {np.shape(d)}."
+        ) from None
+    if not np.all(np.isfinite(d)):
+        raise ValueError(f"`feedthrough` must be finite, got {feedthrough!r}.")
+    return d
 
 
 def resolve_aliasing(aliasing: int | str, data: FrequencyData, sampling_time: float) -> int:
@@ -535,6 +620,7 @@ def sampled_plant(
     True
     """
     data = as_frequency_data(data, "data", continuous=True)
+    feedthrough = check_feedthrough(feedthrough, data.shape)
     t = check_sampling_time(sampling_time)
     k_terms = resolve_aliasing(aliasing, data, t)
     nyq = np.pi / t
@@ -560,7 +646,8 @@ def sampled_plant(
     if isinstance(aliasing, str):
         # "auto": add terms (16, 64, 256, ...) until the outer half of them
         # contributes < rtol relative, or the data band is exhausted
-        k_max = k_terms
+        # (within the limits of time: the sum has long converged by then)
+        k_max = max(1, min(k_terms, MAX_TERMS, (MAX_WORK // max(w.size, 1) - 1) // 2))
         k_terms = min(16, k_max)
         while True:
             out, report = _alias_sum(data, t, w, k_terms, feedthrough)
@@ -569,6 +656,7 @@ def sampled_plant(
                 break
             k_terms = min(4 * k_terms, k_max)
     else:
+        _check_work(k_terms, w.size)
         out, report = _alias_sum(data, t, w, k_terms, feedthrough)
     n_extrap = report.extrapolated
     if n_extrap:

@@ -44,13 +44,18 @@ __all__ = [
 ]
 
 #: The note's target: aliasing 0 (``P(jω)R(jω)``) and the note's sampled reference.
-NOTE_TARGET = {"aliasing": 0, "reference_sampling": "note"}
+NOTE_TARGET = {"target": "note", "aliasing": 0, "reference_sampling": "note"}
 #: The aliasing-aware target: ``P_d⁻`` from the data beyond Nyquist, ZOH-sampled reference.
 AWARE_TARGET = {"aliasing": "auto", "reference_sampling": "zoh"}
 _MM = {"weight": "model_matching"}
+#: the interpolation objective with the relative weight, as the routes had it before
+#: ``design`` chose its objective from the data (they stay comparable across releases)
+_REL = {"weight": "relative"}
+_TRACK = {"objective": "tracking"}
 
 #: Methods that refine at fixed order (cvxpy / CasADi); the others are closed-form.
-_REFINED = ("convex", "nonlinear")
+#: ``"default"`` is :func:`~hlddc_opt.design` with no option at all (a refinement).
+_REFINED = ("convex", "nonlinear", "default")
 
 #: The note's examples by name (``Example.name``) and the controller order the note uses.
 EXAMPLE_ORDERS = {"dc-motor": 2, "flexible-transmission": 8}
@@ -86,8 +91,11 @@ class Route(NamedTuple):
 
     @property
     def aliasing_aware(self) -> bool:
-        """True when the route designs on the aliasing-aware target."""
-        return self.options.get("aliasing", 0) != 0
+        """True when the route designs on the aliasing-aware target (the default's)."""
+        if self.method in ("note", "tustin"):
+            return False
+        default = 0 if self.options.get("target") == "note" else "auto"
+        return self.options.get("aliasing", default) != 0
 
 
 def _route(label: str, method: str, *options: Mapping[str, Any]) -> Route:
@@ -109,8 +117,11 @@ ROUTES: tuple[Route, ...] = (
     _route("convex", "convex", NOTE_TARGET),
     _route("nonlinear", "nonlinear", NOTE_TARGET),
     _route("loewner-aa", "loewner", AWARE_TARGET),
-    _route("convex-aa", "convex", AWARE_TARGET),
-    _route("nonlinear-aa", "nonlinear", AWARE_TARGET),
+    _route("convex-aa", "convex", AWARE_TARGET, _REL),
+    _route("nonlinear-aa", "nonlinear", AWARE_TARGET, _REL),
+    _route("default", "default"),
+    _route("tracking", "convex", AWARE_TARGET, _TRACK),
+    _route("tracking-nl", "nonlinear", AWARE_TARGET, _TRACK),
     _route("convex-aa mm", "convex", AWARE_TARGET, _MM),
     _route("convex (mm weight)", "convex", NOTE_TARGET, _MM),
     _route("convex-aa (mm weight)", "convex", AWARE_TARGET, _MM),
@@ -118,7 +129,17 @@ ROUTES: tuple[Route, ...] = (
 )
 
 #: The routes of a sampling-period sweep (:func:`hlddc_opt.sampling_sweep`).
-SWEEP = ("tustin", "loewner", "convex", "nonlinear", "loewner-aa", "convex-aa", "nonlinear-aa")
+SWEEP = (
+    "tustin",
+    "loewner",
+    "convex",
+    "nonlinear",
+    "loewner-aa",
+    "convex-aa",
+    "nonlinear-aa",
+    "default",
+    "tracking",
+)
 #: The rows of ``hlddc demo``, in order.
 DEMO = (
     "tustin (note)",
@@ -131,6 +152,7 @@ DEMO = (
     "nonlinear",
     "nonlinear-aa",
     "convex-aa mm",
+    "default",
 )
 
 _BY_LABEL = {r.label: r for r in ROUTES}
@@ -158,7 +180,7 @@ def route(label: str) -> Route:
     >>> from hlddc_opt import catalogue
     >>> r = catalogue.route("convex-aa")
     >>> r.method, r.options
-    ('convex', {'aliasing': 'auto', 'reference_sampling': 'zoh'})
+    ('convex', {'aliasing': 'auto', 'reference_sampling': 'zoh', 'weight': 'relative'})
     """
     try:
         return _BY_LABEL[label]
@@ -189,7 +211,8 @@ def design_methods() -> tuple[str, ...]:
     tuple of str
         ``("loewner", "convex", "nonlinear")``: ``hlddc design --method`` offers these.
     """
-    return tuple(dict.fromkeys(r.method for r in ROUTES if r.method not in ("note", "tustin")))
+    skip = ("note", "tustin", "default")
+    return tuple(dict.fromkeys(r.method for r in ROUTES if r.method not in skip))
 
 
 def build(
@@ -250,7 +273,7 @@ def build(
         reference,
         sampling_time,
         order,
-        spec.method,
+        None if spec.method == "default" else spec.method,
         grid=grid,
         **spec.options,
         **options,
@@ -297,6 +320,8 @@ def build_example(
     T, M = example.sampling_time, example.reference
     if spec.method == "tustin":
         return build(spec, measured, M, T, order, lddc_data=example.data_lddc)
+    if spec.method == "default":
+        return build(spec, measured, M, T, order)  # no option at all: its own grid
     if spec.aliasing_aware:
         grid = example.omega if aware_grid is None else aware_grid
         return build(spec, measured, M, T, order, grid=grid)

@@ -1,11 +1,16 @@
-"""Command line: ``hlddc demo``, ``hlddc design`` and ``hlddc sweep``.
+"""Command line: ``hlddc demo``, ``hlddc design``, ``hlddc sweep`` and ``hlddc samples``.
 
-Every subcommand has ``--help``. Malformed input (a file that cannot be read,
-units that do not add up, a reference that is not proper or not stable, a
-non-positive period, an unknown method, a design that fails) gives one line on
-stderr, ``hlddc: error: ...``, and exit code 2, never a traceback; set the
-environment variable ``HLDDC_TRACEBACK=1`` to see one anyway. Warnings of the
-toolbox are printed as ``hlddc: warning: ...`` lines after a successful run.
+Every subcommand has ``--help``. Any error (bad input, a failed design or
+computation, any unexpected exception) is one line on stderr, ``hlddc: error:
+...``, and exit code 2, never a traceback (``HLDDC_TRACEBACK=1`` shows one);
+Ctrl-C is ``hlddc: error: interrupted``, exit code 130. Warnings of the toolbox
+are printed as ``hlddc: warning: ...`` lines at the end of the run.
+
+``--data sample:NAME`` reads a sample file of the package (``hlddc samples``,
+:mod:`hlddc_opt.samples`). ``--export c,sos,json`` (with ``--out``) writes the
+controller's files beside the report
+(:func:`hlddc_opt.report.write.write_controller_files`); for ``demo``, those of
+its best design (:func:`hlddc_opt.demo.best_design`).
 
 This module is argparse and :func:`main` only: the demo lives in
 :mod:`hlddc_opt.demo`, the designs in :mod:`hlddc_opt.catalogue`, the tables and
@@ -20,6 +25,8 @@ Examples
     hlddc demo dc-motor --out report/
     hlddc design --data plant.csv --reference "second-order wn=1 zeta=1" \\
         --sampling-time 0.9 --order 2 --out report/
+    hlddc design --data sample:dc-motor --reference "second-order wn=1 zeta=1" \\
+        --sampling-time 0.9 --order 2 --out report/ --export c,sos,json
     hlddc sweep --data plant.csv --reference "[1]/[1, 2, 1]" --order 2 \\
         --period-range 0.1:1:5 --methods tustin,loewner,loewner-aa --out sweep/
 """
@@ -32,279 +39,30 @@ import os
 import sys
 import warnings
 from collections.abc import Callable, Sequence
-from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
-from .catalogue import EXAMPLE_ORDERS, SWEEP, Route, build, design_methods, route
-
-if TYPE_CHECKING:
-    import control as ct
-    import numpy as np
-
-    from .analysis import Candidate
-    from .data import FrequencyData
-    from .synthesis import DesignResult
+from .catalogue import EXAMPLE_ORDERS, SWEEP, design_methods
+from .commands import (
+    EXPORT_KINDS,
+    INPUT_ERRORS,
+    RUN_ERRORS,
+    CLIError,
+    cmd_demo,
+    cmd_design,
+    cmd_samples,
+    cmd_sweep,
+    exc_line,
+    one_line,
+)
 
 __all__ = ["build_parser", "main"]
 
-#: Exceptions that mean "the input is not acceptable" (exit code 2, one line).
-INPUT_ERRORS = (ValueError, TypeError, NotImplementedError, ImportError, KeyError)
-#: Exceptions of a computation that failed (exit code 1, one line).
-RUN_ERRORS = (RuntimeError, ArithmeticError)
 
-
-class CLIError(Exception):
-    """An error for the user: one line on stderr and exit code `code`."""
-
-    def __init__(self, message: str, code: int = 2) -> None:
-        super().__init__(message)
-        self.code = code
-
-
-def _one_line(text: str) -> str:
-    return " ".join(str(text).split())
-
-
-def _exc_line(exc: BaseException) -> str:
-    return _one_line(str(exc)) or type(exc).__name__
-
-
-def _print_files(files: Any) -> None:
-    names = [files.json.name, files.markdown.name, *(p.name for p in files.figures.values())]
-    print(f"\nreport written to {files.directory}: {', '.join(names)}")
-
-
-# ====================================================================== demo
-def _cmd_demo(args: argparse.Namespace) -> int:
-    # the demo loads python-control, the solvers and matplotlib: not for `--help`
-    from .demo import DEMO_ORDERS, EXAMPLES, run_demo, write_demo_report
-    from .report import comparison_table
-
-    ex = EXAMPLES[args.example]()
-    print(f"{ex.description}; T = {ex.sampling_time} s; order {DEMO_ORDERS[args.example]}")
-    run = run_demo(args.example)
-    print(comparison_table(run.assessments, run.targets))
-    if args.out:
-        _print_files(write_demo_report(run, args.out))
-    return 0
-
-
-# ==================================================================== design
-def _read_inputs(args: argparse.Namespace) -> tuple[FrequencyData, ct.LTI, ct.LTI | None]:
-    # python-control is loaded by the parsers: imported when a command runs
-    from .io import read_frequency_data
-    from .specs import parse_plant, parse_reference
-
-    data = read_frequency_data(args.data, units=args.units)
-    if not data.issiso:
-        raise CLIError(
-            f"{args.data}: the data are {data.shape[0]}x{data.shape[1]}; "
-            "the command line designs SISO controllers only."
-        )
-    reference = parse_reference(args.reference)
-    plant = parse_plant(args.plant_model) if args.plant_model else None
-    return data, reference, plant
-
-
-def _design_grid(
-    data: FrequencyData, T: float, aliasing: int | str, grid_points: int | None
-) -> np.ndarray | None:
-    """Target grid: `grid_points` data frequencies below 0.95 π/T if asked; else all
-    the data for the note's formula when they stay below Nyquist, else 50 of them."""
-    from .sweep import target_grid  # numerical modules: not for `--help`
-
-    if grid_points is not None:
-        return target_grid(data, T, grid_points)
-    if aliasing == 0 and data.omega[-1] < math.pi / T:
-        return None
-    return target_grid(data, T, 50)
-
-
-def _design_route(args: argparse.Namespace) -> Route:
-    """The route asked for: method, target options and the refinement's integrator."""
-    method = args.method
-    options: dict[str, Any] = {
-        "aliasing": args.aliasing,
-        "reference_sampling": args.reference_sampling,
-    }
-    if args.integrator is not None:
-        if method == "loewner":
-            if args.integrator != "auto":
-                raise CLIError(
-                    "--integrator on/off applies to --method convex or nonlinear; the "
-                    "Loewner route keeps an integrator when the data show one."
-                )
-        else:
-            options["integrator"] = {"auto": "auto", "on": True, "off": False}[args.integrator]
-    exact = args.aliasing != 0 or args.reference_sampling == "zoh"
-    return Route(method + ("-aa" if exact else ""), method, options)
-
-
-def _design_candidates(
-    args: argparse.Namespace, data: FrequencyData, reference: ct.LTI, spec: Route
-) -> tuple[DesignResult, list[Candidate]]:
-    """The design asked for and the Tustin baseline (which may fail: then a row n/a)."""
-    import numpy as np
-
-    from .analysis import Candidate
-
-    T, order = args.sampling_time, args.order
-    grid = _design_grid(data, T, args.aliasing, args.grid_points)
-    try:
-        res = build(spec, data, reference, T, order, grid=grid)
-    except (ValueError, TypeError) as exc:
-        raise CLIError(f"design failed: {_exc_line(exc)}") from exc
-    label = "tustin (L-DDC)"
-    try:
-        k = build(route("tustin"), data, reference, T, order)
-        tustin = Candidate(label=label, controller=k, kind="baseline")
-    except (ValueError, np.linalg.LinAlgError) as exc:
-        tustin = Candidate(label=label, failure=f"n/a ({_exc_line(exc)})", kind="baseline")
-    return res, [tustin, Candidate.from_result(spec.label, res)]
-
-
-def _print_design(args: argparse.Namespace, data: FrequencyData, res: DesignResult) -> None:
-    T = args.sampling_time
-    print(
-        f"data: {args.data}, {data.nfreq} points in [{data.omega[0]:.4g}, "
-        f"{data.omega[-1]:.4g}] rad/s; T = {T:g} s (Nyquist {math.pi / T:.4g} rad/s)"
-    )
-    print(
-        f"design: method {args.method}, order {res.order}, target on {res.target.nfreq} points "
-        f"in [{res.target.omega[0]:.4g}, {res.target.omega[-1]:.4g}] rad/s, aliasing terms "
-        f"{res.aliasing.aliasing}, reference sampling {args.reference_sampling}"
-    )
-    if res.order != args.order:
-        print(f"note: the data support order {res.order} only (asked for {args.order}).")
-
-
-def _inputs(
-    command: str, args: argparse.Namespace, data: FrequencyData, reference: ct.LTI
-) -> dict:
-    """What ``report.json`` / ``sweep.json`` record first of a command on a data file."""
-    from .report import data_summary, model_summary  # python-control: not for `--help`
-
-    return {
-        "command": command,
-        "data_file": str(Path(args.data)),
-        "units": args.units,
-        "data": data_summary(data),
-        "reference_spec": args.reference,
-        "reference": model_summary(reference),
-        "plant_model_spec": args.plant_model,
-    }
-
-
-def _design_inputs(
-    args: argparse.Namespace,
-    data: FrequencyData,
-    reference: ct.LTI,
-    plant: ct.LTI | None,
-    res: DesignResult,
-) -> dict:
-    """What ``report.json`` records of a design command."""
-    from .report import model_summary  # python-control: not for `--help`
-
-    return {
-        **_inputs("design", args, data, reference),
-        "plant_model": None if plant is None else model_summary(plant),
-        "sampling_time": args.sampling_time,
-        "order": args.order,
-        "method": args.method,
-        "integrator": args.integrator,
-        "aliasing": args.aliasing,
-        "reference_sampling": args.reference_sampling,
-        "grid_points": args.grid_points,
-        "target_grid": {
-            "points": int(res.target.nfreq),
-            "band_rad_s": [float(res.target.omega[0]), float(res.target.omega[-1])],
-        },
-    }
-
-
-def _cmd_design(args: argparse.Namespace) -> int:
-    # the analysis and the report load python-control and matplotlib: not for `--help`
-    from .analysis import Target, assess
-    from .demo import AA_TARGET_TITLE, NOTE_TARGET_TITLE
-    from .report import comparison_table, write_report
-
-    data, reference, plant = _read_inputs(args)
-    spec = _design_route(args)
-    res, candidates = _design_candidates(args, data, reference, spec)
-    exact = spec.aliasing_aware or args.reference_sampling == "zoh"
-    target = Target(
-        "design",
-        AA_TARGET_TITLE if exact else NOTE_TARGET_TITLE,
-        "e",
-        res.target,
-        short="aliasing-aware target" if exact else "note's target",
-    )
-    assessments = assess(
-        candidates,
-        sampling_time=args.sampling_time,
-        reference=reference,
-        plant=plant,
-        data=data,
-        targets=[target],
-    )
-    _print_design(args, data, res)
-    print(comparison_table(assessments, [target]))
-    if args.out:
-        files = write_report(
-            args.out,
-            assessments,
-            sampling_time=args.sampling_time,
-            reference=reference,
-            inputs=_design_inputs(args, data, reference, plant, res),
-            targets=[target],
-            data=data,
-            title=f"hlddc design: {Path(args.data).name}",
-        )
-        _print_files(files)
-    return 0
-
-
-# ===================================================================== sweep
-def _cmd_sweep(args: argparse.Namespace) -> int:
-    # the sweep and its report load python-control, the solvers and matplotlib
-    from .report import sweep_loop_table, write_sweep
-    from .sweep import sampling_sweep
-
-    data, reference, plant = _read_inputs(args)
-    periods = args.periods if args.periods is not None else args.period_range
-    methods = args.methods or list(SWEEP)
-    result = sampling_sweep(
-        data,
-        reference,
-        periods,
-        order=args.order,
-        methods=methods,
-        plant=plant,
-        grid_points=args.grid_points,
-        progress=True,
-    )
-    print(result.table())
-    if plant is None:
-        print(sweep_loop_table(result))
-    if args.out:
-        inputs = {
-            **_inputs("sweep", args, data, reference),
-            "order": args.order,
-            "periods": list(periods),
-            "methods": methods,
-            "grid_points": args.grid_points,
-        }
-        write_sweep(args.out, result, inputs=inputs)
-        print(f"\nsweep written to {Path(args.out)}: sweep.json, sweep.png")
-    return 0
-
-
-# ============================================================ argument types
 class _Parser(argparse.ArgumentParser):
     """argparse with one-line errors (exit code 2)."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
-        self.exit(2, f"hlddc: error: {_one_line(message)} (see '{self.prog} --help')\n")
+        self.exit(2, f"hlddc: error: {one_line(message)} (see '{self.prog} --help')\n")
 
 
 def _positive_float(text: str) -> float:
@@ -381,6 +139,17 @@ def _period_range(text: str) -> list[float]:
     return [float(t) for t in np.logspace(np.log10(a), np.log10(b), n)]
 
 
+def _exports(text: str) -> list[str]:
+    kinds = [p for p in (x.strip().lower() for x in text.split(",")) if p]
+    bad = [k for k in kinds if k not in EXPORT_KINDS]
+    if bad or not kinds:
+        raise argparse.ArgumentTypeError(
+            f"expected a comma-separated subset of {','.join(EXPORT_KINDS)}, got {text!r}"
+            + (f" (unknown: {', '.join(bad)})" if bad else "")
+        )
+    return list(dict.fromkeys(kinds))
+
+
 def _methods(text: str) -> list[str]:
     known = list(SWEEP)
     labels = [p for p in (x.strip() for x in text.split(",")) if p]
@@ -402,7 +171,8 @@ def _data_arguments(p: argparse.ArgumentParser) -> None:
         required=True,
         metavar="FILE",
         help="plant frequency response: CSV (omega,re,im | omega,mag,phase_deg | freq_hz,...; "
-        "'#' comments) or NPZ (arrays omega, response)",
+        "'#' comments) or NPZ (arrays omega, response); sample:NAME for a sample file "
+        "of the package (hlddc samples)",
     )
     p.add_argument(
         "--units",
@@ -437,6 +207,17 @@ def _out_argument(p: argparse.ArgumentParser, what: str) -> None:
     p.add_argument("--out", metavar="DIR", help=f"write {what}")
 
 
+def _export_argument(p: argparse.ArgumentParser, which: str) -> None:
+    p.add_argument(
+        "--export",
+        type=_exports,
+        default=None,
+        metavar="c,sos,json",
+        help=f"write {which} into --out (required): controller.c (C99), controller_sos.csv "
+        "(second-order sections, difference equation), controller.json (every form)",
+    )
+
+
 _REPORT_FILES = "report.json, report.md and PNG figures"
 
 
@@ -451,7 +232,8 @@ def _add_demo(sub: Any) -> None:
     )
     p.add_argument("example", nargs="?", default="dc-motor", choices=sorted(EXAMPLE_ORDERS))
     _out_argument(p, _REPORT_FILES)
-    p.set_defaults(func=_cmd_demo)
+    _export_argument(p, "the best design's files (lowest ISE of the stable designs)")
+    p.set_defaults(func=cmd_demo)
 
 
 def _add_design(sub: Any) -> None:
@@ -474,9 +256,17 @@ def _add_design(sub: Any) -> None:
     p.add_argument(
         "--method",
         choices=design_methods(),
-        default="loewner",
-        help="loewner: the note's Algorithm 1 (default); convex or nonlinear: refined at "
-        "fixed order under stability constraints",
+        default=None,
+        help="loewner: the note's Algorithm 1; convex (default) or nonlinear: refined at "
+        "fixed order under stability constraints (the API's defaults: see --target)",
+    )
+    p.add_argument(
+        "--target",
+        choices=("exact", "note"),
+        default="exact",
+        help="exact (default): the discrete plant from the data beyond Nyquist and the "
+        "ZOH-sampled reference, refined on the loop's tracking error when the data reach "
+        "3x Nyquist; note: the note's Algorithm 1 (P(jω)R(jω), M(jω), method loewner)",
     )
     p.add_argument(
         "--integrator",
@@ -487,25 +277,26 @@ def _add_design(sub: Any) -> None:
     p.add_argument(
         "--aliasing",
         type=_aliasing,
-        default=0,
+        default=None,
         metavar="K|auto",
-        help="alias terms of the discrete plant: 0 (default) is the note's formula P(jω)R(jω); "
-        "'auto' uses the data beyond Nyquist",
+        help="alias terms of the discrete plant: 0 is the note's formula P(jω)R(jω); "
+        "'auto' uses the data beyond Nyquist (default: from --target)",
     )
     p.add_argument(
         "--reference-sampling",
         choices=("note", "zoh"),
-        default="note",
-        help="M(jω) as in the note (default) or the ZOH-sampled reference",
+        default=None,
+        help="M(jω) as in the note or the ZOH-sampled reference (default: from --target)",
     )
     _grid_argument(
         p,
         None,
-        "target grid: N data frequencies log-spread below 0.95 π/T (default: all data "
-        "for the note's formula when they stay below Nyquist, else 50)",
+        "target grid: N data frequencies log-spread below 0.95 π/T (default: the data "
+        "below 0.95 π/T, at most 500 of them)",
     )
     _out_argument(p, _REPORT_FILES)
-    p.set_defaults(func=_cmd_design)
+    _export_argument(p, "the controller's files")
+    p.set_defaults(func=cmd_design)
 
 
 def _add_sweep(sub: Any) -> None:
@@ -532,8 +323,34 @@ def _add_sweep(sub: Any) -> None:
         help="comma-separated labels among " + ", ".join(SWEEP),
     )
     _grid_argument(p, 50, "target grid size at each period (default 50)")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument(
+        "--workers",
+        type=_int_at_least(1),
+        default=None,
+        metavar="N",
+        help="run the designs on a local Dask cluster of N worker processes, one thread "
+        "each (default: one after the other in this process)",
+    )
+    where.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="run the designs on a running Dask cluster, e.g. tcp://10.0.0.5:8786",
+    )
     _out_argument(p, "sweep.json and sweep.png")
-    p.set_defaults(func=_cmd_sweep)
+    p.set_defaults(func=cmd_sweep)
+
+
+def _add_samples(sub: Any) -> None:
+    p = sub.add_parser(
+        "samples",
+        help="list the sample data files shipped with the package",
+        description="List the sample data files (--data sample:NAME reads one) with the "
+        "command that designs from each; with NAME, print that file's path only.",
+    )
+    p.add_argument("name", nargs="?", default=None, metavar="NAME", help="a sample's name")
+    p.set_defaults(func=cmd_samples)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -549,19 +366,52 @@ def build_parser() -> argparse.ArgumentParser:
         "frequency-response data of a continuous plant, a reference model M and a "
         "sampling period T, a discrete controller whose sampled-data loop behaves like M.",
         epilog="Errors are one line on stderr and exit code 2; HLDDC_TRACEBACK=1 shows "
-        "the traceback.",
+        "the traceback. Sample data: 'hlddc samples', then --data sample:NAME.",
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     _add_demo(sub)
     _add_design(sub)
     _add_sweep(sub)
+    _add_samples(sub)
     return parser
 
 
 # ====================================================================== main
 def _error(message: str) -> None:
-    sys.stderr.write(f"hlddc: error: {_one_line(message)}\n")
+    sys.stderr.write(f"hlddc: error: {one_line(message)}\n")
     sys.stderr.flush()
+
+
+def _describe(exc: Exception) -> str:
+    """The one line that says what went wrong."""
+    if isinstance(exc, KeyError):  # str(KeyError('x')) is only "'x'"
+        return f"missing or unknown key {exc_line(exc)}"
+    if isinstance(exc, (CLIError, *INPUT_ERRORS)):
+        return exc_line(exc)
+    if isinstance(exc, OSError):
+        where = f" ({exc.filename})" if getattr(exc, "filename", None) else ""
+        return f"cannot write the output{where}: {exc.strerror or exc}"
+    what = "computation failed" if isinstance(exc, RUN_ERRORS) else "unexpected error (a bug?)"
+    return f"{what}: {type(exc).__name__}: {exc_line(exc)}"
+
+
+def _run(parser: argparse.ArgumentParser, argv: list[str] | None, debug: bool) -> int:
+    """Parse and run the command: every exception is one line on stderr and exit code 2."""
+    try:
+        args = parser.parse_args(argv)
+        return int(args.func(args))
+    except SystemExit as exc:  # --help (0) and usage errors (2)
+        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
+    except KeyboardInterrupt:
+        _error("interrupted")
+        return 130
+    except Exception as exc:  # the catch-all: never a traceback unless asked
+        if debug:
+            raise
+        if isinstance(exc, BrokenPipeError):  # no second error when Python flushes stdout
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        _error(_describe(exc))
+        return exc.code if isinstance(exc, CLIError) else 2
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -575,45 +425,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     Returns
     -------
     int
-        0 on success, 2 for malformed input, 1 when a computation failed.
+        0 on success, 130 when interrupted (Ctrl-C), 2 for any error: malformed
+        input, a computation that failed or any unexpected exception, each as one
+        line on stderr (``HLDDC_TRACEBACK=1`` raises it instead).
     """
-    parser = build_parser()
-    try:
-        args = parser.parse_args(None if argv is None else list(argv))
-    except SystemExit as exc:  # --help (0) and usage errors (2)
-        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
     debug = os.environ.get("HLDDC_TRACEBACK", "") not in ("", "0")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        try:
-            code = int(args.func(args))
-        except KeyboardInterrupt:
-            _error("interrupted")
-            return 130
-        except CLIError as exc:
-            if debug:
-                raise
-            _error(str(exc))
-            return exc.code
-        except INPUT_ERRORS as exc:
-            if debug:
-                raise
-            _error(_exc_line(exc))
-            return 2
-        except OSError as exc:
-            if debug:
-                raise
-            where = f" ({exc.filename})" if getattr(exc, "filename", None) else ""
-            _error(f"cannot write the output{where}: {exc.strerror or exc}")
-            return 2
-        except RUN_ERRORS as exc:
-            if debug:
-                raise
-            _error(f"computation failed: {type(exc).__name__}: {_exc_line(exc)}")
-            return 1
+        code = _run(build_parser(), None if argv is None else list(argv), debug)
     seen = set()
     for w in caught:
-        line = f"{w.category.__name__}: {_one_line(str(w.message))}"
+        line = f"{w.category.__name__}: {one_line(str(w.message))}"
         if line not in seen:
             seen.add(line)
             sys.stderr.write(f"hlddc: warning: {line}\n")

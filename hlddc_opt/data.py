@@ -282,6 +282,39 @@ class FrequencyData:
             return self
         return self.select(np.unique(np.linspace(0, self.nfreq - 1, int(n)).astype(int)))
 
+    def log_spread(self, n: int) -> FrequencyData:
+        """At most `n` of the frequencies, log-uniformly spread (no interpolation).
+
+        The nearest data frequency to each of `n` log-spaced points between the first
+        and the last, without repeats: the note's grid rule applied to measured data.
+
+        Parameters
+        ----------
+        n : int
+            Number of frequencies wanted (>= 2).
+
+        Returns
+        -------
+        FrequencyData
+            `self` when it has at most `n` frequencies.
+
+        Examples
+        --------
+        >>> import numpy as np, hlddc_opt as ho
+        >>> d = ho.FrequencyData(np.linspace(1.0, 1000.0, 1000), np.ones(1000))
+        >>> d.log_spread(4).omega
+        array([   1.,   10.,  100., 1000.])
+        """
+        if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 2:
+            raise ValueError(f"`n` must be an integer >= 2, got {n!r}.")
+        if self.nfreq <= n:
+            return self
+        logw = np.log(self.omega)
+        wanted = np.linspace(logw[0], logw[-1], int(n))
+        pos = np.clip(np.searchsorted(logw, wanted), 1, self.nfreq - 1)
+        nearer_left = wanted - logw[pos - 1] <= logw[pos] - wanted
+        return self.select(np.unique(np.where(nearer_left, pos - 1, pos)))
+
     def band(self, low: float = 0.0, high: float = np.inf) -> FrequencyData:
         """Frequencies with ``low <= omega < high``."""
         return self.select((self.omega >= low) & (self.omega < high))

@@ -11,8 +11,9 @@ nonlinear refinements), measures them all with
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, NamedTuple
 
 import control as ct
@@ -23,7 +24,13 @@ from .catalogue import AWARE_TARGET, DEMO, EXAMPLE_ORDERS, Route, build_example,
 from .data import FrequencyData
 from .examples import Example, dc_motor, flexible_transmission
 from .ideal import ideal_discrete
-from .report.write import ReportFiles, data_summary, model_summary, write_report
+from .report.write import (
+    ReportFiles,
+    data_summary,
+    model_summary,
+    write_controller_files,
+    write_report,
+)
 from .sweep import target_grid
 
 __all__ = [
@@ -31,7 +38,9 @@ __all__ = [
     "EXAMPLES",
     "DemoDesign",
     "DemoRun",
+    "best_design",
     "demo_designs",
+    "export_best_design",
     "run_demo",
     "write_demo_report",
 ]
@@ -203,6 +212,74 @@ def run_demo(name: str) -> DemoRun:
         targets=targets,
     )
     return DemoRun(ex, order, measured, assessments, targets)
+
+
+def best_design(run: DemoRun) -> Assessment:
+    """The demo's best design of the toolbox: the lowest ISE of the stable loops.
+
+    Only the toolbox's own designs compete (kind ``"design"``: not the note's
+    printed controllers nor the Tustin baseline); the ISE is that of the exact
+    hybrid loop with the example's plant (:func:`~hlddc_opt.analysis.assess`). This is
+    the controller ``hlddc demo --export`` writes.
+
+    Parameters
+    ----------
+    run : DemoRun
+        From :func:`run_demo`.
+
+    Returns
+    -------
+    Assessment
+
+    Raises
+    ------
+    ValueError
+        When no design of the run has a stable loop.
+    """
+    stable = [
+        a
+        for a in run.assessments
+        if a.candidate.kind == "design"
+        and a.candidate.available
+        and a.evaluation is not None
+        and a.evaluation.stable
+        and np.isfinite(a.evaluation.ise)
+    ]
+    if not stable:
+        raise ValueError("`run` has no design with a stable loop: nothing to export.")
+    return min(stable, key=lambda a: a.evaluation.ise)
+
+
+def export_best_design(
+    run: DemoRun, out_dir: str | os.PathLike, kinds: Sequence[str]
+) -> tuple[str, dict[str, Path]]:
+    """Write the implementation files of :func:`best_design` (``hlddc demo --export``).
+
+    Parameters
+    ----------
+    run : DemoRun
+        From :func:`run_demo`.
+    out_dir : str or path-like
+        Directory, created if needed.
+    kinds : sequence of {"c", "sos", "json"}
+        Files to write (:func:`~hlddc_opt.report.write.write_controller_files`).
+
+    Returns
+    -------
+    label : str
+        The design exported.
+    files : dict of str to pathlib.Path
+        The file written for each kind.
+    """
+    best = best_design(run)
+    res = best.candidate.result
+    ex = run.example
+    meta = {"command": "demo", "example": ex.name, "sampling_time": ex.sampling_time}
+    meta.update(order=run.order, ise=best.evaluation.ise, chosen_as="lowest ISE, stable")
+    controller = res.system if res is not None else best.candidate.controller
+    return best.label, write_controller_files(
+        out_dir, controller, kinds, name=best.label, metadata=meta
+    )
 
 
 def write_demo_report(run: DemoRun, out_dir: str | os.PathLike) -> ReportFiles:

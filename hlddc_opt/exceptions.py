@@ -10,12 +10,17 @@ from __future__ import annotations
 __all__ = [
     "AliasingWarning",
     "DataFileError",
+    "DesignError",
     "LoopGuaranteeWarning",
     "MIMONotImplementedError",
     "ModelSpecError",
     "ReferenceSpecError",
     "RefinementError",
     "RefinementWarning",
+    "TargetWarning",
+    "TrackingAccuracyWarning",
+    "UnstableLoopWarning",
+    "UnstablePlantWarning",
 ]
 
 
@@ -49,3 +54,29 @@ ReferenceSpecError = ModelSpecError
 
 class MIMONotImplementedError(NotImplementedError):
     """The function handles SISO systems only and was given a MIMO one."""
+
+
+class UnstablePlantWarning(UserWarning):
+    """A rational fit of the plant data shows unstable poles that were not declared.
+
+    Every stability check counts encirclements with the declared number of unstable
+    plant poles (``FrequencyData(..., unstable_poles=k)``), 0 when none is declared.
+    """
+
+
+class UnstableLoopWarning(UserWarning):
+    """A design's loop, checked from the data (discrete Nyquist criterion), is unstable
+    or too close to instability to be trusted."""
+
+
+class DesignError(RuntimeError):
+    """No design route gives a controller whose loop the data show stable."""
+
+
+class TrackingAccuracyWarning(UserWarning):
+    """The tracking-error prediction is less accurate than asked (data band, grid)."""
+
+
+class TargetWarning(UserWarning):
+    """The exact target was asked but the data stop below Nyquist: the note's
+    approximation ``P(jω)R(jω)`` is used instead."""

@@ -17,23 +17,29 @@ makes the loop match M exactly at the sampling instants.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Literal
 
 import control as ct
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._models import check_continuous_model, evaluate_model
+from ._models import check_continuous_model, evaluate_model, is_static
 from .aliasing import sampled_plant
 from .data import FrequencyData, _check_omega, as_frequency_data, check_sampling_time
 from .sampling import discretize
 
 __all__ = [
+    "IntegralAction",
     "check_grid",
     "check_reference",
     "ideal_continuous",
     "ideal_discrete",
+    "integral_action",
     "model_matching_controller",
+    "needs_integrator",
+    "plant_integrators",
+    "unstable_plant_poles",
 ]
 
 ReferenceSampling = Literal["note", "zoh"]
@@ -79,6 +85,14 @@ def check_reference(reference: object, nout: int) -> ct.LTI:
         `reference` itself.
     """
     check_continuous_model(reference, "reference")
+    if is_static(reference):
+        gain = np.asarray(evaluate_model(reference, [0.0]))[..., 0]
+        raise ValueError(
+            f"`reference` is a static gain (M = {np.round(gain.real, 6).tolist()}): the ideal "
+            "controller K* = P⁻¹M(I − M)⁻¹ is then infinite (M = 1) or zero (M = 0); give a "
+            "dynamic reference with M(0) = 1, e.g. 1/(τs + 1) with τ the response time you "
+            "want."
+        )
     if reference.noutputs != nout or reference.ninputs != nout:
         raise ValueError(
             f"`reference` must be {nout}x{nout} to match the plant's outputs, got "
@@ -152,6 +166,213 @@ def model_matching_controller(
     return np.moveaxis(k, 0, -1)
 
 
+@dataclass(frozen=True)
+class IntegralAction:
+    """How many integrators the ideal controller has, and why.
+
+    ``K* = P⁻¹ M (1 − M)⁻¹`` has a pole at ``s = 0`` (``z = 1``) of multiplicity
+    ``q − ℓ``: ``q`` zeros of ``1 − M`` at 0 (``q = 1`` when ``M(0) = 1``) less the
+    plant's ``ℓ`` integrators. This is structure, known from the reference model and
+    the low-frequency slope of the data, not a pole position to be detected.
+
+    Attributes
+    ----------
+    count : int
+        ``max(q − ℓ, 0)``: the integrators of ``K*``.
+    reference_zeros : int
+        ``q``.
+    plant_integrators : int
+        ``ℓ``, from the slope of ``log|P|`` over the lowest half-decade of the data.
+    slope : float
+        That slope (``−ℓ`` for a plant whose data reach low enough).
+    reason : str
+        The decision in words.
+    """
+
+    count: int
+    reference_zeros: int
+    plant_integrators: int
+    slope: float
+    reason: str
+
+    def to_dict(self) -> dict:
+        """The decision as plain data."""
+        return {
+            "count": self.count,
+            "reference_zeros": self.reference_zeros,
+            "plant_integrators": self.plant_integrators,
+            "slope": self.slope,
+            "reason": self.reason,
+        }
+
+
+def _zeros_at_origin(num: NDArray, den: NDArray, tol: float = 1e-9) -> int:
+    """Multiplicity of ``s = 0`` as a zero of ``1 − num/den`` (coefficients descending)."""
+    n = max(num.size, den.size)
+    diff = np.pad(den, (n - den.size, 0)) - np.pad(num, (n - num.size, 0))
+    scale = max(float(np.max(np.abs(diff))), float(np.max(np.abs(den))))
+    q = 0
+    for c in diff[::-1]:
+        if abs(c) > tol * scale:
+            break
+        q += 1
+    return q
+
+
+def _low_frequency_slope(data: FrequencyData) -> float:
+    """Least-squares slope of ``log|P|`` against ``log ω`` over the lowest half-decade.
+
+    At least 5 points (and all of them if fewer), so that noise averages out."""
+    w = data.omega
+    mag = np.abs(data.siso)
+    k = max(int(np.sum(w <= w[0] * 10**0.5)), min(5, w.size))
+    if k < 2 or np.any(mag[:k] <= 0):
+        return 0.0
+    return float(np.polyfit(np.log(w[:k]), np.log(mag[:k]), 1)[0])
+
+
+def plant_integrators(data: FrequencyData) -> int:
+    """The plant's integrators (poles at ``s = 0``), from the low-frequency slope of its data.
+
+    Parameters
+    ----------
+    data : FrequencyData
+        Continuous SISO plant data, reaching low enough for the slope to settle.
+
+    Returns
+    -------
+    int
+        ``round(−slope)`` of ``log|P|`` over the lowest half-decade when it is below
+        −0.5, else 0.
+
+    Examples
+    --------
+    >>> import numpy as np, control as ct, hlddc_opt as ho
+    >>> w = np.logspace(-4, 2, 300)
+    >>> ho.plant_integrators(ho.FrequencyData.from_model(ct.tf([1], [1, 2, 1, 0]), w))
+    1
+    """
+    slope = _low_frequency_slope(data)
+    return max(0, round(-slope)) if slope < -0.5 else 0
+
+
+def unstable_plant_poles(data: FrequencyData) -> NDArray[np.complex128]:
+    """Poles of a rational fit of the plant data in the open right half-plane.
+
+    The fit is :func:`hlddc_opt.adaptive.adaptive_fit` (order against the noise,
+    spurious pole–zero pairs removed); a pole counts when its real part exceeds
+    ``10⁻³ |p|`` and a tenth of the lowest data frequency (closer to the axis the data
+    cannot tell it from a marginal one).
+
+    Parameters
+    ----------
+    data : FrequencyData
+        Continuous SISO plant data.
+
+    Returns
+    -------
+    ndarray
+        The unstable poles (rad/s); empty for a plant the data show stable.
+    """
+    from .adaptive import adaptive_fit  # layer 3 below; imported here to keep ideal light
+
+    data = as_frequency_data(data, "data", continuous=True)
+    if not data.issiso or data.nfreq < 8:
+        return np.zeros(0, dtype=complex)
+    try:
+        fit = adaptive_fit(data)
+    except (ValueError, np.linalg.LinAlgError):
+        return np.zeros(0, dtype=complex)
+    poles = np.atleast_1d(ct.poles(fit.system))
+    thresh = np.maximum(1e-3 * np.abs(poles), 0.1 * float(data.omega[0]))
+    return poles[poles.real > thresh]
+
+
+def integral_action(reference: ct.LTI, data: FrequencyData) -> IntegralAction:
+    """The integrators of the ideal controller, from the reference and the plant data.
+
+    Parameters
+    ----------
+    reference : control.TransferFunction or control.StateSpace
+        Continuous SISO reference model M.
+    data : FrequencyData
+        Continuous SISO plant data, reaching low enough for the slope to show the
+        plant's own integrators (a decade below the loop's bandwidth).
+
+    Returns
+    -------
+    IntegralAction
+
+    Examples
+    --------
+    >>> import numpy as np, control as ct, hlddc_opt as ho
+    >>> M = ct.tf([1], [1, 2, 1])
+    >>> w = np.logspace(-3, 2, 200)
+    >>> ho.integral_action(M, ho.FrequencyData.from_model(ct.tf([1], [1, 1]), w)).count
+    1
+    >>> ho.integral_action(M, ho.FrequencyData.from_model(ct.tf([1], [1, 1, 0]), w)).count
+    0
+    """
+    data = as_frequency_data(data, "data", continuous=True)
+    check_continuous_model(reference, "reference")
+    if not data.issiso or reference.ninputs != 1 or reference.noutputs != 1:
+        raise ValueError("integral_action() handles SISO plants and references.")
+    tf = reference if isinstance(reference, ct.TransferFunction) else ct.tf(reference)
+    num = np.atleast_1d(np.asarray(tf.num[0][0], dtype=float))
+    den = np.atleast_1d(np.asarray(tf.den[0][0], dtype=float))
+    q = _zeros_at_origin(num, den)
+    slope = _low_frequency_slope(data)
+    ell = max(0, round(-slope)) if slope < -0.5 else 0
+    count = max(q - ell, 0)
+    why = (
+        f"1 − M has {q} zero(s) at s = 0"
+        + (
+            " (M(0) = 1)"
+            if q
+            else f" (M(0) = {complex(evaluate_model(reference, [0])[0, 0, 0]).real:.6g})"
+        )
+        + f"; the plant data fall with slope {slope:.2f} below {data.omega[0] * 10**0.5:.3g} rad/s"
+        + f" ({ell} integrator(s))"
+    )
+    return IntegralAction(count, q, ell, slope, why)
+
+
+def needs_integrator(
+    reference: ct.LTI | None = None,
+    plant: FrequencyData | None = None,
+    target: FrequencyData | None = None,
+) -> bool:
+    """Whether the ideal controller needs integral action (see :func:`integral_action`).
+
+    Parameters
+    ----------
+    reference : control.LTI, optional
+        Continuous reference model M.
+    plant : FrequencyData, optional
+        Continuous plant data.
+    target : FrequencyData, optional
+        Ideal controller data, used when `reference` or `plant` is missing: ``|Ψ|``
+        grows like ``1/ω`` at low frequency.
+
+    Returns
+    -------
+    bool
+    """
+    if reference is not None and plant is not None:
+        return integral_action(reference, plant).count > 0
+    if target is not None:
+        return bool(_low_frequency_slope(target) < -0.5)
+    raise ValueError("needs_integrator() needs a reference and plant data, or target data.")
+
+
+def _target_std(data: FrequencyData, omega: NDArray) -> NDArray | None:
+    """Relative std of the ideal controller data: that of the plant data (``K* ∝ 1/P``
+    to first order), interpolated log-linearly at `omega`."""
+    if data.std is None:
+        return None
+    return np.exp(np.interp(np.log(omega), np.log(data.omega), np.log(data.std)))
+
+
 def ideal_continuous(data: FrequencyData, reference: ct.LTI) -> FrequencyData:
     """Ideal continuous controller data of L-DDC, equation (kstarjw) of the note.
 
@@ -179,7 +400,7 @@ def ideal_continuous(data: FrequencyData, reference: ct.LTI) -> FrequencyData:
     check_reference(reference, data.shape[0])
     mval = evaluate_model(reference, 1j * data.omega)
     k = model_matching_controller(data.response, mval, data.omega)
-    return FrequencyData(data.omega, k)
+    return FrequencyData(data.omega, k, std=data.std)
 
 
 def ideal_discrete(
@@ -259,7 +480,7 @@ def ideal_discrete(
     else:
         md = evaluate_model(discretize(reference, t), np.exp(1j * w * t))
     psi = model_matching_controller(pd.response, md, w)
-    out = FrequencyData(w, psi, t)
+    out = FrequencyData(w, psi, t, std=_target_std(data, w))
     if full_output:
         info = {"plant": pd, "reference": FrequencyData(w, md, t), "aliasing": report}
         return out, info

@@ -37,6 +37,8 @@ from .data import FrequencyData, as_frequency_data
 __all__ = ["Loewner", "LoewnerFit", "loewner"]
 
 DEFAULT_TOL = 1e-10
+#: largest dense pencil (frequencies × channels) formed: 6000² complex is ~0.5 GiB a matrix
+MAX_DENSE = 6000
 
 
 def _pair_transform(n_pairs: int) -> NDArray[np.complex128]:
@@ -112,6 +114,16 @@ class Loewner:
         target = as_frequency_data(target, "target")
         if target.nfreq < 2:
             raise ValueError("`target` needs at least 2 frequencies for a Loewner interpolant.")
+        p, m = target.shape
+        size = target.nfreq * max(p, m)
+        if size > MAX_DENSE:
+            gib = 8 * 16 * size**2 / 2**30  # about eight complex matrices of the pencil's size
+            raise ValueError(
+                f"`target` has {target.nfreq} frequencies: the dense Loewner pencil would need "
+                f"about {gib:.3g} GiB (limit {MAX_DENSE} points); use "
+                "hlddc_opt.adaptive.adaptive_fit (design(..., interpolation='adaptive')), "
+                "whose cost follows the order, or fewer frequencies (FrequencyData.log_spread)."
+            )
         self.target = target
         self.discrete = target.isdiscrete
         p, m = target.shape

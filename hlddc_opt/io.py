@@ -35,6 +35,7 @@ import math
 import os
 import re
 import zipfile
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Literal, NamedTuple
 
@@ -181,6 +182,7 @@ class _Table(NamedTuple):
     header_line: int
     rows: list[tuple[int, list[str]]]  # (line number, fields)
     comment_units: str | None  # from a ``# units: ...`` line before the header
+    delimiter: str = ","  # the file's one separator (a blank for blanks and tabs)
 
 
 def _comment_units(match: re.Match, seen: str | None, path: str, lineno: int) -> str:
@@ -242,7 +244,8 @@ def _scan(path: str, text: str) -> _Table:
     dialect, blanks = _dialect(content[0][1])
     rows = [(n, _fields(s, dialect, blanks, path, n)) for n, s in content]
     (header_line, header), *data = rows
-    return _Table(header, header_line, data, comment_units)
+    delimiter = " " if blanks else dialect.delimiter
+    return _Table(header, header_line, data, comment_units, delimiter)
 
 
 class _Columns(NamedTuple):
@@ -344,6 +347,24 @@ def _resolve_columns(path: str, table: _Table, units: str | None) -> _Columns:
     return _Columns(cols, index, tuple(header[j].strip() for j in index), freq_units)
 
 
+_DECIMAL_COMMA = re.compile(r"^[+-]?\d*,\d+(?:[eE][+-]?\d+)?$")  # 0,5 or -1,25e-3
+_INTEGER_PART = re.compile(r"^[+-]?\d+(?:[eE][+-]?\d+)?$")  # what a comma splits 0,5 into
+_DECIMAL_COMMA_FIX = (
+    "decimal commas are not supported: write the numbers with a decimal point (0.5, not "
+    "0,5), e.g. by exporting with '.' as the decimal separator"
+)
+
+
+def _split_decimal_commas(table: _Table, fields: list[str], ncol: int) -> bool:
+    """Whether a comma-separated row with too many fields is decimal numbers split at
+    their commas (``0,5,1,2,-0,3`` for three columns)."""
+    return (
+        table.delimiter == ","
+        and ncol < len(fields) <= 2 * ncol
+        and all(_INTEGER_PART.match(x) for x in fields)
+    )
+
+
 def _to_values(path: str, table: _Table, cols: _Columns) -> tuple[NDArray, NDArray]:
     """The line numbers (N,) and the numbers (N, 3) of the frequency and response columns."""
     if not table.rows:
@@ -351,6 +372,11 @@ def _to_values(path: str, table: _Table, cols: _Columns) -> tuple[NDArray, NDArr
     ncol = len(table.header)
     values = np.empty((len(table.rows), len(cols.index)))
     for i, (lineno, fields) in enumerate(table.rows):
+        if len(fields) != ncol and _split_decimal_commas(table, fields, ncol):
+            raise DataFileError(
+                f"{path}: line {lineno}: the numbers seem written with decimal commas "
+                f"({len(fields)} integers for {ncol} columns); {_DECIMAL_COMMA_FIX}."
+            )
         if len(fields) != ncol:
             raise DataFileError(
                 f"{path}: line {lineno} has {len(fields)} values but the header has "
@@ -361,8 +387,9 @@ def _to_values(path: str, table: _Table, cols: _Columns) -> tuple[NDArray, NDArr
             try:
                 v = float(raw)
             except ValueError:
+                hint = f"; {_DECIMAL_COMMA_FIX}" if _DECIMAL_COMMA.match(raw) else ""
                 raise DataFileError(
-                    f"{path}: line {lineno}: non-numeric value {raw!r} in column {column!r}."
+                    f"{path}: line {lineno}: non-numeric value {raw!r} in column {column!r}{hint}."
                 ) from None
             if not math.isfinite(v):
                 raise DataFileError(
@@ -556,6 +583,7 @@ def write_frequency_data_csv(
     *,
     form: Literal["re_im", "mag_phase"] = "re_im",
     units: Units = "rad/s",
+    comment: str | Sequence[str] | None = None,
 ) -> None:
     """Write SISO continuous frequency data as CSV, readable by :func:`read_frequency_data`.
 
@@ -569,6 +597,9 @@ def write_frequency_data_csv(
         Columns ``re,im`` (default) or ``mag,phase_deg`` (phase unwrapped).
     units : {"rad/s", "hz"}, optional
         Frequency column ``omega`` (default) or ``freq_hz``.
+    comment : str or sequence of str, optional
+        Lines written first, each as a ``#`` comment (what the data are, how to
+        use them); a str may hold several lines.
 
     Notes
     -----
@@ -581,6 +612,14 @@ def write_frequency_data_csv(
     if form not in ("re_im", "mag_phase"):
         raise ValueError(f"`form` must be 're_im' or 'mag_phase', got {form!r}.")
     u = _check_units(units)
+    if comment is None:
+        notes = []
+    elif isinstance(comment, str):
+        notes = comment.splitlines()
+    elif all(isinstance(c, str) for c in comment):
+        notes = [x for c in comment for x in c.splitlines()]
+    else:
+        raise TypeError(f"`comment` must be a str or a sequence of str, got {comment!r}.")
     h = h[0, 0]
     f = data.omega / (2 * np.pi) if u == "hz" else data.omega
     fname = "freq_hz" if u == "hz" else "omega"
@@ -591,6 +630,7 @@ def write_frequency_data_csv(
         cols = ("mag", "phase_deg")
         a, b = np.abs(h), np.rad2deg(np.unwrap(np.angle(h)))
     lines = [
+        *(f"# {x}".rstrip() for x in notes),
         f"# frequency response, {data.nfreq} points, {fname} in {'Hz' if u == 'hz' else 'rad/s'}",
         ",".join((fname, *cols)),
     ]

@@ -32,6 +32,7 @@ from ._models import check_discrete_model, discrete_response
 from .aliasing import sampled_plant
 from .data import FrequencyData, as_frequency_data
 from .exceptions import AliasingWarning, MIMONotImplementedError
+from .ideal import plant_integrators
 
 __all__ = ["LoopCheck", "loop_check", "loop_grid", "loop_plant", "nyquist_check"]
 
@@ -131,7 +132,7 @@ class LoopCheck:
     Attributes
     ----------
     stable : bool
-        ``W == P`` (closed loop stable, for a stable plant).
+        ``W == P_K + P_P`` (closed loop stable).
     winding : int
         Counter-clockwise winding number ``W`` of ``1 + L``.
     unstable_controller_poles : int
@@ -149,6 +150,10 @@ class LoopCheck:
         Grid (rad/s).
     loop : ndarray
         ``L(e^{jωT})`` on the grid.
+    plant_unstable_poles : int
+        ``P_P``, the plant's unstable poles counted (declared, else 0).
+    plant_integrators : int
+        The plant's integrators indented around.
     """
 
     stable: bool
@@ -160,6 +165,8 @@ class LoopCheck:
     reasons: list = field(default_factory=list)
     omega: NDArray = field(repr=False, default=None)
     loop: NDArray = field(repr=False, default=None)
+    plant_unstable_poles: int = 0
+    plant_integrators: int = 0
 
 
 def loop_check(
@@ -176,8 +183,9 @@ def loop_check(
     Parameters
     ----------
     data : FrequencyData or control.FrequencyResponseData
-        Continuous data of a stable plant; they should reach well beyond
-        Nyquist so that the discrete plant is exact over the whole circle.
+        Continuous plant data; they should reach well beyond Nyquist so that the
+        discrete plant is exact over the whole circle. Its ``unstable_poles``
+        (declared, else 0) and its integrators (low-frequency slope) enter the count.
     controller : control.TransferFunction or control.StateSpace
         Discrete SISO controller, dt = T.
     aliasing : int or "auto", optional
@@ -207,22 +215,28 @@ def loop_check(
     check_discrete_model(controller, "controller")
     if not data.issiso or controller.ninputs != 1 or controller.noutputs != 1:
         raise MIMONotImplementedError("loop_check() handles SISO plants and controllers.")
+    counts = {
+        "plant_unstable": data.unstable_poles or 0,
+        "plant_integrators": plant_integrators(data),
+    }
     if plant_discrete is not None:
-        return nyquist_check(plant_discrete, controller, circle_tol=circle_tol)
+        return nyquist_check(plant_discrete, controller, circle_tol=circle_tol, **counts)
     pd, reasons = loop_plant(data, float(controller.dt), n=n, aliasing=aliasing)
-    return nyquist_check(pd, controller, circle_tol=circle_tol, reasons=reasons)
+    return nyquist_check(pd, controller, circle_tol=circle_tol, reasons=reasons, **counts)
 
 
-def _winding(f: NDArray, at_one: bool, at_minus_one: bool) -> float:
+def _winding(f: NDArray, at_one: int, at_minus_one: int) -> float:
     """Counter-clockwise turns of ``f`` around 0 over the whole circle, from its values
-    on the upper half (``f(conj z) = conj f(z)``), with clockwise half turns along the
-    indentations around poles at ``z = 1`` / ``z = −1``."""
+    on the upper half (``f(conj z) = conj f(z)``), with `at_one` (`at_minus_one`)
+    clockwise half turns along the outward indentation around the poles of the loop
+    at ``z = 1`` (``z = −1``): near a pole of multiplicity m, ``L ~ c/(z − 1)^m`` and
+    the indentation sweeps its phase by ``−mπ``."""
 
-    def gap(angle: float, indented: bool) -> float:
-        """Arc from the conjugate value to the value itself, through the axis or the
-        clockwise indentation around a pole on the circle (in radians)."""
-        a = np.angle(np.exp(1j * angle))  # (−π, π]
-        return a - 2 * np.pi if indented and a > 0 else a
+    def gap(angle: float, m: int) -> float:
+        """Arc from the conjugate value to the value itself, through the axis (m = 0)
+        or the indentation around a pole of multiplicity m (radians): the
+        representative of the angle closest to ``−mπ``."""
+        return angle - 2 * np.pi * round((angle + m * np.pi) / (2 * np.pi))
 
     # upper half circle, its mirror image, and the two arcs that close the contour
     total = 2 * np.sum(np.angle(f[1:] / f[:-1]))
@@ -237,8 +251,16 @@ def nyquist_check(
     *,
     circle_tol: float = 1e-6,
     reasons: list[str] | None = None,
+    plant_unstable: int = 0,
+    plant_integrators: int = 0,
 ) -> LoopCheck:
     """The discrete Nyquist criterion on a discrete plant known over ``(0, π/T)``.
+
+    ``Z = P_K + P_P − W``: closed-loop poles outside the unit disk, from the controller's
+    poles outside it ``P_K``, the plant's ``P_P`` (`plant_unstable`) and the
+    counter-clockwise winding ``W`` of ``1 + L``; the contour is indented outwards
+    around the poles of ``L`` on the circle at ``z = ±1`` (controller poles there and
+    the plant's integrators at ``z = 1``).
 
     Parameters
     ----------
@@ -250,6 +272,11 @@ def nyquist_check(
         Controller poles with ``||p| − 1| <= circle_tol`` are on the circle.
     reasons : list of str, optional
         Why the discrete plant is only approximate (from :func:`loop_plant`).
+    plant_unstable : int, optional
+        Plant poles in the open right half-plane (:attr:`FrequencyData.unstable_poles`).
+    plant_integrators : int, optional
+        Plant poles at ``s = 0`` (``z = 1``), from the data's low-frequency slope
+        (:func:`hlddc_opt.integral_action`).
 
     Returns
     -------
@@ -275,12 +302,12 @@ def nyquist_check(
     at_minus_one = int(np.sum(on_circle & (np.abs(poles + 1.0) <= circle_tol)))
     if n_circle > at_one + at_minus_one:
         reasons.append("controller poles on the unit circle away from z = ±1")
-    w_total = _winding(f, at_one > 0, at_minus_one > 0)
+    w_total = _winding(f, at_one + int(plant_integrators), at_minus_one)
     winding = round(w_total)
     if abs(w_total - winding) > 0.05:
         reasons.append(f"winding number {w_total:.3f} is not close to an integer")
     return LoopCheck(
-        stable=bool(winding == p_out),
+        stable=bool(winding == p_out + int(plant_unstable)),
         winding=int(winding),
         unstable_controller_poles=p_out,
         circle_poles=n_circle,
@@ -289,4 +316,6 @@ def nyquist_check(
         reasons=reasons,
         omega=w,
         loop=L,
+        plant_unstable_poles=int(plant_unstable),
+        plant_integrators=int(plant_integrators),
     )

@@ -19,8 +19,9 @@ import numpy as np
 import scipy.linalg as spla
 from numpy.typing import ArrayLike, NDArray
 
-from ._models import check_continuous_model, ss_matrices
+from ._models import check_continuous_model
 from .data import check_sampling_time
+from .realization import conditioned_realization
 
 __all__ = ["discretize", "holder", "zoh_matrices"]
 
@@ -84,10 +85,15 @@ def zoh_matrices(a: NDArray, b: NDArray, tau: float) -> tuple[NDArray, NDArray]:
 def discretize(plant: ct.LTI, sampling_time: float) -> ct.StateSpace:
     """Discrete plant seen by the controller, ``P_d⁻(z)`` (module convention).
 
+    The plant is first given well-conditioned real coordinates
+    (:func:`hlddc_opt.realization.conditioned_realization`: real sections from
+    poles and zeros, balanced), never python-control's companion form, whose
+    matrix exponential fails on high-order plants such as Padé delays.
+
     Parameters
     ----------
     plant : control.TransferFunction or control.StateSpace
-        Continuous-time, proper plant.
+        Continuous-time, proper plant, shape (p, m).
     sampling_time : float
         Sampling period T > 0 (s).
 
@@ -95,7 +101,8 @@ def discretize(plant: ct.LTI, sampling_time: float) -> ct.StateSpace:
     -------
     control.StateSpace
         ``x_{k+1} = A_d x_k + B_d u_k``, ``y_k = C x_k + P∞ u_{k-1}`` with dt = T.
-        A biproper plant gets one extra state per input holding ``u_{k-1}``.
+        A biproper plant gets one extra state per input holding ``u_{k-1}``;
+        the first states are those of the continuous plant's realisation.
 
     Examples
     --------
@@ -106,7 +113,11 @@ def discretize(plant: ct.LTI, sampling_time: float) -> ct.StateSpace:
     """
     check_continuous_model(plant, "plant")
     t = check_sampling_time(sampling_time)
-    a, b, c, d = ss_matrices(plant)
+    return _discrete_minus(*conditioned_realization(plant), t)
+
+
+def _discrete_minus(a: NDArray, b: NDArray, c: NDArray, d: NDArray, t: float) -> ct.StateSpace:
+    """``P_d⁻`` of the continuous realisation ``(A, B, C, D)``, in its coordinates."""
     ad, bd = zoh_matrices(a, b, t)
     if not np.any(d):
         return ct.ss(ad, bd, c, np.zeros_like(d), t)

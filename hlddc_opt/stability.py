@@ -74,6 +74,16 @@ def pole_radius(sys: ct.LTI) -> float:
     return float(np.max(np.abs(poles)) if ct.isdtime(sys, strict=True) else np.max(poles.real))
 
 
+def _integrator_poles(a: NDArray, count: int, origin: float, tol: float) -> list[complex]:
+    """The `count` real eigenvalues of `a` closest to `origin` and within `tol` of it."""
+    if count <= 0 or a.size == 0:
+        return []
+    eig = np.linalg.eigvals(a)
+    real = eig[np.abs(eig.imag) <= 1e-12 * np.maximum(1.0, np.abs(eig))]
+    near = sorted((p for p in real if abs(p - origin) <= tol), key=lambda p: abs(p - origin))
+    return [complex(p.real) for p in near[:count]]
+
+
 def _snap(a: NDArray, target: float, tol: float) -> list[tuple[float, float]]:
     """Put real 1x1 Schur blocks within `tol` of `target` exactly on it (in place)."""
     snapped = []
@@ -135,6 +145,8 @@ def stable_projection(
     keep_marginal: bool = True,
     snap: bool = True,
     data: FrequencyData | None = None,
+    integrators: int | None = None,
+    integrator_tol: float | None = None,
 ) -> ProjectionResult:
     """Project a model onto its stable (and, by choice, marginal) part.
 
@@ -151,6 +163,17 @@ def stable_projection(
         Move real marginal poles near ``z = 1`` (``s = 0``) exactly onto it.
     data : FrequencyData, optional
         Data on which to report the projection error.
+    integrators : int, optional
+        The number of integrators the model must keep (structure known in advance,
+        :func:`hlddc_opt.integral_action`). With it, only that many real poles
+        closest to ``s = 0`` / ``z = 1`` (and within `integrator_tol` of it) are kept
+        as marginal and snapped onto it; every other pole is kept only if it is
+        strictly stable, whatever its distance to the boundary (no other pole is
+        ever kept as "marginal"). Default: every pole within `marginal_tol` of the
+        boundary is marginal (`keep_marginal`).
+    integrator_tol : float, optional
+        Largest distance ``|p − 1|`` (discrete) or ``|p|`` (continuous) of a pole
+        taken as an integrator; default `marginal_tol`.
 
     Returns
     -------
@@ -169,17 +192,29 @@ def stable_projection(
     discrete = ct.isdtime(sys, strict=True)
     a, b, c, d = ss_matrices(sys)
     tol = float(marginal_tol)
+    origin = 1.0 if discrete else 0.0
+    if integrators is None:
 
-    def marg(p: complex) -> bool:
-        return keep_marginal and is_marginal(p, discrete, tol)
+        def marg(p: complex) -> bool:
+            return keep_marginal and is_marginal(p, discrete, tol)
 
-    def good(p: complex) -> bool:
-        return _is_stable(p, discrete) and not is_marginal(p, discrete, tol)
+        def good(p: complex) -> bool:
+            return _is_stable(p, discrete) and not is_marginal(p, discrete, tol)
+
+    else:
+        chosen = _integrator_poles(a, int(integrators), origin, integrator_tol or tol)
+
+        def marg(p: complex) -> bool:
+            return any(abs(p - q) <= 1e-9 * max(1.0, abs(q)) for q in chosen)
+
+        def good(p: complex) -> bool:
+            return _is_stable(p, discrete) and not marg(p)
 
     (as_, bs, cs), (ar, br, cr) = block_diagonal_split(a, b, c, good)
     (am, bm, cm), (au, bu, cu) = block_diagonal_split(ar, br, cr, marg)
     am = am.copy()
-    snapped = _snap(am, 1.0 if discrete else 0.0, tol) if snap else []
+    snap_tol = tol if integrators is None else max(integrator_tol or tol, tol)
+    snapped = _snap(am, origin, snap_tol) if snap else []
     if discrete and au.size:
         const = -cu @ np.linalg.solve(au, bu)
     else:

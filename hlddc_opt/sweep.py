@@ -6,27 +6,31 @@ same plant data, then reports the controller poles, the loop (exactly from a
 plant model when one is given, else by the data-based Nyquist check), the step
 metrics and the interpolation errors on the note's target and on the
 aliasing-aware target. A design that fails is a row with its error message, not
-an exception.
+an exception. The designs can run in parallel, on any ``concurrent.futures``
+executor (a process pool, a Dask cluster: :mod:`hlddc_opt.parallel`), with the
+same rows as a serial run.
 """
 
 from __future__ import annotations
 
 import math
-import sys
 import time
 import warnings
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field
+from concurrent.futures import Executor
+from dataclasses import asdict, dataclass, field, fields
 
 import control as ct
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._json import jsonable
-from .analysis.assess import Assessment, Candidate, Target, assess
+from .analysis.assess import Assessment, Candidate, Target, _assess_one
 from .catalogue import AWARE_TARGET, NOTE_TARGET, SWEEP, Route, build, routes
 from .data import FrequencyData, as_frequency_data, check_sampling_time
 from .ideal import ideal_discrete
+from .loop import loop_plant
+from .parallel import map_tasks
 
 __all__ = ["DEFAULT_METHODS", "SweepResult", "SweepRow", "sampling_sweep", "target_grid"]
 
@@ -35,7 +39,13 @@ __all__ = ["DEFAULT_METHODS", "SweepResult", "SweepRow", "sampling_sweep", "targ
 DEFAULT_METHODS: tuple[Route, ...] = routes(SWEEP)
 
 #: The two targets the errors are measured on: SweepRow's ``*_note`` and ``*_exact``.
-_TARGETS = (("note", NOTE_TARGET), ("exact", AWARE_TARGET))
+# the two targets the errors are measured on (ideal_discrete's keywords only)
+_TARGETS = (
+    ("note", {k: v for k, v in NOTE_TARGET.items() if k != "target"}),
+    ("exact", AWARE_TARGET),
+)
+#: Grid of the data-based loop check (the default of :func:`~hlddc_opt.analysis.assess`).
+_LOOP_POINTS = 2000
 
 
 def target_grid(
@@ -205,15 +215,6 @@ class SweepResult:
         return "\n".join(lines)
 
 
-def _progress_bar(i: int, n: int, label: str) -> None:
-    width = 30
-    done = int(width * i / n)
-    sys.stderr.write(f"\r[{'#' * done}{'.' * (width - done)}] {i}/{n} {label:<24}")
-    if i == n:
-        sys.stderr.write("\n")
-    sys.stderr.flush()
-
-
 def _as_methods(methods: Sequence) -> list[Route]:
     out = []
     for m in methods:
@@ -243,8 +244,16 @@ def sampling_sweep(
     design_options: dict | None = None,
     t_final: float | None = None,
     progress: bool | Callable[[int, int, str], None] = False,
+    executor: Executor | None = None,
 ) -> SweepResult:
     """Design with every method at every sampling period and measure the loops.
+
+    Each (period, method) design and its assessment is one task of
+    :func:`~hlddc_opt.parallel.map_tasks`: with an `executor` they run in
+    parallel, and the rows are the same as in a serial run, in the same order
+    (every number but the wall time `design_time`). What the designs of one
+    period share (target grid, targets, the discrete plant of the loop check)
+    is computed once per period, as a task of its own.
 
     Parameters
     ----------
@@ -276,41 +285,47 @@ def sampling_sweep(
     t_final : float, optional
         Horizon of the step responses.
     progress : bool or callable, optional
-        ``True``: a progress bar on stderr; a callable ``f(i, n, label)``.
+        ``True``: a tqdm bar on stderr when stderr is a terminal (nothing
+        otherwise); a callable ``f(i, n, label)``, called as each design is
+        done (``i`` of ``n``, label ``"T=... method"``).
+    executor : concurrent.futures.Executor, optional
+        Where the tasks run, e.g. ``ProcessPoolExecutor(2)`` or
+        ``dask.distributed.Client(...).get_executor()``
+        (:func:`~hlddc_opt.parallel.dask_executor`); default: serially here.
+        The inputs travel to it by pickle.
 
     Returns
     -------
     SweepResult
+
+    Examples
+    --------
+    >>> import hlddc_opt as ho
+    >>> ex = ho.examples.dc_motor()
+    >>> res = ho.sampling_sweep(ex.measured_data(300), ex.reference, [0.5, 1.0], order=2,
+    ...                         methods=["tustin", "loewner-aa"], plant=ex.plant)
+    >>> [(r.sampling_time, r.label, r.ok, bool(r.stable)) for r in res.rows]
+    [(0.5, 'tustin', True, True), (0.5, 'loewner-aa', True, True),
+     (1.0, 'tustin', True, True), (1.0, 'loewner-aa', True, True)]
     """
     data = as_frequency_data(data, "data", continuous=True)
     periods = [check_sampling_time(t, "periods") for t in np.atleast_1d(periods)]
     specs = _as_methods(methods)
-    design_options = dict(design_options or {})
-    if lddc_data is None:
-        lddc_data = data.thin(200)
-    report = _progress_bar if progress is True else (progress or None)
-    rows: list[SweepRow] = []
-    n_total = len(periods) * len(specs)
-    for T in periods:
-        g = target_grid(data, T, grid_points, low=grid_low)
-        made = []
-        for spec in specs:
-            if report:
-                report(len(rows) + len(made) + 1, n_total, f"T={T:g} {spec.label}")
-            extra = design_options.get(spec.method, {})
-            made.append(_design(spec, data, reference, T, order, g, lddc_data, extra))
-        # one assessment of the period's designs: the loop check's discrete plant once
-        assessments = assess(
-            [c for c, _ in made],
-            sampling_time=T,
-            reference=reference,
-            plant=plant,
-            data=data,
-            targets=_targets(data, reference, T, g),
-            t_final=t_final,
-        )
-        for spec, (cand, dtime), a in zip(specs, made, assessments, strict=True):
-            rows.append(_one_row(T, spec, cand, dtime, a))
+    inputs = _Inputs(
+        data=data,
+        reference=reference,
+        plant=plant,
+        order=order,
+        grid_points=grid_points,
+        grid_low=grid_low,
+        lddc_data=data.thin(200) if lddc_data is None else lddc_data,
+        design_options=dict(design_options or {}),
+        t_final=t_final,
+    )
+    shared = map_tasks(_period_task, [(inputs, T) for T in periods], executor=executor)
+    jobs = [(inputs, p, spec) for p in shared for spec in specs]
+    labels = [f"T={p.sampling_time:g} {spec.label}" for _, p, spec in jobs]
+    rows = map_tasks(_row_task, jobs, executor=executor, progress=progress, labels=labels)
     return SweepResult(
         rows=rows,
         periods=[float(t) for t in periods],
@@ -325,6 +340,69 @@ def sampling_sweep(
             "plant_model": plant is not None,
         },
     )
+
+
+@dataclass(frozen=True, eq=False)
+class _Inputs:
+    """What every task of a sweep reads (plain data: it is pickled to the workers)."""
+
+    data: FrequencyData
+    reference: ct.LTI
+    plant: ct.LTI | None
+    order: int
+    grid_points: int
+    grid_low: float | None
+    lddc_data: FrequencyData
+    design_options: dict
+    t_final: float | None
+
+
+@dataclass(frozen=True, eq=False)
+class _Period:
+    """What the designs of one period share: target grid, targets, the loop check's plant."""
+
+    sampling_time: float
+    grid: NDArray
+    targets: list[Target]
+    loop_plant: tuple[FrequencyData, list[str]] | None
+    loop_error: str | None
+
+
+def _period_task(job: tuple[_Inputs, float]) -> _Period:
+    """Task: the pieces of period ``T`` every method's design and assessment use."""
+    inputs, T = job
+    data = inputs.data
+    g = target_grid(data, T, inputs.grid_points, low=inputs.grid_low)
+    pd, pd_error = None, None
+    try:
+        pd = loop_plant(data, T, n=_LOOP_POINTS)
+    except (ValueError, np.linalg.LinAlgError) as exc:
+        pd_error = " ".join(
+            f"data-based loop check not possible: {type(exc).__name__}: {exc}".split()
+        )
+    return _Period(T, g, _targets(data, inputs.reference, T, g), pd, pd_error)
+
+
+def _row_task(job: tuple[_Inputs, _Period, Route]) -> SweepRow:
+    """Task: one method's design at one period, assessed, as a row."""
+    inputs, period, spec = job
+    T = period.sampling_time
+    extra = inputs.design_options.get(spec.method, {})
+    cand, dtime = _design(
+        spec, inputs.data, inputs.reference, T, inputs.order, period.grid, inputs.lddc_data, extra
+    )
+    if not cand.available:
+        return _one_row(T, spec, cand, dtime, Assessment(candidate=cand))
+    a = _assess_one(
+        cand,
+        reference=inputs.reference,
+        plant=inputs.plant,
+        loop_plant_data=period.loop_plant,
+        loop_error=period.loop_error,
+        targets=period.targets,
+        t_final=inputs.t_final,
+    )
+    return _one_row(T, spec, cand, dtime, a)
 
 
 def _targets(data: FrequencyData, reference: ct.LTI, T: float, grid: NDArray) -> list[Target]:
@@ -364,6 +442,9 @@ def _design(
     return Candidate.from_result(spec.label, made, kind=spec.kind), dtime
 
 
+_ROW_FIELDS = frozenset(f.name for f in fields(SweepRow))
+
+
 def _one_row(T: float, spec: Route, cand: Candidate, dtime: float, a: Assessment) -> SweepRow:
     """The sweep row of one assessed design."""
     if not cand.available:
@@ -386,7 +467,8 @@ def _one_row(T: float, spec: Route, cand: Candidate, dtime: float, a: Assessment
         kw[f"max_error_{key}"] = float(np.max(err))
         kw[f"median_error_{key}"] = float(np.median(err))
     if a.evaluation is not None:
-        kw.update(a.evaluation.to_dict())
+        # the loop metrics SweepRow has columns for (the evaluation may report more)
+        kw.update({k: v for k, v in a.evaluation.to_dict().items() if k in _ROW_FIELDS})
     if a.loop is not None:
         kw["loop_check_stable"] = a.loop.stable
         kw["loop_modulus_margin"] = a.loop.modulus_margin

@@ -15,79 +15,49 @@ from __future__ import annotations
 import time
 import warnings
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any, Literal
 
 import control as ct
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import defaults
 from ._models import check_positive_int, check_same_dt, to_transfer_function
 from .aliasing import AliasingReport
 from .data import FrequencyData, as_frequency_data, check_sampling_time
-from .exceptions import MIMONotImplementedError
-from .ideal import check_grid, check_reference, ideal_continuous, ideal_discrete
-from .interpolation import DEFAULT_TOL, Loewner, LoewnerFit
-from .reduction import ReductionResult, balanced_truncation
+from .exceptions import (
+    DesignError,
+    MIMONotImplementedError,
+    UnstableLoopWarning,
+    UnstablePlantWarning,
+)
+from .ideal import (
+    IntegralAction,
+    check_reference,
+    ideal_continuous,
+    ideal_discrete,
+    integral_action,
+    plant_integrators,
+    unstable_plant_poles,
+)
+from .interpolation import DEFAULT_TOL, Loewner
+from .loop import LoopCheck, loop_plant, nyquist_check
 from .refine import RefinementResult, RefineOptions, refine
-from .stability import DEFAULT_MARGINAL_TOL, ProjectionResult, stable_projection
+from .route import Interpolation, LoewnerRoute, loewner_route
+from .stability import DEFAULT_MARGINAL_TOL
+from .tracking import TrackingPrediction, tracking_ise
 
-__all__ = ["DesignResult", "LoewnerRoute", "design", "design_lddc", "tustin_baseline"]
+__all__ = ["DesignResult", "design", "design_lddc", "tustin_baseline"]
 
 Method = Literal["loewner", "convex", "nonlinear"]
+#: most target frequencies taken from the data by default
+MAX_GRID = 500
 METHODS = ("loewner", "convex", "nonlinear")
 
 
 def _check_order(order: Any) -> int | None:
     return check_positive_int(order, "order", none=True)
-
-
-@dataclass(frozen=True, eq=False)
-class LoewnerRoute:
-    """The three steps of the note's route and their diagnostics.
-
-    Attributes
-    ----------
-    fit : LoewnerFit
-        The full-order Loewner interpolant.
-    projection : ProjectionResult
-        Its stable projection.
-    reduction : ReductionResult or None
-        The balanced truncation to the requested order (None when not needed).
-    system : control.StateSpace
-        The resulting controller.
-    """
-
-    fit: LoewnerFit
-    projection: ProjectionResult
-    reduction: ReductionResult | None
-    system: ct.StateSpace = field(repr=False)
-
-
-def _loewner_route(
-    target: FrequencyData,
-    order: int | None,
-    tol: float,
-    marginal_tol: float,
-) -> LoewnerRoute:
-    """Loewner interpolant (order from the SVD), stable projection, reduction to `order`.
-
-    When the stable part has fewer states than `order`, it is kept as it is: the
-    data do not support more (the result's order says so).
-    """
-    lw = Loewner(target)
-    fit = lw.fit(None, tol=tol)
-    if order is not None and order + fit.feedthrough_rank > lw.max_order:
-        raise ValueError(
-            f"`order` = {order} is larger than the data allow: {target.nfreq} frequencies "
-            f"support at most {lw.max_order - fit.feedthrough_rank} states."
-        )
-    proj = stable_projection(fit.system, marginal_tol=marginal_tol, data=target)
-    sys = proj.system
-    red = None
-    if order is not None and sys.nstates > order:
-        red = balanced_truncation(sys, order, marginal_tol=marginal_tol, data=target)
-        sys = red.system
-    return LoewnerRoute(fit=fit, projection=proj, reduction=red, system=sys)
 
 
 def design_lddc(
@@ -98,6 +68,7 @@ def design_lddc(
     tol: float = DEFAULT_TOL,
     stabilize: bool = True,
     marginal_tol: float = DEFAULT_MARGINAL_TOL,
+    interpolation: Interpolation = "adaptive",
 ) -> ct.TransferFunction:
     """Continuous L-DDC controller: Loewner interpolant of ``K*(jω_i)``.
 
@@ -112,10 +83,15 @@ def design_lddc(
     tol : float, optional
         Relative singular-value tolerance.
     stabilize : bool, optional
-        Project onto the stable part (integrator kept) and, with `order`,
-        reduce by balanced truncation (default True).
+        Project onto the stable part (the integrators of ``K*``, see
+        :func:`hlddc_opt.integral_action`, kept) and, with `order`, reduce by
+        balanced truncation (default True).
     marginal_tol : float, optional
-        Tolerance for marginal poles (the integrator).
+        Tolerance for marginal poles of the unstabilised interpolant (unused when
+        `stabilize`: the integrators are structure, see :mod:`hlddc_opt.route`).
+    interpolation : {"adaptive", "dense"}, optional
+        The fit: order chosen against the noise of the data (default), or the dense
+        Loewner interpolant of every point.
 
     Returns
     -------
@@ -133,7 +109,15 @@ def design_lddc(
     order = _check_order(order)
     target = ideal_continuous(data, reference)
     if stabilize:
-        sys = _loewner_route(target, order, tol, marginal_tol).system
+        action = integral_action(reference, data) if target.issiso else None
+        sys = loewner_route(
+            target,
+            order,
+            tol=tol,
+            integrators=0 if action is None else action.count,
+            integrators_reason="" if action is None else action.reason,
+            interpolation=interpolation,
+        ).system
     else:
         sys = Loewner(target).fit(order, tol=tol).system
     return to_transfer_function(sys)
@@ -147,6 +131,7 @@ def tustin_baseline(
     *,
     tol: float = DEFAULT_TOL,
     marginal_tol: float = DEFAULT_MARGINAL_TOL,
+    interpolation: Interpolation = "adaptive",
 ) -> ct.TransferFunction:
     """The usual route: continuous L-DDC design, then Tustin discretisation.
 
@@ -164,7 +149,9 @@ def tustin_baseline(
     tol : float, optional
         Relative singular-value tolerance of the Loewner step.
     marginal_tol : float, optional
-        Tolerance for marginal poles (the integrator).
+        See :func:`design_lddc`.
+    interpolation : {"adaptive", "dense"}, optional
+        See :func:`design_lddc`.
 
     Returns
     -------
@@ -180,7 +167,9 @@ def tustin_baseline(
     [1.0, -1.0526, 0.0526]
     """
     t = check_sampling_time(sampling_time)
-    kc = design_lddc(data, reference, order, tol=tol, marginal_tol=marginal_tol)
+    kc = design_lddc(
+        data, reference, order, tol=tol, marginal_tol=marginal_tol, interpolation=interpolation
+    )
     return to_transfer_function(ct.c2d(kc, t, "tustin"))
 
 
@@ -208,6 +197,8 @@ class DesignResult:
         Relative interpolation error ``|K(z_i) − Ψ_i|/|Ψ_i|``.
     loewner : LoewnerRoute
         Loewner fit, stable projection and reduction of the initial design.
+    integral_action : IntegralAction
+        The integrators of the ideal controller, and why.
     initial : control.TransferFunction
         The controller the refinement started from (the Loewner design or the
         user's ``initial``); the controller itself for ``method="loewner"``.
@@ -219,6 +210,16 @@ class DesignResult:
         The options used.
     data_usage : dict
         Which data frequencies fed the target and which the aliasing terms.
+    plant_data : FrequencyData
+        The plant data the design used.
+    reference : control.LTI
+        The reference model.
+    tracking : TrackingPrediction or None
+        (property) The step-tracking ISE predicted from the data.
+    loop_check : LoopCheck or None
+        The loop checked from the data (discrete Nyquist criterion, the plant's
+        declared unstable poles and its integrators counted); None when the data
+        cannot give one.
     design_time : float
         Wall-clock time of the design (s).
     """
@@ -232,12 +233,30 @@ class DesignResult:
     plant_discrete: FrequencyData = field(repr=False)
     error: NDArray = field(repr=False)
     loewner: LoewnerRoute = field(repr=False)
+    integral_action: IntegralAction = field(repr=False)
     initial: ct.TransferFunction = field(repr=False)
     refinement: RefinementResult | None = field(repr=False)
     aliasing: AliasingReport = field(repr=False)
     options: dict = field(repr=False)
     data_usage: dict = field(repr=False)
+    loop_check: LoopCheck | None = field(repr=False)
     design_time: float
+    plant_data: FrequencyData | None = field(default=None, repr=False)
+    reference: ct.LTI | None = field(default=None, repr=False)
+
+    @cached_property
+    def tracking(self) -> TrackingPrediction | None:
+        """The loop's step-tracking ISE predicted from the data alone (computed once).
+
+        :func:`hlddc_opt.tracking_ise` of the controller on the design's plant data;
+        None when the data cannot give it (they stop below Nyquist, or ``M(0) != 1``).
+        """
+        if self.plant_data is None or self.reference is None:
+            return None
+        try:
+            return tracking_ise(self.plant_data, self.reference, self.controller)
+        except ValueError:
+            return None
 
     @property
     def state_space(self) -> ct.StateSpace:
@@ -325,40 +344,57 @@ class DesignResult:
         )
 
 
-def _resolve_grid(
-    data: FrequencyData, grid: ArrayLike | None, t: float, aliasing: int | str
-) -> tuple[NDArray, dict]:
-    nyq = np.pi / t
-    if grid is None:
-        if aliasing == 0:
-            if data.omega[-1] >= nyq:
-                raise ValueError(
-                    f"`data` has {int(np.sum(data.omega >= nyq))} frequencies at or above the "
-                    f"Nyquist frequency π/T = {nyq:.6g} rad/s, which the note's formula "
-                    "(aliasing=0) cannot use: pass `aliasing=` (>0 or 'auto') so they feed "
-                    "the aliasing terms, or `grid=` for the target."
-                )
-            w = data.omega
-        else:
-            w = data.omega[data.omega < 0.95 * nyq]
-            if w.size == 0:
-                raise ValueError(
-                    f"`data` has no frequency below 0.95 π/T = {0.95 * nyq:.6g} rad/s for the "
-                    "target; pass `grid=`."
-                )
+def _final_loop_check(
+    data: FrequencyData,
+    controller: ct.StateSpace,
+    method: str,
+    refinement: RefinementResult | None,
+    feedthrough: ArrayLike | None,
+) -> LoopCheck | None:
+    """The data-based check of the design's loop; warn (stable plant) or raise (declared
+    unstable plant) when it is not stable, warn when the data show undeclared unstable
+    poles."""
+    if data.unstable_poles is None:
+        poles = unstable_plant_poles(data.thin(2000))
+        if poles.size:
+            warnings.warn(
+                f"a rational fit of the plant data shows {poles.size} unstable pole(s) at "
+                f"{np.round(poles, 4).tolist()} rad/s; the stability checks assume a stable "
+                f"plant: declare them with FrequencyData(..., unstable_poles={poles.size}).",
+                UnstablePlantWarning,
+                stacklevel=3,
+            )
+    if refinement is not None and refinement.loop_check is not None:
+        chk = refinement.loop_check
     else:
-        w = check_grid(grid, t)
-    in_grid = np.isin(data.omega, w)
-    usage = {
-        "grid_from_data": int(np.sum(np.isin(w, data.omega))),
-        "grid_interpolated": int(w.size - np.sum(np.isin(w, data.omega))),
-        "data_on_grid": int(in_grid.sum()),
-        "data_for_aliasing": int(0 if aliasing == 0 else data.nfreq),
-        "data_unused": int(np.sum(~in_grid) if aliasing == 0 else 0),
-        "data_band": (float(data.omega[0]), float(data.omega[-1])),
-        "grid_band": (float(w[0]), float(w[-1])),
-    }
-    return w, usage
+        try:
+            pd, reasons = loop_plant(data, float(controller.dt), feedthrough=feedthrough)
+        except ValueError:
+            return None
+        chk = nyquist_check(
+            pd,
+            controller,
+            reasons=reasons,
+            plant_unstable=data.unstable_poles or 0,
+            plant_integrators=plant_integrators(data),
+        )
+    if not chk.stable:
+        msg = (
+            f"the loop of this {method} design is not stable on the data (winding "
+            f"{chk.winding}, {chk.unstable_controller_poles} controller and "
+            f"{chk.plant_unstable_poles} plant pole(s) outside the unit circle"
+            + ("; the check is approximate: " + "; ".join(chk.reasons) if chk.approximate else "")
+            + ")."
+        )
+        if data.unstable_poles:
+            raise DesignError(msg + " Try method='convex' or a stabilising `initial=`.")
+        advice = (
+            " Refine it (method='convex' or 'nonlinear'), which constrains the loop."
+            if refinement is None
+            else " The refinement's loop condition was off (loop=False)."
+        )
+        warnings.warn(msg + advice, UnstableLoopWarning, stacklevel=3)
+    return chk
 
 
 def design(
@@ -366,74 +402,108 @@ def design(
     reference: ct.LTI,
     sampling_time: float,
     order: int | None = None,
-    method: Method = "loewner",
+    method: Method | None = None,
     *,
+    target: Literal["exact", "note"] = "exact",
     grid: ArrayLike | None = None,
-    aliasing: int | str = 0,
-    reference_sampling: Literal["note", "zoh"] = "note",
+    aliasing: int | str | None = None,
+    reference_sampling: Literal["note", "zoh"] | None = None,
     feedthrough: ArrayLike | None = None,
     tol: float = DEFAULT_TOL,
     marginal_tol: float = DEFAULT_MARGINAL_TOL,
     initial: ct.LTI | None = None,
+    interpolation: Interpolation = "adaptive",
     **refine_options: Any,
 ) -> DesignResult:
-    """Hybrid L-DDC design of a discrete controller (Algorithm 1 of the note).
+    """Hybrid L-DDC design of a discrete controller: the best design the data allow.
+
+    With no option, from data measured beyond the Nyquist frequency: the exact target
+    (the discrete plant from the aliasing sum of the data, the ZOH-sampled reference),
+    the note's Loewner route as start (integrators factored out exactly, order chosen
+    against the noise, stable projection, balanced truncation: Algorithm 1), then the
+    convex refinement at fixed order under stability constraints, minimising the loop's
+    true tracking error when the data reach 3× Nyquist (:mod:`hlddc_opt.defaults` says
+    why). ``target="note"`` is the note's Algorithm 1 itself.
 
     Parameters
     ----------
     data : FrequencyData or control.FrequencyResponseData
-        Continuous plant data ``P(jω)``. They may reach beyond the Nyquist
-        frequency when `aliasing` is used: the target lives on `grid`, the rest
-        feeds the aliasing terms.
+        Continuous plant data ``P(jω)``, ideally reaching well beyond the Nyquist
+        frequency: the target lives on `grid`, the rest feeds the aliasing terms and
+        the loop checks. ``data.std`` (measurement noise) and ``data.unstable_poles``
+        are used when given.
     reference : control.TransferFunction or control.StateSpace
         Continuous, proper, stable reference model M.
     sampling_time : float
         Sampling period T > 0 (s).
     order : int, optional
         McMillan degree of the controller (integrator included); default: the
-        order of the stable part of the Loewner interpolant.
+        order of the stable part of the Loewner fit.
     method : {"loewner", "convex", "nonlinear"}, optional
         ``"loewner"``: Loewner, stable projection, balanced truncation (the
         note). ``"convex"`` (cvxpy + Clarabel) and ``"nonlinear"`` (CasADi +
         IPOPT) refine it at fixed order under stability constraints, see
-        :func:`hlddc_opt.refine.refine`, whose keyword options
-        (``integrator``, ``weight``, ``stability_radius``, ``loop`` ...) are
-        accepted here.
+        :func:`hlddc_opt.refine.refine`. Default: ``"convex"``, or ``"loewner"``
+        with ``target="note"``.
+    target : {"exact", "note"}, optional
+        ``"exact"`` (default): ``aliasing="auto"`` and ``reference_sampling="zoh"``
+        (the note's approximation, with a :class:`~hlddc_opt.TargetWarning`, when the
+        data stop below Nyquist); ``"note"``: the note's formula (kdjwinterp),
+        ``aliasing=0`` and ``reference_sampling="note"``.
     grid : array_like, optional
-        Target frequencies (rad/s) below Nyquist. Default: the data's
-        frequencies (all must be below Nyquist) for ``aliasing=0``, else the
-        data's frequencies below ``0.95 π/T``.
+        Target frequencies (rad/s) below Nyquist. Default: the data's frequencies
+        below ``0.95 π/T``, at most 500 of them, log-spread.
     aliasing : int or "auto", optional
-        Alias terms of the discrete plant (:func:`sampled_plant`); 0 (default)
-        is the note's formula.
+        Alias terms of the discrete plant (:func:`sampled_plant`); 0 is the note's
+        formula. Default: from `target`.
     reference_sampling : {"note", "zoh"}, optional
-        ``M(jω)`` as in the note (default) or the ZOH-sampled reference.
+        ``M(jω)`` as in the note or the ZOH-sampled reference. Default: from `target`.
     feedthrough : float, optional
         Known plant feedthrough ``P∞`` (default: estimated from the data).
     tol : float, optional
         Relative singular-value tolerance of the Loewner step.
     marginal_tol : float, optional
-        Tolerance for marginal controller poles (the integrator).
+        Kept for compatibility: the integrators are structure
+        (:func:`hlddc_opt.integral_action`), factored out of the target and put
+        back exactly; no other pole is kept for being close to the circle.
     initial : control.LTI, optional
         Discrete controller (dt = T) to start the refinement from, instead of
         the Loewner design.
+    interpolation : {"adaptive", "dense"}, optional
+        The Loewner step: interpolation points chosen greedily and the order
+        chosen against the noise of the data (default,
+        :func:`hlddc_opt.adaptive.adaptive_fit`), or the dense interpolant of
+        every point (the note's).
     **refine_options
         For ``method="convex"`` or ``"nonlinear"``: the fields of
-        :class:`hlddc_opt.refine.RefineOptions` (``integrator``, ``weight``,
-        ``stability_radius``, ``modulus_margin``, ``objective``, ``loop``,
-        ``max_iter``, ``rtol``, ``solver_options`` ...).
+        :class:`hlddc_opt.refine.RefineOptions` (``objective``, ``weight``,
+        ``integrator``, ``stability_radius``, ``modulus_margin``, ``loop``,
+        ``max_iter``, ``rtol``, ``solver_options`` ...). Without ``objective`` and
+        ``weight``, the exact target chooses them (:mod:`hlddc_opt.defaults`).
 
     Returns
     -------
     DesignResult
 
+    Warns
+    -----
+    TargetWarning
+        The exact target was asked but the data stop below Nyquist.
+    UnstableLoopWarning
+        The design's loop is not stable on the data.
+    UnstablePlantWarning
+        A fit of the plant data shows unstable poles that were not declared.
+
     Examples
     --------
     >>> import hlddc_opt as ho
     >>> ex = ho.examples.dc_motor()
-    >>> res = ho.design(ex.data, ex.reference, ex.sampling_time, order=2)
-    >>> res.order, res.controller.dt
-    (2, 0.9)
+    >>> res = ho.design(ex.measured_data(), ex.reference, ex.sampling_time, order=2)
+    >>> res.method, res.order, res.options["objective"]
+    ('convex', 2, 'tracking')
+    >>> note = ho.design(ex.data, ex.reference, ex.sampling_time, order=2, target="note")
+    >>> note.method, note.order
+    ('loewner', 2)
     """
     t0 = time.perf_counter()
     data = as_frequency_data(data, "data", continuous=True)
@@ -442,18 +512,36 @@ def design(
         raise MIMONotImplementedError("design() handles SISO plants; `data` is MIMO.")
     check_reference(reference, data.shape[0])
     order = _check_order(order)
-    if method not in METHODS:
+    if method is not None and method not in METHODS:
         raise ValueError(f"`method` must be one of {METHODS}, got {method!r}.")
     if method == "loewner" and refine_options:
         raise TypeError(
             f"design(method='loewner') got refinement options {sorted(refine_options)}; "
             "they apply to method='convex' or 'nonlinear'."
         )
-    opts = RefineOptions.from_kwargs("design()", **refine_options)
+    RefineOptions.from_kwargs("design()", **refine_options)  # names and ranges, early
     if initial is not None:
         check_same_dt(initial, t, "initial")
-    w, usage = _resolve_grid(data, grid, t, aliasing)
-    target, info = ideal_discrete(
+    action = integral_action(reference, data)
+    choices = defaults.resolve(
+        data,
+        t,
+        method=method,
+        target=target,
+        grid=grid,
+        aliasing=aliasing,
+        reference_sampling=reference_sampling,
+        refine_options=refine_options,
+        integrators=action.count,
+    )
+    method, aliasing, reference_sampling = (
+        choices.method,
+        choices.aliasing,
+        choices.reference_sampling,
+    )
+    w, usage = choices.grid, choices.usage
+    opts = RefineOptions.from_kwargs("design()", **choices.refine_options)
+    target_data, info = ideal_discrete(
         data,
         reference,
         t,
@@ -463,7 +551,14 @@ def design(
         feedthrough=feedthrough,
         full_output=True,
     )
-    route = _loewner_route(target, order, tol, marginal_tol)
+    route = loewner_route(
+        target_data,
+        order,
+        tol=tol,
+        integrators=action.count,
+        integrators_reason=action.reason,
+        interpolation=interpolation,
+    )
     sys = route.system
     refinement = None
     start = to_transfer_function(sys if initial is None else initial)
@@ -476,7 +571,7 @@ def design(
         if initial is not None:
             centrals.append(("initial", initial))
         refinement = refine(
-            target,
+            target_data,
             start,
             order=order if order is not None else sys.nstates,
             method=method,
@@ -497,25 +592,32 @@ def design(
         "reference_sampling": reference_sampling,
         "feedthrough": None if feedthrough is None else np.asarray(feedthrough).tolist(),
         "tol": tol,
-        "marginal_tol": marginal_tol,
+        "interpolation": interpolation,
         "initial": "user" if initial is not None else "loewner",
-        **{k: v for k, v in refine_options.items() if k != "solver_options"},
+        "target": choices.target,
+        **{k: v for k, v in choices.refine_options.items() if k != "solver_options"},
+        "defaults": list(choices.reasons),
     }
     system = sys if isinstance(sys, ct.StateSpace) else ct.ss(sys)
+    chk = _final_loop_check(data, system, method, refinement, feedthrough)
     return DesignResult(
         controller=to_transfer_function(sys),
         system=system,
         method=method,
         sampling_time=t,
         order=int(system.nstates),
-        target=target,
+        target=target_data,
         plant_discrete=info["plant"],
-        error=target.relative_error(sys),
+        error=target_data.relative_error(sys),
         loewner=route,
+        integral_action=action,
         initial=start,
         refinement=refinement,
         aliasing=info["aliasing"],
         options=options,
         data_usage=usage,
+        loop_check=chk,
         design_time=time.perf_counter() - t0,
+        plant_data=data,
+        reference=reference,
     )

@@ -73,12 +73,13 @@ def _imports(module: str, path: Path) -> list[tuple[str, int]]:
                 target = ".".join([*base, node.module] if node.module else base)
             else:
                 target = node.module or ""
-            out.append((target, node.lineno))
-            # `from . import convex` imports a submodule
-            for a in node.names:
-                sub = f"{target}.{a.name}"
-                if sub in MODULES:
-                    out.append((sub, node.lineno))
+            # `from . import convex` imports a submodule, not the package itself
+            subs = [f"{target}.{a.name}" for a in node.names]
+            if all(sub in MODULES for sub in subs):
+                out += [(sub, node.lineno) for sub in subs]
+            else:
+                out.append((target, node.lineno))
+                out += [(sub, node.lineno) for sub in subs if sub in MODULES]
     return out
 
 

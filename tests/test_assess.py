@@ -14,7 +14,7 @@ from hlddc_opt.analysis import Candidate, Target, assess
 @pytest.fixture(scope="module")
 def assessed(dc):
     measured = dc.measured_data(400)
-    res = ho.design(dc.data, dc.reference, dc.sampling_time, 2)
+    res = ho.design(dc.data, dc.reference, dc.sampling_time, 2, target="note")
     target = Target("note", "the note's target", "e", res.target)
     cands = [
         Candidate.from_result("loewner", res),

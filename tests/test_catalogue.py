@@ -17,6 +17,7 @@ def test_labels_are_unique_and_the_selections_exist():
         assert set(selection) <= set(labels)
     assert catalogue.SWEEP == (
         "tustin", "loewner", "convex", "nonlinear", "loewner-aa", "convex-aa", "nonlinear-aa",
+        "default", "tracking",
     )  # fmt: skip
 
 
@@ -28,9 +29,11 @@ def test_route_kinds_and_targets():
     assert catalogue.route("tustin (note)").kind == "note"
     assert catalogue.route("tustin (ours)").kind == "baseline"
     assert catalogue.route("convex").kind == "design"
+    # the exact target: the "-aa" routes, the default and the tracking designs
+    exact = ("default", "tracking", "tracking-nl")
     for r in catalogue.ROUTES:
-        assert r.aliasing_aware == ("-aa" in r.label), r.label
-        assert r.refined == (r.method in ("convex", "nonlinear")), r.label
+        assert r.aliasing_aware == ("-aa" in r.label or r.label in exact), r.label
+        assert r.refined == (r.method in ("convex", "nonlinear", "default")), r.label
     assert catalogue.route("convex-aa mm").options == {
         "aliasing": "auto",
         "reference_sampling": "zoh",
@@ -60,7 +63,9 @@ def test_build_design_passes_the_route_options(dc):
     T = dc.sampling_time
     grid = ho.target_grid(data, T, 30)
     res = catalogue.build(catalogue.route("loewner-aa"), data, dc.reference, T, 2, grid=grid)
-    ref = ho.design(data, dc.reference, T, 2, grid=grid, aliasing="auto", reference_sampling="zoh")
+    ref = ho.design(
+        data, dc.reference, T, 2, "loewner", grid=grid, aliasing="auto", reference_sampling="zoh"
+    )
     assert res.options["reference_sampling"] == "zoh"
     np.testing.assert_allclose(res.controller.den[0][0], ref.controller.den[0][0], rtol=1e-12)
 
@@ -75,7 +80,7 @@ def test_build_example(dc):
     note = catalogue.build_example(catalogue.route("hlddc (note)"), dc, 2, measured)
     assert note is dc.hlddc_note
     res = catalogue.build_example(catalogue.route("loewner"), dc, 2, measured)
-    ref = ho.design(dc.data, dc.reference, dc.sampling_time, 2)  # the note's own data
+    ref = ho.design(dc.data, dc.reference, dc.sampling_time, 2, target="note")  # the note's data
     np.testing.assert_allclose(res.controller.num[0][0], ref.controller.num[0][0], rtol=1e-12)
 
 

@@ -6,13 +6,16 @@ import subprocess
 import sys
 from pathlib import Path
 
+import control as ct
 import numpy as np
 import pytest
+from numpy.testing import assert_allclose
 
 import hlddc_opt as ho
 from hlddc_opt import cli, synthesis
 from hlddc_opt import demo as demo_module
 from hlddc_opt.catalogue import EXAMPLE_ORDERS
+from hlddc_opt.export import from_json, read_sos_csv
 from hlddc_opt.io import write_frequency_data_csv, write_frequency_data_npz
 
 REPO = Path(__file__).resolve().parents[1]
@@ -27,6 +30,7 @@ DEMO_LABELS = [
     "nonlinear",
     "nonlinear-aa",
     "convex-aa mm",
+    "default",
 ]
 FIGURES = ("step_response", "frequency_response", "singular_values", "interpolation_error")
 
@@ -83,6 +87,8 @@ def files(tmp_path_factory, dc, flex):
     np.savez(d / "keys.npz", w=np.ones(3), h=np.ones(3))
     np.savez(d / "mimo.npz", omega=dc.omega, response=np.ones((2, 1, dc.omega.size)))
     (d / "a_file").write_text("not a directory")
+    (d / "decimal.csv").write_text("omega;re;im\n0,5;1,2;-0,3\n1,5;0,8;-0,4\n")
+    (d / "decimal2.csv").write_text("omega,re,im\n0,5,1,2,-0,3\n")
     p = flex.plant
     zpk_plant = (
         f"zpk zeros={_roots_spec(ct_zeros(p))} poles={_roots_spec(ct_poles(p))} "
@@ -109,7 +115,7 @@ def ct_poles(sys):
 @pytest.fixture(scope="module")
 def demo(tmp_path_factory):
     out = tmp_path_factory.mktemp("demo")
-    proc = run_hlddc("demo", "dc-motor", "--out", str(out))
+    proc = run_hlddc("demo", "dc-motor", "--out", str(out), "--export", "c,sos,json")
     return proc, out
 
 
@@ -161,6 +167,29 @@ def test_demo_report_json_matches_the_table(demo, dc):
     assert doc["inputs"]["sampling_time"] == dc.sampling_time
 
 
+def test_demo_exports_its_best_design(demo, dc):
+    """``--export``: the stable design of lowest ISE, as C, SOS table and checked JSON."""
+    proc, out = demo
+    assert proc.returncode == 0, proc.stderr
+    doc = strict_json(out / "report.json")
+    stable = [d for d in doc["designs"] if d["available"] and d["kind"] == "design"
+              and d["metrics"]["stable"]]  # fmt: skip
+    best = min(stable, key=lambda d: d["metrics"]["ise"])
+    assert f"controller {best['label']!r} (the lowest ISE" in proc.stdout
+    K = from_json(out / "controller.json", form="tf")
+    assert strict_json(out / "controller.json")["name"] == best["label"]
+    assert_allclose(K.den[0][0], best["controller"]["den"], rtol=1e-9)
+    assert_allclose(K.num[0][0], best["controller"]["num"], rtol=1e-9)
+    z = np.exp(1j * np.linspace(0.05, np.pi, 50))
+    assert_allclose(read_sos_csv(out / "controller_sos.csv")(z), K(z), rtol=1e-9)
+    assert "hlddc_controller_step" in (out / "controller.c").read_text()
+    assert ev_ise(dc, K) == pytest.approx(best["metrics"]["ise"], rel=1e-6)
+
+
+def ev_ise(ex, K):
+    return ho.evaluate(ex.plant, ex.reference, K).ise
+
+
 def test_demo_designs_in_one_place(dc):
     measured = dc.measured_data(200)
     designs = demo_module.demo_designs(dc, 2, measured)
@@ -192,7 +221,10 @@ def test_design_without_plant_model(files, tmp_path, capsys):
     )  # fmt: skip
     cap = capsys.readouterr()
     assert rc == 0, cap.err
-    assert "loewner" in cap.out
+    # issue 10: the command line follows the API's defaults (exact target, refined,
+    # the tracking objective: these data reach 64x Nyquist)
+    assert "design: method convex" in cap.out
+    assert "objective tracking" in cap.out
     assert "need a plant model" in cap.out
     for name in ("report.json", "report.md", "frequency_response.png", "singular_values.png",
                  "interpolation_error.png"):  # fmt: skip
@@ -202,11 +234,13 @@ def test_design_without_plant_model(files, tmp_path, capsys):
     assert doc["inputs"]["data_file"] == str(d / "flex.csv")
     assert doc["inputs"]["plant_model"] is None
     design = doc["designs"][-1]
-    assert design["label"] == "loewner"
+    assert design["label"] == "convex-aa"
     assert design["metrics"] is None
     assert design["loop_check"]["stable"] is True
-    assert design["interpolation_error"]["design"]["max"] < 0.2
-    assert design["design"]["grid"]["points"] == 50  # data beyond Nyquist: target grid
+    # the target on the data below 0.95 π/T (at most 500 of them)
+    data = ho.io.read_frequency_data(d / "flex.csv")
+    below = int(np.sum(data.omega < 0.95 * np.pi / 0.02))
+    assert design["design"]["grid"]["points"] == min(below, 500)
 
 
 def test_design_with_plant_model(files, tmp_path, capsys):
@@ -214,8 +248,8 @@ def test_design_with_plant_model(files, tmp_path, capsys):
     out = tmp_path / "rep"
     rc = cli.main(
         ["design", "--data", str(d / "flex.csv"), "--reference", files["flex_ref"],
-         "-T", "0.02", "--order", "8", "--aliasing", "auto", "--reference-sampling", "zoh",
-         "--plant-model", files["flex_plant"], "--out", str(out)]
+         "-T", "0.02", "--order", "8", "--method", "loewner", "--aliasing", "auto",
+         "--reference-sampling", "zoh", "--plant-model", files["flex_plant"], "--out", str(out)]
     )  # fmt: skip
     cap = capsys.readouterr()
     assert rc == 0, cap.err
@@ -241,6 +275,100 @@ def test_design_reads_every_file_form(files, capsys, name):
     cap = capsys.readouterr()
     assert rc == 0, cap.err
     assert "target on 30 points" in cap.out
+
+
+def test_design_exports_beside_the_report(tmp_path, capsys):
+    """``--data sample:NAME`` and ``--export c,sos,json``: the files are the design's."""
+    out = tmp_path / "rep"
+    rc = cli.main(
+        ["design", "--data", "sample:dc-motor", "--reference", "second-order wn=1 zeta=1",
+         "-T", "0.9", "--order", "2", "--grid-points", "30", "--out", str(out),
+         "--export", "json,c, sos"]
+    )  # fmt: skip
+    cap = capsys.readouterr()
+    assert rc == 0, cap.err
+    assert "controller.json, controller.c, controller_sos.csv" in cap.out
+    doc = strict_json(out / "report.json")
+    entry = doc["designs"][-1]
+    K = from_json(out / "controller.json")  # the design's state space, checked forms
+    assert isinstance(K, ct.StateSpace)
+    z = np.exp(1j * np.linspace(0.05, np.pi, 50))
+    ref = np.polyval(entry["controller"]["num"], z) / np.polyval(entry["controller"]["den"], z)
+    assert_allclose(K(z), ref, rtol=1e-8)
+    assert_allclose(read_sos_csv(out / "controller_sos.csv")(z), ref, rtol=1e-8)
+    meta = strict_json(out / "controller.json")["metadata"]
+    assert meta["data_file"] == "sample:dc-motor"
+    assert meta["sampling_time"] == 0.9
+    assert (
+        "double hlddc_controller_step(hlddc_controller_state *s, double e)"
+        in (out / "controller.c").read_text()
+    )
+
+
+def test_samples_command(capsys):
+    assert cli.main(["samples"]) == 0
+    out = capsys.readouterr().out
+    for name in ("dc-motor", "flexible-transmission"):
+        assert f"hlddc design --data sample:{name} " in out
+    assert cli.main(["samples", "flexible-transmission"]) == 0
+    path = Path(capsys.readouterr().out.strip())
+    assert path.name == "flexible_transmission.csv"
+    assert path.is_file()
+
+
+# ------------------------------------------------------------ any exception
+@pytest.mark.parametrize(
+    ("exc", "expected", "code"),
+    [
+        (AttributeError("'NoneType' object has no attribute 'x'"), "unexpected error", 2),
+        (ZeroDivisionError("float division by zero"), "computation failed: ZeroDivision", 2),
+        (RuntimeError("solver died\nwith\nnewlines"), "solver died with newlines", 2),
+        (KeyError("sections"), "missing or unknown key 'sections'", 2),
+        (MemoryError(), "MemoryError", 2),
+        (PermissionError(13, "Permission denied", "/root/x"), "cannot write the output", 2),
+        (KeyboardInterrupt(), "interrupted", 130),
+    ],
+)
+def test_no_traceback_whatever_the_exception(monkeypatch, capsys, exc, expected, code):
+    def boom(args):
+        raise exc
+
+    monkeypatch.delenv("HLDDC_TRACEBACK", raising=False)
+    monkeypatch.setattr(cli, "cmd_samples", boom)  # the parser binds it when built
+    assert cli.main(["samples"]) == code
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    lines = err.splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("hlddc: error: ")
+    assert expected in lines[0]
+
+
+def test_no_traceback_from_an_argument_type(monkeypatch, capsys):
+    def broken(text):
+        raise LookupError(f"cannot read {text!r}")  # not an error argparse expects
+
+    monkeypatch.setattr(cli, "_order", broken)  # bound when the parser is built
+    assert cli.main(["design", "--data", "x.csv", "--reference", "[1]/[1, 1]", "-T", "1",
+                     "--order", "2"]) == 2  # fmt: skip
+    err = capsys.readouterr().err
+    assert err == "hlddc: error: unexpected error (a bug?): LookupError: cannot read '2'\n"
+
+
+def test_warnings_are_printed_after_an_error_too(monkeypatch, capsys):
+    import warnings
+
+    def warn_then_fail(args):
+        warnings.warn("the solve stopped early", RuntimeWarning, stacklevel=1)
+        raise ValueError("then the design failed")
+
+    monkeypatch.setattr(cli, "cmd_samples", warn_then_fail)
+    assert cli.main(["samples"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert err == [
+        "hlddc: error: then the design failed",
+        "hlddc: warning: RuntimeWarning: the solve stopped early",
+    ]
 
 
 # ------------------------------------------------------------------------ sweep
@@ -310,7 +438,11 @@ MALFORMED = {
     "pickled npz": (_design("evil.npz"), "object (pickled) array", True),
     "npz keys": (_design("keys.npz"), "wrong NPZ keys", False),
     "mimo data": (_design("mimo.npz"), "SISO controllers only", False),
-    "output is a file": (_design("small.csv", "--out", "a_file"), "cannot write", False),
+    "output is a file": (
+        _design("small.csv", "--target", "note", "--out", "a_file"),
+        "cannot write",
+        False,
+    ),
     "improper reference": (_design("dc.csv", ref="[1, 0, 0]/[1, 1]"), "not proper", False),
     "unstable reference": (_design("dc.csv", ref="[1]/[1, -2, 1]"), "not stable", False),
     "code as reference": (_design("dc.csv", ref="__import__('os').getpid()/[1]"), "not a", False),
@@ -326,8 +458,16 @@ MALFORMED = {
     "order not an integer": (_design("dc.csv", order="2.5"), "integer", False),
     "unknown method": (_design("dc.csv", "--method", "magic"), "invalid choice", False),
     "negative aliasing": (_design("dc.csv", "--aliasing", "-1"), "--aliasing", False),
-    "integrator with loewner": (_design("dc.csv", "--integrator", "on"), "--integrator", False),
-    "order beyond the data": (_design("small.csv", order="30"), "design failed", True),
+    "integrator with loewner": (
+        _design("dc.csv", "--method", "loewner", "--integrator", "on"),
+        "--integrator",
+        False,
+    ),
+    "order beyond the data": (
+        _design("small.csv", "--target", "note", order="30"),
+        "design failed",
+        True,
+    ),
     "one grid point": (_design("dc.csv", "--grid-points", "1"), "must be >= 2", False),
     "period range reversed": (_sweep("--period-range", "1:0.1:5"), "a < b", False),
     "period range malformed": (_sweep("--period-range", "0.1:1"), "a:b:n", False),
@@ -344,6 +484,14 @@ MALFORMED = {
         False,
     ),
     "unknown example": (["demo", "teapot"], "invalid choice", False),
+    "decimal commas": (_design("decimal.csv"), "decimal commas are not supported", True),
+    "decimal commas, commas": (_design("decimal2.csv"), "decimal commas are not", False),
+    "unknown sample": (_design("sample:teapot"), "known: sample:dc-motor", False),
+    "unknown sample name": (["samples", "teapot"], "must be one of", False),
+    "export without out": (_design("dc.csv", "--export", "c"), "--export needs --out", False),
+    "demo export without out": (["demo", "--export", "json"], "--export needs --out", False),
+    "unknown export": (_design("dc.csv", "--export", "c,pdf"), "(unknown: pdf)", False),
+    "empty export": (_design("dc.csv", "--export", ","), "comma-separated subset", False),
     "no command": ([], "required", False),
     "missing reference": (
         ["design", "--data", "dc.csv", "-T", "1", "--order", "2"],

@@ -24,7 +24,7 @@ def test_tustin_baseline_reproduces_the_note(dc):
 
 @pytest.fixture(scope="module")
 def dc_loewner(dc):
-    return ho.design(dc.data, dc.reference, dc.sampling_time, order=2, method="loewner")
+    return ho.design(dc.data, dc.reference, dc.sampling_time, order=2, target="note")
 
 
 def test_hybrid_loewner_design_dc_motor(dc, dc_loewner):
@@ -58,7 +58,7 @@ def test_design_result_diagnostics(dc_loewner):
 def flex_designs(flex):
     T = flex.sampling_time
     tus = ho.tustin_baseline(flex.data_lddc, flex.reference, T, order=8)
-    res = ho.design(flex.data, flex.reference, T, order=8, method="loewner")
+    res = ho.design(flex.data, flex.reference, T, order=8, target="note")
     return tus, res
 
 
@@ -87,8 +87,14 @@ def test_design_input_errors(dc):
     T = dc.sampling_time
     with pytest.raises(ValueError, match="order"):
         ho.design(dc.data, dc.reference, T, order=0)
-    with pytest.raises(ValueError, match="Nyquist"):
-        ho.design(dc.data_lddc, dc.reference, T, order=2)
+    # issue 10: data past Nyquist, the usual case, are used by the default (the exact
+    # target); the note's formula, asked for, takes its target below Nyquist
+    res = ho.design(dc.data_lddc, dc.reference, T, order=2, method="loewner")
+    assert res.options["aliasing"] != 0
+    note = ho.design(dc.data_lddc, dc.reference, T, order=2, target="note")
+    assert note.grid[-1] < np.pi / T
+    with pytest.raises(ValueError, match="`target` must be 'exact' or 'note'"):
+        ho.design(dc.data_lddc, dc.reference, T, order=2, target="ideal")
     with pytest.raises(ValueError, match="sampling_time"):
         ho.design(dc.data, dc.reference, -T, order=2)
     with pytest.raises(ValueError, match="method"):

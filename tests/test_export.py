@@ -97,7 +97,7 @@ def exact_integrator_response(K, z=Z):
 @pytest.fixture(scope="module")
 def flex_design():
     ex = ho.examples.flexible_transmission()
-    return ho.design(ex.data, ex.reference, ex.sampling_time, order=8)
+    return ho.design(ex.data, ex.reference, ex.sampling_time, order=8, target="note")
 
 
 # --------------------------------------------------------------------------- forms

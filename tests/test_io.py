@@ -1,11 +1,15 @@
-"""Reading and writing frequency-data files (hlddc_opt.io)."""
+"""Reading and writing frequency-data files (hlddc_opt.io), and the sample files."""
+
+import tomllib
+from pathlib import Path
 
 import control as ct
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from hlddc_opt import FrequencyData, io
+import hlddc_opt.samples
+from hlddc_opt import FrequencyData, examples, io
 from hlddc_opt.exceptions import DataFileError
 from hlddc_opt.io import read_frequency_data, write_frequency_data_csv, write_frequency_data_npz
 
@@ -234,7 +238,10 @@ def test_separators_and_quotes(tmp_path, lines):
     [
         # the header's separator holds for every line: no per-line guess
         (["omega,re,im", "1;0.5;-0.5"], "line 2 has 1 values but the header has 3 columns"),
-        (["omega;re;im", "1,5;0.5;-0.5"], r"line 2: non-numeric value '1,5' in column 'omega'"),
+        (
+            ["omega;re;im", "1,5;0.5;-0.5"],
+            r"line 2: non-numeric value '1,5' in column 'omega'; decimal commas are not",
+        ),
         (["omega,re,im", '1,"0.5,-0.5'], "line 2: cannot split it into fields"),
     ],
 )
@@ -264,3 +271,110 @@ def test_resolve_columns_and_to_values():
     assert_allclose(values, [[1, 2, 0.5], [3, 4, -0.5]], rtol=0, atol=0)
     with pytest.raises(DataFileError, match="units do not add up"):
         io._resolve_columns("f.csv", table, "hz")
+
+
+# ------------------------------------------------------------- decimal commas
+DECIMAL_COMMAS = {
+    "semicolons": ["omega;re;im", "0,5;1,2;-0,3", "1,0;0,5;0,1"],
+    "tabs": ["omega\tre\tim", "0,5\t1,2\t-0,3"],
+    "blanks": ["omega re im", "0,5 1,2e-3 -0,3"],
+    "commas, all split": ["omega,re,im", "0,5,1,2,-0,3"],
+    "commas, one split": ["omega,re,im", "1,1,2,0"],  # omega = 1, re = 1,2, im = 0
+    "commas, after a good line": ["omega,re,im", "1,0.5,0", "2,0,5,0"],
+}
+
+
+@pytest.mark.parametrize("case", sorted(DECIMAL_COMMAS))
+def test_decimal_commas_say_so(tmp_path, case):
+    path = _lines(tmp_path / "dec.csv", *DECIMAL_COMMAS[case])
+    with pytest.raises(DataFileError, match="decimal commas are not supported") as info:
+        read_frequency_data(path)
+    msg = str(info.value)
+    assert "decimal point" in msg  # what to do
+    assert "header has" not in msg  # not the field count
+    assert str(path) in msg
+    assert "\n" not in msg
+
+
+def test_extra_fields_that_are_not_decimal_commas(tmp_path):
+    # a real number among them: not a decimal comma split, the field count is the problem
+    path = _lines(tmp_path / "x.csv", "omega,re,im", "1,2.5,3,4")
+    with pytest.raises(DataFileError, match="line 2 has 4 values but the header has 3"):
+        read_frequency_data(path)
+    path = _lines(tmp_path / "y.csv", "omega;re;im", "1;abc;3")
+    with pytest.raises(DataFileError, match=r"non-numeric value 'abc' in column 're'\.$"):
+        read_frequency_data(path)
+
+
+def test_comment_lines_are_written_and_ignored(tmp_path, data):
+    path = tmp_path / "c.csv"
+    write_frequency_data_csv(path, data, comment="what it is\nhow to use it")
+    lines = path.read_text().splitlines()
+    assert lines[:2] == ["# what it is", "# how to use it"]
+    assert_allclose(read_frequency_data(path).siso, data.siso, rtol=0, atol=0)
+    write_frequency_data_csv(path, data, comment=["one", "two"])
+    assert path.read_text().splitlines()[:2] == ["# one", "# two"]
+    with pytest.raises(TypeError, match="comment"):
+        write_frequency_data_csv(path, data, comment=[1, 2])
+
+
+# ---------------------------------------------------------------- sample files
+EXAMPLES = {"dc-motor": examples.dc_motor, "flexible-transmission": examples.flexible_transmission}
+
+
+def test_sample_files_are_the_examples_data(tmp_path):
+    """The shipped files are what the examples give (17 digits) and the comment lines
+    are those the package writes (hlddc_opt.samples._write_all)."""
+    fresh = {p.name: p for p in hlddc_opt.samples._write_all(tmp_path)}
+    for name, make in EXAMPLES.items():
+        path = hlddc_opt.samples.path(name)
+        data = read_frequency_data(path)
+        ref = make().measured_data(hlddc_opt.samples.POINTS)
+        assert data.nfreq == 2000
+        assert_allclose(data.omega, ref.omega, rtol=1e-13, atol=0)
+        assert_allclose(data.siso, ref.siso, rtol=1e-13, atol=0)
+        comments = [x for x in path.read_text().splitlines() if x.startswith("#")]
+        assert comments == [x for x in fresh[path.name].read_text().splitlines() if x[0] == "#"]
+        sample = hlddc_opt.samples.SAMPLES[name]
+        assert f"--sampling-time {sample.sampling_time:g} --order {sample.order}" in comments[4]
+        assert data.omega[-1] > 10 * np.pi / sample.sampling_time  # measured past Nyquist
+
+
+def test_sample_references_are_the_examples_references():
+    from hlddc_opt.specs import parse_reference
+
+    for name, make in EXAMPLES.items():
+        ex, sample = make(), hlddc_opt.samples.SAMPLES[name]
+        ref = parse_reference(sample.reference)
+        z = 1j * np.logspace(-2, 3, 50)
+        assert_allclose(ref(z), ex.reference(z), rtol=1e-12)
+        assert sample.sampling_time == ex.sampling_time
+
+
+def test_sample_paths_names_and_errors():
+    assert hlddc_opt.samples.names() == ["dc-motor", "flexible-transmission"]
+    p = hlddc_opt.samples.path("dc-motor")
+    assert p.is_file()
+    assert p == hlddc_opt.samples.path("dc_motor.csv") == hlddc_opt.samples.path("DC_Motor")
+    assert hlddc_opt.samples.resolve("sample:flexible-transmission").endswith(
+        "flexible_transmission.csv"
+    )
+    assert hlddc_opt.samples.resolve("my.csv") == "my.csv"
+    with pytest.raises(ValueError, match="must be one of"):
+        hlddc_opt.samples.path("teapot")
+    with pytest.raises(TypeError, match="name"):
+        hlddc_opt.samples.path(3)
+    with pytest.raises(ValueError, match="known: sample:dc-motor, sample:flexible-transmission"):
+        hlddc_opt.samples.resolve("sample:teapot")
+    listing = hlddc_opt.samples.listing()
+    assert str(p) in listing
+    assert listing.count("hlddc design --data sample:") == 2
+
+
+def test_sample_files_are_package_data():
+    """pyproject.toml ships them (a wheel built from it holds them; see the report)."""
+    root = Path(__file__).resolve().parents[1]
+    conf = tomllib.loads((root / "pyproject.toml").read_text(encoding="utf-8"))
+    globs = conf["tool"]["setuptools"]["package-data"]["hlddc_opt.samples"]
+    shipped = {p.name for g in globs for p in (root / "hlddc_opt" / "samples").glob(g)}
+    assert shipped == {s.filename for s in hlddc_opt.samples.SAMPLES.values()}

@@ -13,7 +13,7 @@ from hlddc_opt.refine import convex as convex_mod
 from hlddc_opt.refine import fits_structure
 from hlddc_opt.refine import nonlinear as nonlinear_mod
 from hlddc_opt.refine.convex import PartialFractions
-from hlddc_opt.synthesis import _loewner_route
+from hlddc_opt.route import loewner_route
 
 EXACT = {"aliasing": "auto", "reference_sampling": "zoh"}
 
@@ -93,7 +93,7 @@ def test_flexible_transmission_refinements_no_worse_than_loewner(flex):
         assert ho.evaluate(flex.plant, flex.reference, designs[m].controller).stable
         assert ise[m] <= ise["loewner"]
         free = designs[m].poles[np.abs(designs[m].poles - 1) > 1e-9]
-        assert np.all(np.abs(free) <= 0.98 * (1 + 1e-9))
+        assert np.all(np.abs(free) <= designs[m].refinement.stability_radius * (1 + 1e-9))
 
 
 def test_results_are_reproducible(dc, dc_measured):
@@ -129,7 +129,7 @@ def test_controller_pole_constraint_holds_on_random_targets(r1, r2, angle, zero,
     T = 0.1
     poles = [r1 * np.exp(1j * angle), r1 * np.exp(-1j * angle), r2]
     target = _target_from(poles, [zero, 0.5], 1.0, T)
-    init = _loewner_route(target, 3, 1e-10, 1e-5).system
+    init = loewner_route(target, 3, tol=1e-10).system
     proj = ho.stable_projection(init, keep_marginal=False).system
     if proj.nstates == 0:
         proj = ct.ss(ct.tf([1.0], [1.0, 0.0], T))
@@ -201,11 +201,32 @@ def test_refinement_option_errors(dc, dc_measured):
 
 
 def test_no_stabilising_controller_is_an_error(dc, dc_measured):
+    # issue 9: a failing candidate is skipped (reason recorded) and the small-gain
+    # integral controller is the fallback central; the error comes only when no
+    # candidate at all stabilises the loop (here: a plant declared unstable, which
+    # neither the given controller nor a small gain stabilises)
     T = dc.sampling_time
     target = ho.ideal_discrete(dc_measured, dc.reference, T, grid=dc.omega)
     bad = ct.tf([40.0], [1.0, -1.0], T)  # destabilises the loop (rho > 1)
-    with pytest.raises(ho.RefinementError, match="no controller stabilises"):
-        ho.refine.refine(target, bad, order=2, plant=dc_measured, centrals=[("bad", bad)])
+    res = ho.refine.refine(target, bad, order=2, plant=dc_measured, centrals=[("bad", bad)])
+    assert res.central == "low gain"
+    assert res.central_failures[0][0] == "bad"
+    assert "not stable" in res.central_failures[0][1]
+    assert ho.evaluate(dc.plant, dc.reference, res.controller).stable
+
+    def broken() -> ct.TransferFunction:
+        raise ValueError("plant response is zero (singular) at omega = 56.5 rad/s")
+
+    res = ho.refine.refine(
+        target, bad, order=2, plant=dc_measured, centrals=[("tustin", broken), ("bad", bad)]
+    )
+    assert [f[0] for f in res.central_failures] == ["tustin", "bad"]
+    assert "singular" in res.central_failures[0][1]
+    declared = dc_measured.with_response(dc_measured.siso, unstable_poles=1)
+    with pytest.raises(
+        ho.RefinementError, match=r"no controller stabilises.*bad: loop not stable"
+    ):
+        ho.refine.refine(target, bad, order=2, plant=declared, centrals=[("bad", bad)])
 
 
 def test_failed_convex_solve_raises(dc, dc_measured, monkeypatch):
@@ -217,7 +238,7 @@ def test_failed_convex_solve_raises(dc, dc_measured, monkeypatch):
         ho.design(dc_measured, dc.reference, dc.sampling_time, 2, "convex", grid=dc.omega)
 
 
-def test_failed_ipopt_solve_raises(dc, dc_measured, monkeypatch):
+def test_failed_ipopt_solve_keeps_the_convex_result(dc, dc_measured, monkeypatch):
     real = nonlinear_mod.solve_nonlinear
 
     def failing(*args, **kwargs):
@@ -226,8 +247,13 @@ def test_failed_ipopt_solve_raises(dc, dc_measured, monkeypatch):
         return out
 
     monkeypatch.setattr(nonlinear_mod, "solve_nonlinear", failing)
-    with pytest.raises(ho.RefinementError, match="IPOPT failed"):
-        ho.design(dc_measured, dc.reference, dc.sampling_time, 2, "nonlinear", grid=dc.omega)
+    # issue 9: one failed solver does not abort the design; the verified convex
+    # result is returned, with a warning and the failure in the status
+    with pytest.warns(ho.RefinementWarning, match="IPOPT failed"):
+        res = ho.design(dc_measured, dc.reference, dc.sampling_time, 2, "nonlinear", grid=dc.omega)
+    convex = ho.design(dc_measured, dc.reference, dc.sampling_time, 2, "convex", grid=dc.omega)
+    assert "Infeasible_Problem_Detected (convex result kept)" in res.refinement.status
+    np.testing.assert_allclose(res.controller.num[0][0], convex.controller.num[0][0], rtol=1e-12)
 
 
 def test_early_stops_warn(dc, dc_measured):
@@ -248,5 +274,5 @@ def test_early_stops_warn(dc, dc_measured):
 
 def test_data_below_nyquist_warn_that_the_loop_guarantee_is_approximate(dc):
     with pytest.warns(ho.LoopGuaranteeWarning, match="approximate"):
-        res = ho.design(dc.data, dc.reference, dc.sampling_time, 2, "convex")
+        res = ho.design(dc.data, dc.reference, dc.sampling_time, 2, "convex", target="note")
     assert res.refinement.guarantees["loop"].startswith("approximate")

@@ -47,7 +47,7 @@ def report(tmp_path_factory, dc):
     out = tmp_path_factory.mktemp("report")
     T = dc.sampling_time
     measured = dc.measured_data(400)
-    res = ho.design(dc.data, dc.reference, T, 2)
+    res = ho.design(dc.data, dc.reference, T, 2, target="note")
     refined = dataclasses.replace(res, refinement=_Refinement())
     cands = [
         Candidate("tustin (note)", dc.tustin_note, kind="note"),
@@ -168,7 +168,7 @@ def test_comparison_table(report):
 
 
 def test_table_without_plant_model(dc):
-    res = ho.design(dc.data, dc.reference, dc.sampling_time, 2)
+    res = ho.design(dc.data, dc.reference, dc.sampling_time, 2, target="note")
     a = assess([Candidate.from_result("loewner", res)], sampling_time=0.9, reference=dc.reference)
     table = comparison_table(a, [Target("note", "the note's target", "e", res.target)])
     row = next(x for x in table.splitlines() if x.startswith("loewner"))
@@ -281,3 +281,119 @@ def test_figures_compose(report):
     assert isinstance(
         figures.plot_step_responses([("x", report.assessments[1].evaluation)]), Figure
     )
+
+
+# ------------------------------------------------------ many designs, extreme values
+def _legend_texts(fig):
+    return [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().texts]
+
+
+def _design_lines(ax):
+    """The lines of the designs in a panel (markers staggered along them)."""
+    return [ln for ln in ax.get_lines() if ln.get_markevery() is not None]
+
+
+def test_singular_values_label_each_design_with_its_own_order(report):
+    """Designs sharing one Loewner fit are one curve, but each keeps its own order
+    (an order-8 refinement of an order-7 Loewner start is not "order 7")."""
+    res = report.res
+    fits = [
+        ("loewner-aa", res.loewner.fit, 7),
+        ("convex-aa", res.loewner.fit, 8),
+        ("nonlinear-aa", res.loewner.fit, 8),
+    ]
+    fig = figures.plot_singular_values(fits)
+    texts = _legend_texts(fig)
+    assert "controller order 7 (loewner-aa)" in texts
+    assert "controller order 8 (convex-aa, nonlinear-aa)" in texts
+    curves = [t for t in texts if "rank" in t]
+    assert curves == [f"loewner-aa / convex-aa / nonlinear-aa: rank {res.loewner.fit.rank} at "
+                      "the tolerance"]  # fmt: skip
+    fig = figures.plot_singular_values([("a", res.loewner.fit, 2), ("b", res.loewner.fit, 2)])
+    assert "controller order 2" in _legend_texts(fig)  # one order: no names needed
+
+
+def test_ten_designs_are_split_into_columns_with_every_curve_marked(report):
+    ev = report.assessments[1].evaluation
+    evals = [(f"design {i}", ev) for i in range(10)]  # ten identical curves: the worst case
+    fig = figures.plot_step_responses(evals)
+    assert len(fig.axes) == 6  # 3 rows x 2 columns of 5 designs
+    assert [ax.get_title() for ax in fig.axes[:2]] == ["designs 1–5 of 10", "designs 6–10 of 10"]
+    for ax in fig.axes:
+        assert len(_design_lines(ax)) <= figures.PER_PANEL
+    texts = _legend_texts(fig)
+    for i in range(10):
+        assert sum(t.startswith(f"design {i} (ISE") for t in texts) == 1
+    # identical curves of a panel: distinct markers, at distinct instants
+    err_panel = fig.axes[2]  # row 2, column 1: the tracking errors of designs 0-4
+    lines = _design_lines(err_panel)
+    assert len({ln.get_marker() for ln in lines}) == len(lines) == 5
+    assert len({ln.get_markevery()[0] for ln in lines}) == 5
+    # the frequency responses and the interpolation errors split the same way
+    k = report.res.controller
+    fig = figures.plot_frequency_responses(0.9, controllers=[(f"d{i}", k) for i in range(10)])
+    assert len(fig.axes) == 4
+    assert all(len(_design_lines(ax)) <= figures.PER_PANEL for ax in fig.axes)
+    w, e = report.res.target.omega, report.res.error
+    fig = figures.plot_interpolation_errors([("t", [(f"d{i}", w, e) for i in range(10)])])
+    assert len(fig.axes) == 2
+    assert [len(_design_lines(ax)) for ax in fig.axes] == [5, 5]
+    # up to PER_PANEL designs: one column, as before
+    assert len(figures.plot_step_responses(evals[:5]).axes) == 3
+
+
+def _margin_sweep(extreme):
+    rows = []
+    for T in (0.1, 0.2, 0.4, 0.9):
+        for k, label in enumerate(("tustin", "loewner", "loewner-aa")):
+            margin = extreme if (label == "loewner" and T == 0.2) else 0.3 + 0.05 * k + 0.1 * T
+            rows.append(SweepRow(T, label, label, True, max_error_exact=0.01 * (k + 1),
+                                 loop_check_stable=True, loop_modulus_margin=margin))  # fmt: skip
+    return SweepResult(rows, [0.1, 0.2, 0.4, 0.9], ["tustin", "loewner", "loewner-aa"], {})
+
+
+def test_sweep_margin_axis_is_readable_with_an_extreme_value():
+    fig = figures.plot_sweep(_margin_sweep(1.6e11))
+    ax_b = fig.axes[1]
+    assert ax_b.get_yscale() == "log"
+    lo, hi = ax_b.get_ylim()
+    assert hi < 1e3  # 1.6e11 is on the top edge, not the top of the axis
+    assert hi / lo < 1e3  # the margins 0.3-0.9 keep a readable share of the height
+    assert "1.6e+11" in [t.get_text() for t in ax_b.texts]
+    assert any("on the edge" in t for t in _legend_texts(fig))
+    fig = figures.plot_sweep(_margin_sweep(0.6))  # nothing extreme: nothing clipped
+    assert not fig.axes[1].texts
+    assert fig.axes[1].get_yscale() == "log"
+
+
+def test_sweep_spectral_radius_is_clipped_and_written():
+    rows = [
+        SweepRow(
+            T,
+            "loewner",
+            "loewner",
+            True,
+            stable=T != 0.4,
+            spectral_radius=37.0 if T == 0.4 else 0.6,
+            ise=1e-3,
+        )
+        for T in (0.1, 0.4, 0.9)
+    ]
+    fig = figures.plot_sweep(SweepResult(rows, [0.1, 0.4, 0.9], ["loewner"], {}))
+    ax_b = fig.axes[1]
+    assert ax_b.get_ylim()[1] <= 1.1 * figures.RHO_CLIP
+    assert [t.get_text() for t in ax_b.texts] == ["37"]
+
+
+def test_report_figure_keeps_each_designs_order(report, dc):
+    """Through write_report's figure list: a refinement of another order than its start."""
+    from hlddc_opt.report import write
+
+    res = report.res
+    higher = dataclasses.replace(res, order=res.order + 1)  # same fit, another order
+    cands = [Candidate.from_result("start", res), Candidate.from_result("refined", higher)]
+    a = assess(cands, sampling_time=dc.sampling_time, reference=dc.reference)
+    makers = write._figure_makers(a, sampling_time=0.9, targets=[], ideal=None, name="x")
+    texts = _legend_texts(makers["singular_values"]())
+    assert f"controller order {res.order} (start)" in texts
+    assert f"controller order {res.order + 1} (refined)" in texts

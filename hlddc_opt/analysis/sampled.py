@@ -6,6 +6,15 @@ stable iff the spectral radius of the discrete closed loop is < 1. Between the
 instants the plant is integrated exactly under the held input (matrix
 exponentials), and the integral square error against the reference's step
 response is computed exactly (Van Loan's formula), not by quadrature.
+
+Every model is first given well-conditioned real coordinates
+(:func:`hlddc_opt.realization.conditioned_realization`): on python-control's
+companion form of a Padé(10) delay plant (``‖A‖ ≈ 1e15``) the matrix
+exponentials overflow and the ISE came out infinite for a stable loop.
+
+Square MIMO loops (p × p plant, reference and controller) are stepped one
+reference channel at a time: ``y[i, j]`` is output i for a unit step on
+reference channel j, against the reference's ``m_ij``.
 """
 
 from __future__ import annotations
@@ -19,15 +28,22 @@ import scipy.linalg as spla
 from numpy.typing import NDArray
 
 from .._models import check_continuous_model, check_discrete_model, dc_gain, ss_matrices
-from ..exceptions import MIMONotImplementedError
-from ..sampling import discretize
+from ..realization import conditioned_realization
+from ..sampling import _discrete_minus
 
 __all__ = ["DiscreteLoop", "Evaluation", "closed_loop", "evaluate"]
+
+Quadruple = tuple[NDArray, NDArray, NDArray, NDArray]
 
 
 @dataclass(frozen=True, eq=False)
 class Evaluation:
     """Sampled-data closed loop of a discrete controller with a continuous plant.
+
+    For a SISO loop the arrays are 1-D over time and the metrics scalars. For a
+    square p × p loop (p ≥ 2) the reference channels are stepped one at a time:
+    the arrays have shape (p, p, N), index ``[i, j]`` = output (or input) i for a
+    unit step on reference channel j.
 
     Attributes
     ----------
@@ -37,24 +53,36 @@ class Evaluation:
         Largest modulus of the closed-loop eigenvalues (exact, from the model).
     ise : float
         ``∫_0^{t_final} (y(t) − y_M(t))² dt`` for a unit step, intersample
-        behaviour included, computed exactly.
+        behaviour included, computed exactly; for MIMO the sum of `ise_channels`.
     overshoot : float
-        Peak overshoot of the continuous output, in percent of its final value.
+        Peak overshoot of the continuous output, in percent of its final value;
+        for MIMO the worst of the diagonal channels ``y[j, j]``.
     settling_time : float
         Last time the continuous output leaves the 2 % band around its final
-        value (s); ``inf`` if it has not settled by ``t_final``.
+        value (s); ``inf`` if it has not settled by ``t_final``. MIMO: worst
+        diagonal channel.
     u_max : float
-        Largest ``|u_k|``.
-    final_value : float
+        Largest ``|u_k|`` (over every input and channel).
+    final_value : float or ndarray, shape (p, p)
         Steady-state output (from the closed loop's static gain when stable).
-    t, y, u : ndarray
-        Fine time grid (s), continuous plant output and held control signal.
-    y_reference : ndarray
-        Step response of the reference on ``t``.
-    t_samples, y_samples, u_samples : ndarray
-        Sampling instants ``kT``, ``y(kT⁻)`` and ``u_k``.
+    interaction : float
+        Worst off-diagonal peak ``max_{i≠j, t} |y_ij(t)|`` (0 for SISO).
+    sampling_time, t_final : float
+        Sampling period T and horizon (s).
+    t : ndarray, shape (N,)
+        Fine time grid (s).
+    y, u : ndarray, shape (N,) or (p, p, N)
+        Continuous plant output and held control signal on `t`.
+    y_reference : ndarray, shape (N,) or (p, p, N)
+        Step responses of the reference on `t`.
+    t_samples : ndarray, shape (K,)
+        Sampling instants ``kT``.
+    y_samples, u_samples : ndarray, shape (K,) or (p, p, K)
+        ``y(kT⁻)`` and ``u_k``.
+    ise_channels : ndarray, shape (p, p)
+        ISE of output i for a step on reference channel j ((1, 1) for SISO).
     closed_loop : control.StateSpace
-        Discrete closed loop from the step reference to ``y_k``.
+        Discrete closed loop from the reference samples to ``y_k``.
     """
 
     stable: bool
@@ -63,7 +91,8 @@ class Evaluation:
     overshoot: float
     settling_time: float
     u_max: float
-    final_value: float
+    final_value: float | NDArray
+    interaction: float
     sampling_time: float
     t_final: float
     t: NDArray = field(repr=False)
@@ -73,10 +102,11 @@ class Evaluation:
     t_samples: NDArray = field(repr=False)
     y_samples: NDArray = field(repr=False)
     u_samples: NDArray = field(repr=False)
+    ise_channels: NDArray = field(repr=False)
     closed_loop: ct.StateSpace = field(repr=False)
 
-    def to_dict(self) -> dict[str, float | bool]:
-        """The scalar metrics as a plain dict (JSON-friendly)."""
+    def to_dict(self) -> dict[str, float | bool | list]:
+        """The scalar metrics, and `ise_channels` as nested lists, as a plain dict."""
         return {
             "stable": bool(self.stable),
             "spectral_radius": float(self.spectral_radius),
@@ -84,14 +114,30 @@ class Evaluation:
             "overshoot": float(self.overshoot),
             "settling_time": float(self.settling_time),
             "u_max": float(self.u_max),
+            "ise_channels": np.asarray(self.ise_channels, dtype=float).tolist(),
+            "interaction": float(self.interaction),
         }
 
 
-def _default_t_final(reference: ct.LTI, sampling_time: float) -> float:
-    poles = np.atleast_1d(ct.poles(reference))
+def _default_t_final(poles: NDArray, sampling_time: float) -> float:
     rate = np.min(np.abs(poles.real)) if poles.size else 1.0
     rate = rate if rate > 0 else 1.0
     return max(20.0 / rate, 20 * sampling_time)
+
+
+def _check_square(plant: ct.LTI, reference: ct.LTI, controller: ct.LTI) -> int:
+    """The common size p of a square loop, else a ValueError naming the argument."""
+    p, m = plant.noutputs, plant.ninputs
+    if p != m:
+        raise ValueError(
+            f"evaluate() requires a square plant (as many inputs as outputs); `plant` is {p}x{m}."
+        )
+    for sys, name in ((reference, "reference"), (controller, "controller")):
+        if (sys.noutputs, sys.ninputs) != (p, p):
+            raise ValueError(
+                f"`{name}` must be {p}x{p} like the plant, got {sys.noutputs}x{sys.ninputs}."
+            )
+    return p
 
 
 def evaluate(
@@ -107,25 +153,31 @@ def evaluate(
     The controller ``K_d`` (dt = T) acts on ``e_k = r_k − y(kT⁻)``; its output is
     held over ``[kT, (k+1)T)`` and drives the continuous plant. The discrete closed
     loop is exact (ZOH discretisation, see the module convention); the continuous
-    output between instants and the ISE are exact too.
+    output between instants and the ISE are exact too. A square p × p loop is
+    stepped on each reference channel in turn (:class:`Evaluation`).
 
     Parameters
     ----------
     plant : control.TransferFunction or control.StateSpace
-        Continuous-time SISO plant model.
+        Continuous-time plant model, SISO or square p × p.
     reference : control.TransferFunction or control.StateSpace
-        Continuous-time SISO reference model M.
+        Continuous-time reference model M, same shape (diagonal or full).
     controller : control.TransferFunction or control.StateSpace
-        Discrete-time SISO controller; its ``dt`` is the sampling period T.
+        Discrete-time controller, same shape; its ``dt`` is the sampling period T.
     t_final : float, optional
         Horizon (s). Default: ``20/min|Re p(M)|`` (at least 20 periods).
     n_sub : int, optional
-        Points per sampling period on the fine grid used for plots, overshoot
-        and settling time (the ISE does not depend on it).
+        Points per sampling period on the fine grid used for plots, overshoot,
+        settling time and interaction (the ISE does not depend on it).
 
     Returns
     -------
     Evaluation
+
+    Raises
+    ------
+    ValueError
+        A non-square plant, or a reference or controller of another shape.
 
     Examples
     --------
@@ -134,51 +186,67 @@ def evaluate(
     >>> ev = ho.evaluate(ex.plant, ex.reference, ex.hlddc_note)
     >>> bool(ev.stable), ev.overshoot < 1.0
     (True, True)
+
+    A 2 × 2 loop, stepped on each reference channel in turn:
+
+    >>> import numpy as np, control as ct
+    >>> G = ct.ss([[-1.0, 0.5], [0.3, -2.0]], np.eye(2), np.eye(2), np.zeros((2, 2)))
+    >>> pi = [ct.ss(ct.tf([1.2, -1.0], [1, -1], 0.1)), ct.ss(ct.tf([0.8, -0.6], [1, -1], 0.1))]
+    >>> M = ct.ss(-2 * np.eye(2), 2 * np.eye(2), np.eye(2), np.zeros((2, 2)))
+    >>> ev = ho.evaluate(G, M, ct.append(*pi), t_final=5.0)
+    >>> ev.y.shape[:2], ev.ise_channels.shape, bool(ev.stable), bool(ev.interaction > 0)
+    ((2, 2), (2, 2), True, True)
     """
     check_continuous_model(plant, "plant")
     check_continuous_model(reference, "reference")
     check_discrete_model(controller, "controller")
-    for sys, name in ((plant, "plant"), (reference, "reference"), (controller, "controller")):
-        if sys.ninputs != 1 or sys.noutputs != 1:
-            raise MIMONotImplementedError(f"`{name}` must be SISO for evaluate().")
+    p = _check_square(plant, reference, controller)
     T = float(controller.dt)
+    plant_q = conditioned_realization(plant)
+    ref_q = conditioned_realization(reference)
     if t_final is None:
-        t_final = _default_t_final(reference, T)
+        t_final = _default_t_final(np.linalg.eigvals(ref_q[0]), T)
     t_final = float(t_final)
     if not np.isfinite(t_final) or t_final <= 0:
         raise ValueError(f"`t_final` must be a positive number (s), got {t_final!r}.")
     if int(n_sub) < 1:
         raise ValueError(f"`n_sub` must be >= 1, got {n_sub!r}.")
-    loop = closed_loop(discretize(plant, T), controller)
-    eig = np.linalg.eigvals(loop.a) if loop.a.size else np.zeros(0)
+    loop = closed_loop(_discrete_minus(*plant_q, T), controller)
+    eig = loop.poles
     rho = float(np.max(np.abs(eig))) if eig.size else 0.0
     stable = rho < 1.0
     if stable:
-        zss = np.linalg.solve(np.eye(loop.a.shape[0]) - loop.a, loop.b)
-        final = float((loop.c @ zss)[0, 0])
+        final = loop.c @ np.linalg.solve(np.eye(loop.a.shape[0]) - loop.a, loop.b)
     else:
-        final = float(dc_gain(reference)[0, 0].real)
-    sim = _simulate(plant, reference, loop, T, t_final, int(n_sub))
-    overshoot, settling = _step_metrics(sim.t, sim.y, final)
+        final = dc_gain(reference).real
+    sim = _simulate(plant_q, ref_q, loop, T, t_final, int(n_sub))
+    diag = [_step_metrics(sim.t, sim.y[j, j], float(final[j, j])) for j in range(p)]
+    off = ~np.eye(p, dtype=bool)
+    interaction = float(np.max(np.abs(sim.y[off]))) if p > 1 else 0.0
     keep = sim.t_samples <= t_final * (1 + 1e-12)
+    ise = np.where(np.isfinite(sim.ise), sim.ise, math.inf)
+    siso = p == 1
+    shape = (lambda x: x[0, 0]) if siso else (lambda x: x)
     return Evaluation(
         stable=bool(stable),
         spectral_radius=rho,
-        ise=float(sim.ise) if np.isfinite(sim.ise) else math.inf,
-        overshoot=float(overshoot),
-        settling_time=float(settling),
-        u_max=float(np.max(np.abs(sim.u_samples[keep]))),
-        final_value=final,
+        ise=float(np.sum(ise)),
+        overshoot=float(max(d[0] for d in diag)),
+        settling_time=float(max(d[1] for d in diag)),
+        u_max=float(np.max(np.abs(sim.u_samples[..., keep]))),
+        final_value=float(final[0, 0]) if siso else np.asarray(final, dtype=float),
+        interaction=interaction if np.isfinite(interaction) else math.inf,
         sampling_time=T,
         t_final=t_final,
         t=sim.t,
-        y=sim.y,
-        u=sim.u,
-        y_reference=sim.y_reference,
+        y=shape(sim.y),
+        u=shape(sim.u),
+        y_reference=shape(sim.y_reference),
         t_samples=sim.t_samples[keep],
-        y_samples=sim.y_samples[keep],
-        u_samples=sim.u_samples[keep],
-        closed_loop=ct.ss(loop.a, loop.b, loop.c, np.zeros((1, 1)), T),
+        y_samples=shape(sim.y_samples[..., keep]),
+        u_samples=shape(sim.u_samples[..., keep]),
+        ise_channels=ise,
+        closed_loop=ct.ss(loop.a, loop.b, loop.c, np.zeros((p, p)), T),
     )
 
 
@@ -216,13 +284,18 @@ class DiscreteLoop:
 def closed_loop(plant_d: ct.LTI, controller: ct.LTI) -> DiscreteLoop:
     """Close the loop ``e = r − y``, ``u = K e`` around a discrete plant.
 
+    A state-space `plant_d` keeps its coordinates (the loop's first states are
+    its states); a transfer-function `plant_d` and the controller are realised
+    in well-conditioned coordinates
+    (:func:`hlddc_opt.realization.conditioned_realization`).
+
     Parameters
     ----------
     plant_d : control.StateSpace
         Discrete plant with no direct feedthrough (``P_d⁻`` of
-        :func:`hlddc_opt.discretize`: the sampler reads ``y(kT⁻)``).
+        :func:`hlddc_opt.discretize`: the sampler reads ``y(kT⁻)``), shape (p, m).
     controller : control.LTI
-        Discrete controller with the same dt.
+        Discrete controller with the same dt, shape (m, p).
 
     Returns
     -------
@@ -237,10 +310,13 @@ def closed_loop(plant_d: ct.LTI, controller: ct.LTI) -> DiscreteLoop:
     >>> bool(np.max(np.abs(loop.poles)) < 1)
     True
     """
-    ap, bp, cp, dp = ss_matrices(plant_d)
+    if isinstance(plant_d, ct.StateSpace):
+        ap, bp, cp, dp = ss_matrices(plant_d)
+    else:
+        ap, bp, cp, dp = conditioned_realization(plant_d)
     if np.any(dp):
         raise ValueError("`plant_d` must have no direct feedthrough (the sampler reads y(kT⁻)).")
-    ak, bk, ck, dk = ss_matrices(controller)
+    ak, bk, ck, dk = conditioned_realization(controller)
     n, nk = ap.shape[0], ak.shape[0]
     u_row = np.hstack([-dk @ cp, ck])
     a = np.block([[ap + bp @ u_row[:, :n], bp @ u_row[:, n:]], [-bk @ cp, ak]])
@@ -251,6 +327,8 @@ def closed_loop(plant_d: ct.LTI, controller: ct.LTI) -> DiscreteLoop:
 
 @dataclass(frozen=True, eq=False)
 class _Trajectory:
+    """Step responses, channel by channel: arrays (p, p, ·), `ise` (p, p)."""
+
     t: NDArray
     y: NDArray
     u: NDArray
@@ -258,95 +336,102 @@ class _Trajectory:
     t_samples: NDArray
     y_samples: NDArray
     u_samples: NDArray
-    ise: float
+    ise: NDArray
 
 
-def _augmented(plant: ct.LTI, reference: ct.LTI) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+def _augmented(plant_q: Quadruple, ref_q: Quadruple) -> tuple[NDArray, NDArray, NDArray]:
     """Continuous ``w = [x; x_M; u; r]`` over one hold interval: ``ẇ = F w``, and the
-    rows giving the error ``e = y − y_M``, ``y`` and ``y_M``."""
-    a, b, c, d = ss_matrices(plant)
-    am, bm, cm, dm = ss_matrices(reference)
-    n, nm = a.shape[0], am.shape[0]
-    nw = n + nm + 2
-    F = np.zeros((nw, nw))
+    rows (p, nw) giving ``y`` and ``y_M``."""
+    a, b, c, d = plant_q
+    am, bm, cm, dm = ref_q
+    n, nm, p = a.shape[0], am.shape[0], c.shape[0]
+    iu, ir = n + nm, n + nm + p
+    F = np.zeros((ir + p, ir + p))
     F[:n, :n] = a
-    F[:n, n + nm] = b[:, 0]
-    F[n : n + nm, n : n + nm] = am
-    F[n : n + nm, n + nm + 1] = bm[:, 0]
-    hy = np.zeros(nw)
-    hy[:n] = c[0]
-    hy[n + nm] = d[0, 0]
-    hm = np.zeros(nw)
-    hm[n : n + nm] = cm[0]
-    hm[n + nm + 1] = dm[0, 0]
-    return F, hy - hm, hy, hm
+    F[:n, iu:ir] = b
+    F[n:iu, n:iu] = am
+    F[n:iu, ir:] = bm
+    hy = np.zeros((p, ir + p))
+    hy[:, :n] = c
+    hy[:, iu:ir] = d
+    hm = np.zeros((p, ir + p))
+    hm[:, n:iu] = cm
+    hm[:, ir:] = dm
+    return F, hy, hm
 
 
 def _van_loan(F: NDArray, h: NDArray, tau: float) -> tuple[NDArray, NDArray]:
-    """``(e^{Fτ}, ∫_0^τ e^{Fᵀt} hᵀh e^{Ft} dt)`` by Van Loan's block exponential."""
+    """``e^{Fτ}`` and, for each row ``h_i`` of `h` (p, nw), ``∫_0^τ e^{Fᵀt} h_iᵀh_i e^{Ft}
+    dt`` (stacked, (p, nw, nw)), by Van Loan's block exponential."""
     nw = F.shape[0]
     blk = np.zeros((2 * nw, 2 * nw))
     blk[:nw, :nw] = -F.T
-    blk[:nw, nw:] = np.outer(h, h)
     blk[nw:, nw:] = F
-    e = spla.expm(blk * tau)
-    phi = e[nw:, nw:]
-    return phi, phi.T @ e[:nw, nw:]
+    qs = []
+    for hi in h:
+        blk[:nw, nw:] = np.outer(hi, hi)
+        e = spla.expm(blk * tau)
+        qs.append(e[nw:, nw:].T @ e[:nw, nw:])
+    return spla.expm(F * tau), np.stack(qs)
 
 
 def _simulate(
-    plant: ct.LTI, reference: ct.LTI, loop: DiscreteLoop, T: float, t_final: float, n_sub: int
+    plant_q: Quadruple, ref_q: Quadruple, loop: DiscreteLoop, T: float, t_final: float, n_sub: int
 ) -> _Trajectory:
-    """Step response of the hybrid loop: exact samples, exact intersample output on a
-    sub-grid of `n_sub` points per period, and the exact ISE (Van Loan)."""
-    F, h, hy, hm = _augmented(plant, reference)
-    n = ss_matrices(plant)[0].shape[0]
-    nm = F.shape[0] - n - 2
-    phiT, QT = _van_loan(F, h, T)
+    """Step responses of the hybrid loop, one reference channel per column: exact
+    samples, exact intersample output on a sub-grid of `n_sub` points per period,
+    and the exact ISE of each output and channel (Van Loan)."""
+    F, hy, hm = _augmented(plant_q, ref_q)
+    n, p = plant_q[0].shape[0], hy.shape[0]
+    nm = F.shape[0] - n - 2 * p
+    phiT, QT = _van_loan(F, hy - hm, T)
     taus = np.arange(n_sub) * (T / n_sub)
     phis = np.stack([spla.expm(F * tau) for tau in taus])  # (n_sub, nw, nw)
     n_full = math.floor(t_final / T + 1e-9)
     rem = t_final - n_full * T
     n_steps = n_full + (1 if rem > 1e-12 * T else 0)
-    u_row, u_r = loop.u_row[0], float(loop.u_ref[0, 0])
-    xm = np.zeros(nm)
-    z = np.zeros(loop.a.shape[0])
-    ise = 0.0
-    t_fine, y_fine, ym_fine, u_fine = [], [], [], []
-    ys, us = np.zeros(n_steps + 1), np.zeros(n_steps + 1)
-    w_next = np.zeros(F.shape[0])
+    r = np.eye(p)  # column j: unit step on reference channel j
+    xm = np.zeros((nm, p))
+    z = np.zeros((loop.a.shape[0], p))
+    ise = np.zeros((p, p))
+    t_fine, y_fine, ym_fine = [], [], []
+    ys, us = np.zeros((p, p, n_steps + 1)), np.zeros((p, p, n_steps + 1))
+    w_next = np.zeros((F.shape[0], p))
     with np.errstate(over="ignore", invalid="ignore"):
         for k in range(n_steps):
-            ys[k] = float(loop.c[0] @ z)
-            u_k = float(u_row @ z + u_r)
-            us[k] = u_k
-            w = np.concatenate([z[:n], xm, [u_k, 1.0]])
+            ys[..., k] = loop.c @ z
+            u_k = loop.u_row @ z + loop.u_ref @ r
+            us[..., k] = u_k
+            w = np.vstack([z[:n], xm, u_k, r])
             if k < n_full:
-                ise += float(w @ QT @ w)
-                sub = phis
-                w_next = phiT @ w
+                phi, Q, sub = phiT, QT, phis
             else:
-                _, Qr = _van_loan(F, h, rem)
-                ise += float(w @ Qr @ w)
+                phi, Q = _van_loan(F, hy - hm, rem)
                 sub = phis[taus < rem]
-                w_next = spla.expm(F * rem) @ w
-            ws = sub @ w
+            ise += np.einsum("iab,aj,bj->ij", Q, w, w)
+            w_next = phi @ w
+            ws = sub @ w  # (n_sub, nw, p)
             t_fine.append(k * T + taus[: sub.shape[0]])
-            y_fine.append(ws @ hy)
-            ym_fine.append(ws @ hm)
-            u_fine.append(np.full(sub.shape[0], u_k))
+            y_fine.append(hy @ ws)
+            ym_fine.append(hm @ ws)
             xm = w_next[n : n + nm]
-            z = loop.a @ z + loop.b[:, 0]
-        ys[n_steps] = float(loop.c[0] @ z)
-        us[n_steps] = float(u_row @ z + u_r)
-        w_end = np.concatenate([z[:n], xm, [0.0, 1.0]])
-    # y(t_final⁻): continuous state at t_final with the last held input
-    y_end = float(hy @ w_next) if n_steps else 0.0
+            z = loop.a @ z + loop.b @ r
+        ys[..., n_steps] = loop.c @ z
+        us[..., n_steps] = loop.u_row @ z + loop.u_ref @ r
+        w_end = np.vstack([z[:n], xm, np.zeros((p, p)), r])
+
+    held = [x.size for x in t_fine]  # u_k on its interval, the last one up to t_final
+    held[-1] += 1
+
+    def timeline(pieces: list[NDArray], end: NDArray) -> NDArray:
+        return np.moveaxis(np.concatenate([*pieces, end[None]]), 0, -1)  # (p, p, N)
+
     return _Trajectory(
         t=np.concatenate([*t_fine, [t_final]]),
-        y=np.concatenate([*y_fine, [y_end]]),
-        u=np.concatenate([*u_fine, [us[n_steps - 1] if n_steps else 0.0]]),
-        y_reference=np.concatenate([*ym_fine, [float(hm @ w_end)]]),
+        # y(t_final⁻): continuous state at t_final with the last held input
+        y=timeline(y_fine, hy @ w_next),
+        u=np.repeat(us[..., :n_steps], held, axis=-1),
+        y_reference=timeline(ym_fine, hm @ w_end),
         t_samples=np.arange(n_steps + 1) * T,
         y_samples=ys,
         u_samples=us,

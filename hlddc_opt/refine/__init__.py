@@ -8,9 +8,10 @@ IPOPT, :mod:`.nonlinear`) optimisation; :mod:`.problem` holds what both share an
 """
 
 from ..exceptions import LoopGuaranteeWarning, RefinementError, RefinementWarning
+from ..ideal import needs_integrator
 from .driver import RefinementResult, refine
 from .options import DEFAULT_MODULUS_MARGIN, RefineOptions
-from .structure import Structure, fits_structure, needs_integrator, structure_parameters
+from .structure import Structure, fits_structure, structure_parameters
 
 __all__ = [
     "DEFAULT_MODULUS_MARGIN",

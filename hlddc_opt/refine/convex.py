@@ -319,17 +319,17 @@ def _rows(
     z = problem.z
     H = lay.h_matrix(basis, z)
     Phi = basis.values(z)
-    w = problem.weights
-    if problem.objective == "interpolation":
+    if problem.loop_terms is None:
+        w = problem.weights
         psi = problem.target.siso
         U = np.hstack([w[:, None] * H, -(w * psi)[:, None] * Phi])
         u0 = w * psi  # residual = U x − u0
     else:
-        m = problem.reference_grid.siso
-        p = problem.plant_grid.siso
-        alpha = w / (1 + p * prev_k)
-        U = np.hstack([(alpha * (m - 1) * p)[:, None] * H, (alpha * m)[:, None] * Phi])
-        u0 = -alpha * m
+        # w (a h + b (σ + P h))/(σ + P h), linearised at σ_prev = 1, h_prev = K_prev
+        t = problem.loop_terms
+        alpha = t.weights / (1 + t.plant * prev_k)
+        U = np.hstack([(alpha * (t.a + t.b * t.plant))[:, None] * H, (alpha * t.b)[:, None] * Phi])
+        u0 = -alpha * t.b
     A, b = _stack(U), np.concatenate([u0.real, u0.imag])
     # controller condition: Re σ(ζ) >= ε on |ζ| = ρ_c
     zeta = problem.pole_points(basis.poles, grids.cut_angles)
@@ -375,11 +375,11 @@ class _Iterations:
         self.lay = _Layout(problem)
         self.grids = ConditionGrids()
         self.qp = self._new_qp()
-        self.basis = PartialFractions(project_roots(poles0, problem.rc * (1 - 1e-4)))
+        self.basis = PartialFractions(project_roots(poles0, problem.inside(5e-3)))
         self.prev_k = problem.response(initial)
         # objective scale: that of the zero controller (the data's own size), not of
         # the initial one, which can fit the target to rounding error
-        zero = problem.residual_of(np.zeros(problem.target.nfreq))
+        zero = problem.residual_of(np.zeros(problem.omega.size))
         self.scale = np.sqrt(np.sum(np.abs(zero) ** 2))
         self.margin = 0.0
         self.solve_time = 0.0
@@ -438,7 +438,7 @@ class _Iterations:
 
     def relocate(self, k: ct.StateSpace, poles: NDArray) -> None:
         """The next basis is built on the zeros of σ; the iterate becomes the central."""
-        self.basis = PartialFractions(project_roots(poles, self.problem.rc * (1 - 1e-4)))
+        self.basis = PartialFractions(project_roots(poles, self.problem.inside(5e-3)))
         self.prev_k = self.problem.response(k)
 
 

@@ -34,10 +34,12 @@ from ..exceptions import (
     RefinementError,
     RefinementWarning,
 )
+from ..ideal import needs_integrator, plant_integrators
 from ..loop import LoopCheck, loop_plant
+from ..tracking import TrackingObjective
 from .options import RefineOptions
-from .problem import Problem, initial_poles, resolve_weight
-from .structure import Structure, fits_structure, needs_integrator, structure_parameters
+from .problem import LoopTerms, Problem, initial_poles, resolve_weight
+from .structure import Structure, fits_structure, structure_parameters
 
 __all__ = ["RefinementResult", "refine"]
 
@@ -85,6 +87,8 @@ class RefinementResult:
         A posteriori data-based check of the loop on the dense grid.
     central : str
         Which stabilising controller served as the first loop central.
+    central_failures : list of (str, str)
+        The candidates passed over before it, and why.
     """
 
     system: ct.StateSpace = field(repr=False)
@@ -107,6 +111,7 @@ class RefinementResult:
     guarantees: dict = field(repr=False)
     loop_check: LoopCheck | None = field(repr=False)
     central: str
+    central_failures: list = field(default_factory=list, repr=False)
 
     @property
     def improvement(self) -> float:
@@ -131,6 +136,7 @@ class RefinementResult:
             "strictly_proper": self.structure.strictly_proper,
             "guarantees": dict(self.guarantees),
             "central": self.central,
+            "central_failures": [list(f) for f in self.central_failures],
         }
 
 
@@ -165,6 +171,21 @@ def _structure(
     return Structure(order=int(order), fixed=fixed, strictly_proper=bool(strictly_proper))
 
 
+#: ``σ`` of ``stability_radius="auto"``, relative to the reference's slowest pole
+DECAY_FRACTION = 0.02
+
+
+def _radius(radius: float | str, reference: ct.LTI | None, sampling_time: float) -> float:
+    """``stability_radius``, ``"auto"`` resolved: ``e^{−σT}``, ``σ = 0.02 min|p(M)|``."""
+    if radius != "auto":
+        return float(radius)
+    poles = np.atleast_1d(ct.poles(reference)) if reference is not None else np.zeros(0)
+    if poles.size == 0:
+        return 0.98
+    sigma = DECAY_FRACTION * float(np.min(np.abs(poles)))
+    return float(np.clip(np.exp(-sigma * sampling_time), 0.5, 1.0 - 1e-7))
+
+
 def _loop_data(
     plant: FrequencyData | None, sampling_time: float, opts: RefineOptions, feedthrough: Any
 ) -> tuple[bool, FrequencyData | None, bool, list[str]]:
@@ -185,16 +206,67 @@ def _loop_data(
     return True, pd, not reasons, reasons
 
 
-def _pick_central(problem: Problem, centrals: Sequence[Central]) -> list[tuple[str, ct.LTI]]:
-    """The first candidate (evaluated only when needed) that stabilises the loop."""
-    for name, cand in centrals:
-        k = cand() if callable(cand) and not isinstance(cand, ct.LTI) else cand
-        if k is not None and problem.loop_ok(k).stable:
-            return [(name, k)]
-    names = ", ".join(n for n, _ in centrals) or "none given"
+def _low_gain(problem: Problem) -> Callable[[], ct.LTI]:
+    """``K = g (z/(z − 1))^f``: the structure's fixed factor with a small gain.
+
+    For a stable plant a small enough gain of the right sign stabilises the loop (the
+    loop gain is small except near ``z = 1``, where the sign makes it turn the right
+    way), so that a central controller exists whatever the other candidates do. The
+    sign and the scale come from the discrete plant on the loop grid; the gain is
+    lowered by 3× until the loop check passes (8 tries).
+    """
+
+    def build() -> ct.LTI:
+        T = problem.sampling_time
+        st = problem.structure
+        w = problem.loop_plant.omega
+        z = np.exp(1j * w * T)
+        fixed = np.polyval(st.fixed, z) / z ** (st.fixed.size - 1)  # (1 − z⁻¹)^f
+        unit = problem.loop_plant.siso / fixed
+        z0 = z[0]
+        lead = unit[0] * (z0 - 1) ** (st.fixed.size - 1 + problem.plant_integrators)
+        sign = 1.0 if lead.real >= 0 else -1.0
+        g = sign / max(float(np.max(np.abs(unit[w > 0.1 * w[-1]]))), 1e-300)
+        den = st.fixed
+        num = np.zeros(den.size)
+        for _ in range(8):
+            num[0] = g
+            k = ct.tf(num, den, T)
+            chk = problem.loop_ok(k)
+            if chk.stable:
+                return k
+            g /= 3.0
+        raise RefinementError("no small gain stabilises the loop (is the plant unstable?)")
+
+    return build
+
+
+def _pick_central(
+    problem: Problem, centrals: Sequence[Central]
+) -> tuple[list[tuple[str, ct.LTI]], list[tuple[str, str]]]:
+    """The first candidate (evaluated only when needed) that stabilises the loop, and
+    why each one before it was passed over (a candidate that fails is skipped)."""
+    failures: list[tuple[str, str]] = []
+    candidates = list(centrals)
+    if problem.plant_unstable == 0:
+        candidates.append(("low gain", _low_gain(problem)))
+    for name, cand in candidates:
+        try:
+            k = cand() if callable(cand) and not isinstance(cand, ct.LTI) else cand
+        except (ValueError, RuntimeError, ArithmeticError, np.linalg.LinAlgError) as exc:
+            failures.append((name, f"{type(exc).__name__}: {exc}".splitlines()[0]))
+            continue
+        if k is None:
+            failures.append((name, "not available"))
+            continue
+        chk = problem.loop_ok(k)
+        if chk.stable:
+            return [(name, k)], failures
+        failures.append((name, f"loop not stable on the data (winding {chk.winding})"))
+    tried = "; ".join(f"{n}: {r}" for n, r in failures) or "none given"
     raise RefinementError(
         "no controller stabilises the loop on these data to start from "
-        f"(tried: {names}); pass a stabilising `initial=` controller."
+        f"(tried: {tried}); pass a stabilising `initial=` controller."
     )
 
 
@@ -223,20 +295,35 @@ def _run_nonlinear(setup: _Setup, conv: Any, best: ct.LTI, j_best: float) -> tup
 
     problem, opts = setup.problem, setup.options
     x0 = structure_parameters(best, problem.structure)
-    nl = nonlinear.solve_nonlinear(
-        problem,
-        x0,
-        best,
-        loop=setup.loop_on,
-        loop_stride=conv.grids.loop_stride,
-        parametrization=opts.parametrization,
-        hessian=opts.hessian,
-        modulus_margin=conv.margin,
-        solver_options=opts.solver_options,
-    )
+
+    def solve(extra: dict) -> Any:
+        return nonlinear.solve_nonlinear(
+            problem,
+            x0,
+            best,
+            loop=setup.loop_on,
+            loop_stride=conv.grids.loop_stride,
+            parametrization=opts.parametrization,
+            hessian=opts.hessian,
+            modulus_margin=conv.margin,
+            solver_options={**extra, **(opts.solver_options or {})},
+        )
+
+    nl = solve({})
+    if nl.status in nonlinear.FAILED and not opts.solver_options:
+        # a second chance with the monotone barrier update, which some starts need
+        retry = solve({"mu_strategy": "monotone"})
+        retry.solve_time += nl.solve_time
+        nl = retry
     status = nl.status
     if nl.status in nonlinear.FAILED:
-        raise RefinementError(f"IPOPT failed: {nl.status}.")
+        # the convex result is a verified design: one failed solver does not abort it
+        warnings.warn(
+            f"IPOPT failed ({nl.status}); the convex result, verified, is returned.",
+            RefinementWarning,
+            stacklevel=3,  # the caller of refine()
+        )
+        return best, j_best, f"{status} (convex result kept)", 0, nl.solve_time, j_best
     if nl.status not in nonlinear.ACCEPTED:
         warnings.warn(
             f"IPOPT stopped early ({nl.status}); the result is the best verified point.",
@@ -264,12 +351,12 @@ def _guarantees(
     reasons: list[str],
 ) -> dict[str, str]:
     """What holds for the result and how it was established, in words."""
-    problem, opts = setup.problem, setup.options
+    problem = setup.problem
     _, rad, _ = problem.poles_ok(sys)
     out = {
         "controller_poles": (
-            f"free poles inside |z| <= {opts.stability_radius} (max {rad:.6f}, verified from "
-            "the eigenvalues)"
+            f"free poles inside |z| <= {problem.stability_radius:.6g} (max {rad:.6f}, "
+            "verified from the eigenvalues)"
             + ("; integrator exactly at z = 1" if problem.structure.integrator else "")
         ),
     }
@@ -285,7 +372,39 @@ def _guarantees(
         )
     else:
         out["loop"] = "approximate: " + "; ".join(reasons)
+    if setup.loop_on:
+        p_u = problem.plant_unstable
+        out["plant"] = (
+            f"{p_u} unstable plant pole(s) declared and counted in the Nyquist criterion"
+            if p_u
+            else "assumes a stable plant (unstable_poles = 0, or none declared)"
+        ) + (
+            f"; {problem.plant_integrators} plant integrator(s)"
+            if problem.plant_integrators
+            else ""
+        )
     return out
+
+
+def _tracking_terms(
+    plant: FrequencyData | None,
+    reference: ct.LTI | None,
+    sampling_time: float,
+    structure: Structure,
+    counts: dict,
+) -> LoopTerms:
+    """The folded tracking objective of the plant data (issue 13)."""
+    if plant is None or reference is None:
+        raise ValueError("`objective='tracking'` needs the plant data and the reference.")
+    if not structure.integrator and counts.get("plant_integrators", 0) == 0:
+        raise ValueError(
+            "`objective='tracking'` needs integral action: the ISE of a step response is "
+            "finite only with an integrator in the loop; use integrator=True (or 'auto' "
+            "with a reference of unit static gain)."
+        )
+    return LoopTerms.tracking(
+        TrackingObjective.from_data(plant, reference, sampling_time, loop=False)
+    )
 
 
 def _setup(
@@ -302,17 +421,28 @@ def _setup(
     structure = _structure(target, order, opts.integrator, opts.strictly_proper, reference, plant)
     weights = resolve_weight(opts.weight, target, plant_grid, reference_grid)
     loop_on, pd, loop_exact, reasons = _loop_data(plant, target.sampling_time, opts, feedthrough)
+    counts = {}
+    if plant is not None:
+        counts = {
+            "plant_unstable": plant.unstable_poles or 0,
+            "plant_integrators": plant_integrators(plant),
+        }
+    terms = None
+    if opts.objective == "tracking":
+        terms = _tracking_terms(plant, reference, target.sampling_time, structure, counts)
     problem = Problem(
         target=target,
         structure=structure,
         weights=weights,
         objective=opts.objective,
-        stability_radius=float(opts.stability_radius),
+        stability_radius=_radius(opts.stability_radius, reference, target.sampling_time),
         plant_grid=plant_grid,
         reference_grid=reference_grid,
         loop_plant=pd,
         loop_exact=loop_exact,
         loop_reasons=reasons,
+        loop_terms=terms,
+        **counts,
     )
     # is the initial controller itself admissible (so that nothing worse is returned)?
     # (it must also have the requested structure: order, integrator, properness)
@@ -395,17 +525,21 @@ def refine(
     if options is not None and option_values:
         raise TypeError("give the refinement options as `options=` or as keywords, not both.")
     opts = options or RefineOptions.from_kwargs(**option_values)
+    if plant is not None:
+        plant = as_frequency_data(plant, "plant", continuous=True)
     setup = _setup(
         target, initial, order, plant, plant_grid, reference_grid, reference, feedthrough, opts
     )
     problem = setup.problem
-    central_list = _pick_central(problem, centrals) if setup.loop_on else []
+    central_list, central_failures = (
+        _pick_central(problem, centrals) if setup.loop_on else ([], [])
+    )
 
     from .convex import solve_convex  # cvxpy, imported when used
 
     conv = solve_convex(
         problem,
-        initial_poles(initial, problem.structure, opts.stability_radius),
+        initial_poles(initial, problem.structure, problem.stability_radius),
         central_list,
         initial,
         best_initial=setup.initial_objective if setup.initial_ok else np.inf,
@@ -435,7 +569,7 @@ def refine(
         status += " (initial controller kept)"
     sys = best if isinstance(best, ct.StateSpace) else ct.ss(best)
     chk = problem.loop_ok(sys) if setup.loop_on else None
-    k_resp = problem.response(sys)
+    k_resp = problem.response(sys, target.omega)
     return RefinementResult(
         system=sys,
         controller=to_transfer_function(sys),
@@ -453,8 +587,9 @@ def refine(
         run_time=time.perf_counter() - t_start,
         error=np.abs(k_resp - target.siso) / np.abs(target.siso),
         poles=np.atleast_1d(ct.poles(sys)),
-        stability_radius=float(opts.stability_radius),
+        stability_radius=problem.stability_radius,
         guarantees=_guarantees(setup, sys, chk, conv, problem.loop_reasons),
         loop_check=chk,
         central=conv.central,
+        central_failures=central_failures,
     )

@@ -183,11 +183,12 @@ class _NLP:
         st = problem.structure
         self.problem, self.den = problem, den
         self.n_num = st.n_num
-        self.j0 = problem.objective_value(x0)
+        # the objective without its constant part (the tracking objective's offset)
+        self.j0 = max(problem.objective_value(x0) - problem.offset, np.finfo(float).tiny)
         _, d0 = st.split(x0)
         # whitened numerator coordinates: n = rinv @ y
         dz0 = problem.zD + problem.VD @ d0[1:]
-        lsq = (problem.weights / (problem.Fz * dz0))[:, None] * problem.VN
+        lsq = (problem.objective_weights / (problem.Fz * dz0))[:, None] * problem.VN
         _, r = np.linalg.qr(np.vstack([lsq.real, lsq.imag]))
         r = r * np.where(np.diag(r) < 0, -1.0, 1.0)[:, None]
         self.rinv = np.linalg.solve(r, np.eye(r.shape[0]))
@@ -245,18 +246,19 @@ class _NLP:
             ystar = ca.solve(ca.mtimes(bmat.T, bmat), ca.mtimes(bmat.T, cvec))
             self.nv = ca.mtimes(ca.DM(self.rinv), ystar)
         nr, ni = self.nvalue(problem.VN)
-        if problem.objective == "interpolation":
+        if problem.loop_terms is None:
             psi = problem.target.siso
             pgr, pgi = _cmul(ca.DM(psi.real), ca.DM(psi.imag), gr, gi)
             er, ei = nr - pgr, ni - pgi  # w (N − Ψ G)/G
             mod2 = gr * gr + gi * gi
         else:
-            m = problem.reference_grid.siso
-            p = problem.plant_grid.siso
-            pnr, pni = _cmul(ca.DM(p.real), ca.DM(p.imag), nr, ni)
+            t = problem.loop_terms
+            w = ca.DM(t.weights)
+            pnr, pni = _cmul(ca.DM(t.plant.real), ca.DM(t.plant.imag), nr, ni)
             phr, phi_ = gr + pnr, gi + pni  # φ = G + P N
-            mr, mi = _cmul(ca.DM(m.real), ca.DM(m.imag), phr, phi_)
-            er, ei = mr - pnr, mi - pni  # w (M φ − P N)/φ
+            anr, ani = _cmul(ca.DM(t.a.real), ca.DM(t.a.imag), nr, ni)
+            bpr, bpi = _cmul(ca.DM(t.b.real), ca.DM(t.b.imag), phr, phi_)
+            er, ei = anr + bpr, ani + bpi  # w (a N + b φ)/φ
             mod2 = phr * phr + phi_ * phi_
         sq = ca.sqrt(mod2 * self.j0)
         return ca.vertcat(w * er / sq, w * ei / sq)  # objective ‖res‖², 1 at the start
@@ -341,6 +343,10 @@ def _ipopt_options(solver_options: dict[str, Any] | None) -> dict[str, Any]:
         "ipopt.warm_start_slack_bound_push": 1e-9,
         "ipopt.warm_start_slack_bound_frac": 1e-9,
         "ipopt.mu_init": 1e-6,
+        # the adaptive barrier update: equal or better on every case measured (flexible
+        # transmission, tracking objective: 32 iterations against 163, and it solves
+        # cases the monotone update declared infeasible from a feasible start)
+        "ipopt.mu_strategy": "adaptive",
     }
     opts.update({k if "." in k or k == "print_time" else f"ipopt.{k}": v
                  for k, v in (solver_options or {}).items()})  # fmt: skip

@@ -35,13 +35,22 @@ class RefineOptions:
         the plant a finite one.
     strictly_proper : bool
         Numerator of degree ``order − 1`` (one sample of computation delay).
-    stability_radius : float
+    stability_radius : float or "auto"
         Free controller poles inside ``|z| <= stability_radius`` (the integrator
-        excepted).
+        excepted). ``"auto"`` (default): ``e^{−σT}`` with ``σ`` a fiftieth of the
+        reference's slowest pole, a minimum decay rate that does not depend on T (a
+        fixed radius in z is T-dependent in disguise: ``e^{−aT} > 0.98`` as soon as
+        ``aT < 0.02``, which cut off the poles small-T designs need); ``0.982`` for
+        the DC motor at T = 0.9 s, where the former default 0.98 was tuned. Without a
+        reference: 0.98.
     weight : {"relative", "uniform", "model_matching"} or array
         ``w_i`` of the objective, see :func:`hlddc_opt.refine.problem.resolve_weight`.
-    objective : {"interpolation", "model_matching"}
-        Fit the controller data, or the loop ``T = P_d K/(1 + P_d K)`` to ``M``.
+    objective : {"interpolation", "model_matching", "tracking"}
+        Fit the controller data; the loop ``T = P_d K/(1 + P_d K)`` to ``M``; or
+        minimise the loop's true continuous-time tracking error for a unit step (ISE,
+        intersample behaviour included), predicted from the plant data
+        (:func:`hlddc_opt.tracking_ise`; needs integral action and plant data that
+        reach beyond Nyquist, ideally 3× or more).
     loop : bool or "auto"
         Impose the closed-loop condition ("auto": when plant data are given).
     max_iter : int
@@ -74,9 +83,9 @@ class RefineOptions:
 
     integrator: bool | Literal["auto"] = "auto"
     strictly_proper: bool = False
-    stability_radius: float = 0.98
+    stability_radius: float | Literal["auto"] = "auto"
     weight: str | ArrayLike = "relative"
-    objective: Literal["interpolation", "model_matching"] = "interpolation"
+    objective: Literal["interpolation", "model_matching", "tracking"] = "interpolation"
     loop: bool | Literal["auto"] = "auto"
     max_iter: int = 30
     rtol: float = 2e-3
@@ -91,13 +100,16 @@ class RefineOptions:
             raise ValueError(
                 f"`integrator` must be True, False or 'auto', got {self.integrator!r}."
             )
-        if not (_is_real(self.stability_radius) and 0 < self.stability_radius < 1):
+        if self.stability_radius != "auto" and not (
+            _is_real(self.stability_radius) and 0 < self.stability_radius < 1
+        ):
             raise ValueError(
-                f"`stability_radius` must be in (0, 1), got {self.stability_radius!r}."
+                f"`stability_radius` must be 'auto' or in (0, 1), got {self.stability_radius!r}."
             )
-        if self.objective not in ("interpolation", "model_matching"):
+        if self.objective not in ("interpolation", "model_matching", "tracking"):
             raise ValueError(
-                f"`objective` must be 'interpolation' or 'model_matching', got {self.objective!r}."
+                "`objective` must be 'interpolation', 'model_matching' or 'tracking', "
+                f"got {self.objective!r}."
             )
         if self.loop not in (True, False, "auto"):
             raise ValueError(f"`loop` must be True, False or 'auto', got {self.loop!r}.")

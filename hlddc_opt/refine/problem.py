@@ -1,8 +1,15 @@
 """What the convex and nonlinear refinements share: data, weights, constraints, checks.
 
-Objective (``objective="interpolation"``): ``J = Σ_i |w_i (K(z_i) − Ψ_i)|²`` on the
-target grid ``z_i = e^{jω_iT}``; (``objective="model_matching"``):
-``J = Σ_i |w_i (M_i − T_i)|²`` with ``T = P_d K/(1 + P_d K)`` the loop itself.
+Objectives:
+
+* ``"interpolation"``: ``J = Σ_i |w_i (K(z_i) − Ψ_i)|²`` on the target grid
+  ``z_i = e^{jω_iT}``;
+* the loop objectives, ``J = Σ_b |w_b (a_b K + b_b (1 + P_b K))/(1 + P_b K)|²`` on a grid of
+  their own (:class:`LoopTerms`): ``"model_matching"`` (``a = −P_d``, ``b = M``: the loop
+  ``T = P_d K/(1 + P_d K)`` against ``M`` on the target grid) and ``"tracking"``
+  (``a = 1``, ``b = −τ``, ``w = √W``: the true continuous ISE of the step response,
+  ``Σ_b W_b |T_u − τ_b|²`` plus a constant, :class:`hlddc_opt.tracking.TrackingObjective`,
+  with ``T_u = K/(1 + P_d K)``).
 
 Stability conditions, sufficient on their grids and verified a posteriori:
 
@@ -35,11 +42,11 @@ from ..data import FrequencyData
 from ..loop import LoopCheck, nyquist_check
 from .structure import Structure, free_poles, project_roots
 
-__all__ = ["ConditionGrids", "Problem", "initial_poles", "resolve_weight"]
+__all__ = ["ConditionGrids", "LoopTerms", "Problem", "initial_poles", "resolve_weight"]
 
 
 EPS_POLE = 1e-3  # Re σ >= ε on the controller circle
-POLE_MARGIN = 1e-3  # the condition circle is ρ (1 − margin): room for bulges between points
+POLE_MARGIN = 0.05  # condition circle 1 − (1 + margin)(1 − ρ): room for bulges between points
 ADAPTIVE_PER_ROOT = 32  # extra condition points around each central root
 MAX_CUTS = 60  # cutting-plane angles for roots that slipped out between points
 EPS_LOOP = 1e-3  # Re{φ̃/φ̃_c} >= ε on the loop grid
@@ -88,6 +95,53 @@ def resolve_weight(
     if w.shape != psi.shape or not np.all(np.isfinite(w)) or np.any(w <= 0):
         raise ValueError(f"`weight` must be {psi.size} positive finite numbers.")
     return w
+
+
+@dataclass(frozen=True, eq=False)
+class LoopTerms:
+    """A loop objective ``Σ_b |w_b (a_b K + b_b (1 + P_b K))/(1 + P_b K)|² + offset``.
+
+    Attributes
+    ----------
+    omega : ndarray
+        Its frequencies (rad/s), in ``(0, π/T)``.
+    plant : ndarray
+        ``P_d⁻`` there.
+    a, b : ndarray
+        The coefficients.
+    weights : ndarray
+        ``w_b``.
+    offset : float
+        Added to ``J`` (the tracking objective's ``Σ (C_b − |B_b|²/A_b)`` part: then
+        ``J`` is the predicted ISE).
+    """
+
+    omega: NDArray
+    plant: NDArray
+    a: NDArray
+    b: NDArray
+    weights: NDArray
+    offset: float = 0.0
+
+    @classmethod
+    def model_matching(
+        cls, plant_grid: FrequencyData, reference_grid: FrequencyData, weights: NDArray
+    ) -> LoopTerms:
+        """``M − T`` on the target grid."""
+        p = plant_grid.siso
+        return cls(plant_grid.omega, p, -p, reference_grid.siso, np.asarray(weights, float))
+
+    @classmethod
+    def tracking(cls, objective) -> LoopTerms:
+        """The step's ISE from a :class:`hlddc_opt.tracking.TrackingObjective`."""
+        return cls(
+            objective.omega,
+            objective.plant,
+            np.ones(objective.omega.size, dtype=complex),
+            -objective.target,
+            np.sqrt(objective.weight),
+            float(objective.lower_bound),
+        )
 
 
 @dataclass
@@ -148,9 +202,9 @@ class Problem:
     structure : Structure
         Order, fixed factor and properness of ``K``.
     weights : ndarray
-        ``w_i``.
+        ``w_i`` of the interpolation objective (on the target grid).
     objective : str
-        ``"interpolation"`` or ``"model_matching"``.
+        ``"interpolation"``, ``"model_matching"`` or ``"tracking"``.
     stability_radius : float
         ``ρ``.
     plant_grid, reference_grid : FrequencyData, optional
@@ -161,8 +215,15 @@ class Problem:
         Whether `loop_plant` covers the band from data alone.
     loop_reasons : list of str
         Why it does not.
+    plant_unstable : int
+        Declared unstable plant poles, for the Nyquist count.
+    plant_integrators : int
+        The plant's integrators (poles at ``z = 1``), indented around.
     n_pole : int
         Uniform points of the controller condition on the half circle.
+    loop_terms : LoopTerms, optional
+        The loop objective (``"model_matching"``, ``"tracking"``); the model-matching
+        one is built from `plant_grid`, `reference_grid` and `weights` when omitted.
     """
 
     target: FrequencyData
@@ -175,8 +236,12 @@ class Problem:
     loop_plant: FrequencyData | None = None  # P_d⁻ on a dense grid over (0, π/T)
     loop_exact: bool = False
     loop_reasons: list = field(default_factory=list)
+    plant_unstable: int = 0
+    plant_integrators: int = 0
     n_pole: int = 256
-    # derived
+    loop_terms: LoopTerms | None = None
+    # derived: the objective's grid and its evaluation matrices
+    omega: NDArray = field(init=False, repr=False)
     z: NDArray = field(init=False, repr=False)
     VN: NDArray = field(init=False, repr=False)
     VD: NDArray = field(init=False, repr=False)
@@ -184,15 +249,22 @@ class Problem:
     Fz: NDArray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        z = self.target.points
+        if self.objective == "model_matching" and self.loop_terms is None:
+            if self.plant_grid is None or self.reference_grid is None:
+                raise ValueError(
+                    "`objective='model_matching'` needs the plant and reference data."
+                )
+            terms = LoopTerms.model_matching(self.plant_grid, self.reference_grid, self.weights)
+            object.__setattr__(self, "loop_terms", terms)
+        if self.objective == "tracking" and self.loop_terms is None:
+            raise ValueError("`objective='tracking'` needs the plant data (its loop terms).")
+        omega = self.target.omega if self.loop_terms is None else self.loop_terms.omega
+        z = np.exp(1j * omega * self.sampling_time)
+        object.__setattr__(self, "omega", omega)
         object.__setattr__(self, "z", z)
         matrices = self.structure.vandermonde(z)
         for name, value in zip(("VN", "VD", "zD", "Fz"), matrices, strict=True):
             object.__setattr__(self, name, value)
-        if self.objective == "model_matching" and (
-            self.plant_grid is None or self.reference_grid is None
-        ):
-            raise ValueError("`objective='model_matching'` needs the plant and reference data.")
 
     @property
     def sampling_time(self) -> float:
@@ -200,31 +272,52 @@ class Problem:
 
     @property
     def rc(self) -> float:
-        """Radius of the controller condition circle, ``ρ (1 − 10⁻³)``."""
-        return self.stability_radius * (1 - POLE_MARGIN)
+        """Radius of the controller condition circle, ``1 − 1.05 (1 − ρ)``.
+
+        The margin is relative to the distance to the unit circle (``ρ (1 − 10⁻³)`` at
+        ρ = 0.98 as before), so that at small T, where ρ = e^{−σT} is close to 1, the
+        condition circle does not cut off the poles the design needs.
+        """
+        return 1.0 - (1.0 + POLE_MARGIN) * (1.0 - self.stability_radius)
+
+    def inside(self, fraction: float) -> float:
+        """``1 − (1 + fraction)(1 − ρ_c)``: a radius a little inside the condition circle."""
+        return 1.0 - (1.0 + fraction) * (1.0 - self.rc)
 
     # ------------------------------------------------------------- objective
     def response(self, controller: ct.LTI, omega: NDArray | None = None) -> NDArray:
-        """``K(e^{jωT})`` on the target grid (or at `omega`), from a state space."""
-        w = self.target.omega if omega is None else omega
+        """``K(e^{jωT})`` on the objective's grid (or at `omega`), from a state space."""
+        w = self.omega if omega is None else omega
         return discrete_response(controller, w)[0, 0]
 
     def residual_of(self, k: NDArray) -> NDArray[np.complex128]:
-        """Weighted residual from controller values ``K(z_i)``."""
-        if self.objective == "interpolation":
+        """Weighted residual from controller values ``K(z_i)`` on the objective's grid."""
+        if self.loop_terms is None:
             return self.weights * (k - self.target.siso)
-        pk = self.plant_grid.siso * k
-        return self.weights * (self.reference_grid.siso - pk / (1 + pk))
+        t = self.loop_terms
+        loop = 1 + t.plant * k
+        return t.weights * (t.a * k + t.b * loop) / loop
+
+    @property
+    def objective_weights(self) -> NDArray:
+        """The weights on the objective's grid."""
+        return self.weights if self.loop_terms is None else self.loop_terms.weights
+
+    @property
+    def offset(self) -> float:
+        """Constant added to ``J`` (the tracking objective's: ``J`` is then the ISE)."""
+        return 0.0 if self.loop_terms is None else self.loop_terms.offset
 
     def objective_of(self, controller: ct.LTI) -> float:
         """``J`` of any controller (any structure), from its frequency response."""
-        return float(np.sum(np.abs(self.residual_of(self.response(controller))) ** 2))
+        r = self.residual_of(self.response(controller))
+        return float(np.sum(np.abs(r) ** 2)) + self.offset
 
     def objective_value(self, x: NDArray) -> float:
         """``J`` for structure parameters ``x = [n; d]`` (monomial form)."""
         n = self.structure.n_num
         k = (self.VN @ x[:n]) / (self.Fz * (self.zD + self.VD @ x[n:]))
-        return float(np.sum(np.abs(self.residual_of(k)) ** 2))
+        return float(np.sum(np.abs(self.residual_of(k)) ** 2)) + self.offset
 
     # ----------------------------------------------------------- constraints
     @property
@@ -299,7 +392,12 @@ class Problem:
         """Dense a posteriori check of the loop on the data (None without loop data)."""
         if self.loop_plant is None:
             return None
-        return nyquist_check(self.loop_plant, controller)
+        return nyquist_check(
+            self.loop_plant,
+            controller,
+            plant_unstable=self.plant_unstable,
+            plant_integrators=self.plant_integrators,
+        )
 
 
 def initial_poles(controller: ct.LTI, structure: Structure, radius: float) -> NDArray:
@@ -307,7 +405,7 @@ def initial_poles(controller: ct.LTI, structure: Structure, radius: float) -> ND
 
     The integrator is removed when the structure has it; missing poles go to 0,
     extra ones (smallest first) are dropped, conjugate pairs kept together; poles
-    are projected radially inside ``0.99 ρ``.
+    are projected radially inside ``1 − 1.5 (1 − ρ)`` (``0.97`` at ρ = 0.98).
 
     Parameters
     ----------
@@ -332,4 +430,4 @@ def initial_poles(controller: ct.LTI, structure: Structure, radius: float) -> ND
         elif r.imag > 0 and len(chosen) + 2 <= structure.n_d:
             chosen += [r, np.conj(r)]
     chosen += [0.0] * (structure.n_d - len(chosen))
-    return project_roots(np.array(chosen, dtype=complex), 0.99 * radius)
+    return project_roots(np.array(chosen, dtype=complex), 1.0 - 1.5 * (1.0 - radius))

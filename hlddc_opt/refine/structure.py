@@ -16,13 +16,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._models import discrete_response
-from ..data import FrequencyData
 
 __all__ = [
     "Structure",
     "fits_structure",
     "free_poles",
-    "needs_integrator",
     "project_roots",
     "structure_parameters",
 ]
@@ -185,43 +183,3 @@ def fits_structure(controller: ct.LTI, structure: Structure) -> bool:
     if has_int != structure.integrator:
         return False
     return not (structure.strictly_proper and abs(float(np.asarray(sys.D)[0, 0])) > 1e-12)
-
-
-def _low_slope(omega: NDArray, mag: NDArray, n: int = 5) -> float:
-    k = min(n, omega.size)
-    if k < 2 or np.any(mag[:k] <= 0):
-        return 0.0
-    return float(np.polyfit(np.log(omega[:k]), np.log(mag[:k]), 1)[0])
-
-
-def needs_integrator(
-    reference: ct.LTI | None = None,
-    plant: FrequencyData | None = None,
-    target: FrequencyData | None = None,
-) -> bool:
-    """Whether the ideal controller needs integral action.
-
-    With a reference and plant data: the reference has unit static gain and the
-    plant a finite one (its data flatten at low frequency). From the target data
-    alone: ``|Ψ|`` grows like ``1/ω`` at low frequency.
-
-    Parameters
-    ----------
-    reference : control.LTI, optional
-        Continuous reference model M.
-    plant : FrequencyData, optional
-        Continuous plant data.
-    target : FrequencyData, optional
-        Ideal controller data, used when `reference` or `plant` is missing.
-
-    Returns
-    -------
-    bool
-    """
-    if reference is not None and plant is not None:
-        m0 = complex(np.asarray(reference(0.0)).ravel()[0])
-        finite = _low_slope(plant.omega, np.abs(plant.siso)) > -0.5
-        return bool(abs(m0 - 1.0) < 1e-6 and finite)
-    if target is not None:
-        return bool(_low_slope(target.omega, np.abs(target.siso)) < -0.5)
-    raise ValueError("needs_integrator() needs a reference and plant data, or target data.")

@@ -7,6 +7,12 @@ can compose them; without one it makes a standalone ``Figure`` (no pyplot), so i
 works without a display and never changes the caller's backend. Colours follow the
 order of the designs; pass the same `colors` mapping (:func:`design_colors`) to
 every figure of a report so that a design has the same colour everywhere.
+
+Every curve stays visible with many designs: each design has its own colour, line
+style and marker (staggered between the curves of a panel, so that curves drawn on
+top of each other still show), and beyond :data:`PER_PANEL` designs the step and
+frequency responses and the interpolation errors have one column per group of at
+most :data:`PER_PANEL` designs, on shared axes.
 """
 
 from __future__ import annotations
@@ -15,11 +21,13 @@ import math
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import control as ct
 import matplotlib as mpl
 import matplotlib.axes
 import matplotlib.figure
+import matplotlib.lines as mlines
 import matplotlib.ticker as mticker
 import numpy as np
 from numpy.typing import NDArray
@@ -33,6 +41,7 @@ from ..sweep import SweepResult
 
 __all__ = [
     "DPI",
+    "PER_PANEL",
     "design_colors",
     "plot_frequency_responses",
     "plot_interpolation_errors",
@@ -43,32 +52,20 @@ __all__ = [
 ]
 
 DPI = 120
+#: Most designs drawn in one panel; more are split into columns of at most this many.
+PER_PANEL = 5
 #: The figure class every function returns (standalone: no pyplot).
 Figure = matplotlib.figure.Figure
-_RC = {
-    "font.size": 10,
-    "axes.titlesize": 11,
-    "axes.labelsize": 10,
-    "legend.fontsize": 8.5,
-    "xtick.labelsize": 9,
-    "ytick.labelsize": 9,
-    "axes.grid": True,
-    "grid.alpha": 0.3,
-    "grid.linestyle": ":",
-}
-_PALETTE = (
-    "#1f77b4",  # blue
-    "#d62728",  # red
-    "#2ca02c",  # green
-    "#ff7f0e",  # orange
-    "#9467bd",  # purple
-    "#8c564b",  # brown
-    "#e377c2",  # pink
-    "#17becf",  # cyan
-    "#bcbd22",  # olive
-    "#7f7f7f",  # grey
-)
+_RC = {"font.size": 10, "axes.titlesize": 11, "axes.labelsize": 10, "legend.fontsize": 8.5,
+       "xtick.labelsize": 9, "ytick.labelsize": 9, "axes.grid": True, "grid.alpha": 0.3,
+       "grid.linestyle": ":"}  # fmt: skip
+# blue, red, green, orange, purple, brown, pink, cyan, olive, grey
+_PALETTE = ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd")
+_PALETTE += ("#8c564b", "#e377c2", "#17becf", "#bcbd22", "#7f7f7f")
 _LINESTYLES = ("-", "--", "-.", ":")
+_MARKERS = ("o", "s", "^", "D", "v", "P", "X", "<", ">", "*", "h", "p")
+#: Markers along a curve (staggered between the curves of a panel).
+_MARKS_PER_CURVE = 10
 REFERENCE_COLOR = "black"
 
 
@@ -89,27 +86,72 @@ def design_colors(labels: Sequence[str]) -> dict[str, str]:
 
 
 def _style(i: int, label: str, colors: Mapping[str, str] | None) -> dict:
+    """Colour and line style of design `i` (line styles change every two designs)."""
     color = (colors or {}).get(label, _PALETTE[i % len(_PALETTE)])
     return {"color": color, "linestyle": _LINESTYLES[(i // 2) % len(_LINESTYLES)]}
 
 
+def _marks(i: int, j: int, n_points: int, n_curves: int, size: float = 4.5) -> dict:
+    """Hollow markers of design `i`, the `j`-th of `n_curves` curves of a panel: about
+    :data:`_MARKS_PER_CURVE` per curve, shifted from curve to curve (overlaps show)."""
+    step = max(1, n_points // _MARKS_PER_CURVE)
+    every = ((j * step) // max(n_curves, 1), step)
+    return {"marker": _MARKERS[i % len(_MARKERS)], "markevery": every, "markersize": size,
+            "markerfacecolor": "none"}  # fmt: skip
+
+
+def _handle(st: dict, marker: str, label: str) -> mlines.Line2D:
+    """Legend entry of a design: its line style, colour and marker."""
+    return mlines.Line2D([], [], marker=marker, markerfacecolor="none", label=label, **st)
+
+
+def _groups(n: int, per_panel: int = PER_PANEL) -> list[range]:
+    """`n` designs in consecutive groups of at most `per_panel`, balanced."""
+    size = math.ceil(n / max(1, math.ceil(n / per_panel))) if n else 1
+    return [range(k, min(k + size, n)) for k in range(0, n, size)]
+
+
+def _columns(fig, nrows: int, n: int, size: tuple[float, float], height: float, **kwargs):
+    """``(figure, axes (nrows, ncol), groups)``: one column per group of the `n` designs
+    (:func:`_groups`), axes shared; `size` for one column, `height` for several."""
+    groups = _groups(n) or [range(0)]
+    ncol = len(groups)
+    fig, axes = _subplots(
+        fig, nrows, ncol, figsize=size if ncol == 1 else (6.0 * ncol, height),
+        sharex=True, sharey="row", squeeze=False, **kwargs,
+    )  # fmt: skip
+    return fig, axes, groups
+
+
+def _finish(fig, axes, text: str, handles: list[list], *, fontsize: float = 11, loc="best"):
+    """Title (over the top panel, or over the columns), layout, one legend per column
+    (beside or inside a single column; below each of several)."""
+    one = axes.shape[1] == 1
+    (axes[0, 0].set_title if one else fig.suptitle)(text, fontsize=fontsize)
+    fig.tight_layout()
+    for c, hs in enumerate(map(_with_markers, handles)):
+        _legend(axes[0 if one else -1, c], len(hs), loc=loc, handles=hs, below=not one)
+
+
+def _with_markers(handles: list) -> list:
+    """Legend proxies that show a curve's marker (a marked line's `markevery` would
+    hide it in the legend)."""
+
+    def proxy(h: Any) -> Any:
+        if not (isinstance(h, mlines.Line2D) and h.get_markevery() is not None):
+            return h
+        st = {"color": h.get_color(), "linestyle": h.get_linestyle()}
+        return _handle(st, h.get_marker(), h.get_label())
+
+    return [proxy(h) for h in handles]
+
+
 def _subplots(fig: matplotlib.figure.Figure | None, *args, figsize: tuple[float, float], **kwargs):
-    """``(figure, axes)`` on `fig`, or on a standalone Figure: no pyplot, no global
-    backend change, nothing left open (importing the package never touches a
-    notebook's backend)."""
+    """``(figure, axes)`` on `fig`, or on a standalone Figure: no pyplot, no global backend
+    change, nothing left open (importing the package never touches a notebook's backend)."""
     if fig is None:
         fig = matplotlib.figure.Figure(figsize=figsize)
     return fig, fig.subplots(*args, **kwargs)
-
-
-def _one_axes(
-    ax: matplotlib.axes.Axes | None, figsize: tuple[float, float]
-) -> tuple[matplotlib.figure.Figure, matplotlib.axes.Axes, bool]:
-    """``(figure, axes, own)``: the given axes and its figure, or a new standalone pair."""
-    if ax is not None:
-        return ax.figure, ax, False
-    fig, ax = _subplots(None, figsize=figsize)
-    return fig, ax, True
 
 
 def save_figure(fig: matplotlib.figure.Figure, path: str | os.PathLike) -> Path:
@@ -134,36 +176,55 @@ def save_figure(fig: matplotlib.figure.Figure, path: str | os.PathLike) -> Path:
 
 
 def _nyquist_line(ax: matplotlib.axes.Axes, sampling_time: float, *, label: bool) -> None:
-    ax.axvline(
-        np.pi / sampling_time,
-        color="0.35",
-        linestyle="--",
-        linewidth=1.0,
-        label=f"Nyquist π/T = {np.pi / sampling_time:.4g} rad/s" if label else None,
-    )
+    text = f"Nyquist π/T = {np.pi / sampling_time:.4g} rad/s" if label else None
+    ax.axvline(np.pi / sampling_time, color="0.35", linestyle="--", linewidth=1.0, label=text)
 
 
-def _legend(ax: matplotlib.axes.Axes, n_entries: int, *, loc: str = "best") -> None:
-    """Legend inside the axes when short, outside on the right when long."""
-    if n_entries > 6:
-        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
+def _legend(ax, n_entries: int, *, loc="best", handles: list | None = None, below=False) -> None:
+    """Legend inside the axes when short, outside on the right when long, or below
+    the axes (`below`, for the columns of a split figure)."""
+    kw = {} if handles is None else {"handles": handles}
+    if below:
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.22), ncol=2, frameon=False, **kw)
+    elif n_entries > 6:
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, **kw)
     else:
-        ax.legend(loc=loc, framealpha=0.9)
+        ax.legend(loc=loc, framealpha=0.9, **kw)
 
 
 def _finite_limits(arrays: Sequence[NDArray], pad: float = 0.08) -> tuple[float, float] | None:
     vals = [np.asarray(a, dtype=float) for a in arrays if np.size(a)]
-    vals = [v[np.isfinite(v)] for v in vals]
-    vals = [v for v in vals if v.size]
+    vals = [v[np.isfinite(v)] for v in vals if np.any(np.isfinite(v))]
     if not vals:
         return None
-    lo = min(float(v.min()) for v in vals)
-    hi = max(float(v.max()) for v in vals)
+    lo, hi = min(float(v.min()) for v in vals), max(float(v.max()) for v in vals)
     span = hi - lo if hi > lo else max(abs(hi), 1.0)
     return lo - pad * span, hi + pad * span
 
 
 # ======================================================================= step
+def _step_column(axes, evaluations: Sequence[tuple[str, Evaluation]], group: range, colors):
+    """Draw the designs of `group` into one column (y, error, u); their legend entries."""
+    ax_y, ax_e, ax_u = axes
+    handles = []
+    for j, i in enumerate(group):
+        label, ev = evaluations[i]
+        st = _style(i, label, colors)
+        ns = len(group)
+        ax_y.plot(ev.t, ev.y, lw=1.4, **st)
+        mk = _marks(i, j, ev.t_samples.size, ns, size=4.0)
+        ax_y.plot(ev.t_samples, ev.y_samples, linestyle="none", color=st["color"], **mk)
+        ax_e.plot(ev.t, ev.y - ev.y_reference, lw=1.2, **st, **_marks(i, j, ev.t.size, ns))
+        ax_u.step(ev.t_samples, ev.u_samples, where="post", lw=1.2, **st, **mk)
+        tag = f"{label} (ISE {ev.ise:.3g})" if ev.stable else f"{label} (UNSTABLE)"
+        handles.append(_handle(st, mk["marker"], tag))
+    ev0 = evaluations[0][1]
+    ref_style = {"color": REFERENCE_COLOR, "lw": 1.8, "linestyle": (0, (5, 3)), "zorder": 5}
+    (ref,) = ax_y.plot(ev0.t, ev0.y_reference, label="reference M", **ref_style)
+    ax_e.axhline(0.0, color=REFERENCE_COLOR, lw=0.8)
+    return [*handles, ref]
+
+
 def plot_step_responses(
     evaluations: Sequence[tuple[str, Evaluation]],
     *,
@@ -183,7 +244,7 @@ def plot_step_responses(
     colors : mapping, optional
         Colour per label (:func:`design_colors`).
     fig : matplotlib.figure.Figure, optional
-        Empty figure to draw the three panels into (default: a new one).
+        Empty figure to draw the panels into (default: a new one).
 
     Returns
     -------
@@ -193,74 +254,40 @@ def plot_step_responses(
     -----
     Top: reference ``y_M(t)`` (black, dashed), each loop's continuous output
     ``y(t)`` (intersample included) with the sampled values ``y(kT⁻)``
-    marked. Middle: the tracking error ``y(t) − y_M(t)``. Bottom: the held
-    control ``u(t)`` (zero-order hold, step style). Unstable loops are drawn
-    but do not set the axis limits, and say so in the legend.
+    marked by the design's marker. Middle: the tracking error ``y(t) − y_M(t)``.
+    Bottom: the held control ``u(t)`` (zero-order hold, step style). Unstable
+    loops are drawn but do not set the axis limits, and say so in the legend.
+    Beyond :data:`PER_PANEL` designs, one column per group of designs, the axes
+    shared.
     """
     if not evaluations:
         raise ValueError("`evaluations` is empty: nothing to plot.")
+    ev0 = evaluations[0][1]
     with mpl.rc_context(_RC):
-        fig, (ax_y, ax_e, ax_u) = _subplots(
-            fig,
-            3,
-            1,
-            figsize=(8.0, 8.2),
-            sharex=True,
-            gridspec_kw={"height_ratios": [2.2, 1.1, 1.1]},
-        )
-        ev0 = evaluations[0][1]
-        y_keep, e_keep, u_keep = [ev0.y_reference], [], []
-        for i, (label, ev) in enumerate(evaluations):
-            st = _style(i, label, colors)
-            tag = f"{label} (ISE {ev.ise:.3g})" if ev.stable else f"{label} (UNSTABLE)"
-            ax_y.plot(ev.t, ev.y, lw=1.4, label=tag, **st)
-            ax_y.plot(
-                ev.t_samples,
-                ev.y_samples,
-                linestyle="none",
-                marker="o",
-                markersize=3.2,
-                markerfacecolor="none",
-                color=st["color"],
-            )
-            err = ev.y - ev.y_reference
-            ax_e.plot(ev.t, err, lw=1.2, **st)
-            ax_u.step(ev.t_samples, ev.u_samples, where="post", lw=1.2, **st)
-            if ev.stable:
-                y_keep.append(ev.y)
-                e_keep.append(err)
-                u_keep.append(ev.u_samples)
-        ax_y.plot(
-            ev0.t,
-            ev0.y_reference,
-            color=REFERENCE_COLOR,
-            lw=1.8,
-            linestyle=(0, (5, 3)),
-            zorder=5,
-            label="reference M",
-        )
-        ax_y.plot([], [], "ko", markerfacecolor="none", markersize=3.2, label="samples y(kT⁻)")
-        ax_e.axhline(0.0, color=REFERENCE_COLOR, lw=0.8)
-        for ax, keep, fallback in (
-            (ax_y, y_keep, None),
-            (ax_e, e_keep, [ev.y - ev.y_reference for _, ev in evaluations]),
-            (ax_u, u_keep, [ev.u_samples for _, ev in evaluations]),
-        ):
-            lim = _finite_limits(keep or fallback or [])
+        rows = {"height_ratios": [2.2, 1.1, 1.1]}
+        fig, axes, groups = _columns(fig, 3, len(evaluations), (8.0, 8.2), 9.0, gridspec_kw=rows)
+        handles = [_step_column(axes[:, c], evaluations, g, colors) for c, g in enumerate(groups)]
+        stable = [ev for _, ev in evaluations if ev.stable]  # unstable: not in the limits
+        everyone = [ev for _, ev in evaluations]
+        signals = (lambda ev: ev.y, lambda ev: ev.y - ev.y_reference, lambda ev: ev.u_samples)
+        for r, get in enumerate(signals):
+            keep = [get(ev) for ev in stable] + ([ev0.y_reference] if r == 0 else [])
+            lim = _finite_limits(keep or [get(ev) for ev in everyone])
             if lim:
-                ax.set_ylim(*lim)
-        ax_y.set_xlim(0.0, ev0.t_final)
-        ax_y.set_ylabel("output y(t) (–)")
-        ax_e.set_ylabel(r"$y(t) - y_M(t)$ (–)")
-        ax_u.set_ylabel("control u(t) (–)")
-        ax_u.set_xlabel("time t (s)")
-        ax_y.set_title(
-            title or f"Step responses of the sampled-data loops (T = {ev0.sampling_time:g} s)"
-        )
-        ax_e.set_title("tracking error against the reference model", fontsize=9.5)
-        ax_u.set_title("control signal held by the zero-order hold", fontsize=9.5)
-        fig.tight_layout()
-        _legend(ax_y, len(evaluations) + 2, loc="lower right")
+                axes[r, 0].set_ylim(*lim)
+        axes[0, 0].set_xlim(0.0, ev0.t_final)
+        axes[0, 0].set_ylabel("output y(t) (–)")
+        axes[1, 0].set_ylabel(r"$y(t) - y_M(t)$ (–)")
+        axes[2, 0].set_ylabel("control u(t) (–)")
+        for c, g in enumerate(groups):
+            axes[2, c].set_xlabel("time t (s)")
+            axes[1, c].set_title("tracking error against the reference model", fontsize=9.5)
+            axes[2, c].set_title("control signal held by the zero-order hold", fontsize=9.5)
+            if len(groups) > 1:
+                axes[0, c].set_title(f"designs {g[0] + 1}–{g[-1] + 1} of {len(evaluations)}")
+            handles[c].append(_handle({"color": "k", "linestyle": "none"}, "o", "samples y(kT⁻)"))
+        text = title or f"Step responses of the sampled-data loops (T = {ev0.sampling_time:g} s)"
+        _finish(fig, axes, text, handles, loc="lower right")
     return fig
 
 
@@ -275,6 +302,43 @@ def _phase_deg(h: NDArray) -> NDArray:
     if ph.size:
         ph = ph - 360.0 * np.round(ph[0] / 360.0)
     return ph
+
+
+def _frequency_band(T: float, ideal, targets, omega_max) -> tuple[float, float]:
+    nyq = np.pi / T
+    lows = [d.omega[0] for d in [ideal, *(t for _, t in targets)] if d is not None]
+    w_lo = min(lows) if lows else 1e-2 * nyq
+    w_hi = 3.0 * nyq if ideal is None else min(3.0 * nyq, float(ideal.omega[-1]))
+    w_hi = w_hi if omega_max is None else float(omega_max)
+    return w_lo, max(w_hi, 1.05 * nyq)
+
+
+def _references(ax_m, ax_p, T: float, w_hi: float, ideal, targets) -> list[NDArray]:
+    """K* and the targets (times the holder) in one column; their magnitudes (dB)."""
+    mags = []
+    if ideal is not None:
+        sel = ideal.omega <= w_hi * (1 + 1e-12)
+        h = ideal.siso[sel]
+        kw = {"color": REFERENCE_COLOR, "lw": 2.0}
+        ax_m.semilogx(ideal.omega[sel], _db(h), label=r"$K^\star(j\omega)$", **kw)
+        ax_p.semilogx(ideal.omega[sel], _phase_deg(h), **kw)
+        mags.append(_db(h))
+    for i, (label, tgt) in enumerate(targets):
+        h = tgt.siso * holder(1j * tgt.omega, T)
+        kw = {"linestyle": "none", "marker": ("o", "s", "^", "D")[i % 4], "markersize": 4.0,
+              "markerfacecolor": "none", "color": "0.25" if i == 0 else "0.55"}  # fmt: skip
+        ax_m.semilogx(tgt.omega, _db(h), label=label, **kw)
+        ax_p.semilogx(tgt.omega, _phase_deg(h), **kw)
+        mags.append(_db(h))
+    _nyquist_line(ax_m, T, label=True)
+    _nyquist_line(ax_p, T, label=False)
+    return mags
+
+
+_BODE_SUBTITLE = (
+    "\n" + r"$K^\star(j\omega)$ (continuous), $K_d(e^{j\omega T})\,R(j\omega)$ "
+    r"(discrete, $R$: ideal holder), targets $\Psi_i\,R(j\omega_i)$"
+)
 
 
 def plot_frequency_responses(
@@ -297,6 +361,8 @@ def plot_frequency_responses(
     controllers : sequence of (str, control.LTI)
         Discrete controllers (dt = T); each is drawn as
         ``K_d(e^{jωT}) R(jω)``, ``R`` the ideal holder (:func:`hlddc_opt.holder`).
+        Beyond :data:`PER_PANEL`, one column per group of controllers (K* and the
+        targets in each), the axes shared.
     ideal : FrequencyData, optional
         ``K*(jω)``, the ideal continuous controller (:func:`hlddc_opt.ideal_continuous`).
     targets : sequence of (str, FrequencyData)
@@ -311,7 +377,7 @@ def plot_frequency_responses(
     colors : mapping, optional
         Colour per label (:func:`design_colors`).
     fig : matplotlib.figure.Figure, optional
-        Empty figure to draw the two panels into (default: a new one).
+        Empty figure to draw the panels into (default: a new one).
 
     Returns
     -------
@@ -319,79 +385,57 @@ def plot_frequency_responses(
     """
     T = float(sampling_time)
     nyq = np.pi / T
-    lows = [d.omega[0] for d in [ideal, *(t for _, t in targets)] if d is not None]
-    w_lo = min(lows) if lows else 1e-2 * nyq
-    w_hi = 3.0 * nyq
-    if ideal is not None:
-        w_hi = min(w_hi, float(ideal.omega[-1]))
-    if omega_max is not None:
-        w_hi = float(omega_max)
-    w_hi = max(w_hi, 1.05 * nyq)
+    w_lo, w_hi = _frequency_band(T, ideal, targets, omega_max)
     # K_d(e^{jωT}) is periodic: past π/T the curves would only mirror it
     w_disc = np.logspace(np.log10(w_lo), np.log10(nyq * (1 - 1e-3)), 1500)
     r_disc = holder(1j * w_disc, T)
-
     with mpl.rc_context(_RC):
-        fig, (ax_m, ax_p) = _subplots(fig, 2, 1, figsize=(8.0, 6.6), sharex=True)
-        mags, disc_mags = [], []
-        if ideal is not None:
-            sel = ideal.omega <= w_hi * (1 + 1e-12)
-            h = ideal.siso[sel]
-            ax_m.semilogx(
-                ideal.omega[sel],
-                _db(h),
-                color=REFERENCE_COLOR,
-                lw=2.0,
-                label=r"$K^\star(j\omega)$",
-            )
-            ax_p.semilogx(ideal.omega[sel], _phase_deg(h), color=REFERENCE_COLOR, lw=2.0)
-            mags.append(_db(h))
-        markers = ("o", "s", "^", "D")
-        for i, (label, tgt) in enumerate(targets):
-            h = tgt.siso * holder(1j * tgt.omega, T)
-            kw = {
-                "linestyle": "none",
-                "marker": markers[i % len(markers)],
-                "markersize": 4.0,
-                "markerfacecolor": "none",
-                "color": "0.25" if i == 0 else "0.55",
-            }
-            ax_m.semilogx(tgt.omega, _db(h), label=label, **kw)
-            ax_p.semilogx(tgt.omega, _phase_deg(h), **kw)
-            mags.append(_db(h))
-        for i, (label, k) in enumerate(controllers):
-            st = _style(i, label, colors)
-            kz = discrete_response(k, w_disc)[0, 0] * r_disc
-            ax_m.semilogx(w_disc, _db(kz), lw=1.3, label=label, **st)
-            ax_p.semilogx(w_disc, _phase_deg(kz), lw=1.3, **st)
-            disc_mags.append(_db(kz))
-        _nyquist_line(ax_m, T, label=True)
-        _nyquist_line(ax_p, T, label=False)
+        fig, axes, groups = _columns(fig, 2, len(controllers), (8.0, 6.6), 7.4)
+        disc_mags, handles = [], []
+        for c, group in enumerate(groups):
+            ax_m, ax_p = axes[:, c]
+            mags = _references(ax_m, ax_p, T, w_hi, ideal, targets)
+            for j, i in enumerate(group):
+                label, k = controllers[i]
+                st = {**_style(i, label, colors), **_marks(i, j, w_disc.size, len(group))}
+                kz = discrete_response(k, w_disc)[0, 0] * r_disc
+                ax_m.semilogx(w_disc, _db(kz), lw=1.3, label=label, **st)
+                ax_p.semilogx(w_disc, _phase_deg(kz), lw=1.3, **st)
+                disc_mags.append(_db(kz))
+            handles.append(ax_m.get_legend_handles_labels()[0])
+            axes[1, c].set_xlabel("frequency ω (rad/s)")
         # limits from K* and the targets, widened for the controllers but not down to
         # the notch of a zero at z = -1 (Tustin), which would flatten everything else
         ref_lim = _finite_limits(mags, pad=0.0)
-        lo_c = [np.percentile(m[np.isfinite(m)], 2) for m in disc_mags if np.any(np.isfinite(m))]
-        hi_c = [np.max(m[np.isfinite(m)]) for m in disc_mags if np.any(np.isfinite(m))]
+        fin = [m[np.isfinite(m)] for m in disc_mags if np.any(np.isfinite(m))]
+        lo_c, hi_c = [np.percentile(m, 2) for m in fin], [np.max(m) for m in fin]
         lim = _finite_limits([np.array(ref_lim or []), np.array(lo_c), np.array(hi_c)], pad=0.08)
         if lim:
-            ax_m.set_ylim(*lim)
-        ax_m.set_xlim(w_lo, w_hi)
-        ax_m.set_ylabel("magnitude (dB)")
-        ax_p.set_ylabel("phase (deg)")
-        ax_p.set_xlabel("frequency ω (rad/s)")
-        ax_m.set_title(
-            (title or f"Controllers, holder included (T = {T:g} s)")
-            + "\n"
-            + r"$K^\star(j\omega)$ (continuous), $K_d(e^{j\omega T})\,R(j\omega)$ "
-            + r"(discrete, $R$: ideal holder), targets $\Psi_i\,R(j\omega_i)$",
-            fontsize=10.5,
-        )
-        fig.tight_layout()
-        _legend(ax_m, len(controllers) + len(targets) + 2)
+            axes[0, 0].set_ylim(*lim)
+        axes[0, 0].set_xlim(w_lo, w_hi)
+        axes[0, 0].set_ylabel("magnitude (dB)")
+        axes[1, 0].set_ylabel("phase (deg)")
+        text = title or f"Controllers, holder included (T = {T:g} s)"
+        _finish(fig, axes, text + _BODE_SUBTITLE, handles, fontsize=10.5)
     return fig
 
 
 # ============================================================ singular values
+def _same_fits(fits: Sequence[tuple[str, LoewnerFit, int | None]]) -> list[tuple[list, Any]]:
+    """Designs whose fits have the same singular values (rtol 1e-9), as one curve."""
+    curves: list[tuple[list[str], LoewnerFit]] = []
+    for label, fit, _ in fits:
+        sv = np.asarray(fit.singular_values, dtype=float)
+        for labels, other in curves:
+            osv = np.asarray(other.singular_values, dtype=float)
+            if osv.shape == sv.shape and np.allclose(osv, sv, rtol=1e-9, atol=0):
+                labels.append(label)
+                break
+        else:
+            curves.append(([label], fit))
+    return curves
+
+
 def plot_singular_values(
     fits: Sequence[tuple[str, LoewnerFit, int | None]],
     *,
@@ -399,17 +443,21 @@ def plot_singular_values(
     colors: Mapping[str, str] | None = None,
     ax: matplotlib.axes.Axes | None = None,
 ) -> matplotlib.figure.Figure:
-    """Normalised singular values of the Loewner pencil, tolerance and chosen order.
+    """Normalised singular values of the Loewner pencil, tolerance and chosen orders.
 
     Parameters
     ----------
     fits : sequence of (str, LoewnerFit, int or None)
         Label, :class:`hlddc_opt.LoewnerFit` (``DesignResult.loewner.fit``) and
-        the controller order chosen (``DesignResult.order``).
+        the controller order of each design (``DesignResult.order``). Designs
+        whose fits have the same singular values (rtol 1e-9: a refinement and its
+        Loewner start) are drawn as one curve labelled with all their names; each
+        order is a vertical line labelled with the designs of that order.
     title : str, optional
         Axes title.
     colors : mapping, optional
-        Colour per label (:func:`design_colors`).
+        Colour per label (:func:`design_colors`); a shared curve takes the colour
+        of its first design.
     ax : matplotlib.axes.Axes, optional
         Axes to draw into (default: those of a new figure).
 
@@ -420,41 +468,35 @@ def plot_singular_values(
     """
     if not fits:
         raise ValueError("`fits` is empty: nothing to plot.")
+    labels = [f[0] for f in fits]
     with mpl.rc_context(_RC):
-        fig, ax, own = _one_axes(ax, (8.0, 4.6))
-        tols = set()
+        own = ax is None
+        fig, ax = _subplots(None, figsize=(8.0, 4.6)) if own else (ax.figure, ax)
+        tols = sorted({float(fit.tol) for _, fit, _ in fits})
         floor = np.inf
-        orders: dict[int, list[str]] = {}
-        for i, (label, fit, order) in enumerate(fits):
-            st = _style(i, label, colors)
+        curves = _same_fits(fits)
+        for j, (labs, fit) in enumerate(curves):
+            i = labels.index(labs[0])
             sv = np.asarray(fit.singular_values, dtype=float)
             sv = sv / sv[0] if sv.size and sv[0] > 0 else sv
-            idx = np.arange(1, sv.size + 1)
             pos = sv > 0
-            if np.any(pos):
-                floor = min(floor, float(np.min(sv[pos])))
+            floor = min(floor, float(np.min(sv[pos]))) if np.any(pos) else floor
+            size = 6.0 - 3.0 * j / len(curves)  # the later, the smaller: overlaps show
             ax.semilogy(
-                idx[pos],
-                sv[pos],
-                marker="o",
-                markersize=3.0,
-                lw=1.0,
-                color=st["color"],
-                label=f"{label}: rank {fit.rank} at the tolerance",
-            )
+                np.arange(1, sv.size + 1)[pos], sv[pos], marker=_MARKERS[i % len(_MARKERS)],
+                markersize=size, markerfacecolor="none", lw=1.0,
+                color=_style(i, labs[0], colors)["color"],
+                label=f"{' / '.join(labs)}: rank {fit.rank} at the tolerance",
+            )  # fmt: skip
+        orders: dict[int, list[str]] = {}
+        for label, _, order in fits:
             if order is not None:
                 orders.setdefault(int(order), []).append(label)
-            tols.add(float(fit.tol))
         for j, (order, labs) in enumerate(sorted(orders.items())):
-            ax.axvline(
-                order + 0.5,
-                color="0.2",
-                linestyle=(0, (1, 1 + j)),
-                lw=1.5,
-                label=f"controller order {order}"
-                + (f" ({', '.join(labs)})" if len(orders) > 1 else ""),
-            )
-        for tol in sorted(tols):
+            who = f" ({', '.join(labs)})" if len(orders) > 1 else ""
+            ax.axvline(order + 0.5, color="0.2", linestyle=(0, (1, 1 + j)), lw=1.5,
+                       label=f"controller order {order}{who}")  # fmt: skip
+        for tol in tols:
             ax.axhline(tol, color="0.3", linestyle="--", lw=1.0, label=f"tolerance {tol:g}")
         ax.set_ylim(bottom=max(min(floor, min(tols)) / 10.0, 1e-18), top=3.0)
         ax.set_xlabel("index i")
@@ -462,7 +504,7 @@ def plot_singular_values(
         ax.set_title(title or "Loewner singular values (normalised)")
         if own:
             fig.tight_layout()
-        _legend(ax, len(fits) + len(orders) + len(tols), loc="upper right")
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), frameon=False)  # hides none
     return fig
 
 
@@ -480,8 +522,9 @@ def plot_interpolation_errors(
     Parameters
     ----------
     panels : sequence of (str, sequence of (str, ndarray, ndarray))
-        One panel per target: its title and, for each design, the label, the
-        frequencies ω_i (rad/s) and the relative errors.
+        One row of panels per target: its title and, for each design, the label,
+        the frequencies ω_i (rad/s) and the relative errors. Beyond
+        :data:`PER_PANEL` designs, one column per group of designs, the axes shared.
     sampling_time : float, optional
         Marks the Nyquist frequency.
     title : str, optional
@@ -497,35 +540,64 @@ def plot_interpolation_errors(
     """
     if not panels:
         raise ValueError("`panels` is empty: nothing to plot.")
+    labels: list[str] = []
+    for _, curves in panels:
+        labels += [c[0] for c in curves if c[0] not in labels]
     with mpl.rc_context(_RC):
-        fig, axes = _subplots(
-            fig, len(panels), 1, figsize=(8.0, 3.3 * len(panels) + 0.6), sharex=True, squeeze=False
+        fig, axes, groups = _columns(
+            fig, len(panels), len(labels), (8.0, 3.3 * len(panels) + 0.6), 3.3 * len(panels) + 1.4
         )
-        labels = []
-        for _, curves in panels:
-            labels += [c[0] for c in curves if c[0] not in labels]
-        for ax, (ptitle, curves) in zip(axes[:, 0], panels, strict=True):
-            for label, w, err in curves:
-                i = labels.index(label)
-                st = _style(i, label, colors)
-                e = np.maximum(np.asarray(err, dtype=float), 1e-17)
-                ax.loglog(w, e, lw=1.2, label=f"{label} (max {np.max(err):.2g})", **st)
-            if sampling_time is not None:
-                _nyquist_line(ax, sampling_time, label=True)
-            ax.set_ylabel(r"$|K(z_i)-\Psi_i|\,/\,|\Psi_i|$ (–)")
-            ax.set_title(ptitle, fontsize=10)
-        axes[-1, 0].set_xlabel(r"frequency $\omega_i$ (rad/s)")
-        axes[0, 0].set_title(
-            (title or "Relative interpolation error on the target data") + "\n" + panels[0][0],
-            fontsize=10.5,
-        )
-        fig.tight_layout()
-        for ax, (_, curves) in zip(axes[:, 0], panels, strict=True):
-            _legend(ax, len(curves) + 1)
+        for r, (ptitle, curves) in enumerate(panels):
+            for c, group in enumerate(groups):
+                mine = [cv for cv in curves if labels.index(cv[0]) in group]
+                for j, (label, w, err) in enumerate(mine):
+                    i = labels.index(label)
+                    st = {**_style(i, label, colors), **_marks(i, j, len(w), len(mine))}
+                    e = np.maximum(np.asarray(err, dtype=float), 1e-17)
+                    axes[r, c].loglog(w, e, lw=1.2, label=f"{label} (max {np.max(err):.2g})", **st)
+                if sampling_time is not None:
+                    _nyquist_line(axes[r, c], sampling_time, label=True)
+                axes[r, c].set_title(ptitle, fontsize=10)
+                axes[-1, c].set_xlabel(r"frequency $\omega_i$ (rad/s)")
+            axes[r, 0].set_ylabel(r"$|K(z_i)-\Psi_i|\,/\,|\Psi_i|$ (–)")
+        text = title or "Relative interpolation error on the target data"
+        if len(groups) == 1:
+            text += "\n" + panels[0][0]
+        _finish(fig, axes, text, [], fontsize=10.5)
+        for ax in axes.flat:  # one legend per panel: the largest errors differ by target
+            hs = _with_markers(ax.get_legend_handles_labels()[0])
+            _legend(ax, len(hs) if len(groups) == 1 else 0, handles=hs)
     return fig
 
 
 # ====================================================================== sweep
+#: Largest spectral radius drawn to scale in a sweep; larger ones sit on the top edge.
+RHO_CLIP = 2.0
+#: Modulus margins above this many times their median sit on the top edge (log axis).
+MARGIN_CLIP = 100.0
+
+
+def _sweep_series(rows: Sequence, label: str, attr: str) -> tuple[NDArray, NDArray, NDArray]:
+    """Periods, values and unstable flags of one method's successful rows."""
+    rs = [r for r in rows if r.label == label and r.ok]
+    t = np.array([r.sampling_time for r in rs], dtype=float)
+    v = np.array([np.nan if getattr(r, attr) is None else getattr(r, attr) for r in rs], float)
+    key = "stable" if attr in ("spectral_radius", "ise") else "loop_check_stable"
+    bad = np.array([getattr(r, key) is False for r in rs], dtype=bool)
+    return t, v, bad
+
+
+def _period_ticks(ax: matplotlib.axes.Axes, periods: Sequence[float]) -> None:
+    """Ticks at the swept periods (at most ~8 labelled), not only at the decades."""
+    if not periods:
+        return
+    step = max(1, math.ceil(len(periods) / 8))
+    ax.set_xticks(periods[::step])
+    ax.xaxis.set_major_formatter(mticker.FuncFormatter(lambda x, _: f"{x:g}"))
+    ax.xaxis.set_minor_locator(mticker.FixedLocator(periods))
+    ax.xaxis.set_minor_formatter(mticker.NullFormatter())
+
+
 def plot_sweep(
     result: SweepResult,
     *,
@@ -551,96 +623,77 @@ def plot_sweep(
     -----
     With a plant model, the top panel is the step-response ISE (log scale) and
     the bottom one the spectral radius of the discrete closed loop, with a
-    line at 1; unstable points are marked with a red cross. Without a plant
-    model, the top panel shows the largest interpolation error on the
-    aliasing-aware target and the bottom one the modulus margin of the
-    data-based loop check, ``min |1 + L|``, unstable verdicts crossed. Failed
-    designs are left out.
+    line at 1. Without a plant model, the top panel shows the largest
+    interpolation error on the aliasing-aware target and the bottom one the
+    modulus margin of the data-based loop check, ``min |1 + L|``, on a log scale.
+    An extreme value (a radius above :data:`RHO_CLIP`, a margin above
+    :data:`MARGIN_CLIP` times the median margin) is drawn on the top edge with an
+    upward triangle and its value written, so that it does not flatten the others.
+    Unstable verdicts are crossed in red; each method has its own colour, line
+    style and marker; failed designs are left out.
     """
-    rows = list(result.rows)
-    labels = list(result.labels)
-
-    def series(label: str, attr: str) -> tuple[NDArray, NDArray, NDArray]:
-        rs = [r for r in rows if r.label == label and r.ok]
-        t = np.array([r.sampling_time for r in rs], dtype=float)
-        v = np.array(
-            [np.nan if getattr(r, attr) is None else getattr(r, attr) for r in rs], dtype=float
-        )
-        if attr in ("spectral_radius", "ise"):
-            bad = np.array([r.stable is False for r in rs], dtype=bool)
-        else:
-            bad = np.array([r.loop_check_stable is False for r in rs], dtype=bool)
-        return t, v, bad
+    rows, labels = list(result.rows), list(result.labels)
 
     def any_finite(attr: str) -> bool:
-        return any(
-            r.ok and getattr(r, attr) is not None and math.isfinite(getattr(r, attr)) for r in rows
-        )
+        return any(r.ok and getattr(r, attr) is not None and math.isfinite(getattr(r, attr))
+                   for r in rows)  # fmt: skip
 
     exact = any_finite("spectral_radius")
     top_attr = "ise" if any_finite("ise") else "max_error_exact"
     bottom_attr = "spectral_radius" if exact else "loop_modulus_margin"
     colors = design_colors(labels)
+    bottom = np.concatenate(
+        [[np.nan], *(_sweep_series(rows, la, bottom_attr)[1] for la in labels)]
+    )
+    pos = bottom[np.isfinite(bottom) & (bottom > 0)]
+    cap = RHO_CLIP if exact else MARGIN_CLIP * float(np.median(pos)) if pos.size else np.inf
     with mpl.rc_context(_RC):
         fig, (ax_t, ax_b) = _subplots(fig, 2, 1, figsize=(8.0, 6.6), sharex=True)
-        marked = False
+        marked = clipped = False
         for i, label in enumerate(labels):
-            st = _style(i, label, colors)
+            st = {**_style(i, label, colors), "marker": _MARKERS[i % len(_MARKERS)]}
             for ax, attr in ((ax_t, top_attr), (ax_b, bottom_attr)):
-                t, v, bad = series(label, attr)
-                ok = np.isfinite(v) & (v > 0 if ax is ax_t else np.isfinite(v))
+                t, v, bad = _sweep_series(rows, label, attr)
+                ok = np.isfinite(v) & ((v > 0) | (attr == "spectral_radius"))  # log axes: > 0
                 if not np.any(ok):
                     continue
-                ax.plot(
-                    t[ok], v[ok], marker="o", markersize=3.5, lw=1.2,
-                    label=label if ax is ax_t else None, **st,
-                )  # fmt: skip
+                over = ok & (v > cap) & (ax is ax_b)
+                vv = np.where(over, cap, v)  # on the top edge, marked and written
+                ax.plot(t[ok], vv[ok], markersize=4.5, markerfacecolor="none", lw=1.2,
+                        label=label if ax is ax_t else None, **st)  # fmt: skip
+                for tk, vk in zip(t[over], v[over], strict=True):
+                    ax.plot(tk, cap, marker="^", markersize=9, color=st["color"])
+                    ax.annotate(f"{vk:.3g}", (tk, cap), xytext=(4, -12),
+                                textcoords="offset points", fontsize=8)  # fmt: skip
+                    clipped = True
                 sel = ok & bad
                 if np.any(sel):
-                    ax.plot(
-                        t[sel], v[sel], linestyle="none", marker="x", markersize=9,
-                        markeredgewidth=2.0, color="red",
-                        label=None if marked else "unstable loop",
-                    )  # fmt: skip
+                    ax.plot(t[sel], vv[sel], linestyle="none", marker="x", markersize=9,
+                            markeredgewidth=2.0, color="red",
+                            label=None if marked else "unstable loop")  # fmt: skip
                     marked = True
         ax_t.set_xscale("log")
         ax_t.set_yscale("log")
-        # ticks at the swept periods (at most ~8 labelled), not only at the decades
-        periods = sorted({r.sampling_time for r in rows})
-        if periods:
-            step = max(1, math.ceil(len(periods) / 8))
-            ax_b.set_xticks(periods[::step])
-            ax_b.xaxis.set_major_formatter(mticker.FuncFormatter(lambda x, _: f"{x:g}"))
-            ax_b.xaxis.set_minor_locator(mticker.FixedLocator(periods))
-            ax_b.xaxis.set_minor_formatter(mticker.NullFormatter())
-        if top_attr == "ise":
-            ax_t.set_ylabel("step-response ISE (–)")
-        else:
-            ax_t.set_ylabel("max interpolation error e* (–)")
+        _period_ticks(ax_b, sorted({r.sampling_time for r in rows}))
+        ise = top_attr == "ise"
+        ax_t.set_ylabel("step-response ISE (–)" if ise else "max interpolation error e* (–)")
         if exact:
             ax_b.axhline(1.0, color="0.3", linestyle="--", lw=1.0, label="stability limit ρ = 1")
             ax_b.set_ylabel("closed-loop spectral radius ρ (–)")
         else:
-            ax_b.set_ylabel("loop modulus margin min|1+L| (–)")
+            ax_b.set_yscale("log")
+            ax_b.set_ylabel("loop modulus margin min|1+L| (–, log)")
+        if clipped:
+            ax_b.set_ylim(top=cap * (1.08 if exact else 1.5))
+            ax_b.plot([], [], "k^", label=f"above {cap:.3g}: on the edge, value written")
         ax_b.set_xlabel("sampling period T (s)")
-        handles, labs = [], []
-        for ax in (ax_t, ax_b):
-            h, lab = ax.get_legend_handles_labels()
-            handles += h
-            labs += lab
-        if handles:
-            if len(labs) > 6:
-                ax_t.legend(
-                    handles, labs, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0
-                )
-            else:
-                ax_t.legend(handles, labs, loc="best", framealpha=0.9)
+        handles = ax_t.get_legend_handles_labels()[0] + ax_b.get_legend_handles_labels()[0]
+        if handles:  # beside the panels: it hides no curve
+            ax_t.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0))
         if not any_finite(top_attr):
             ax_t.text(0.5, 0.5, "no data", transform=ax_t.transAxes, ha="center")
-        order = result.options.get("order")
+        order = f", order {result.options['order']}" if result.options.get("order") else ""
         what = "exact loop from the plant model" if exact else "data-based loop check"
-        ax_t.set_title(
-            title or f"Sampling-period sweep{f', order {order}' if order else ''} ({what})"
-        )
+        ax_t.set_title(title or f"Sampling-period sweep{order} ({what})")
         fig.tight_layout()
     return fig

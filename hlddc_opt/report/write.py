@@ -5,8 +5,10 @@
 ``null`` instead; complex numbers as ``[re, im]``), ``report.md`` (tables and the
 figures embedded by relative path) and the PNG figures of
 :mod:`hlddc_opt.report.figures`. :func:`write_sweep` writes a sampling-period
-sweep (``sweep.json`` and ``sweep.png``). Nothing is measured here: the numbers
-come from the assessments' and the results' ``to_dict()``.
+sweep (``sweep.json`` and ``sweep.png``); :func:`write_controller_files` a
+controller's implementation files beside a report (``hlddc ... --export``).
+Nothing is measured here: the numbers come from the assessments' and the
+results' ``to_dict()``.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ import os
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import control as ct
 import numpy as np
@@ -24,15 +26,21 @@ import numpy as np
 from .._json import jsonable, versions, write
 from ..analysis.assess import Assessment, Target
 from ..data import FrequencyData
+from ..export import write_c, write_json, write_sos_csv
 from ..ideal import ideal_continuous
 from ..sweep import SweepResult
 from . import figures
 from .tables import fmt_poly, markdown_table
 
-if TYPE_CHECKING:
-    pass
-
-__all__ = ["ReportFiles", "data_summary", "model_summary", "write_report", "write_sweep"]
+__all__ = [
+    "CONTROLLER_FILES",
+    "ReportFiles",
+    "data_summary",
+    "model_summary",
+    "write_controller_files",
+    "write_report",
+    "write_sweep",
+]
 
 #: Captions of the figures in ``report.md``.
 CAPTIONS = {
@@ -177,24 +185,6 @@ def _document(
 
 
 # ==================================================================== figures
-def _fit_groups(assessments: Sequence[Assessment]) -> list[tuple[list[str], Any, int]]:
-    """Designs that share one Loewner fit (same singular values) drawn as one curve."""
-    fits: list[tuple[list[str], Any, int]] = []
-    for a in assessments:
-        res = a.candidate.result
-        if res is None:
-            continue
-        sv = np.asarray(res.loewner.fit.singular_values)
-        for group in fits:
-            other = np.asarray(group[1].singular_values)
-            if other.shape == sv.shape and np.allclose(other, sv, rtol=1e-9, atol=0):
-                group[0].append(a.label)
-                break
-        else:
-            fits.append(([a.label], res.loewner.fit, res.order))
-    return fits
-
-
 def _figure_makers(
     assessments: Sequence[Assessment],
     *,
@@ -222,12 +212,12 @@ def _figure_makers(
         colors=colors,
         title=f"{name}: frequency responses (T = {T:g} s)",
     )
-    fits = _fit_groups(avail)
+    # each design with its own order; designs sharing one fit are one curve (figures.py)
+    fits = [(a.label, a.candidate.result.loewner.fit, a.candidate.result.order) for a in avail
+            if a.candidate.result is not None]  # fmt: skip
     if fits:
         makers["singular_values"] = lambda: figures.plot_singular_values(
-            [(" / ".join(labs), fit, order) for labs, fit, order in fits],
-            colors={" / ".join(labs): colors[labs[0]] for labs, _, _ in fits},
-            title=f"{name}: Loewner singular values (normalised)",
+            fits, colors=colors, title=f"{name}: Loewner singular values (normalised)"
         )
     panels = []
     for t in targets:
@@ -529,3 +519,77 @@ def write_sweep(
     json_path = write(out / "sweep.json", doc)
     png = figures.save_figure(figures.plot_sweep(result, title=title), out / "sweep.png")
     return json_path, png
+
+
+#: The implementation files :func:`write_controller_files` can write, by kind.
+CONTROLLER_FILES = {
+    "c": "controller.c",
+    "sos": "controller_sos.csv",
+    "json": "controller.json",
+}
+
+
+def write_controller_files(
+    out_dir: str | os.PathLike,
+    controller: ct.LTI,
+    kinds: Sequence[str],
+    *,
+    name: str | None = None,
+    metadata: Mapping[str, Any] | None = None,
+) -> dict[str, Path]:
+    """Write a discrete controller's implementation files beside a report.
+
+    ``"c"``: ``controller.c``, C99 source of the SOS cascade
+    (:func:`hlddc_opt.export.write_c`, double precision, names
+    ``hlddc_controller_step``/``_reset``); ``"sos"``: ``controller_sos.csv``, the
+    second-order sections, gain and difference equation
+    (:func:`hlddc_opt.export.write_sos_csv`); ``"json"``: ``controller.json``, every
+    form, checked against each other when read back
+    (:func:`hlddc_opt.export.write_json` / :func:`~hlddc_opt.export.from_json`).
+
+    Parameters
+    ----------
+    out_dir : str or path-like
+        Directory, created if needed.
+    controller : control.TransferFunction or control.StateSpace
+        Discrete SISO controller (a state space gives better-conditioned sections).
+    kinds : sequence of {"c", "sos", "json"}
+        Files to write (:data:`CONTROLLER_FILES`).
+    name : str, optional
+        The design's label, stored in the JSON document.
+    metadata : mapping, optional
+        What the controller was made from, stored in the JSON document.
+
+    Returns
+    -------
+    dict of str to pathlib.Path
+        The file written for each kind, in the order of `kinds`.
+
+    Examples
+    --------
+    >>> import tempfile, hlddc_opt as ho
+    >>> from hlddc_opt.export import from_json
+    >>> from hlddc_opt.report.write import write_controller_files
+    >>> K = ho.examples.dc_motor().hlddc_note
+    >>> files = write_controller_files(tempfile.mkdtemp(), K, ["json", "c"], name="note")
+    >>> sorted(p.name for p in files.values())
+    ['controller.c', 'controller.json']
+    >>> from_json(files["json"]).den[0][0].tolist()
+    [1.0, -0.1295, -0.8705]
+    """
+    bad = [k for k in kinds if k not in CONTROLLER_FILES]
+    if bad:
+        raise ValueError(f"`kinds` must be among {list(CONTROLLER_FILES)}, got {bad}.")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written: dict[str, Path] = {}
+    for kind in dict.fromkeys(kinds):
+        path = out / CONTROLLER_FILES[kind]
+        if kind == "c":
+            written[kind] = write_c(controller, path)
+        elif kind == "sos":
+            written[kind] = write_sos_csv(controller, path)
+        else:
+            meta = None if metadata is None else dict(metadata)
+            written[kind] = write_json(controller, path, name=name, metadata=meta)
+    return written

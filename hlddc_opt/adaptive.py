@@ -1,0 +1,425 @@
+"""Loewner fits whose cost follows the order and whose order follows the noise.
+
+The dense Loewner framework (:class:`hlddc_opt.Loewner`) interpolates every data
+point: its cost grows like ``N³`` and, on measured data, it interpolates the noise
+too (spurious pole–zero pairs, Froissart doublets, next to the unit circle). The
+fit here keeps the Loewner framework and changes three things:
+
+1. **Interpolation points chosen greedily** (as AAA chooses its support points):
+   start from a few points spread over the band, interpolate them with the dense
+   Loewner framework (a small pencil), and add the points where the current
+   interpolant is worst on the other ("held-out") points, until it reproduces them
+   to ``rtol`` (exact data) or stops improving (noisy data: the held-out error
+   stagnates at the noise level). The ``N × N`` pencil is never formed; each step
+   costs ``O(m³ + N_v m²)`` for ``m`` interpolation points and ``N_v`` validation
+   points.
+2. **Order by validation, not by a fixed tolerance.** For each order ``r`` the
+   poles of the truncated pencil start a least-squares fit on the validation
+   points (:mod:`hlddc_opt.vectfit`: residues by weighted least squares, and a few
+   vector-fitting relocations; the better of the two is kept), giving the weighted
+   RMS error ``χ(r)``. The noise level is its plateau, ``σ̂ = min_r χ(r)`` (or the
+   ``std`` the user states, whichever is larger), and the order is the smallest
+   ``r`` with ``χ(r) <= (1 + δ) σ̂`` — the discrepancy principle: no order is
+   spent on fitting noise. On exact rational data ``σ̂`` is at rounding level and
+   the order is the data's own.
+3. **Doublets removed**: a pole (or pair) whose contribution to the fit stays below
+   the noise level at every data point is a spurious pole–zero pair (AAA's
+   cleanup criterion, scaled by the noise); it is removed, the residues refitted,
+   and reported.
+
+Weights: the error is relative, ``w_i = 1/|h_i|``; with a per-frequency relative
+``std`` it is ``w_i = 1/(|h_i| s_i)``, ``s_i`` the std relative to its RMS, which is
+weighted least squares with weights proportional to ``1/std``: the maximum-
+likelihood estimator for independent Gaussian errors of known relative size.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import control as ct
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ._models import check_positive_int
+from .data import FrequencyData, as_frequency_data
+from .interpolation import DEFAULT_TOL, Loewner, LoewnerFit
+from .realization import state_space_response
+from .vectfit import RationalFit, fit_residues, vector_fit
+
+__all__ = ["AdaptiveFit", "adaptive_fit"]
+
+#: the held-out error an interpolant must reach on exact data
+DEFAULT_RTOL = 1e-9
+#: order chosen where χ(r) is within this factor of its plateau
+DELTA = 0.25
+#: greedy stops when the held-out RMS has not fallen below 0.7× its value 8 points ago
+STAGNATION = (8, 0.7)
+#: below this χ of the greedy interpolant's poles the data count as exact (no polish)
+EXACT_LEVEL = 1e-6
+#: the order scan stops after this many orders without improvement
+PLATEAU = 6
+#: validation points at most (evenly spread over the data)
+MAX_VALIDATION = 4000
+
+
+@dataclass(frozen=True, eq=False)
+class AdaptiveFit:
+    """The diagnostics of :func:`adaptive_fit` (its :class:`LoewnerFit` is ``fit``).
+
+    Attributes
+    ----------
+    fit : LoewnerFit
+        The model and the singular values of the last interpolation pencil.
+    support : ndarray of int
+        Indices of the interpolation points chosen.
+    residuals : ndarray
+        ``χ(r)`` for ``r = 1, 2, ...`` (weighted RMS relative error on the
+        validation points; ``inf`` where no fit of that order exists).
+    noise_level : float
+        ``σ̂``, the noise level the order was chosen against.
+    noise_source : str
+        ``"estimated"`` (the plateau of ``χ``) or ``"given"`` (the data's ``std``).
+    removed_poles : ndarray
+        Poles of spurious pole–zero pairs removed by the cleanup.
+    validation_error : float
+        ``χ`` of the returned model.
+    history : list of tuple
+        ``(interpolation points, interpolant order, held-out RMS, held-out max, χ of
+        the least-squares fit on the interpolant's poles)`` of each greedy step.
+    """
+
+    fit: LoewnerFit
+    support: NDArray = field(repr=False)
+    residuals: NDArray = field(repr=False)
+    noise_level: float
+    noise_source: str
+    removed_poles: NDArray = field(repr=False)
+    validation_error: float
+    history: list = field(repr=False)
+
+    @property
+    def system(self) -> ct.StateSpace:
+        """The fitted model."""
+        return self.fit.system
+
+    @property
+    def order(self) -> int:
+        """Its number of states."""
+        return self.fit.order
+
+    def to_dict(self) -> dict:
+        """The scalar diagnostics as plain data."""
+        return {
+            "order": self.order,
+            "support_points": int(self.support.size),
+            "noise_level": self.noise_level,
+            "noise_source": self.noise_source,
+            "removed_poles": self.removed_poles,
+            "validation_error": self.validation_error,
+            "residuals": self.residuals,
+        }
+
+
+def _points(target: FrequencyData) -> tuple[NDArray, float]:
+    """Evaluation points as :class:`Loewner` uses them (``jω`` scaled by ``ω_max``)."""
+    if target.isdiscrete:
+        return target.points, 1.0
+    scale = float(target.omega[-1])
+    return 1j * target.omega / scale, scale
+
+
+def _weights(target: FrequencyData, std: NDArray | None) -> NDArray:
+    mag = np.maximum(np.abs(target.siso), np.finfo(float).tiny)
+    if std is None:
+        return 1.0 / mag
+    shape = std / np.sqrt(np.mean(std**2))
+    return 1.0 / (mag * shape)
+
+
+def _initial_support(n: int, k: int = 6) -> list[int]:
+    return sorted({int(i) for i in np.round(np.linspace(0, n - 1, min(k, n)))})
+
+
+def _evaluate(sys: ct.StateSpace, x: NDArray) -> NDArray[np.complex128]:
+    """SISO response at `x`: in modal form (``O(N n)``) when the eigenvectors are well
+    conditioned, else by batched solves (``O(N n³)``). The greedy steps evaluate an
+    interpolant of order up to ~30 on thousands of points: the modal form is 10x faster."""
+    n = sys.nstates
+    a = np.asarray(sys.A, dtype=float).reshape(n, n)
+    b = np.asarray(sys.B, dtype=float).reshape(n, 1)
+    c = np.asarray(sys.C, dtype=float).reshape(1, n)
+    d = np.asarray(sys.D, dtype=float).reshape(1, 1)
+    if n:
+        lam, v = np.linalg.eig(a)
+        if np.linalg.cond(v) < 1e8:
+            left = (c @ v)[0]
+            right = np.linalg.solve(v, b.astype(complex))[:, 0]
+            return d[0, 0] + (1.0 / (x[:, None] - lam[None, :])) @ (left * right)
+    return state_space_response(a, b, c, d, x)[0, 0]
+
+
+def _greedy(
+    target: FrequencyData,
+    x: NDArray,
+    w: NDArray,
+    val: NDArray,
+    tol: float,
+    rtol: float,
+    max_support: int,
+) -> tuple[Loewner, list[int], list[tuple]]:
+    """Grow the interpolation set where the interpolant is worst on held-out points.
+
+    The growth stops when the interpolant reproduces the held-out points to `rtol`
+    (exact data), or when the least-squares fit on its poles (``χ_LS``, residues
+    refitted on every validation point) stops improving: on noisy data the
+    interpolant itself oscillates between its noisy points, but the poles it finds
+    stop getting better once the noise level is reached.
+    """
+    h = target.siso
+    n = h.size
+    support = _initial_support(n)
+    history: list[tuple] = []
+    while True:
+        lw = Loewner(target.select(np.array(support)))
+        fit = lw.fit(None, tol=tol)
+        held = np.setdiff1d(val, support, assume_unique=False)
+        if held.size == 0:
+            history.append((len(support), fit.order, 0.0, 0.0, 0.0))
+            break
+        err = np.abs(_evaluate(fit.system, x[held]) - h[held]) * w[held]
+        worst = float(np.max(err))
+        poles = np.linalg.eigvals(np.asarray(fit.system.A, dtype=float))
+        chi_ls = fit_residues(x[val], h[val], w[val], poles).chi
+        history.append((len(support), fit.order, float(np.sqrt(np.mean(err**2))), worst, chi_ls))
+        k, factor = STAGNATION
+        stagnated = len(history) > k // 2 and chi_ls > factor * min(
+            r[4] for r in history[: -k // 2]
+        )
+        if worst <= rtol or chi_ls <= rtol or len(support) >= max_support or stagnated:
+            break
+        add = held[np.argsort(-err)[: max(2, len(support) // 6)]]
+        support = sorted({*support, *(int(i) for i in add)})
+    return lw, support, history
+
+
+def _spread_poles(x: NDArray, r: int, discrete: bool) -> NDArray[np.complex128]:
+    """Vector fitting's usual start: lightly damped pairs spread over the data band."""
+    if discrete:
+        theta = np.abs(np.angle(x))
+        lo, hi = max(float(np.min(theta)), 1e-4), float(np.max(theta))
+        ang = np.geomspace(lo, hi, r // 2) if r >= 2 else np.zeros(0)
+        pairs = 0.97 * np.exp(1j * ang)
+        real = [0.5] if r % 2 else []
+    else:
+        wv = np.abs(x.imag)
+        lo, hi = max(float(np.min(wv)), 1e-6 * float(np.max(wv))), float(np.max(wv))
+        wk = np.geomspace(lo, hi, r // 2) if r >= 2 else np.zeros(0)
+        pairs = -0.01 * wk + 1j * wk
+        real = [-float(np.sqrt(lo * hi))] if r % 2 else []
+    return np.concatenate([np.asarray(real, dtype=complex), pairs, np.conj(pairs)])
+
+
+def _candidates(
+    lw: Loewner,
+    x: NDArray,
+    h: NDArray,
+    w: NDArray,
+    r_max: int,
+    tol: float,
+    rtol: float,
+    discrete: bool,
+    polish: bool,
+) -> list[RationalFit | None]:
+    """Best least-squares fit of each order r = 1..r_max.
+
+    Starts: the poles of the truncated pencil (residues by least squares); with
+    `polish` (noisy data, whose truncated poles can be far off), also vector fitting
+    from them and from poles spread over the band. The scan stops at `rtol` or after
+    :data:`PLATEAU` orders without a gain of ``DELTA/2``.
+    """
+    out: list[RationalFit | None] = []
+    best = np.inf
+    since = 0
+    for r in range(1, r_max + 1):
+        fits = []
+        try:
+            sys = lw.fit(r, tol=tol).system
+            poles = np.linalg.eigvals(np.asarray(sys.A, dtype=float))
+            fits.append(fit_residues(x, h, w, poles))
+        except ValueError:
+            poles = None
+        if polish and (not fits or fits[0].chi > rtol):
+            if poles is not None:
+                fits.append(vector_fit(x, h, w, poles, n_iter=4))
+            fits.append(vector_fit(x, h, w, _spread_poles(x, r, discrete), n_iter=6))
+        fit = min(fits, key=lambda f: f.chi) if fits else None
+        out.append(fit)
+        if fit is None:
+            continue
+        if fit.chi <= rtol:
+            break
+        # a plateau: PLATEAU more orders without a gain of DELTA/2 on the best
+        if fit.chi < best * (1 - DELTA / 2):
+            best, since = fit.chi, 0
+        else:
+            since += 1
+            if since >= PLATEAU:
+                break
+    return out
+
+
+def _cleanup(
+    fit: RationalFit, x: NDArray, h: NDArray, w: NDArray, level: float
+) -> tuple[RationalFit, NDArray]:
+    """Remove poles whose weighted contribution stays below `level` everywhere.
+
+    A removal is kept only if the refitted residual stays within the discrepancy
+    level (``max(1.1 χ, level)``): a pole that matters is never dropped.
+    """
+    removed: list[complex] = []
+    while fit.poles.size:
+        real = fit.poles[np.abs(fit.poles.imag) <= 1e-9 * np.maximum(1, np.abs(fit.poles))].real
+        n_real = real.size
+        contrib = []
+        beta = fit.c[0]
+        for i, c in enumerate(np.sort(real)):
+            contrib.append((np.max(w * np.abs(beta[i] / (x - c))), [complex(c)]))
+        k = n_real
+        pairs = fit.poles[fit.poles.imag > 1e-9 * np.maximum(1, np.abs(fit.poles))]
+        for p in pairs:
+            q = (x - p) * (x - np.conj(p))
+            v = beta[k] * 2 * (x - p.real) / q - beta[k + 1] * 2 * p.imag / q
+            contrib.append((np.max(w * np.abs(v)), [p, np.conj(p)]))
+            k += 2
+        small = min(contrib, key=lambda t: t[0])
+        if small[0] >= level:
+            break
+        keep = [p for p in fit.poles if not any(abs(p - q) < 1e-12 for q in small[1])]
+        trial = fit_residues(x, h, w, np.array(keep, dtype=complex))
+        if trial.chi > max(1.1 * fit.chi, level):
+            break
+        removed += small[1]
+        fit = trial
+    return fit, np.array(removed, dtype=complex)
+
+
+def _to_state_space(fit: RationalFit, target: FrequencyData, scale: float) -> ct.StateSpace:
+    if target.isdiscrete:
+        return ct.ss(fit.a, fit.b, fit.c, fit.d, target.sampling_time)
+    return ct.ss(fit.a * scale, fit.b * scale, fit.c, fit.d)
+
+
+def adaptive_fit(
+    target: FrequencyData,
+    order: int | None = None,
+    *,
+    tol: float = DEFAULT_TOL,
+    rtol: float = DEFAULT_RTOL,
+    std: ArrayLike | None = None,
+    max_order: int | None = None,
+    max_support: int = 160,
+) -> AdaptiveFit:
+    """A rational fit of SISO frequency data, order chosen against the noise.
+
+    Parameters
+    ----------
+    target : FrequencyData
+        SISO data, continuous (points ``jω``) or discrete (``e^{jωT}``, the model
+        then has ``dt = T``).
+    order : int, optional
+        Number of states; default: chosen by validation (module docs).
+    tol : float, optional
+        Singular-value tolerance of the interpolation pencils.
+    rtol : float, optional
+        Held-out relative error at which the greedy interpolation stops on exact data.
+    std : float or array_like, optional
+        Relative standard deviation of the data (scalar or one per frequency);
+        default: the data's own ``std``, else estimated (the plateau of ``χ``).
+    max_order : int, optional
+        Largest order considered.
+    max_support : int, optional
+        Largest number of interpolation points.
+
+    Returns
+    -------
+    AdaptiveFit
+
+    Examples
+    --------
+    >>> import numpy as np, control as ct, hlddc_opt as ho
+    >>> from hlddc_opt.adaptive import adaptive_fit
+    >>> H = ct.tf([1, 3], [1, 2, 5])
+    >>> data = ho.FrequencyData.from_model(H, np.logspace(-1, 1, 400))
+    >>> fit = adaptive_fit(data)
+    >>> fit.order, fit.support.size < 20
+    (2, True)
+    """
+    target = as_frequency_data(target, "target")
+    if not target.issiso:
+        raise ValueError("adaptive_fit() handles SISO data; use Loewner(...).fit() for MIMO.")
+    if target.nfreq < 4:
+        raise ValueError(f"`target` needs at least 4 frequencies, got {target.nfreq}.")
+    order = check_positive_int(order, "order", none=True)
+    if std is None:
+        std = getattr(target, "std", None)
+    std_arr = (
+        None if std is None else np.broadcast_to(np.asarray(std, dtype=float), (target.nfreq,))
+    )
+    if std_arr is not None and (not np.all(np.isfinite(std_arr)) or np.any(std_arr <= 0)):
+        raise ValueError("`std` must be positive and finite.")
+    x, scale = _points(target)
+    h = target.siso
+    w = _weights(target, std_arr)
+    n = target.nfreq
+    val = np.unique(np.linspace(0, n - 1, min(n, MAX_VALIDATION)).astype(int))
+    lw, support, history = _greedy(target, x, w, val, tol, rtol, min(max_support, n))
+    _, n_l = lw.rank(tol)
+    r_cap = max(1, min(n_l, lw.max_order - 1, max_order or n_l))
+    if order is not None:
+        r_cap = max(r_cap, order)
+    # vector-fitting polish only for noisy data: on exact data the pencil's poles are
+    # already accurate, and the polish would cost 5-10x the whole fit (measured, N = 4000)
+    polish = history[-1][4] > EXACT_LEVEL or std_arr is not None
+    fits = _candidates(lw, x[val], h[val], w[val], r_cap, tol, rtol, target.isdiscrete, polish)
+    chi = np.array([np.inf if f is None else f.chi for f in fits])
+    if not np.any(np.isfinite(chi)):
+        raise ValueError("no rational fit of these data could be formed.")
+    sigma, source = float(np.min(chi)), "estimated"
+    if std_arr is not None:
+        sigma, source = max(sigma, float(np.sqrt(np.mean(std_arr**2)))), "given"
+    level = max((1 + DELTA) * sigma, rtol)
+    if order is None:
+        r = int(np.flatnonzero(chi <= level)[0]) + 1
+    else:
+        if order > len(fits) or fits[order - 1] is None:
+            raise ValueError(
+                f"`order` = {order} is larger than the data allow here (at most {len(fits)})."
+            )
+        r = order
+    chosen, removed = _cleanup(fits[r - 1], x[val], h[val], w[val], min(sigma, level))
+    # the final residues use every data point (averaging the noise)
+    chosen = fit_residues(x, h, w, chosen.poles)
+    sys = _to_state_space(chosen, target, scale)
+    loewner_fit = LoewnerFit(
+        system=sys,
+        order=int(sys.nstates),
+        descriptor_order=int(sys.nstates) + int(chosen.d[0, 0] != 0),
+        feedthrough_rank=int(chosen.d[0, 0] != 0),
+        rank=lw.rank(tol)[0],
+        mcmillan_degree=n_l,
+        tol=float(tol),
+        singular_values=lw.singular_values,
+        singular_values_L=lw.singular_values_L,
+        e_condition=float("nan"),
+    )
+    return AdaptiveFit(
+        fit=loewner_fit,
+        support=np.array(support),
+        residuals=chi,
+        noise_level=sigma,
+        noise_source=source,
+        removed_poles=removed,
+        validation_error=chosen.chi,
+        history=history,
+    )

@@ -1,0 +1,230 @@
+"""Sample data files shipped with the package: the note's two plants, measured widely.
+
+Each file is the frequency response of one of the note's examples
+(:mod:`hlddc_opt.examples`) as a user measures it, far past the Nyquist frequency of
+its sampling period: 2000 log-spaced points over [0.01, 10⁴] rad/s, computed from
+the model (``ex.measured_data(2000)``, no noise), columns ``omega,re,im``. The
+``#`` comment lines at the top say what the plant is and which reference model,
+sampling period and order to design with. They are the data of ``hlddc demo``.
+
+========================  ==============================  ==================
+name                      file                            design with
+========================  ==============================  ==================
+``dc-motor``              ``dc_motor.csv``                T = 0.9 s, order 2
+``flexible-transmission`` ``flexible_transmission.csv``   T = 0.02 s, order 8
+========================  ==============================  ==================
+
+From Python, :func:`path` gives a file's path (found with :mod:`importlib.resources`,
+so it works from an installed wheel too); from the command line,
+``--data sample:dc-motor`` reads it and ``hlddc samples`` lists them::
+
+    hlddc design --data sample:dc-motor --reference "second-order wn=1 zeta=1" \\
+        --sampling-time 0.9 --order 2
+
+The files are written by :func:`_write_all` (for maintainers: after a change of
+an example, ``python -c "import hlddc_opt.samples as s; s._write_all()"``);
+``tests/test_io.py`` checks that they are still the examples' data.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+from typing import NamedTuple
+
+__all__ = ["SAMPLES", "Sample", "listing", "names", "path", "resolve"]
+
+#: Points of each sample file (those of ``hlddc demo``).
+POINTS = 2000
+
+
+class Sample(NamedTuple):
+    """One sample data file and how to design with it.
+
+    Parameters
+    ----------
+    name : str
+        Its name (that of the example in :mod:`hlddc_opt.examples` and ``hlddc demo``).
+    filename : str
+        The CSV file in this package.
+    reference : str
+        Reference model M as a ``--reference`` specification (:mod:`hlddc_opt.specs`).
+    sampling_time : float
+        Sampling period T (s) of the note.
+    order : int
+        Controller order of the note.
+    """
+
+    name: str
+    filename: str
+    reference: str
+    sampling_time: float
+    order: int
+
+
+#: The sample files by name.
+SAMPLES: dict[str, Sample] = {
+    "dc-motor": Sample("dc-motor", "dc_motor.csv", "second-order wn=1 zeta=1", 0.9, 2),
+    "flexible-transmission": Sample(
+        "flexible-transmission",
+        "flexible_transmission.csv",
+        "[100, -26059, 2166900.8, -73859390.84, 898952814]/[1, 280.59, 26980.808, "
+        "1198033.0684, 25928307.108, 253649953.64, 898952814]",
+        0.02,
+        8,
+    ),
+}
+
+
+def names() -> list[str]:
+    """The names of the sample files.
+
+    Returns
+    -------
+    list of str
+
+    Examples
+    --------
+    >>> import hlddc_opt.samples
+    >>> hlddc_opt.samples.names()
+    ['dc-motor', 'flexible-transmission']
+    """
+    return list(SAMPLES)
+
+
+def _key(name: str) -> str:
+    return name.strip().lower().removesuffix(".csv").replace("_", "-")
+
+
+def _sample(name: str) -> Sample:
+    if not isinstance(name, str):
+        raise TypeError(f"`name` must be a str, got {type(name).__name__}.")
+    key = _key(name)
+    if key not in SAMPLES:
+        raise ValueError(f"`name` must be one of {names()} (a sample data file), got {name!r}.")
+    return SAMPLES[key]
+
+
+def path(name: str) -> Path:
+    """The path of a sample data file.
+
+    Parameters
+    ----------
+    name : str
+        ``"dc-motor"`` or ``"flexible-transmission"`` (the file names
+        ``"dc_motor.csv"``, ``"flexible_transmission.csv"`` are accepted too).
+
+    Returns
+    -------
+    pathlib.Path
+        The installed file, readable by :func:`hlddc_opt.io.read_frequency_data`.
+
+    Raises
+    ------
+    ValueError
+        For an unknown name.
+
+    Examples
+    --------
+    >>> import hlddc_opt as ho
+    >>> import hlddc_opt.samples
+    >>> data = ho.io.read_frequency_data(hlddc_opt.samples.path("dc-motor"))
+    >>> data.nfreq, float(data.omega[0]), float(data.omega[-1])
+    (2000, 0.01, 10000.0)
+    """
+    sample = _sample(name)
+    # a package directory on disk (setuptools installs package data as files)
+    return Path(str(resources.files(__name__).joinpath(sample.filename)))
+
+
+def resolve(data: str) -> str:
+    """A ``--data`` value: the path of the sample file for ``sample:NAME``, else `data`.
+
+    Parameters
+    ----------
+    data : str
+        A path, or ``sample:NAME`` (a file of that name takes precedence).
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ValueError
+        For ``sample:NAME`` with an unknown NAME.
+
+    Examples
+    --------
+    >>> import hlddc_opt.samples
+    >>> hlddc_opt.samples.resolve("sample:dc-motor").endswith("dc_motor.csv")
+    True
+    >>> hlddc_opt.samples.resolve("plant.csv")
+    'plant.csv'
+    """
+    if not data.startswith("sample:") or Path(data).exists():
+        return data
+    name = data.removeprefix("sample:")
+    if _key(name) not in SAMPLES:
+        known = ", ".join(f"sample:{n}" for n in names())
+        raise ValueError(f"{data}: no such sample data file; known: {known} (hlddc samples).")
+    return str(path(name))
+
+
+def listing() -> str:
+    """Each sample's ``sample:NAME``, its path and the command that designs from it.
+
+    Returns
+    -------
+    str
+        What ``hlddc samples`` prints.
+    """
+    lines = []
+    for s in SAMPLES.values():
+        lines.append(f"sample:{s.name}  {path(s.name)}")
+        lines.append(
+            f'    hlddc design --data sample:{s.name} --reference "{s.reference}" '
+            f"--sampling-time {s.sampling_time:g} --order {s.order}"
+        )
+    return "\n".join(lines)
+
+
+def _header(sample: Sample, description: str, plant: str, band: tuple[float, float]) -> list[str]:
+    return [
+        f"hlddc_opt sample data '{sample.name}': {description}",
+        f"plant P(s) = {plant}",
+        f"computed from the model: hlddc_opt.examples.{sample.name.replace('-', '_')}()"
+        f".measured_data({POINTS}), {POINTS} log-spaced points in [{band[0]:g}, {band[1]:g}] "
+        "rad/s, no noise",
+        f"design with the note's reference M, T = {sample.sampling_time:g} s, order "
+        f"{sample.order}:",
+        f'  hlddc design --data sample:{sample.name} --reference "{sample.reference}" '
+        f"--sampling-time {sample.sampling_time:g} --order {sample.order}",
+    ]
+
+
+def _write_all(directory: str | Path | None = None) -> list[Path]:
+    """Write every sample file into `directory` (default: this package's directory)."""
+    # the examples load python-control: only when the files are (re)written
+    from ..examples import dc_motor, flexible_transmission
+    from ..io import write_frequency_data_csv
+
+    plants = {
+        "dc-motor": (dc_motor(), "0.01/(0.005 s^2 + 0.06 s + 0.1001)"),
+        "flexible-transmission": (
+            flexible_transmission(),
+            "0.03616 (s - 140.5)(s - 40)^3 / ((s^2 + 1.071 s + 157.9)(s^2 + 3.172 s + 1936))",
+        ),
+    }
+    out_dir = Path(__file__).parent if directory is None else Path(directory)
+    written = []
+    for name, (ex, plant) in plants.items():
+        sample = SAMPLES[name]
+        out = out_dir / sample.filename
+        write_frequency_data_csv(
+            out,
+            ex.measured_data(POINTS),
+            comment=_header(sample, ex.description, plant, ex.measured_band),
+        )
+        written.append(out)
+    return written
