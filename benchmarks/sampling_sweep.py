@@ -23,6 +23,7 @@ writes the wall times and the speed-up to benchmarks/results/sweep_cluster.json:
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import math
 import os
@@ -60,21 +61,28 @@ CASES = {
 }
 
 
-def checks(name: str, result: ho.SweepResult, claim: bool) -> list[tuple[str, bool | None, str]]:
-    """The issue's claims on this sweep, measured."""
+def checks(
+    name: str, result: ho.SweepResult, claim: bool, reference=None
+) -> list[tuple[str, bool | None, str]]:
+    """The issues' claims on this sweep, measured."""
     out = []
-    radius = 0.98
-    for label in ("convex", "nonlinear", "convex-aa", "nonlinear-aa"):
+    ref = ho.examples.dc_motor().reference if reference is None else reference
+    slowest = float(np.min(np.abs(np.atleast_1d(ref.poles()))))
+    for label in ("convex", "nonlinear", "convex-aa", "nonlinear-aa", "default", "tracking"):
         rows = result.select(label)
         if not rows:
             continue
         ok_rows = [r for r in rows if r.ok]
         stable = all(r.stable for r in ok_rows) and len(ok_rows) == len(rows)
-        inside = all(r.free_pole_radius <= radius * (1 + 1e-9) for r in ok_rows)
+        # stability_radius="auto": e^{-σT}, σ = 0.02 × the reference's slowest pole
+        inside = all(
+            r.free_pole_radius <= np.exp(-0.02 * slowest * r.sampling_time) * (1 + 1e-9)
+            for r in ok_rows
+        )
         worst = max((r.free_pole_radius for r in ok_rows), default=math.nan)
         out.append(
             (
-                f"{name}: {label} designed, stable and poles inside {radius} at every T",
+                f"{name}: {label} designed, stable and free poles inside e^(-σT) at every T",
                 bool(stable and inside),
                 f"{len(ok_rows)}/{len(rows)} designed, max free |p| {worst:.5f}, "
                 f"max rho {max((r.spectral_radius for r in ok_rows), default=math.nan):.4f}",
@@ -95,6 +103,36 @@ def checks(name: str, result: ho.SweepResult, claim: bool) -> list[tuple[str, bo
                 bool(beats) if claim else None,
                 f"ISE ratio convex-aa/tustin: max {max(ratios):.3g}, median "
                 f"{np.median(ratios):.3g} over {len(ratios)} periods",
+            )
+        )
+    default = result.select("default")
+    if default:
+        worse = [
+            r.sampling_time for r in default if not (r.ok and r.ise <= r.start_ise * (1 + 1e-9))
+        ]
+        out.append(
+            (
+                f"{name}: the default design's ISE <= its Loewner start's at every T",
+                not worse,
+                "at every period" if not worse else f"not at T = {worse}",
+            )
+        )
+    track = {r.sampling_time: r for r in result.select("tracking")}
+    if track:
+        lost = []
+        for r in result.rows:
+            t = track.get(r.sampling_time)
+            rival = r.label != "tracking" and r.ok and r.stable and t is not None
+            if rival and not (t.ok and t.stable and t.ise <= r.ise * (1 + 1e-6)):
+                lost.append(f"{r.label}@{r.sampling_time:g}")
+        unstable = [t for t, r in track.items() if not (r.ok and r.stable)]
+        out.append(
+            (
+                f"{name}: the tracking design stable, lowest ISE of all methods at every T",
+                not lost and not unstable,
+                "at every period"
+                if not (lost or unstable)
+                else f"unstable at {unstable}; beaten by {lost}",
             )
         )
     return out
@@ -211,7 +249,9 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="only the serial vs Dask-cluster comparison (writes sweep_cluster.json)",
     )
-    parser.add_argument("--workers", type=int, default=2, help="Dask workers of --cluster")
+    parser.add_argument(
+        "--workers", type=int, default=2, help="local Dask workers (default 2; 0: serial)"
+    )
     args = parser.parse_args(argv)
     RESULTS.mkdir(parents=True, exist_ok=True)
     if args.cluster:
@@ -245,23 +285,26 @@ def main(argv: list[str] | None = None) -> int:
         )
         data = ex.measured_data(2000)
         t0 = time.perf_counter()
-        result = ho.sampling_sweep(
-            data,
-            ex.reference,
-            periods,
-            order=spec["order"],
-            plant=ex.plant,
-            grid_points=spec["grid_points"],
-            grid_low=float(ex.omega[0]),
-            progress=True,
-        )
+        with contextlib.ExitStack() as stack:
+            executor = stack.enter_context(dask_executor(args.workers)) if args.workers else None
+            result = ho.sampling_sweep(
+                data,
+                ex.reference,
+                periods,
+                order=spec["order"],
+                plant=ex.plant,
+                grid_points=spec["grid_points"],
+                grid_low=float(ex.omega[0]),
+                progress=True,
+                executor=executor,
+            )
         elapsed = time.perf_counter() - t0
         print(f"\n== {name}: order {spec['order']}, {len(periods)} periods, {elapsed:.1f} s ==")
         print(result.table())
         png = save_figure(
             plot_sweep(result, title=f"{name} sweep"), RESULTS / f"sampling_sweep_{name}.png"
         )
-        found = checks(name, result, spec["claim_beats_tustin"])
+        found = checks(name, result, spec["claim_beats_tustin"], ex.reference)
         all_checks += found
         report["cases"][name] = {
             "order": spec["order"],

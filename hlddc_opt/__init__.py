@@ -60,7 +60,7 @@ _NAMES: dict[str, str] = {
     "balanced_truncation": "reduction",
     "hankel_singular_values": "reduction",
     "RefineOptions": "refine.options",
-    "RefinementResult": "refine.driver",
+    "RefinementResult": "refine.shared",
     "needs_integrator": "ideal",
     "integral_action": "ideal",
     "plant_integrators": "ideal",
@@ -170,11 +170,11 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
         balanced_truncation,
         hankel_singular_values,
     )
-    from .refine.driver import (  # noqa: F401
-        RefinementResult,
-    )
     from .refine.options import (  # noqa: F401
         RefineOptions,
+    )
+    from .refine.shared import (  # noqa: F401
+        RefinementResult,
     )
     from .sampling import (  # noqa: F401
         discretize,

@@ -29,6 +29,15 @@ Examples
         --sampling-time 0.9 --order 2 --out report/ --export c,sos,json
     hlddc sweep --data plant.csv --reference "[1]/[1, 2, 1]" --order 2 \\
         --period-range 0.1:1:5 --methods tustin,loewner,loewner-aa --out sweep/
+    hlddc design --data sample:quadruple-tank \\
+        --reference "diag(second-order wn=0.1 zeta=1)" --sampling-time 1 --order 4 \\
+        --method loewner --out report/ --export c,json
+
+Square MIMO data (an NPZ ``response`` of shape (p, p, N), or a CSV in long form
+``omega,output,input,re,im``) need a p × p reference, ``diag(...)`` or
+``matrix(...)`` (:mod:`hlddc_opt.specs`); ``hlddc design`` then designs a p × p
+controller (``--method loewner``; the refined methods follow the API's
+:func:`~hlddc_opt.design`), exported as its state space (``--export c,json``).
 """
 
 from __future__ import annotations
@@ -171,8 +180,9 @@ def _data_arguments(p: argparse.ArgumentParser) -> None:
         required=True,
         metavar="FILE",
         help="plant frequency response: CSV (omega,re,im | omega,mag,phase_deg | freq_hz,...; "
-        "'#' comments) or NPZ (arrays omega, response); sample:NAME for a sample file "
-        "of the package (hlddc samples)",
+        "'#' comments; square MIMO in long form omega,output,input,re,im) or NPZ (arrays "
+        "omega, response of shape (N,) or (p, p, N)); sample:NAME for a sample file of the "
+        "package (hlddc samples)",
     )
     p.add_argument(
         "--units",
@@ -185,7 +195,9 @@ def _data_arguments(p: argparse.ArgumentParser) -> None:
         required=True,
         metavar="SPEC",
         help="reference model M: '[1]/[1, 2, 1]', 'zpk zeros=[] poles=[-1,-1] gain=1', "
-        "'second-order wn=1 zeta=1' or 'first-order tau=0.5' (proper and stable)",
+        "'second-order wn=1 zeta=1' or 'first-order tau=0.5' (proper and stable); for "
+        "p x p data 'diag(S)' (S on every channel), 'diag(S1; S2)' or "
+        "'matrix(S11; S12 | S21; S22)'",
     )
     p.add_argument(
         "--order", required=True, type=_order, metavar="N", help="controller order (>= 1)"
@@ -194,8 +206,8 @@ def _data_arguments(p: argparse.ArgumentParser) -> None:
         "--plant-model",
         metavar="SPEC",
         default=None,
-        help="plant model (same syntax, need not be stable): the hybrid loop is then "
-        "simulated exactly (step response, ISE, overshoot ...)",
+        help="plant model (same syntax, need not be stable; matrix(...) for MIMO data): the "
+        "hybrid loop is then simulated exactly (step response, ISE, overshoot ...)",
     )
 
 

@@ -115,13 +115,19 @@ def _read_inputs(args: argparse.Namespace) -> tuple[FrequencyData, ct.LTI, ct.LT
     from .specs import parse_plant, parse_reference
 
     data = read_frequency_data(resolve(args.data), units=args.units)  # or sample:NAME
-    if not data.issiso:
+    p, m = data.shape
+    if p != m:
         raise CLIError(
-            f"{args.data}: the data are {data.shape[0]}x{data.shape[1]}; "
-            "the command line designs SISO controllers only."
+            f"{args.data}: the data are {p}x{m} ({p} outputs, {m} inputs); the command line "
+            "designs for square plants only (as many inputs as outputs)."
         )
-    reference = parse_reference(args.reference)
-    plant = parse_plant(args.plant_model) if args.plant_model else None
+    if p > 1 and getattr(args, "export", None) and "sos" in args.export:
+        raise CLIError(
+            f"--export sos: second-order sections are a SISO form; the {p}x{p} controller "
+            "is exported as its state space (--export c,json)."
+        )
+    reference = parse_reference(args.reference, size=p)
+    plant = parse_plant(args.plant_model, size=p) if args.plant_model else None
     return data, reference, plant
 
 
@@ -165,11 +171,19 @@ def _design_candidates(
         res = build(spec, data, reference, T, order, grid=grid)
     except (ValueError, TypeError) as exc:
         raise CLIError(f"design failed: {exc_line(exc)}") from exc
+    except NotImplementedError as exc:  # a method that does not handle MIMO data yet
+        hint = " (MIMO data: --method loewner)" if not data.issiso else ""
+        raise CLIError(f"design failed: {exc_line(exc)}{hint}") from exc
     label = "tustin (L-DDC)"
     try:
         k = build(route("tustin"), data, reference, T, order)
+        if (k.noutputs, k.ninputs) != data.shape:
+            raise ValueError(
+                f"the baseline is {k.noutputs}x{k.ninputs} for {data.shape[0]}x{data.shape[1]} "
+                "data"
+            )
         tustin = Candidate(label=label, controller=k, kind="baseline")
-    except (ValueError, np.linalg.LinAlgError) as exc:
+    except (ValueError, NotImplementedError, np.linalg.LinAlgError) as exc:
         tustin = Candidate(label=label, failure=f"n/a ({exc_line(exc)})", kind="baseline")
     return res, [tustin, Candidate.from_result(_label(res), res)]
 
@@ -336,6 +350,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from .sweep import sampling_sweep
 
     data, reference, plant = _read_inputs(args)
+    if not data.issiso:
+        raise CLIError(
+            f"{args.data}: the data are {data.shape[0]}x{data.shape[1]}; hlddc sweep handles "
+            "SISO data (hlddc design handles square MIMO data)."
+        )
     periods = args.periods if args.periods is not None else args.period_range
     methods = args.methods or list(SWEEP)
     with contextlib.ExitStack() as stack:  # the Dask cluster is closed here, also on errors

@@ -163,6 +163,9 @@ def _objective(
     if target != "exact" or "objective" in opts or "weight" in opts:
         return opts, []
     coverage = data.omega[-1] / (np.pi / t)
+    if not data.issiso:
+        opts["weight"] = "model_matching"
+        return opts, ["model-matching weight (MIMO: the tracking objective is SISO for now)"]
     controller_integral = integrators > 0 and opts.get("integrator", "auto") is not False
     integral = controller_integral or plant_integrators(data) > 0
     if aliasing != 0 and coverage >= TRACKING_COVERAGE and integral:

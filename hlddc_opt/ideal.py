@@ -13,6 +13,10 @@ which assumes band-limited signals. The aliasing-aware variant replaces
 :func:`hlddc_opt.sampled_plant` and ``M(jω_i)`` by the ZOH-sampled reference
 ``M_d⁻(z_i)`` (same sampling convention), so that ``K_d = M_d/(P_d⁻(1 − M_d))``
 makes the loop match M exactly at the sampling instants.
+
+Square MIMO plants (p × p, p ≥ 2) use the same formulas with matrix products,
+``K* = Φ⁻¹ M (I − M)⁻¹`` at each frequency (the order matters: the loop is
+``(I + P K)⁻¹ P K = M``); non-square data are refused (square plants are required).
 """
 
 from __future__ import annotations
@@ -27,12 +31,14 @@ from numpy.typing import ArrayLike, NDArray
 from ._models import check_continuous_model, evaluate_model, is_static
 from .aliasing import sampled_plant
 from .data import FrequencyData, _check_omega, as_frequency_data, check_sampling_time
+from .realization import conditioned_realization
 from .sampling import discretize
 
 __all__ = [
     "IntegralAction",
     "check_grid",
     "check_reference",
+    "check_square",
     "ideal_continuous",
     "ideal_discrete",
     "integral_action",
@@ -67,6 +73,41 @@ def check_grid(grid: ArrayLike, sampling_time: float) -> NDArray[np.float64]:
             f"got max {w[-1]:.6g} rad/s."
         )
     return w
+
+
+def check_square(data: FrequencyData, name: str = "data") -> int:
+    """The size p of square plant data (m = p), else a ValueError saying so.
+
+    The ideal controller ``K* = P⁻¹ M (I − M)⁻¹`` inverts the plant: the design,
+    the targets, the baselines and the loop checks require as many inputs as outputs.
+
+    Parameters
+    ----------
+    data : FrequencyData
+        Plant data, shape (p, m, N).
+    name : str, optional
+        Argument name, for the message.
+
+    Returns
+    -------
+    int
+        p.
+
+    Examples
+    --------
+    >>> import numpy as np, hlddc_opt as ho
+    >>> from hlddc_opt.ideal import check_square
+    >>> check_square(ho.FrequencyData([1.0, 2.0], np.ones((2, 2, 2))))
+    2
+    """
+    p, m = data.shape
+    if p != m:
+        raise ValueError(
+            f"`{name}` is {p}x{m} ({p} outputs, {m} inputs): square plants are required "
+            "(as many inputs as outputs), since the ideal controller K* = P⁻¹M(I − M)⁻¹ "
+            "inverts the plant."
+        )
+    return p
 
 
 def check_reference(reference: object, nout: int) -> ct.LTI:
@@ -187,6 +228,11 @@ class IntegralAction:
         That slope (``−ℓ`` for a plant whose data reach low enough).
     reason : str
         The decision in words.
+    channels : int
+        The number of channels p that each carry `count` integrators (1 for SISO).
+        For a square p × p plant, ``I − M(s) = s^q N(s)`` with ``N(0)`` invertible and
+        a plant ``P(s) = P̃(s)/s^ℓ`` give ``K* ∝ s^{−(q − ℓ)} I`` near ``s = 0``: the
+        same integrators in every channel, :attr:`states` of them in all.
     """
 
     count: int
@@ -194,6 +240,12 @@ class IntegralAction:
     plant_integrators: int
     slope: float
     reason: str
+    channels: int = 1
+
+    @property
+    def states(self) -> int:
+        """Integrator states of the controller, ``count × channels``."""
+        return self.count * self.channels
 
     def to_dict(self) -> dict:
         """The decision as plain data."""
@@ -203,6 +255,7 @@ class IntegralAction:
             "plant_integrators": self.plant_integrators,
             "slope": self.slope,
             "reason": self.reason,
+            "channels": self.channels,
         }
 
 
@@ -231,19 +284,43 @@ def _low_frequency_slope(data: FrequencyData) -> float:
     return float(np.polyfit(np.log(w[:k]), np.log(mag[:k]), 1)[0])
 
 
+def _low_frequency_points(w: NDArray) -> int:
+    """Points in the lowest half-decade of `w`, at least 5 (all of them if fewer)."""
+    return max(int(np.sum(w <= w[0] * 10**0.5)), min(5, w.size))
+
+
+def _singular_value_slopes(data: FrequencyData) -> NDArray[np.float64]:
+    """Least-squares slopes of ``log σ_i(P)`` against ``log ω`` over the lowest
+    half-decade (the points of :func:`_low_frequency_slope`), decreasing σ."""
+    w = data.omega
+    sv = np.linalg.svd(np.moveaxis(data.response, -1, 0), compute_uv=False)  # (N, min(p, m))
+    k = _low_frequency_points(w)
+    if k < 2 or np.any(sv[:k] <= 0):
+        return np.zeros(sv.shape[1])
+    return np.polyfit(np.log(w[:k]), np.log(sv[:k]), 1)[0]
+
+
+def _integrators_of(slope: float) -> int:
+    return max(0, round(-slope)) if slope < -0.5 else 0
+
+
 def plant_integrators(data: FrequencyData) -> int:
     """The plant's integrators (poles at ``s = 0``), from the low-frequency slope of its data.
 
     Parameters
     ----------
     data : FrequencyData
-        Continuous SISO plant data, reaching low enough for the slope to settle.
+        Continuous plant data, SISO or square, reaching low enough for the slope to
+        settle.
 
     Returns
     -------
     int
         ``round(−slope)`` of ``log|P|`` over the lowest half-decade when it is below
-        −0.5, else 0.
+        −0.5, else 0. For square MIMO data the slope is that of ``log|det P|``
+        (the sum of the singular values' slopes): the plant's poles at ``s = 0``
+        counted with multiplicity, as the generalised Nyquist criterion needs them
+        (``p ℓ`` for ``P = P̃/s^ℓ``).
 
     Examples
     --------
@@ -252,6 +329,9 @@ def plant_integrators(data: FrequencyData) -> int:
     >>> ho.plant_integrators(ho.FrequencyData.from_model(ct.tf([1], [1, 2, 1, 0]), w))
     1
     """
+    if not data.issiso:
+        check_square(data)
+        return _integrators_of(float(np.sum(_singular_value_slopes(data))))
     slope = _low_frequency_slope(data)
     return max(0, round(-slope)) if slope < -0.5 else 0
 
@@ -267,7 +347,8 @@ def unstable_plant_poles(data: FrequencyData) -> NDArray[np.complex128]:
     Parameters
     ----------
     data : FrequencyData
-        Continuous SISO plant data.
+        Continuous SISO plant data (MIMO data are not fitted: the result is then empty,
+        and a MIMO plant's unstable poles must be declared, ``unstable_poles=``).
 
     Returns
     -------
@@ -294,14 +375,35 @@ def integral_action(reference: ct.LTI, data: FrequencyData) -> IntegralAction:
     Parameters
     ----------
     reference : control.TransferFunction or control.StateSpace
-        Continuous SISO reference model M.
+        Continuous reference model M, 1 × 1 or p × p like the plant (diagonal or
+        full, transfer function or state space).
     data : FrequencyData
-        Continuous SISO plant data, reaching low enough for the slope to show the
-        plant's own integrators (a decade below the loop's bandwidth).
+        Continuous plant data, SISO or square p × p, reaching low enough for the slope
+        to show the plant's own integrators (a decade below the loop's bandwidth).
 
     Returns
     -------
     IntegralAction
+
+    Raises
+    ------
+    ValueError
+        For square MIMO data whose integral structure is not the same in every
+        channel (see Notes).
+
+    Notes
+    -----
+    Square MIMO (p ≥ 2): the expansion ``I − M(s) = Σ_k N_k s^k`` at ``s = 0`` comes from
+    a realisation of M (``N_0 = I − M(0)``, ``N_k = C A^{−(k+1)} B``), without any
+    transfer-function conversion; ``q`` is the number of leading ``N_k`` that vanish,
+    and ``N_q`` must be invertible (``M(0) = I`` and ``M'(0)`` invertible for ``q = 1``,
+    which any diagonal reference with ``M(0) = I`` has). The plant's ``ℓ`` is the
+    common low-frequency slope of its singular values, which must agree. Then
+    ``K* ∝ s^{−(q − ℓ)} I`` near 0: ``count = max(q − ℓ, 0)`` integrators in each of the
+    p channels (:attr:`IntegralAction.states` in all). A structure that differs
+    between directions (``N_q`` singular, or a plant that integrates in some
+    directions only) is refused rather than half-handled: the route puts
+    ``z/(z − 1) I`` back after the fit, which such a structure would not have.
 
     Examples
     --------
@@ -315,8 +417,13 @@ def integral_action(reference: ct.LTI, data: FrequencyData) -> IntegralAction:
     """
     data = as_frequency_data(data, "data", continuous=True)
     check_continuous_model(reference, "reference")
-    if not data.issiso or reference.ninputs != 1 or reference.noutputs != 1:
-        raise ValueError("integral_action() handles SISO plants and references.")
+    if not data.issiso:
+        return _integral_action_mimo(check_reference(reference, check_square(data)), data)
+    if reference.ninputs != 1 or reference.noutputs != 1:
+        raise ValueError(
+            f"`reference` must be 1x1 like the SISO plant, got "
+            f"{reference.noutputs}x{reference.ninputs}."
+        )
     tf = reference if isinstance(reference, ct.TransferFunction) else ct.tf(reference)
     num = np.atleast_1d(np.asarray(tf.num[0][0], dtype=float))
     den = np.atleast_1d(np.asarray(tf.den[0][0], dtype=float))
@@ -335,6 +442,63 @@ def integral_action(reference: ct.LTI, data: FrequencyData) -> IntegralAction:
         + f" ({ell} integrator(s))"
     )
     return IntegralAction(count, q, ell, slope, why)
+
+
+def _expansion_at_zero(reference: ct.LTI) -> tuple[int, NDArray]:
+    """``q`` and ``N_q`` of ``I − M(s) = Σ_k N_k s^k`` at ``s = 0`` (see integral_action).
+
+    A coefficient vanishes when it is below 1e-9 of its natural scale
+    ``‖C‖ ‖A^{−(k+1)}‖ ‖B‖`` (that of ``1 + ‖M(0)‖`` for ``N_0``)."""
+    a, b, c, d = conditioned_realization(reference)
+    p = d.shape[0]
+    ainv = np.linalg.inv(a)  # M is stable: A is invertible
+    n0 = np.eye(p) - d + c @ ainv @ b
+    if np.linalg.norm(n0, 2) > 1e-9 * (1.0 + np.linalg.norm(np.eye(p) - n0, 2)):
+        return 0, n0
+    power = ainv
+    for q in range(1, a.shape[0] + 1):
+        power = power @ ainv
+        nq = c @ power @ b
+        scale = np.linalg.norm(c, 2) * np.linalg.norm(power, 2) * np.linalg.norm(b, 2)
+        if np.linalg.norm(nq, 2) > 1e-9 * scale:
+            return q, nq
+    raise ValueError("`reference`: I − M(s) vanishes identically; M must not be the identity.")
+
+
+def _integral_action_mimo(reference: ct.LTI, data: FrequencyData) -> IntegralAction:
+    """:func:`integral_action` of a square p × p plant (see its Notes)."""
+    p = data.shape[0]
+    q, nq = _expansion_at_zero(reference)
+    if np.linalg.cond(nq) > 1e8:
+        what = (
+            "I − M(0) is singular but not zero (M(0) = I in some directions only)"
+            if q == 0
+            else f"I − M(s) = s^{q} N(s) with N(0) singular (the channels of M differ in "
+            "their order of contact with I at s = 0)"
+        )
+        raise ValueError(
+            f"`reference`: {what}; the MIMO route needs the same integral structure in "
+            "every channel: M(0) = I with M'(0) invertible (e.g. a diagonal reference with "
+            "M(0) = I), or I − M(0) invertible (no integral action)."
+        )
+    slopes = _singular_value_slopes(data)
+    ells = [_integrators_of(float(x)) for x in slopes]
+    if len(set(ells)) > 1:
+        raise ValueError(
+            "`data`: the plant integrates in some directions only (low-frequency slopes of "
+            f"its singular values {np.round(slopes, 2).tolist()}); the MIMO route needs the "
+            "same number of integrators in every channel."
+        )
+    ell = ells[0]
+    count = max(q - ell, 0)
+    why = (
+        f"I − M(s) = s^{q} N(s) with N(0) invertible"
+        + (" (M(0) = I)" if q else " (M(0) ≠ I: no integral action asked)")
+        + f"; the plant's singular values fall with slopes {np.round(slopes, 2).tolist()} "
+        f"below {data.omega[0] * 10**0.5:.3g} rad/s ({ell} integrator(s) per channel); "
+        f"{count} integrator(s) in each of the {p} channels"
+    )
+    return IntegralAction(count, q, ell, float(np.mean(slopes)), why, channels=p)
 
 
 def needs_integrator(
@@ -361,6 +525,8 @@ def needs_integrator(
     if reference is not None and plant is not None:
         return integral_action(reference, plant).count > 0
     if target is not None:
+        if not target.issiso:  # every singular value grows like 1/ω
+            return bool(np.max(_singular_value_slopes(target)) < -0.5)
         return bool(_low_frequency_slope(target) < -0.5)
     raise ValueError("needs_integrator() needs a reference and plant data, or target data.")
 
@@ -379,14 +545,19 @@ def ideal_continuous(data: FrequencyData, reference: ct.LTI) -> FrequencyData:
     Parameters
     ----------
     data : FrequencyData or control.FrequencyResponseData
-        Continuous plant data ``Φ_i = P(jω_i)``.
+        Continuous plant data ``Φ_i = P(jω_i)``, SISO or square p × p (shape (p, p, N)).
     reference : control.TransferFunction or control.StateSpace
-        Continuous, proper, stable reference model M.
+        Continuous, proper, stable reference model M, of the plant's shape.
 
     Returns
     -------
     FrequencyData
-        ``K*(jω_i)`` on the data's frequencies (continuous).
+        ``K*(jω_i)`` on the data's frequencies (continuous), shape (p, p, N).
+
+    Raises
+    ------
+    ValueError
+        Non-square data (square plants are required), or a reference of another shape.
 
     Examples
     --------
@@ -397,7 +568,7 @@ def ideal_continuous(data: FrequencyData, reference: ct.LTI) -> FrequencyData:
     100
     """
     data = as_frequency_data(data, "data", continuous=True)
-    check_reference(reference, data.shape[0])
+    check_reference(reference, check_square(data))
     mval = evaluate_model(reference, 1j * data.omega)
     k = model_matching_controller(data.response, mval, data.omega)
     return FrequencyData(data.omega, k, std=data.std)
@@ -419,9 +590,11 @@ def ideal_discrete(
     Parameters
     ----------
     data : FrequencyData or control.FrequencyResponseData
-        Continuous plant data ``P(jω)``.
+        Continuous plant data ``P(jω)``, SISO or square p × p (shape (p, p, N)).
     reference : control.TransferFunction or control.StateSpace
-        Continuous, proper, stable reference model M.
+        Continuous, proper, stable reference model M, of the plant's shape (diagonal
+        or full; a MIMO transfer function is realised without slycot,
+        :func:`hlddc_opt.realization.conditioned_realization`).
     sampling_time : float
         Sampling period T > 0 (s).
     grid : array_like, optional
@@ -443,7 +616,13 @@ def ideal_discrete(
     Returns
     -------
     FrequencyData
-        Discrete data (``sampling_time = T``) on the target grid.
+        Discrete data (``sampling_time = T``) on the target grid, shape (p, p, N):
+        ``(P_d⁻)⁻¹ M_d (I − M_d)⁻¹`` at each frequency, matrix products in this order.
+
+    Raises
+    ------
+    ValueError
+        Non-square data (square plants are required), or a reference of another shape.
 
     Examples
     --------
@@ -455,7 +634,7 @@ def ideal_discrete(
     """
     data = as_frequency_data(data, "data", continuous=True)
     t = check_sampling_time(sampling_time)
-    check_reference(reference, data.shape[0])
+    check_reference(reference, check_square(data))
     nyq = np.pi / t
     if grid is None:
         if data.omega[-1] >= nyq:

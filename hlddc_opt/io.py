@@ -17,6 +17,13 @@ The response is either ``re, im`` (also ``real, imag``) or a magnitude
 ``omega`` and a ``freq_hz`` column, a ``units`` argument that contradicts the
 header) are errors, not guesses.
 
+MIMO data, shape ``(p, m, N)``, are in long form: one row per frequency, output
+and input, in integer columns ``output`` and ``input`` (``omega,output,input,re,im``,
+with any frequency and response columns above), numbered from 1 (or from 0: the
+smallest number in the two columns is the first). Rows may come in any order, but
+each frequency (the same number, to the last digit) needs every (output, input)
+pair once: a missing or repeated pair is an error that names it.
+
 NPZ: arrays ``omega`` (rad/s; or ``freq_hz``) and ``response`` (complex, shape
 ``(N,)`` or ``(p, m, N)``), loaded with ``allow_pickle=False`` so that a hostile
 file cannot run code.
@@ -45,11 +52,7 @@ from numpy.typing import NDArray
 from .data import FrequencyData
 from .exceptions import DataFileError
 
-__all__ = [
-    "read_frequency_data",
-    "write_frequency_data_csv",
-    "write_frequency_data_npz",
-]
+__all__ = ["read_frequency_data", "write_frequency_data_csv", "write_frequency_data_npz"]
 
 Units = Literal["rad/s", "hz"]
 
@@ -66,42 +69,41 @@ def _check_units(units: str | None, name: str = "units") -> str | None:
     return u
 
 
+def _words(groups: tuple[tuple[str, str], ...]) -> dict[str, str]:
+    """``{word: key}`` from ``(key, "word word ...")`` pairs."""
+    return {word: key for key, words in groups for word in words.split()}
+
+
+_UNIT_WORDS = _words((
+    ("rad/s", "rad/s rad/sec rad.s^-1 rad_s rads rad/second"),
+    ("hz", "hz hertz 1/s"),
+    ("deg", "deg degree degrees °"),
+    ("rad", "rad radian radians"),
+    ("db", "db"),
+))  # fmt: skip
+
+
 def _unit_word(text: str) -> str | None:
     """Normalise a unit annotation: 'rad/s', 'hz', 'deg', 'rad', 'db' or None."""
-    t = text.strip().lower().replace(" ", "")
-    table = {
-        "rad/s": "rad/s",
-        "rad/sec": "rad/s",
-        "rad.s^-1": "rad/s",
-        "rad_s": "rad/s",
-        "rads": "rad/s",
-        "rad/second": "rad/s",
-        "hz": "hz",
-        "hertz": "hz",
-        "1/s": "hz",
-        "deg": "deg",
-        "degree": "deg",
-        "degrees": "deg",
-        "°": "deg",
-        "rad": "rad",
-        "radian": "rad",
-        "radians": "rad",
-        "db": "db",
-    }
-    return table.get(t)
+    return _UNIT_WORDS.get(text.strip().lower().replace(" ", ""))
 
 
 # ================================================================ CSV reading
 _FREQ_OMEGA = {"omega", "w", "omega_rad_s", "omega_rads", "w_rad_s"}
 _FREQ_HZ = {"freq_hz", "f_hz", "frequency_hz", "hz"}
 _FREQ_GENERIC = {"freq", "frequency", "f"}
-_RE = {"re", "real"}
-_IM = {"im", "imag"}
 _MAG = {"mag", "magnitude", "abs", "gain"}
-_MAG_DB = {"mag_db", "magnitude_db", "gain_db", "db"}
-_PH_DEG = {"phase_deg", "phase_degrees", "arg_deg"}
-_PH_RAD = {"phase_rad", "arg_rad"}
 _PHASE = {"phase", "arg"}
+#: Column name -> role, for the columns whose name says all.
+_ROLES = _words((
+    ("re", "re real"),
+    ("im", "im imag"),
+    ("mag_db", "mag_db magnitude_db gain_db db"),
+    ("phase_deg", "phase_deg phase_degrees arg_deg"),
+    ("phase_rad", "phase_rad arg_rad"),
+    ("output", "output"),
+    ("input", "input"),
+))  # fmt: skip
 
 _ANNOT = re.compile(r"^(?P<name>[^\[\(]*?)\s*[\[\(](?P<unit>[^\]\)]*)[\]\)]\s*$")
 _UNITS_COMMENT = re.compile(r"^#\s*(?:frequency\s+)?units?\s*[:=]\s*(?P<unit>\S+)\s*$", re.I)
@@ -109,7 +111,8 @@ _UNITS_COMMENT = re.compile(r"^#\s*(?:frequency\s+)?units?\s*[:=]\s*(?P<unit>\S+
 
 def _classify(raw: str, path: str, lineno: int) -> tuple[str | None, str | None]:
     """Column role ('omega', 'hz', 'freq', 're', 'im', 'mag', 'mag_db', 'phase_deg',
-    'phase_rad' or None for an ignored column) and the unit read in the header."""
+    'phase_rad', 'output', 'input' or None for an ignored column) and the unit read in
+    the header."""
     text = raw.strip().strip("\"'").strip()
     unit = None
     m = _ANNOT.match(text)
@@ -141,18 +144,10 @@ def _classify(raw: str, path: str, lineno: int) -> tuple[str | None, str | None]
                 f"{path}: line {lineno}: column {raw.strip()!r}: a frequency is in rad/s or Hz."
             )
         return "freq", unit
-    if name in _RE:
-        return "re", None
-    if name in _IM:
-        return "im", None
     if name in _MAG:
         return ("mag_db" if unit == "db" else "mag"), None
-    if name in _MAG_DB:
-        return "mag_db", None
-    if name in _PH_DEG:
-        return "phase_deg", None
-    if name in _PH_RAD:
-        return "phase_rad", None
+    if name in _ROLES:
+        return _ROLES[name], None
     if name in _PHASE:
         if unit == "deg":
             return "phase_deg", None
@@ -252,8 +247,8 @@ class _Columns(NamedTuple):
     """Where the frequency and the two response values are, and what they mean."""
 
     roles: tuple[str, str, str]  # ('omega'|'hz'|'freq', 're'|'mag'|'mag_db', 'im'|'phase_*')
-    index: tuple[int, int, int]  # their positions in a row
-    names: tuple[str, str, str]  # their header text, for messages
+    index: tuple[int, ...]  # their positions in a row, then those of output, input (MIMO)
+    names: tuple[str, ...]  # their header text, for messages
     freq_units: str  # 'rad/s' or 'hz'
 
 
@@ -343,7 +338,13 @@ def _resolve_columns(path: str, table: _Table, units: str | None) -> _Columns:
     fcol = freq_cols[0]
     freq_units = _frequency_units(path, header_units, table, units, header[roles[fcol]].strip())
     cols = (fcol, *_response_roles(path, roles))
-    index = tuple(roles[r] for r in cols)
+    pair = [r for r in ("output", "input") if r in roles]
+    if len(pair) == 1:
+        raise DataFileError(
+            f"{path}: column `{pair[0]}` alone; MIMO data in long form need both `output` "
+            "and `input` (omega,output,input,re,im)."
+        )
+    index = tuple(roles[r] for r in (*cols, *pair))
     return _Columns(cols, index, tuple(header[j].strip() for j in index), freq_units)
 
 
@@ -417,9 +418,48 @@ def _read_csv(path: str, units: str | None) -> FrequencyData:
     table = _scan(path, _read_text(path))
     cols = _resolve_columns(path, table, units)
     lines, values = _to_values(path, table, cols)
-    f = values[:, 0]
+    f, h = values[:, 0], _response(path, cols, values, lines)
+    if len(cols.index) == 5:
+        f, h, lines = _long_form(path, f, h, values[:, 3:], lines, cols.names)
     omega = 2 * np.pi * f if cols.freq_units == "hz" else f
-    return _build(path, omega, _response(path, cols, values, lines), lines, f, cols.names[0])
+    return _build(path, omega, h, lines, f, cols.names[0])
+
+
+def _long_form(
+    path: str, f: NDArray, h: NDArray, pairs: NDArray, lines: NDArray, names: tuple[str, ...]
+) -> tuple[NDArray, NDArray, NDArray]:
+    """Long-form rows gathered into (p, m, N): the frequencies (N,), the response and the
+    first line of each frequency, or an error naming the pair missing or repeated."""
+    bad = np.flatnonzero(np.any(pairs != np.round(pairs), axis=1) | (np.min(pairs, 1) < 0))
+    base = int(pairs.min()) if not bad.size else -1
+    if bad.size or base > 1:
+        i = int(bad[0]) if bad.size else int(np.argmin(np.min(pairs, axis=1)))
+        raise DataFileError(
+            f"{path}: line {lines[i]}: `{names[3]}`, `{names[4]}` must number the outputs and "
+            f"inputs from 1 (or 0), got {pairs[i, 0]:g}, {pairs[i, 1]:g}."
+        )
+    ij = pairs.astype(int) - base
+    p, m = (int(x) + 1 for x in ij.max(axis=0))
+    freqs, k = np.unique(f, return_inverse=True)
+    row = np.full((p, m, freqs.size), -1)
+    for r, (i, j) in enumerate(ij):
+        if row[i, j, k[r]] >= 0:
+            raise DataFileError(
+                f"{path}: line {lines[r]}: output {i + base}, input {j + base} at {names[0]} = "
+                f"{float(freqs[k[r]])!r} repeats line {lines[row[i, j, k[r]]]}."
+            )
+        row[i, j, k[r]] = r
+    first = np.full(freqs.size, lines.max())
+    np.minimum.at(first, k, lines)
+    missing = np.argwhere(np.moveaxis(row, -1, 0) < 0)  # frequency by frequency
+    if missing.size:
+        n, i, j = missing[0]
+        raise DataFileError(
+            f"{path}: incomplete (output, input) grid: output {i + base}, input {j + base} is "
+            f"missing at {names[0]} = {float(freqs[n])!r} (line {first[n]}); {missing.shape[0]} "
+            f"row(s) missing in all: each frequency needs all {p}x{m} pairs."
+        )
+    return freqs, h[row], first
 
 
 def _where(values: NDArray, lines: NDArray | None, column: str) -> str:
@@ -438,18 +478,13 @@ def _where(values: NDArray, lines: NDArray | None, column: str) -> str:
 
 
 def _build(
-    path: str,
-    omega: NDArray,
-    response: NDArray,
-    lines: NDArray | None,
-    raw_freq: NDArray,
-    column: str,
+    path: str, omega: NDArray, response: NDArray, lines: NDArray | None, raw: NDArray, column: str
 ) -> FrequencyData:
     try:
         return FrequencyData(omega, response)
     except (TypeError, ValueError) as exc:
         msg = " ".join(str(exc).split())
-        where = _where(raw_freq, lines, column)
+        where = _where(raw, lines, column)
         raise DataFileError(f"{path}: {msg.rstrip('.') if where else msg}{where}") from None
 
 
@@ -569,7 +604,7 @@ def read_frequency_data(path: str | os.PathLike, *, units: Units | None = None) 
     return _read_csv(p, u)
 
 
-def _siso(data: FrequencyData, name: str = "data") -> NDArray[np.complex128]:
+def _continuous(data: FrequencyData, name: str = "data") -> NDArray[np.complex128]:
     if not isinstance(data, FrequencyData):
         raise TypeError(f"`{name}` must be a FrequencyData, got {type(data).__name__}.")
     if data.isdiscrete:
@@ -585,14 +620,16 @@ def write_frequency_data_csv(
     units: Units = "rad/s",
     comment: str | Sequence[str] | None = None,
 ) -> None:
-    """Write SISO continuous frequency data as CSV, readable by :func:`read_frequency_data`.
+    """Write continuous frequency data as CSV, readable by :func:`read_frequency_data`.
 
     Parameters
     ----------
     path : str or path-like
         Output file.
     data : FrequencyData
-        Continuous SISO data.
+        Continuous data. SISO: one row per frequency (``omega,re,im``); MIMO, in
+        long form: one row per frequency, output and input, numbered from 1
+        (``omega,output,input,re,im``), frequency by frequency.
     form : {"re_im", "mag_phase"}, optional
         Columns ``re,im`` (default) or ``mag,phase_deg`` (phase unwrapped).
     units : {"rad/s", "hz"}, optional
@@ -606,35 +643,38 @@ def write_frequency_data_csv(
     Values are written with 17 significant digits, so the file reads back
     exactly (``re_im``) or to rounding (``mag_phase``).
     """
-    h = _siso(data)
-    if not data.issiso:
-        raise ValueError("`data` must be SISO for CSV; use write_frequency_data_npz for MIMO.")
+    h = _continuous(data)
     if form not in ("re_im", "mag_phase"):
         raise ValueError(f"`form` must be 're_im' or 'mag_phase', got {form!r}.")
     u = _check_units(units)
-    if comment is None:
-        notes = []
-    elif isinstance(comment, str):
-        notes = comment.splitlines()
-    elif all(isinstance(c, str) for c in comment):
-        notes = [x for c in comment for x in c.splitlines()]
-    else:
+    notes = [] if comment is None else [comment] if isinstance(comment, str) else list(comment)
+    if not all(isinstance(c, str) for c in notes):
         raise TypeError(f"`comment` must be a str or a sequence of str, got {comment!r}.")
-    h = h[0, 0]
+    notes = [x for c in notes for x in c.splitlines()]
     f = data.omega / (2 * np.pi) if u == "hz" else data.omega
     fname = "freq_hz" if u == "hz" else "omega"
     if form == "re_im":
-        cols = ("re", "im")
-        a, b = h.real, h.imag
+        cols, a, b = ("re", "im"), h.real, h.imag
     else:
-        cols = ("mag", "phase_deg")
-        a, b = np.abs(h), np.rad2deg(np.unwrap(np.angle(h)))
-    lines = [
-        *(f"# {x}".rstrip() for x in notes),
-        f"# frequency response, {data.nfreq} points, {fname} in {'Hz' if u == 'hz' else 'rad/s'}",
-        ",".join((fname, *cols)),
-    ]
-    lines += [f"{x:.17g},{y:.17g},{z:.17g}" for x, y, z in zip(f, a, b, strict=True)]
+        cols, a, b = ("mag", "phase_deg"), np.abs(h), np.rad2deg(np.unwrap(np.angle(h)))
+    what = f"{data.nfreq} points, {fname} in {'Hz' if u == 'hz' else 'rad/s'}"
+    if data.issiso:
+        head = [f"# frequency response, {what}", ",".join((fname, *cols))]
+        rows = [f"{x:.17g},{y:.17g},{z:.17g}" for x, y, z in zip(f, a[0, 0], b[0, 0], strict=True)]
+    else:
+        p, m = data.shape
+        head = [
+            f"# frequency response, {p}x{m}, {what}; long form: one row per frequency, "
+            "output and input, numbered from 1",
+            ",".join((fname, "output", "input", *cols)),
+        ]
+        rows = [
+            f"{f[n]:.17g},{i + 1},{j + 1},{a[i, j, n]:.17g},{b[i, j, n]:.17g}"
+            for n in range(data.nfreq)
+            for i in range(p)
+            for j in range(m)
+        ]
+    lines = [*(f"# {x}".rstrip() for x in notes), *head, *rows]
     Path(path).write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
@@ -650,6 +690,6 @@ def write_frequency_data_npz(path: str | os.PathLike, data: FrequencyData) -> No
         ones as (p, m, N). No object arrays: the file reads back with
         ``allow_pickle=False``.
     """
-    h = _siso(data)
+    h = _continuous(data)
     resp = h[0, 0] if data.issiso else h
     np.savez(path, omega=np.asarray(data.omega), response=np.asarray(resp))

@@ -17,6 +17,17 @@ The check is as good as the data: it is exact between the grid points only if
 ``|1 + L|`` does not come close to zero there, so the modulus margin
 ``min |1 + L|`` is reported with it, and ``approximate`` is set when the data
 do not cover the whole band (or the alias terms had to be extrapolated).
+
+Square MIMO loops (p × p plant and controller): the generalised Nyquist criterion.
+``det(I + L(z)) = χ_cl(z)/(χ_P(z) χ_K(z))`` up to a constant (minimal realisations), so
+the same count holds with ``W`` the winding of ``det(I + L(e^{jθ}))``, ``P`` the
+controller's eigenvalues strictly outside the disk plus the plant's declared
+unstable poles, and a clockwise half turn per open-loop pole at ``z = ±1`` (the
+controller's eigenvalues there, e.g. its p integrators, and the plant's poles at
+``s = 0``, :func:`hlddc_opt.plant_integrators`, counted with multiplicity). The modulus
+margin generalises to ``min_ω σ_min(I + L(e^{jωT}))``, the inverse of the peak of the
+largest singular value of the sensitivity ``(I + L)⁻¹``; ``|det(I + L)|`` is not used
+for it, since it can be large while one direction comes close to instability.
 """
 
 from __future__ import annotations
@@ -31,8 +42,8 @@ from numpy.typing import NDArray
 from ._models import check_discrete_model, discrete_response
 from .aliasing import sampled_plant
 from .data import FrequencyData, as_frequency_data
-from .exceptions import AliasingWarning, MIMONotImplementedError
-from .ideal import plant_integrators
+from .exceptions import AliasingWarning
+from .ideal import check_square, plant_integrators
 
 __all__ = ["LoopCheck", "loop_check", "loop_grid", "loop_plant", "nyquist_check"]
 
@@ -78,7 +89,7 @@ def loop_plant(
     Parameters
     ----------
     data : FrequencyData
-        Continuous plant data.
+        Continuous plant data, SISO or MIMO (each channel summed alone).
     sampling_time : float
         Sampling period T (s).
     n : int, optional
@@ -93,7 +104,7 @@ def loop_plant(
     Returns
     -------
     FrequencyData
-        Discrete data on the grid.
+        Discrete data on the grid, the data's shape (p, m, n).
     list of str
         Why a loop condition or check on them is only approximate (empty if exact).
     """
@@ -134,22 +145,24 @@ class LoopCheck:
     stable : bool
         ``W == P_K + P_P`` (closed loop stable).
     winding : int
-        Counter-clockwise winding number ``W`` of ``1 + L``.
+        Counter-clockwise winding number ``W`` of ``1 + L`` (of ``det(I + L)`` for
+        a MIMO loop).
     unstable_controller_poles : int
         ``P``, controller poles strictly outside the unit disk.
     circle_poles : int
         Controller poles on the unit circle (indented around).
     modulus_margin : float
         ``min |1 + L(e^{jωT})|`` over the grid (the inverse of the peak
-        sensitivity); a small value means the verdict is fragile.
+        sensitivity); for MIMO ``min σ_min(I + L(e^{jωT}))``, the inverse of the peak
+        of ``‖(I + L)⁻¹‖₂``. A small value means the verdict is fragile.
     approximate : bool
         The data did not cover the whole band or alias terms were extrapolated.
     reasons : list of str
         Why the check is approximate.
     omega : ndarray
         Grid (rad/s).
-    loop : ndarray
-        ``L(e^{jωT})`` on the grid.
+    loop : ndarray, shape (N,) or (p, p, N)
+        ``L(e^{jωT}) = P_d⁻ K`` on the grid (SISO: 1-D).
     plant_unstable_poles : int
         ``P_P``, the plant's unstable poles counted (declared, else 0).
     plant_integrators : int
@@ -187,7 +200,8 @@ def loop_check(
         discrete plant is exact over the whole circle. Its ``unstable_poles``
         (declared, else 0) and its integrators (low-frequency slope) enter the count.
     controller : control.TransferFunction or control.StateSpace
-        Discrete SISO controller, dt = T.
+        Discrete controller, dt = T: SISO, or p × p for square p × p plant data
+        (the generalised Nyquist criterion, see the module notes).
     aliasing : int or "auto", optional
         Alias terms of the discrete plant (see :func:`sampled_plant`).
     n : int, optional
@@ -213,8 +227,7 @@ def loop_check(
     """
     data = as_frequency_data(data, "data", continuous=True)
     check_discrete_model(controller, "controller")
-    if not data.issiso or controller.ninputs != 1 or controller.noutputs != 1:
-        raise MIMONotImplementedError("loop_check() handles SISO plants and controllers.")
+    _check_controller_shape(check_square(data), controller)
     counts = {
         "plant_unstable": data.unstable_poles or 0,
         "plant_integrators": plant_integrators(data),
@@ -223,6 +236,23 @@ def loop_check(
         return nyquist_check(plant_discrete, controller, circle_tol=circle_tol, **counts)
     pd, reasons = loop_plant(data, float(controller.dt), n=n, aliasing=aliasing)
     return nyquist_check(pd, controller, circle_tol=circle_tol, reasons=reasons, **counts)
+
+
+def _check_controller_shape(p: int, controller: ct.LTI) -> None:
+    if (controller.noutputs, controller.ninputs) != (p, p):
+        raise ValueError(
+            f"`controller` must be {p}x{p} for a {p}x{p} plant, got "
+            f"{controller.noutputs}x{controller.ninputs}."
+        )
+
+
+def _return_difference(pd: FrequencyData, controller: ct.LTI) -> tuple[NDArray, NDArray, float]:
+    """MIMO: ``L = P_d⁻ K`` (p, p, N), ``det(I + L)`` (N,) and ``min σ_min(I + L)``."""
+    k = discrete_response(controller, pd.omega)
+    loop = np.einsum("ijn,jkn->ikn", pd.response, k)
+    rd = np.eye(loop.shape[0]) + np.moveaxis(loop, -1, 0)  # (N, p, p)
+    margin = float(np.min(np.linalg.svd(rd, compute_uv=False)[:, -1]))
+    return loop, np.linalg.det(rd), margin
 
 
 def _winding(f: NDArray, at_one: int, at_minus_one: int) -> float:
@@ -265,9 +295,11 @@ def nyquist_check(
     Parameters
     ----------
     plant_discrete : FrequencyData
-        ``P_d⁻(e^{jωT})`` on a grid covering ``(0, π/T)`` (:func:`loop_plant`).
+        ``P_d⁻(e^{jωT})`` on a grid covering ``(0, π/T)`` (:func:`loop_plant`), SISO
+        or square p × p.
     controller : control.TransferFunction or control.StateSpace
-        Discrete SISO controller, dt = T.
+        Discrete controller, dt = T, of the plant's shape (MIMO: the generalised
+        Nyquist criterion on ``det(I + L)``, see the module notes).
     circle_tol : float, optional
         Controller poles with ``||p| − 1| <= circle_tol`` are on the circle.
     reasons : list of str, optional
@@ -276,11 +308,25 @@ def nyquist_check(
         Plant poles in the open right half-plane (:attr:`FrequencyData.unstable_poles`).
     plant_integrators : int, optional
         Plant poles at ``s = 0`` (``z = 1``), from the data's low-frequency slope
-        (:func:`hlddc_opt.integral_action`).
+        (:func:`hlddc_opt.plant_integrators`; for MIMO counted with multiplicity).
 
     Returns
     -------
     LoopCheck
+
+    Examples
+    --------
+    A 2 × 2 loop: the plant of :func:`hlddc_opt.discretize` on the grid, a diagonal PI.
+
+    >>> import numpy as np, control as ct, hlddc_opt as ho
+    >>> from hlddc_opt.loop import loop_grid
+    >>> G = ct.ss([[-1.0, 0.5], [0.3, -2.0]], np.eye(2), np.eye(2), np.zeros((2, 2)))
+    >>> w = loop_grid(0.1, 1e-3)
+    >>> pd = ho.FrequencyData.from_model(ho.discretize(G, 0.1), w)
+    >>> K = ct.ss(np.eye(2), 0.1 * np.eye(2), np.eye(2), 1.2 * np.eye(2), 0.1)
+    >>> chk = ho.nyquist_check(pd, K)
+    >>> bool(chk.stable), chk.circle_poles, chk.loop.shape
+    (True, 2, (2, 2, 2000))
     """
     pd = as_frequency_data(plant_discrete, "plant_discrete", continuous=False)
     check_discrete_model(controller, "controller")
@@ -292,8 +338,13 @@ def nyquist_check(
         reasons.append(f"the plant is not known below {w[0]:.4g} rad/s")
     if w[-1] < 0.99 * nyq and not reasons:
         reasons.append(f"the discrete plant stops at {w[-1]:.4g} rad/s, below Nyquist")
-    L = pd.siso * discrete_response(controller, w)[0, 0]
-    f = 1.0 + L
+    if pd.issiso and controller.ninputs == controller.noutputs == 1:
+        L = pd.siso * discrete_response(controller, w)[0, 0]
+        f = 1.0 + L
+        margin = float(np.min(np.abs(f)))
+    else:
+        _check_controller_shape(check_square(pd, "plant_discrete"), controller)
+        L, f, margin = _return_difference(pd, controller)
     poles = np.atleast_1d(ct.poles(controller))
     on_circle = np.abs(np.abs(poles) - 1.0) <= circle_tol
     p_out = int(np.sum((np.abs(poles) > 1.0) & ~on_circle))
@@ -311,7 +362,7 @@ def nyquist_check(
         winding=int(winding),
         unstable_controller_poles=p_out,
         circle_poles=n_circle,
-        modulus_margin=float(np.min(np.abs(f))),
+        modulus_margin=margin,
         approximate=bool(reasons),
         reasons=reasons,
         omega=w,

@@ -8,7 +8,8 @@ stable rest is truncated by the square-root method.
 
 For the stable part ``G`` of order ``n`` reduced to ``r``, the classical bound
 ``‖G − G_r‖_∞ <= 2 Σ_{i>r} σ_i`` holds in both time domains (``σ_i`` the Hankel
-singular values).
+singular values). MIMO models go through unchanged (the Gramians of ``B Bᵀ`` and
+``Cᵀ C``), the p integrators of a p × p controller kept as marginal modes.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from numpy.typing import NDArray
 from ._models import check_positive_int, ss_matrices
 from .data import FrequencyData
 from .realization import block_diagonal_split
-from .stability import DEFAULT_MARGINAL_TOL, is_marginal
+from .stability import DEFAULT_MARGINAL_TOL, _as_state_space, is_marginal
 
 __all__ = ["ReductionResult", "balanced_truncation", "hankel_singular_values"]
 
@@ -51,9 +52,9 @@ def hankel_singular_values(sys: ct.LTI) -> NDArray:
     Parameters
     ----------
     sys : control.StateSpace or control.TransferFunction
-        Continuous or discrete, all poles strictly stable (the Gramians are those of
-        the model's own time domain; python-control's ``hsvd`` refuses discrete
-        models).
+        Continuous or discrete, SISO or MIMO, all poles strictly stable (the Gramians
+        are those of the model's own time domain; python-control's ``hsvd`` refuses
+        discrete models).
 
     Returns
     -------
@@ -65,6 +66,7 @@ def hankel_singular_values(sys: ct.LTI) -> NDArray:
     >>> ho.hankel_singular_values(ct.tf([1], [1, 1])).round(6).tolist()
     [0.5]
     """
+    sys = _as_state_space(sys)
     a, b, c, _ = ss_matrices(sys)
     p, q = _gramians(a, b, c, ct.isdtime(sys, strict=True))
     return np.linalg.svd(_factor(q).T @ _factor(p), compute_uv=False)
@@ -110,8 +112,8 @@ def balanced_truncation(
     Parameters
     ----------
     sys : control.StateSpace or control.TransferFunction
-        Continuous or discrete; all poles stable or marginal (project first,
-        :func:`stable_projection`).
+        Continuous or discrete, SISO or MIMO; all poles stable or marginal (project
+        first, :func:`stable_projection`).
     order : int
         Number of states of the result, marginal modes included.
     marginal_tol : float, optional
@@ -131,8 +133,7 @@ def balanced_truncation(
     >>> red.order, red.n_marginal
     (2, 1)
     """
-    if not isinstance(sys, ct.StateSpace):
-        sys = ct.ss(sys)
+    sys = _as_state_space(sys)
     order = check_positive_int(order, "order")
     discrete = ct.isdtime(sys, strict=True)
     a, b, c, d = ss_matrices(sys)

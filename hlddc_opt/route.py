@@ -20,6 +20,17 @@ In continuous time (L-DDC) there is no exact finite factor for ``1/s``; there th
 ``k`` real poles of the fit closest to ``s = 0``, within a tenth of the lowest data
 frequency (indistinguishable from an integrator on the data), are snapped onto it
 and kept, and no other pole near the axis is.
+
+Square MIMO targets (p × p, p ≥ 2). The integral structure is the same in every
+channel (:func:`hlddc_opt.integral_action` refuses any other): ``K* ∝ (1 − z⁻¹)^{−k} I``
+near ``z = 1``, so ``(1 − z⁻¹)^k`` is factored out of every entry of Ψ, and
+``(z/(z − 1))^k I`` is put back after the fit, on the controller's input side:
+``k p`` integrator states, all exactly at 1, which the projection and the truncation
+keep (``order`` counts them: it must be at least ``k p``). The fit is the dense
+tangential Loewner interpolant (directions: the singular vectors of the data,
+:class:`hlddc_opt.Loewner`), its order read at the largest gap of the singular values
+(``order_rule="gap"``); the adaptive fit is SISO only, so ``interpolation`` is
+ignored for MIMO targets (a few hundred points cost well under a second).
 """
 
 from __future__ import annotations
@@ -57,7 +68,8 @@ class LoewnerRoute:
     system : control.StateSpace
         The resulting controller, integrators included.
     integrators : int
-        The integrators factored out and put back exactly.
+        The integrators factored out and put back exactly, per channel (a p × p
+        controller has ``integrators × p`` integrator states).
     adaptive : AdaptiveFit or None
         The adaptive fit's diagnostics (noise level, interpolation points, removed
         pole–zero pairs); None for the dense interpolant.
@@ -71,19 +83,16 @@ class LoewnerRoute:
     adaptive: AdaptiveFit | None = None
 
 
-def _integrator_block(dt: float) -> ct.StateSpace:
-    """``z/(z − 1) = 1 + 1/(z − 1)``."""
-    return ct.ss([[1.0]], [[1.0]], [[1.0]], [[1.0]], dt)
-
-
 def _with_integrators(sys: ct.StateSpace, k: int) -> ct.StateSpace:
-    """``sys (z/(z − 1))^k`` with the integrator states last, their poles exactly at 1."""
+    """``sys (z/(z − 1))^k I`` with the integrator states last (one per input and
+    factor), their poles exactly at 1."""
     a, b, c, d = ss_matrices(sys)
+    m = b.shape[1]
     for _ in range(k):
         n = a.shape[0]
         # x_I+ = x_I + e, v = x_I + e; then sys driven by v
-        a = np.block([[a, b], [np.zeros((1, n)), np.ones((1, 1))]])
-        b = np.vstack([b, np.ones((1, 1))])
+        a = np.block([[a, b], [np.zeros((m, n)), np.eye(m)]])
+        b = np.vstack([b, np.eye(m)])
         c = np.hstack([c, d])
     return ct.ss(a, b, c, d, sys.dt)
 
@@ -94,14 +103,17 @@ def _fit(
     if interpolation == "adaptive" and target.issiso and target.nfreq >= 4:
         ad = adaptive_fit(target, tol=tol)
         return ad.fit, ad
+    if not target.issiso:
+        return Loewner(target).fit(None, tol=tol, order_rule="gap"), None
     return Loewner(target).fit(None, tol=tol), None
 
 
-def _order_error(order: int, k: int, why: str) -> ValueError:
+def _order_error(order: int, k: int, why: str, channels: int = 1) -> ValueError:
+    each = "" if channels == 1 else f" in each of its {channels} channels"
     return ValueError(
-        f"`order` = {order} cannot hold the {k} integrator(s) of the ideal controller "
-        f"({why}); ask for order >= {k}, or use a reference with M(0) != 1 to design a "
-        "steady-state error in."
+        f"`order` = {order} cannot hold the {k} integrator(s) of the ideal controller{each} "
+        f"({why}); ask for order >= {k * channels}, or use a reference with M(0) != "
+        f"{'1' if channels == 1 else 'I'} to design a steady-state error in."
     )
 
 
@@ -119,13 +131,16 @@ def loewner_route(
     Parameters
     ----------
     target : FrequencyData
-        Ideal controller data, discrete (the hybrid design) or continuous (L-DDC).
+        Ideal controller data, discrete (the hybrid design) or continuous (L-DDC),
+        SISO or square p × p.
     order : int or None
         Order of the controller, integrators included; None: that of the stable part.
     tol : float
         Singular-value tolerance of the interpolation pencils.
     integrators : int, optional
-        Integrators of the ideal controller (:func:`hlddc_opt.integral_action`).
+        Integrators of the ideal controller in each channel
+        (:attr:`hlddc_opt.IntegralAction.count`); a p × p target gets ``integrators × p``
+        integrator states.
     integrators_reason : str, optional
         Why, for the message when `order` is too small.
     interpolation : {"adaptive", "dense"}, optional
@@ -139,11 +154,18 @@ def loewner_route(
     Raises
     ------
     ValueError
-        `order` is smaller than the number of integrators.
+        `order` is smaller than the number of integrator states, or the target is
+        not square.
     """
     k = int(integrators)
-    if order is not None and order < k:
-        raise _order_error(order, k, integrators_reason or "the reference and the plant data")
+    p, m = target.shape
+    if p != m:
+        raise ValueError(
+            f"`target` is {p}x{m}: the route needs the ideal controller of a square plant."
+        )
+    if order is not None and order < k * m:
+        why = integrators_reason or "the reference and the plant data"
+        raise _order_error(order, k, why, m)
     # a conjugate-closed Loewner pencil of N points has size 2⌊N/2⌋, one state of
     # which may be the D-term
     most = 2 * (target.nfreq // 2) - 1
@@ -162,15 +184,18 @@ def _discrete_route(
 ) -> LoewnerRoute:
     z = target.points
     factored = target
-    if k:
+    if k and target.issiso:
         factored = target.with_response(target.siso * (1 - 1 / z) ** k, std=target.std)
+    elif k:  # every entry: K* ∝ (1 − z⁻¹)^{−k} I near z = 1
+        factored = target.with_response(target.response * (1 - 1 / z) ** k, std=target.std)
     fit, ad = _fit(factored, tol, interpolation)
     # the integrators back in before the projection, exactly at z = 1: the projection
     # is then L2-optimal for the target itself (projecting the factored fit instead
     # weights the error by |1 − z⁻¹|; measured: 1.8× the ISE on the flexible
     # transmission, note's target)
     full = _with_integrators(fit.system, k)
-    proj = stable_projection(full, integrators=k, integrator_tol=1e-9, data=target)
+    n_int = k * target.shape[1]
+    proj = stable_projection(full, integrators=n_int, integrator_tol=1e-9, data=target)
     sys, red = proj.system, None
     if order is not None and sys.nstates > order:
         # the only marginal modes are the integrators, exactly at 1
@@ -186,7 +211,10 @@ def _continuous_route(
 ) -> LoewnerRoute:
     fit, ad = _fit(target, tol, interpolation)
     proj = stable_projection(
-        fit.system, integrators=k, integrator_tol=0.1 * float(target.omega[0]), data=target
+        fit.system,
+        integrators=k * target.shape[1],
+        integrator_tol=0.1 * float(target.omega[0]),
+        data=target,
     )
     sys, red = proj.system, None
     if order is not None and sys.nstates > order:

@@ -11,6 +11,18 @@ and checked to contain numbers only, nothing is ever evaluated as code:
 * ``"second-order wn=1 zeta=0.7"``: ``gain wn²/(s² + 2ζ wn s + wn²)``;
 * ``"first-order tau=0.5"``: ``gain/(τ s + 1)``; ``gain=`` is optional (1).
 
+A square p × p model (MIMO) is written with its entries in one of these forms:
+
+* ``"diag(S1; S2; ...)"``: the entries Si on the diagonal, zeros elsewhere;
+  ``"diag(S)"`` with one entry is S on every channel of the data's p × p shape
+  (``size``), e.g. ``"diag(second-order wn=0.1 zeta=1)"``;
+* ``"matrix(S11; S12 | S21; S22)"``: every entry, rows separated by ``|``, the
+  entries of a row by ``;``, ``0`` for a zero entry, e.g. the quadruple tank
+  ``"matrix([2.6]/[62, 1]; [1.5]/[1426, 85, 1] | [1.4]/[2700, 120, 1]; [2.8]/[90, 1])"``.
+
+Given a size p > 1, a single SISO specification is refused (write ``diag(S)``):
+the toolbox does not guess that it is meant for every channel.
+
 Every problem is a :class:`~hlddc_opt.exceptions.ModelSpecError` (a ``ValueError``;
 ``ReferenceSpecError`` is its former name) with a one-line message that starts with
 what the model is (``reference``, ``plant model``) and the text it was given.
@@ -32,6 +44,10 @@ __all__ = ["parse_plant", "parse_reference", "parse_transfer_function"]
 
 #: Longest specification accepted (literal_eval is safe, but not free).
 MAX_SPEC_LENGTH = 4000
+_MIMO = re.compile(r"^(?P<form>diag|matrix)\s*\((?P<body>.*)\)$", re.I | re.S)
+_MIMO_USAGE = (
+    "diag(S) (the same on every channel), diag(S1; S2; ...) or matrix(S11; S12 | S21; S22)"
+)
 
 
 # ================================================================== literals
@@ -213,7 +229,7 @@ def _num_den(text: str, spec: str, name: str) -> Polynomials:
 
 # ==================================================================== public
 def parse_transfer_function(
-    spec: str, *, require_stable: bool = True, name: str = "reference"
+    spec: str, *, require_stable: bool = True, name: str = "reference", size: int | None = None
 ) -> ct.TransferFunction:
     """Continuous transfer function from a text specification (no code is evaluated).
 
@@ -221,16 +237,23 @@ def parse_transfer_function(
     ----------
     spec : str
         ``"NUM/DEN"`` coefficient lists, ``"zpk zeros=[..] poles=[..] gain=K"``,
-        ``"second-order wn=W zeta=Z [gain=G]"`` or ``"first-order tau=TAU [gain=G]"``.
+        ``"second-order wn=W zeta=Z [gain=G]"`` or ``"first-order tau=TAU [gain=G]"``;
+        for a p × p model ``"diag(S1; ...; Sp)"``, ``"diag(S)"`` or
+        ``"matrix(S11; S12 | S21; S22)"`` (module documentation).
     require_stable : bool, optional
-        Refuse poles with ``Re p >= 0`` (default True).
+        Refuse poles with ``Re p >= 0`` (default True), in every entry.
     name : str, optional
         What the model is, for the error messages.
+    size : int, optional
+        The p of the p × p model wanted (the data's): a MIMO specification must
+        have that size (``diag(S)`` is repeated p times), and for p > 1 a SISO one
+        is refused. Default: the size written.
 
     Returns
     -------
     control.TransferFunction
-        Continuous (dt = 0), proper, with finite coefficients.
+        Continuous (dt = 0), proper, with finite coefficients; p × p for a MIMO
+        specification.
 
     Raises
     ------
@@ -246,20 +269,89 @@ def parse_transfer_function(
     >>> G = parse_transfer_function("zpk poles=[-1, 2] gain=3", require_stable=False)
     >>> G.num[0][0].tolist(), G.den[0][0].tolist()
     ([3.0], [1.0, -1.0, -2.0])
+    >>> M = parse_transfer_function("diag(second-order wn=0.1 zeta=1)", size=2)
+    >>> M.noutputs, M.ninputs, M.den[1][1].tolist(), M.num[0][1].tolist()
+    (2, 2, [1.0, 0.2, 0.01], [0.0])
     """
     if not isinstance(spec, str):
         raise TypeError(f"`spec` must be a string, got {type(spec).__name__}.")
+    if size is not None and (isinstance(size, bool) or not isinstance(size, int) or size < 1):
+        raise ValueError(f"`size` must be a positive integer or None, got {size!r}.")
     text = spec.strip()
     if not text:
         raise ModelSpecError(f"{name}: empty specification; {_USAGE}.")
     if len(text) > MAX_SPEC_LENGTH:
         raise ModelSpecError(f"{name}: specification longer than {MAX_SPEC_LENGTH} characters.")
+    mimo = _MIMO.match(text)
+    if mimo:
+        return _matrix_model(mimo, spec, name, require_stable, size)
+    if size is not None and size > 1:
+        raise ModelSpecError(
+            f"{name} {_short(spec)}: one transfer function for {size}x{size} data; write "
+            f"{_MIMO_USAGE}."
+        )
+    return _siso_model(text, spec, name, require_stable)
+
+
+def _siso_model(text: str, spec: str, name: str, require_stable: bool) -> ct.TransferFunction:
     head, rest = [*re.split(r"\s+", text, maxsplit=1), ""][:2]
     build = _FORMS.get(head.lower())
     if build is None and "=" in head:
         raise ModelSpecError(f"{name} {_short(spec)}: missing the form name; {_USAGE}.")
     num, den = build(rest, spec, name) if build is not None else _num_den(text, spec, name)
     return _validated(num, den, spec, name, require_stable)
+
+
+def _entries(form: str, body: str, spec: str, name: str, size: int | None) -> list[list[str]]:
+    """The entries' texts of ``diag(...)`` / ``matrix(...)``, p × p ('0' off a diagonal)."""
+    rows = [[e.strip() for e in row.split(";")] for row in body.split("|")]
+    if any(not e for row in rows for e in row):
+        raise ModelSpecError(f"{name} {_short(spec)}: an empty entry; expected {_MIMO_USAGE}.")
+    if form == "diag":
+        if len(rows) > 1:
+            raise ModelSpecError(f"{name} {_short(spec)}: `|` is for matrix(...), not diag(...).")
+        diag = rows[0] * size if len(rows[0]) == 1 and size else rows[0]
+        rows = [[d if i == j else "0" for j in range(len(diag))] for i, d in enumerate(diag)]
+    p = len(rows)
+    if any(len(row) != p for row in rows):
+        lengths = ", ".join(str(len(row)) for row in rows)
+        raise ModelSpecError(
+            f"{name} {_short(spec)}: a square matrix is needed, got {p} rows of {lengths} entries."
+        )
+    if size is not None and p != size:
+        raise ModelSpecError(f"{name} {_short(spec)}: {p}x{p}, but the data are {size}x{size}.")
+    if all(_is_zero(e) for row in rows for e in row):
+        raise ModelSpecError(f"{name} {_short(spec)}: every entry is zero.")
+    return rows
+
+
+def _matrix_model(
+    match: re.Match, spec: str, name: str, require_stable: bool, size: int | None
+) -> ct.TransferFunction:
+    """A p × p transfer matrix from ``diag(...)`` or ``matrix(...)``, entry by entry."""
+    rows = _entries(match.group("form").lower(), match.group("body"), spec, name, size)
+    num: list[list[list[float]]] = []
+    den: list[list[list[float]]] = []
+    for i, row in enumerate(rows):
+        num.append([])
+        den.append([])
+        for j, entry in enumerate(row):
+            if _is_zero(entry):
+                n, d = [0.0], [1.0]
+            else:
+                what = f"{name} entry ({i + 1}, {j + 1})"
+                tf = _siso_model(entry, entry, what, require_stable)
+                n, d = list(tf.num[0][0]), list(tf.den[0][0])
+            num[-1].append(n)
+            den[-1].append(d)
+    return ct.tf(num, den)
+
+
+def _is_zero(entry: str) -> bool:
+    try:
+        return float(entry) == 0.0
+    except ValueError:
+        return False
 
 
 def _validated(
@@ -292,13 +384,17 @@ def _validated(
 _MODEL_DOC = """{model} from a text specification: proper, finite{stable}.
 
 The same as ``parse_transfer_function(spec, require_stable={require_stable},
-name={name!r})``; error messages start with {name!r}.
+name={name!r}, size=size)``; error messages start with {name!r}.
 
 Parameters
 ----------
 spec : str
     The model as text, in one of the forms of :func:`parse_transfer_function`
-    (``"NUM/DEN"``, ``"zpk ..."``, ``"second-order ..."``, ``"first-order ..."``).
+    (``"NUM/DEN"``, ``"zpk ..."``, ``"second-order ..."``, ``"first-order ..."``;
+    ``"diag(...)"``, ``"matrix(...)"`` for a p × p model).
+size : int, optional
+    The p of the p × p model wanted (that of the data), see
+    :func:`parse_transfer_function`.
 
 Returns
 -------
@@ -320,9 +416,9 @@ Examples
 
 def _model_parser(
     public: str, model: str, name: str, *, require_stable: bool, examples: str
-) -> Callable[[str], ct.TransferFunction]:
-    def parse(spec: str) -> ct.TransferFunction:
-        return parse_transfer_function(spec, require_stable=require_stable, name=name)
+) -> Callable[..., ct.TransferFunction]:
+    def parse(spec: str, *, size: int | None = None) -> ct.TransferFunction:
+        return parse_transfer_function(spec, require_stable=require_stable, name=name, size=size)
 
     parse.__name__ = parse.__qualname__ = public
     parse.__doc__ = _MODEL_DOC.format(

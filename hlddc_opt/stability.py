@@ -7,6 +7,9 @@ stable functions on the unit circle keeps ``H_s`` and the causal constant of
 ``z⁰`` term ``−C_u A_u⁻¹ B_u`` goes into ``D`` (dropping it loses accuracy).
 Continuous time: the anti-stable part has no constant term and is dropped.
 
+Everything is written with the matrices ``(A, B, C, D)``, so MIMO models (any p × m)
+go through unchanged: ``D`` and the causal constant are p × m.
+
 Marginal poles, within ``marginal_tol`` of the boundary (the integrator at
 ``z = 1`` or ``s = 0``), are kept as an explicit, reported choice; real ones near
 ``z = 1`` (``s = 0``) are snapped onto it so the integrator is exact.
@@ -22,7 +25,7 @@ from numpy.typing import NDArray
 
 from ._models import ss_matrices
 from .data import FrequencyData
-from .realization import block_diagonal_split
+from .realization import block_diagonal_split, conditioned_realization
 
 __all__ = ["ProjectionResult", "is_marginal", "pole_radius", "stable_projection"]
 
@@ -48,6 +51,16 @@ def is_marginal(p: complex, discrete: bool, tol: float) -> bool:
     if discrete:
         return abs(abs(p) - 1.0) <= tol
     return abs(p.real) <= tol * max(1.0, abs(p))
+
+
+def _as_state_space(sys: ct.LTI) -> ct.StateSpace:
+    """A state space of `sys`; a MIMO transfer function through
+    :func:`conditioned_realization` (python-control 0.10 needs slycot for it)."""
+    if isinstance(sys, ct.StateSpace):
+        return sys
+    if sys.ninputs == 1 and sys.noutputs == 1:
+        return ct.ss(sys)
+    return ct.ss(*conditioned_realization(sys), sys.dt)
 
 
 def _is_stable(p: complex, discrete: bool) -> bool:
@@ -153,7 +166,8 @@ def stable_projection(
     Parameters
     ----------
     sys : control.StateSpace or control.TransferFunction
-        Continuous or discrete model.
+        Continuous or discrete model, SISO or MIMO (a MIMO transfer function is
+        realised without slycot, :func:`hlddc_opt.conditioned_realization`).
     marginal_tol : float, optional
         Poles within this distance of the boundary (``||p| − 1|`` discrete,
         ``|Re p|/max(1, |p|)`` continuous) are marginal.
@@ -187,8 +201,7 @@ def stable_projection(
     >>> res.unstable_poles
     array([2.])
     """
-    if not isinstance(sys, ct.StateSpace):
-        sys = ct.ss(sys)
+    sys = _as_state_space(sys)
     discrete = ct.isdtime(sys, strict=True)
     a, b, c, d = ss_matrices(sys)
     tol = float(marginal_tol)

@@ -26,6 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._json import jsonable
 from .analysis.assess import Assessment, Candidate, Target, _assess_one
+from .analysis.sampled import evaluate
 from .catalogue import AWARE_TARGET, NOTE_TARGET, SWEEP, Route, build, routes
 from .data import FrequencyData, as_frequency_data, check_sampling_time
 from .ideal import ideal_discrete
@@ -134,6 +135,8 @@ class SweepRow:
         The refinement's status.
     initial_objective, final_objective : float
         The refinement's objective before and after.
+    start_ise : float
+        ISE of the refinement's start (its Loewner design), with a plant model.
     """
 
     sampling_time: float
@@ -161,6 +164,7 @@ class SweepRow:
     status: str | None = None
     initial_objective: float = math.nan
     final_objective: float = math.nan
+    start_ise: float = math.nan
 
 
 @dataclass(frozen=True, eq=False)
@@ -402,7 +406,11 @@ def _row_task(job: tuple[_Inputs, _Period, Route]) -> SweepRow:
         targets=period.targets,
         t_final=inputs.t_final,
     )
-    return _one_row(T, spec, cand, dtime, a)
+    start = math.nan
+    res = cand.result
+    if inputs.plant is not None and res is not None and res.refinement is not None:
+        start = evaluate(inputs.plant, inputs.reference, res.initial, inputs.t_final).ise
+    return _one_row(T, spec, cand, dtime, a, start)
 
 
 def _targets(data: FrequencyData, reference: ct.LTI, T: float, grid: NDArray) -> list[Target]:
@@ -432,7 +440,9 @@ def _design(
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            made = build(spec, data, reference, T, order, grid=grid, lddc_data=lddc_data, **extra)
+            # the default route chooses its own grid from the data
+            g = None if spec.method == "default" else grid
+            made = build(spec, data, reference, T, order, grid=g, lddc_data=lddc_data, **extra)
     except (ValueError, RuntimeError, np.linalg.LinAlgError, ArithmeticError) as exc:
         failure = f"{type(exc).__name__}: {exc}".splitlines()[0][:200]
         return Candidate(spec.label, failure=failure), time.perf_counter() - t0
@@ -445,7 +455,9 @@ def _design(
 _ROW_FIELDS = frozenset(f.name for f in fields(SweepRow))
 
 
-def _one_row(T: float, spec: Route, cand: Candidate, dtime: float, a: Assessment) -> SweepRow:
+def _one_row(
+    T: float, spec: Route, cand: Candidate, dtime: float, a: Assessment, start: float = math.nan
+) -> SweepRow:
     """The sweep row of one assessed design."""
     if not cand.available:
         return SweepRow(
@@ -483,5 +495,6 @@ def _one_row(T: float, spec: Route, cand: Candidate, dtime: float, a: Assessment
         free_pole_radius=float(np.max(np.abs(free))) if free.size else 0.0,
         design_time=dtime,
         status=None if ref is None else str(ref.status),
+        start_ise=float(start),
         **kw,
     )

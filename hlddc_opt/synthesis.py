@@ -8,6 +8,16 @@ balanced truncation to the requested order. ``method="convex"`` and
 stability constraints (:mod:`hlddc_opt.refine`).
 
 Every step is a function of the layer below; nothing here is called back by them.
+
+Square MIMO plants (p × p, p ≥ 2) go through the same route (the targets with
+matrix products, the integrators of every channel factored out, the dense tangential
+Loewner fit, stable projection, balanced truncation, the generalised Nyquist check):
+``design``, :func:`design_lddc` and :func:`tustin_baseline` return p × p controllers
+as ``control.StateSpace`` (python-control 0.10 converts MIMO transfer functions to
+state space only with slycot, which the toolbox does not need); SISO results stay
+transfer functions. The refinements work on a right matrix fraction of the requested
+McMillan degree with a semidefinite loop condition (:mod:`hlddc_opt.refine.mimo`);
+the tracking objective is SISO for now. Non-square data are refused.
 """
 
 from __future__ import annotations
@@ -26,6 +36,8 @@ from . import defaults
 from ._models import check_positive_int, check_same_dt, to_transfer_function
 from .aliasing import AliasingReport
 from .data import FrequencyData, as_frequency_data, check_sampling_time
+from .denoise import DenoiseReport
+from .denoise import denoise as denoise_data
 from .exceptions import (
     DesignError,
     MIMONotImplementedError,
@@ -35,6 +47,7 @@ from .exceptions import (
 from .ideal import (
     IntegralAction,
     check_reference,
+    check_square,
     ideal_continuous,
     ideal_discrete,
     integral_action,
@@ -60,6 +73,14 @@ def _check_order(order: Any) -> int | None:
     return check_positive_int(order, "order", none=True)
 
 
+def _as_controller(sys: ct.LTI) -> ct.TransferFunction | ct.StateSpace:
+    """SISO: the transfer function (monic denominator); p × p: the state space itself
+    (never the (1, 1) entry: :func:`to_transfer_function` reads only that one)."""
+    if sys.ninputs == 1 and sys.noutputs == 1:
+        return to_transfer_function(sys)
+    return sys if isinstance(sys, ct.StateSpace) else ct.ss(sys)
+
+
 def design_lddc(
     data: FrequencyData,
     reference: ct.LTI,
@@ -69,17 +90,18 @@ def design_lddc(
     stabilize: bool = True,
     marginal_tol: float = DEFAULT_MARGINAL_TOL,
     interpolation: Interpolation = "adaptive",
-) -> ct.TransferFunction:
+) -> ct.TransferFunction | ct.StateSpace:
     """Continuous L-DDC controller: Loewner interpolant of ``K*(jω_i)``.
 
     Parameters
     ----------
     data : FrequencyData or control.FrequencyResponseData
-        Continuous plant data.
+        Continuous plant data, SISO or square p × p.
     reference : control.TransferFunction or control.StateSpace
-        Continuous reference model M.
+        Continuous reference model M, of the plant's shape.
     order : int, optional
-        McMillan degree; default: found from the singular values at `tol`.
+        McMillan degree; default: found from the singular values at `tol`. For a
+        p × p plant it counts the integrators of every channel.
     tol : float, optional
         Relative singular-value tolerance.
     stabilize : bool, optional
@@ -91,12 +113,18 @@ def design_lddc(
         `stabilize`: the integrators are structure, see :mod:`hlddc_opt.route`).
     interpolation : {"adaptive", "dense"}, optional
         The fit: order chosen against the noise of the data (default), or the dense
-        Loewner interpolant of every point.
+        Loewner interpolant of every point (always, for MIMO data).
 
     Returns
     -------
-    control.TransferFunction
-        Continuous controller (monic denominator).
+    control.TransferFunction or control.StateSpace
+        Continuous controller: a transfer function (monic denominator) for SISO
+        data, a p × p state space for square MIMO data.
+
+    Raises
+    ------
+    ValueError
+        Non-square data: square plants are required.
 
     Examples
     --------
@@ -109,7 +137,7 @@ def design_lddc(
     order = _check_order(order)
     target = ideal_continuous(data, reference)
     if stabilize:
-        action = integral_action(reference, data) if target.issiso else None
+        action = integral_action(reference, data)
         sys = loewner_route(
             target,
             order,
@@ -120,7 +148,7 @@ def design_lddc(
         ).system
     else:
         sys = Loewner(target).fit(order, tol=tol).system
-    return to_transfer_function(sys)
+    return _as_controller(sys)
 
 
 def tustin_baseline(
@@ -132,15 +160,15 @@ def tustin_baseline(
     tol: float = DEFAULT_TOL,
     marginal_tol: float = DEFAULT_MARGINAL_TOL,
     interpolation: Interpolation = "adaptive",
-) -> ct.TransferFunction:
+) -> ct.TransferFunction | ct.StateSpace:
     """The usual route: continuous L-DDC design, then Tustin discretisation.
 
     Parameters
     ----------
     data : FrequencyData or control.FrequencyResponseData
-        Continuous plant data.
+        Continuous plant data, SISO or square p × p.
     reference : control.TransferFunction or control.StateSpace
-        Continuous reference model M.
+        Continuous reference model M, of the plant's shape.
     sampling_time : float
         Sampling period T (s).
     order : int, optional
@@ -155,8 +183,14 @@ def tustin_baseline(
 
     Returns
     -------
-    control.TransferFunction
-        Discrete controller, dt = T.
+    control.TransferFunction or control.StateSpace
+        Discrete controller, dt = T: a transfer function for SISO data, a p × p
+        state space for square MIMO data.
+
+    Raises
+    ------
+    ValueError
+        Non-square data: square plants are required.
 
     Examples
     --------
@@ -170,7 +204,7 @@ def tustin_baseline(
     kc = design_lddc(
         data, reference, order, tol=tol, marginal_tol=marginal_tol, interpolation=interpolation
     )
-    return to_transfer_function(ct.c2d(kc, t, "tustin"))
+    return _as_controller(ct.c2d(kc, t, "tustin"))
 
 
 @dataclass(frozen=True, eq=False)
@@ -179,8 +213,10 @@ class DesignResult:
 
     Attributes
     ----------
-    controller : control.TransferFunction
-        The controller ``K_d(z)``, dt = T, monic denominator.
+    controller : control.TransferFunction or control.StateSpace
+        The controller ``K_d(z)``, dt = T: a transfer function with a monic
+        denominator (SISO), a p × p state space (square MIMO, the same object as
+        :attr:`system`: MIMO transfer functions need slycot for conversions).
     system : control.StateSpace
         The same controller as computed (better conditioned than the TF);
         ``state_space`` is its former name.
@@ -199,9 +235,10 @@ class DesignResult:
         Loewner fit, stable projection and reduction of the initial design.
     integral_action : IntegralAction
         The integrators of the ideal controller, and why.
-    initial : control.TransferFunction
+    initial : control.TransferFunction or control.StateSpace
         The controller the refinement started from (the Loewner design or the
-        user's ``initial``); the controller itself for ``method="loewner"``.
+        user's ``initial``); the controller itself for ``method="loewner"``
+        (a state space for MIMO, as :attr:`controller`).
     refinement : RefinementResult or None
         The refinement's story for convex/nonlinear.
     aliasing : AliasingReport
@@ -211,9 +248,12 @@ class DesignResult:
     data_usage : dict
         Which data frequencies fed the target and which the aliasing terms.
     plant_data : FrequencyData
-        The plant data the design used.
+        The plant data as given (measured).
     reference : control.LTI
         The reference model.
+    denoise : DenoiseReport or None
+        Whether the design used the data's rational fit instead of the data, and why
+        (None for MIMO data or ``denoise=False``).
     tracking : TrackingPrediction or None
         (property) The step-tracking ISE predicted from the data.
     loop_check : LoopCheck or None
@@ -224,7 +264,7 @@ class DesignResult:
         Wall-clock time of the design (s).
     """
 
-    controller: ct.TransferFunction = field(repr=False)
+    controller: ct.TransferFunction | ct.StateSpace = field(repr=False)
     system: ct.StateSpace = field(repr=False)
     method: str
     sampling_time: float
@@ -234,7 +274,7 @@ class DesignResult:
     error: NDArray = field(repr=False)
     loewner: LoewnerRoute = field(repr=False)
     integral_action: IntegralAction = field(repr=False)
-    initial: ct.TransferFunction = field(repr=False)
+    initial: ct.TransferFunction | ct.StateSpace = field(repr=False)
     refinement: RefinementResult | None = field(repr=False)
     aliasing: AliasingReport = field(repr=False)
     options: dict = field(repr=False)
@@ -243,19 +283,21 @@ class DesignResult:
     design_time: float
     plant_data: FrequencyData | None = field(default=None, repr=False)
     reference: ct.LTI | None = field(default=None, repr=False)
+    denoise: DenoiseReport | None = field(default=None, repr=False)
 
     @cached_property
     def tracking(self) -> TrackingPrediction | None:
         """The loop's step-tracking ISE predicted from the data alone (computed once).
 
         :func:`hlddc_opt.tracking_ise` of the controller on the design's plant data;
-        None when the data cannot give it (they stop below Nyquist, or ``M(0) != 1``).
+        None when the data cannot give it (they stop below Nyquist, or ``M(0) != 1``,
+        or the loop is MIMO, which :func:`hlddc_opt.tracking_ise` does not handle).
         """
         if self.plant_data is None or self.reference is None:
             return None
         try:
             return tracking_ise(self.plant_data, self.reference, self.controller)
-        except ValueError:
+        except (ValueError, MIMONotImplementedError):
             return None
 
     @property
@@ -334,6 +376,7 @@ class DesignResult:
             else {"order": red.order, "error_bound": red.error_bound},
             "initial_controller": self.initial,
             "refinement": None if ref is None else {"type": type(ref).__name__, **ref.to_dict()},
+            "denoise": None if self.denoise is None else self.denoise.to_dict(),
         }
 
     def __repr__(self) -> str:
@@ -397,6 +440,15 @@ def _final_loop_check(
     return chk
 
 
+def _denoised(data: FrequencyData, mode: Any) -> tuple[FrequencyData, DenoiseReport | None]:
+    """The plant data the design uses: the measured ones, or their fit (`denoise`)."""
+    if mode not in (True, False, "auto"):
+        raise ValueError(f"`denoise` must be True, False or 'auto', got {mode!r}.")
+    if mode is False or not data.issiso:
+        return data, None
+    return denoise_data(data, force=mode is True)
+
+
 def design(
     data: FrequencyData,
     reference: ct.LTI,
@@ -413,6 +465,7 @@ def design(
     marginal_tol: float = DEFAULT_MARGINAL_TOL,
     initial: ct.LTI | None = None,
     interpolation: Interpolation = "adaptive",
+    denoise: bool | Literal["auto"] = "auto",
     **refine_options: Any,
 ) -> DesignResult:
     """Hybrid L-DDC design of a discrete controller: the best design the data allow.
@@ -431,9 +484,11 @@ def design(
         Continuous plant data ``P(jω)``, ideally reaching well beyond the Nyquist
         frequency: the target lives on `grid`, the rest feeds the aliasing terms and
         the loop checks. ``data.std`` (measurement noise) and ``data.unstable_poles``
-        are used when given.
+        are used when given. SISO, or square p × p (the controller is then a
+        p × p ``control.StateSpace``).
     reference : control.TransferFunction or control.StateSpace
-        Continuous, proper, stable reference model M.
+        Continuous, proper, stable reference model M, of the plant's shape (MIMO:
+        diagonal or full, TF or SS).
     sampling_time : float
         Sampling period T > 0 (s).
     order : int, optional
@@ -474,6 +529,12 @@ def design(
         chosen against the noise of the data (default,
         :func:`hlddc_opt.adaptive.adaptive_fit`), or the dense interpolant of
         every point (the note's).
+    denoise : bool or "auto", optional
+        Replace noisy SISO plant data by their rational fit before the design
+        (:func:`hlddc_opt.denoise.denoise`): ``"auto"`` (default) when the fit's
+        residual is white noise between 10⁻⁴ and 30 % (exact data, and data a rational
+        fit cannot follow, such as a delay, are kept as they are); True always; False
+        never. The final loop check uses the data as given.
     **refine_options
         For ``method="convex"`` or ``"nonlinear"``: the fields of
         :class:`hlddc_opt.refine.RefineOptions` (``objective``, ``weight``,
@@ -484,6 +545,13 @@ def design(
     Returns
     -------
     DesignResult
+
+    Raises
+    ------
+    ValueError
+        Non-square data (square plants are required), or a reference of another shape.
+    MIMONotImplementedError
+        ``method="nonlinear"`` for a plant larger than 4 × 4.
 
     Warns
     -----
@@ -508,9 +576,7 @@ def design(
     t0 = time.perf_counter()
     data = as_frequency_data(data, "data", continuous=True)
     t = check_sampling_time(sampling_time)
-    if not data.issiso:
-        raise MIMONotImplementedError("design() handles SISO plants; `data` is MIMO.")
-    check_reference(reference, data.shape[0])
+    check_reference(reference, check_square(data))
     order = _check_order(order)
     if method is not None and method not in METHODS:
         raise ValueError(f"`method` must be one of {METHODS}, got {method!r}.")
@@ -522,6 +588,8 @@ def design(
     RefineOptions.from_kwargs("design()", **refine_options)  # names and ranges, early
     if initial is not None:
         check_same_dt(initial, t, "initial")
+    measured = data
+    data, dn_report = _denoised(data, denoise)
     action = integral_action(reference, data)
     choices = defaults.resolve(
         data,
@@ -561,7 +629,7 @@ def design(
     )
     sys = route.system
     refinement = None
-    start = to_transfer_function(sys if initial is None else initial)
+    start = _as_controller(sys if initial is None else initial)
     if method != "loewner":
 
         def tustin() -> ct.TransferFunction:
@@ -599,9 +667,11 @@ def design(
         "defaults": list(choices.reasons),
     }
     system = sys if isinstance(sys, ct.StateSpace) else ct.ss(sys)
-    chk = _final_loop_check(data, system, method, refinement, feedthrough)
+    if dn_report is not None:
+        options["denoise"] = dn_report.to_dict()
+    chk = _final_loop_check(measured, system, method, refinement, feedthrough)
     return DesignResult(
-        controller=to_transfer_function(sys),
+        controller=_as_controller(sys),
         system=system,
         method=method,
         sampling_time=t,
@@ -618,6 +688,7 @@ def design(
         data_usage=usage,
         loop_check=chk,
         design_time=time.perf_counter() - t0,
-        plant_data=data,
+        plant_data=measured,
         reference=reference,
+        denoise=dn_report,
     )

@@ -19,8 +19,8 @@ PACKAGE = ROOT / "hlddc_opt"
 
 #: third-party modules allowed in one place only
 CONFINED = {
-    "cvxpy": {"hlddc_opt.refine.convex"},
-    "casadi": {"hlddc_opt.refine.nonlinear"},
+    "cvxpy": {"hlddc_opt.refine.convex", "hlddc_opt.refine.mimo_convex"},
+    "casadi": {"hlddc_opt.refine.nonlinear", "hlddc_opt.refine.mimo_nonlinear"},
     "matplotlib": {"hlddc_opt.report.figures"},
 }
 HEAVY = ("control", "cvxpy", "casadi", "matplotlib")

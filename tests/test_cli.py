@@ -89,6 +89,9 @@ def files(tmp_path_factory, dc, flex):
     (d / "a_file").write_text("not a directory")
     (d / "decimal.csv").write_text("omega;re;im\n0,5;1,2;-0,3\n1,5;0,8;-0,4\n")
     (d / "decimal2.csv").write_text("omega,re,im\n0,5,1,2,-0,3\n")
+    write_frequency_data_csv(d / "tank.csv", ho.examples.quadruple_tank().measured_data(60))
+    lines = (d / "tank.csv").read_text().splitlines()
+    (d / "tank_gap.csv").write_text("\n".join(lines[:40] + lines[41:]) + "\n")
     p = flex.plant
     zpk_plant = (
         f"zpk zeros={_roots_spec(ct_zeros(p))} poles={_roots_spec(ct_poles(p))} "
@@ -99,6 +102,7 @@ def files(tmp_path_factory, dc, flex):
         "flex_ref": f"{_spec(flex.reference.num[0][0])}/{_spec(flex.reference.den[0][0])}",
         "flex_plant": zpk_plant,
         "dc_ref": "second-order wn=1 zeta=1",
+        "tank_ref": "diag(second-order wn=0.1 zeta=1)",
         "dc_plant": "[0.01]/[0.005, 0.06, 0.1001]",
     }
 
@@ -308,7 +312,7 @@ def test_design_exports_beside_the_report(tmp_path, capsys):
 def test_samples_command(capsys):
     assert cli.main(["samples"]) == 0
     out = capsys.readouterr().out
-    for name in ("dc-motor", "flexible-transmission"):
+    for name in ("dc-motor", "flexible-transmission", "quadruple-tank"):
         assert f"hlddc design --data sample:{name} " in out
     assert cli.main(["samples", "flexible-transmission"]) == 0
     path = Path(capsys.readouterr().out.strip())
@@ -437,7 +441,34 @@ MALFORMED = {
     "negative frequency": (_design("negative.csv"), "must be > 0", False),
     "pickled npz": (_design("evil.npz"), "object (pickled) array", True),
     "npz keys": (_design("keys.npz"), "wrong NPZ keys", False),
-    "mimo data": (_design("mimo.npz"), "SISO controllers only", False),
+    "non-square data": (_design("mimo.npz"), "2x1 (2 outputs, 1 inputs)", False),
+    "siso reference for mimo data": (_design("tank.csv"), "one transfer function for 2x2", False),
+    "reference of another size": (
+        _design("tank.csv", ref="diag(1/[1, 1]; 1/[1, 2]; 1/[1, 3])"),
+        "3x3, but the data are 2x2",
+        False,
+    ),
+    "mimo sos export": (
+        _design("tank.csv", "--out", "tank_out", "--export", "c,sos", ref="tank_ref", T="1"),
+        "second-order sections are a SISO form",
+        False,
+    ),
+    "mimo sweep": (
+        [
+            "sweep",
+            "--data",
+            "tank.csv",
+            "--reference",
+            "tank_ref",
+            "--order",
+            "2",
+            "--periods",
+            "1",
+        ],
+        "hlddc sweep handles SISO data",
+        False,
+    ),
+    "incomplete long form": (_design("tank_gap.csv", ref="tank_ref"), "is missing at", True),
     "output is a file": (
         _design("small.csv", "--target", "note", "--out", "a_file"),
         "cannot write",
@@ -504,9 +535,9 @@ MALFORMED = {
 def _resolve(args, files):
     out = []
     for a in args:
-        if a.endswith((".csv", ".npz")) or a == "a_file":
+        if a.endswith((".csv", ".npz")) or a in ("a_file", "tank_out"):
             a = str(files["dir"] / a)
-        elif a in ("dc_ref", "flex_ref"):
+        elif a in ("dc_ref", "flex_ref", "tank_ref"):
             a = files[a]
         out.append(a)
     return out

@@ -582,3 +582,200 @@ def test_quantization_discrete_plant_and_sampling_time():
     ev = ho.evaluate(ex.plant, ex.reference, K)
     assert_allclose(a.nominal_spectral_radius, ev.spectral_radius, rtol=1e-9)
     assert a.roundings == ("float64", "float32", "6 sig", "4 sig")
+
+
+# --------------------------------------------------------------------------- MIMO
+def mimo_controller(rng, n=5, p=2, dt=0.5):
+    """A 2 x 2 discrete controller: two integrators (PI channels) and a coupled stable
+    part in random coordinates, a direct term."""
+    pis = ct.append(*(ct.ss(ct.tf([1.2 + 0.3 * k, -1.0], [1, -1], dt)) for k in range(p)))
+    poles = rng.uniform(-0.8, 0.9, n - p)
+    t = rng.normal(size=(n - p, n - p))
+    a = t @ np.diag(poles) @ np.linalg.inv(t)
+    rest = ct.ss(a, rng.normal(size=(n - p, p)), rng.normal(size=(p, n - p)), np.zeros((p, p)), dt)
+    return ct.parallel(pis, rest)
+
+
+def _ss_close(a, b, rtol):
+    z = np.exp(1j * THETA)
+    ha, hb = a(z, squeeze=False), b(z, squeeze=False)
+    return np.max(np.abs(ha - hb)) <= rtol * np.max(np.abs(hb))
+
+
+def test_mimo_json_round_trip(rng, tmp_path):
+    K = mimo_controller(rng)
+    doc = to_json(K, name="tank", metadata={"T": 0.5})
+    text = json.dumps(doc, allow_nan=False)
+    assert doc["shape"] == [2, 2]
+    assert doc["source"] == "ss"
+    # state space only: the SISO forms are absent
+    assert not {"transfer_function", "zpk", "sos", "difference_equation"} & set(doc)
+    assert np.shape(doc["response"]["re"]) == (8, 2, 2)
+    back = from_json(json.loads(text))
+    assert isinstance(back, ct.StateSpace)
+    assert back.dt == K.dt
+    for m1, m2 in zip((back.A, back.B, back.C, back.D), (K.A, K.B, K.C, K.D), strict=True):
+        assert_array_equal(m1, m2)  # 17 digits: exact
+    path = write_json(K, tmp_path / "k.json")
+    assert_array_equal(from_json(path, form="ss").A, K.A)
+    for form in ("tf", "zpk", "sos"):
+        with pytest.raises(ValueError, match="2x2 controller, exported as its state space only"):
+            from_json(path, form=form)
+
+
+def test_mimo_json_from_transfer_matrix_and_static_gain():
+    dt = 0.1
+    K = ct.tf(
+        [[[1.0, -0.5], [0.2]], [[0.0], [2.0, -1.0]]], [[[1, -1], [1, -0.5]], [[1], [1, -1]]], dt
+    )
+    back = from_json(json.loads(json.dumps(to_json(K))))
+    assert _ss_close(back, K, 1e-12)  # realised without slycot (conditioned_realization)
+    G = ct.ss(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((2, 0)), [[1.0, 2.0], [3.0, 4.0]], dt)
+    back = from_json(json.loads(json.dumps(to_json(G))))
+    assert back.nstates == 0
+    assert_array_equal(back.D, G.D)
+
+
+def _tamper(doc, edit):
+    d = json.loads(json.dumps(doc))
+    edit(d)
+    return d
+
+
+def _scale_b(d):
+    d["state_space"]["B"][0][0] *= 1 + 1e-6
+
+
+def _scale_d(d):
+    d["state_space"]["D"] = [[10 * x for x in r] for r in d["state_space"]["D"]]
+
+
+MIMO_TAMPERED = {
+    # name: (edit, message)
+    "B entry moved by 1e-6": (_scale_b, r"the state space disagrees with the stored response"),
+    "D scaled": (_scale_d, "disagrees with the stored response"),
+    "stored response edited": (
+        lambda d: d["response"]["im"][3][1].__setitem__(0, 0.5),
+        "disagrees with the stored response",
+    ),
+    "row of A dropped": (
+        lambda d: d["state_space"]["A"].pop(),
+        r"`state_space.A` must have shape \(4, 4\) .* got \(4, 5\)",
+    ),
+    "C of the wrong width": (
+        lambda d: [row.pop() for row in d["state_space"]["C"]],
+        r"`state_space.C` must have shape \(2, 5\) .* got \(2, 4\)",
+    ),
+    "ragged C": (
+        lambda d: d["state_space"]["C"][0].pop(),
+        r"`state_space.C` must be a matrix of numbers",
+    ),
+    "null entry": (
+        lambda d: d["state_space"]["A"][1].__setitem__(1, None),
+        "`state_space.A` has non-finite values",
+    ),
+    "shape not a pair": (lambda d: d.__setitem__("shape", [2]), r"`shape` must be \[p, m\]"),
+    "shape of booleans": (
+        lambda d: d.__setitem__("shape", [True, 2]),
+        r"`shape` must be \[p, m\]",
+    ),
+    "shape disagrees": (
+        lambda d: d.__setitem__("shape", [3, 2]),
+        r"`state_space.C` must have shape \(3, 5\)",
+    ),
+    "no response": (lambda d: d.pop("response"), r"lacks the key\(s\) \['response'\]"),
+    "response of the wrong shape": (
+        lambda d: d["response"].__setitem__("re", d["response"]["re"][:4]),
+        r"`response.re` and `response.im` must have shape \(8, 2, 2\)",
+    ),
+    "dt zero": (lambda d: d.__setitem__("dt", 0), "`dt` must be a positive, finite number"),
+    "version": (lambda d: d.__setitem__("version", 7), "unknown version 7"),
+    "format": (lambda d: d.__setitem__("format", "other"), "not an hlddc_opt.controller document"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(MIMO_TAMPERED))
+def test_mimo_json_integrity(rng, case):
+    doc = to_json(mimo_controller(rng))
+    edit, match = MIMO_TAMPERED[case]
+    with pytest.raises(ValueError, match=match) as info:
+        from_json(_tamper(doc, edit))
+    assert "\n" not in str(info.value)
+
+
+def test_mimo_json_truncated_file(rng, tmp_path):
+    path = write_json(mimo_controller(rng), tmp_path / "k.json")
+    path.write_text(path.read_text()[:-200])
+    with pytest.raises(ValueError, match="not valid JSON"):
+        from_json(path)
+
+
+def test_mimo_has_no_sos_forms(rng, tmp_path):
+    K = mimo_controller(rng)
+    for f in (to_sos, difference_equation):
+        with pytest.raises(ValueError, match="exported as its state space"):
+            f(K)
+    with pytest.raises(ValueError, match="exported as its state space"):
+        ho.export.write_sos_csv(K, tmp_path / "k.csv")
+
+
+MAIN_SS_C = """\
+#include <stdio.h>
+#include "{name}.c"
+
+int main(void)
+{{
+    {name}_state s;
+    {real} e[{M}], u[{P}];
+    double v;
+    int i;
+    {name}_reset(&s);
+    for (;;) {{
+        for (i = 0; i < {M}; ++i) {{
+            if (scanf("%lf", &v) != 1) return 0;
+            e[i] = ({real})v;
+        }}
+        {name}_step(&s, e, u);
+        for (i = 0; i < {P}; ++i) printf("%.17g\\n", (double)u[i]);
+    }}
+}}
+"""
+
+
+def _build_ss(tmp_path, K, precision):
+    cc = _compiler()
+    name = f"mimo_{precision}"
+    write_c(K, tmp_path / f"{name}.c", precision=precision, name=name)
+    main = MAIN_SS_C.format(name=name, real=precision, M=K.ninputs, P=K.noutputs)
+    (tmp_path / f"main_{name}.c").write_text(main)
+    kw = {"cwd": tmp_path, "check": True, "capture_output": True, "timeout": 60}
+    subprocess.run([cc, *CFLAGS, "-pedantic", "-c", f"{name}.c", "-o", f"{name}.o"], **kw)
+    exe = tmp_path / f"run_{name}"
+    subprocess.run([cc, *CFLAGS, "-o", str(exe), f"main_{name}.c"], **kw)
+    return exe
+
+
+def test_mimo_c_code_matches_python(rng, tmp_path):
+    K = mimo_controller(rng)
+    e = np.column_stack([rng.choice([-1.0, 1.0], 600), np.sin(np.arange(600) / 7.0)])
+    # the same state space simulated by scipy (an independent implementation)
+    _, u_ref, _ = sg.dlsim((K.A, K.B, K.C, K.D, K.dt), e)
+    scale = np.max(np.abs(u_ref))
+    for precision, tol in (("double", 1e-12), ("float", 1e-4)):
+        exe = _build_ss(tmp_path, K, precision)
+        u = _run(exe, e.ravel()).reshape(-1, 2)  # inputs row by row, outputs row by row
+        assert u.shape == (600, 2)
+        assert np.max(np.abs(u - u_ref)) <= tol * scale, precision
+    src = to_c(K, name="mimo")
+    assert "#define MIMO_N_STATES 5" in src
+    assert "#define MIMO_N_INPUTS 2" in src
+    assert "void mimo_step(mimo_state *s, const double e[MIMO_N_INPUTS]," in src
+    assert "$" not in src
+
+
+def test_mimo_c_static_gain(tmp_path):
+    G = ct.ss(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((2, 0)), [[1.0, 2.0], [3.0, 4.0]], 0.1)
+    exe = _build_ss(tmp_path, G, "double")
+    e = np.array([[1.0, 0.0], [0.0, 1.0], [2.0, -1.0]])
+    assert_allclose(_run(exe, e.ravel()).reshape(-1, 2), e @ G.D.T, rtol=0, atol=0)
+    assert "a zero state: the controller is a static gain" in to_c(G)

@@ -319,7 +319,11 @@ def test_comment_lines_are_written_and_ignored(tmp_path, data):
 
 
 # ---------------------------------------------------------------- sample files
-EXAMPLES = {"dc-motor": examples.dc_motor, "flexible-transmission": examples.flexible_transmission}
+EXAMPLES = {
+    "dc-motor": examples.dc_motor,
+    "flexible-transmission": examples.flexible_transmission,
+    "quadruple-tank": examples.quadruple_tank,
+}
 
 
 def test_sample_files_are_the_examples_data(tmp_path):
@@ -329,13 +333,14 @@ def test_sample_files_are_the_examples_data(tmp_path):
     for name, make in EXAMPLES.items():
         path = hlddc_opt.samples.path(name)
         data = read_frequency_data(path)
-        ref = make().measured_data(hlddc_opt.samples.POINTS)
-        assert data.nfreq == 2000
+        sample = hlddc_opt.samples.SAMPLES[name]
+        ref = make().measured_data(sample.points)
+        assert data.nfreq == sample.points == (1000 if name == "quadruple-tank" else 2000)
+        assert data.shape == ref.shape == ((2, 2) if name == "quadruple-tank" else (1, 1))
         assert_allclose(data.omega, ref.omega, rtol=1e-13, atol=0)
-        assert_allclose(data.siso, ref.siso, rtol=1e-13, atol=0)
+        assert_allclose(data.response, ref.response, rtol=1e-13, atol=0)
         comments = [x for x in path.read_text().splitlines() if x.startswith("#")]
         assert comments == [x for x in fresh[path.name].read_text().splitlines() if x[0] == "#"]
-        sample = hlddc_opt.samples.SAMPLES[name]
         assert f"--sampling-time {sample.sampling_time:g} --order {sample.order}" in comments[4]
         assert data.omega[-1] > 10 * np.pi / sample.sampling_time  # measured past Nyquist
 
@@ -345,14 +350,14 @@ def test_sample_references_are_the_examples_references():
 
     for name, make in EXAMPLES.items():
         ex, sample = make(), hlddc_opt.samples.SAMPLES[name]
-        ref = parse_reference(sample.reference)
+        ref = parse_reference(sample.reference, size=ex.reference.noutputs)
         z = 1j * np.logspace(-2, 3, 50)
-        assert_allclose(ref(z), ex.reference(z), rtol=1e-12)
+        assert_allclose(ref(z, squeeze=False), ex.reference(z, squeeze=False), rtol=1e-12)
         assert sample.sampling_time == ex.sampling_time
 
 
 def test_sample_paths_names_and_errors():
-    assert hlddc_opt.samples.names() == ["dc-motor", "flexible-transmission"]
+    assert hlddc_opt.samples.names() == ["dc-motor", "flexible-transmission", "quadruple-tank"]
     p = hlddc_opt.samples.path("dc-motor")
     assert p.is_file()
     assert p == hlddc_opt.samples.path("dc_motor.csv") == hlddc_opt.samples.path("DC_Motor")
@@ -368,7 +373,8 @@ def test_sample_paths_names_and_errors():
         hlddc_opt.samples.resolve("sample:teapot")
     listing = hlddc_opt.samples.listing()
     assert str(p) in listing
-    assert listing.count("hlddc design --data sample:") == 2
+    assert listing.count("hlddc design --data sample:") == 3
+    assert "--order 6 --method loewner" in listing
 
 
 def test_sample_files_are_package_data():
@@ -378,3 +384,134 @@ def test_sample_files_are_package_data():
     globs = conf["tool"]["setuptools"]["package-data"]["hlddc_opt.samples"]
     shipped = {p.name for g in globs for p in (root / "hlddc_opt" / "samples").glob(g)}
     assert shipped == {s.filename for s in hlddc_opt.samples.SAMPLES.values()}
+
+
+# --------------------------------------------------------- MIMO: long-form CSV, NPZ
+# a 2 x 2 plant with distinct entries (the quadruple tank's structure, made up numbers)
+MIMO_PLANT = ct.tf(
+    [[[2.0], [1.5]], [[-1.0, 1.4], [3.0]]],
+    [[[10.0, 1.0], [20.0, 12.0, 1.0]], [[30.0, 1.0], [5.0, 1.0]]],
+)
+
+
+@pytest.fixture(scope="module")
+def mimo():
+    return FrequencyData.from_model(MIMO_PLANT, np.logspace(-3, 1, 40))
+
+
+@pytest.mark.parametrize("units", ["rad/s", "hz"])
+@pytest.mark.parametrize(("form", "rtol"), [("re_im", TOL_EXACT), ("mag_phase", TOL_POLAR)])
+def test_mimo_csv_round_trip(tmp_path, mimo, form, rtol, units):
+    path = tmp_path / "tank.csv"
+    write_frequency_data_csv(path, mimo, form=form, units=units)
+    lines = path.read_text().splitlines()
+    fname = "freq_hz" if units == "hz" else "omega"
+    cols = "re,im" if form == "re_im" else "mag,phase_deg"
+    assert lines[1] == f"{fname},output,input,{cols}"
+    assert len(lines) == 2 + 4 * mimo.nfreq  # one row per frequency, output and input
+    assert [x.split(",")[1:3] for x in lines[2:6]] == [
+        ["1", "1"],
+        ["1", "2"],
+        ["2", "1"],
+        ["2", "2"],
+    ]
+    back = read_frequency_data(path)
+    assert back.shape == (2, 2)
+    assert_allclose(back.omega, mimo.omega, rtol=1e-15 if units == "hz" else 0)
+    assert_allclose(back.response, mimo.response, rtol=rtol, atol=0)
+
+
+def test_mimo_npz_round_trip(tmp_path, mimo):
+    path = tmp_path / "tank.npz"
+    write_frequency_data_npz(path, mimo)
+    with np.load(path) as z:
+        assert z["response"].shape == (2, 2, mimo.nfreq)
+    back = read_frequency_data(path)
+    assert_allclose(back.response, mimo.response, rtol=0, atol=0)
+    # a (p, m, N) array written by hand, in Hz
+    np.savez(tmp_path / "hz.npz", freq_hz=mimo.omega / (2 * np.pi), response=mimo.response)
+    assert_allclose(read_frequency_data(tmp_path / "hz.npz").omega, mimo.omega, rtol=1e-15)
+
+
+def _long_rows(data, base=1, order=None):
+    """`omega,output,input,re,im` rows of `data` (indices from `base`), in `order`."""
+    rows = [
+        f"{float(w)!r},{i + base},{j + base},{h.real!r},{h.imag!r}"
+        for n, w in enumerate(data.omega)
+        for i in range(data.shape[0])
+        for j in range(data.shape[1])
+        for h in [complex(data.response[i, j, n])]
+    ]
+    return rows if order is None else [rows[k] for k in order]
+
+
+def test_long_form_any_row_order_and_base(tmp_path, mimo):
+    rng = np.random.default_rng(3)
+    order = rng.permutation(4 * mimo.nfreq)
+    path = _lines(
+        tmp_path / "shuffled.csv", "omega,output,input,re,im", *_long_rows(mimo, 1, order)
+    )
+    assert_allclose(read_frequency_data(path).response, mimo.response, rtol=0)
+    # numbered from 0, blank-separated, extra column ignored
+    rows = [r.replace(",", " ") + " x" for r in _long_rows(mimo, 0)]
+    path = _lines(tmp_path / "zero.csv", "omega output input re im note", *rows)
+    assert_allclose(read_frequency_data(path).response, mimo.response, rtol=0)
+
+
+def test_long_form_polar_and_non_square(tmp_path, mimo):
+    col = mimo.select(np.arange(mimo.nfreq)).response[:, :1]  # 2 x 1
+    d = FrequencyData(mimo.omega, col)
+    path = tmp_path / "col.csv"
+    write_frequency_data_csv(path, d, form="mag_phase", units="hz")
+    back = read_frequency_data(path)
+    assert back.shape == (2, 1)
+    assert_allclose(back.response, col, rtol=TOL_POLAR)
+    # a SISO file in long form is SISO data
+    siso = FrequencyData(mimo.omega, mimo.response[1, 1])
+    path = _lines(tmp_path / "one.csv", "omega,output,input,re,im", *_long_rows(siso))
+    assert read_frequency_data(path).issiso
+
+
+LONG_HEAD = "omega,output,input,re,im"
+LONG_BAD = {
+    # name: (rows, expected message)
+    "missing pair": (
+        ["1,1,1,1,0", "1,1,2,1,0", "1,2,1,1,0", "1,2,2,1,0", "2,1,1,1,0", "2,2,2,1,0"],
+        r"incomplete \(output, input\) grid: output 1, input 2 is missing at omega = 2.0 "
+        r"\(line 6\); 2 row\(s\) missing in all: each frequency needs all 2x2 pairs",
+    ),
+    "repeated pair": (
+        ["1,1,1,1,0", "1,1,2,1,0", "1,1,1,1,0"],
+        r"line 4: output 1, input 1 at omega = 1.0 repeats line 2",
+    ),
+    "frequency written differently": (
+        ["1,1,1,1,0", "1,2,1,1,0", "1.0000000001,1,2,1,0", "1,2,2,1,0"],
+        r"output 1, input 2 is missing at omega = 1.0 \(line 2\); 4 row\(s\) missing",
+    ),
+    "non-integer index": (["1,1,1.5,1,0"], r"line 2: `output`, `input` must number .* 1, 1.5"),
+    "negative index": (["1,-1,1,1,0"], r"line 2: .* from 1 \(or 0\), got -1, 1"),
+    "numbered from 2": (["1,2,2,1,0", "1,3,3,1,0"], r"line 2: .* from 1 \(or 0\), got 2, 2"),
+    "index not a number": (["1,one,1,1,0"], r"line 2: non-numeric value 'one' in column 'output'"),
+    "non-positive frequency": (
+        ["0,1,1,1,0", "1,1,1,1,0"],
+        r"must be > 0 .*\(line 2, column 'omega'\)",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(LONG_BAD))
+def test_long_form_errors_name_what_is_wrong(tmp_path, case):
+    rows, match = LONG_BAD[case]
+    path = _lines(tmp_path / "bad.csv", LONG_HEAD, *rows)
+    with pytest.raises(DataFileError, match=match) as info:
+        read_frequency_data(path)
+    assert str(path) in str(info.value)
+    assert "\n" not in str(info.value)
+
+
+def test_long_form_needs_both_index_columns(tmp_path):
+    path = _lines(tmp_path / "half.csv", "omega,output,re,im", "1,1,1,0")
+    with pytest.raises(
+        DataFileError, match=r"column `output` alone; .* both `output` and `input`"
+    ):
+        read_frequency_data(path)

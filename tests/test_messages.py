@@ -22,10 +22,11 @@ def test_static_reference_is_refused_for_what_it_is(dc, measured, gain):
         ho.ideal_continuous(measured, ct.ss([], [], [], [[gain]]))
 
 
-def test_mimo_data_are_refused_before_the_reference_is_checked(dc, measured):
+def test_mimo_data_with_a_siso_reference_name_the_shape(dc, measured):
+    """MIMO designs exist now (issue 12): the message is the reference's shape."""
     h = measured.siso
     mimo = ho.FrequencyData(measured.omega, np.stack([[h, h], [h, h]]))
-    with pytest.raises(ho.MIMONotImplementedError, match="SISO"):
+    with pytest.raises(ValueError, match=r"`reference` must be 2x2 .* got 1x1"):
         ho.design(mimo, dc.reference, dc.sampling_time, 2, **EXACT)
 
 

@@ -20,8 +20,10 @@ import control as ct
 import numpy as np
 
 from .._json import jsonable
+from .._models import ss_matrices
 from ..data import FrequencyData
 from ..loop import LoopCheck, loop_plant, nyquist_check
+from ..realization import conditioned_realization
 from ..synthesis import DesignResult
 from .sampled import Evaluation, evaluate
 
@@ -171,6 +173,18 @@ class Assessment:
 
 
 def _controller_entry(k: ct.LTI) -> dict[str, Any]:
+    if (k.noutputs, k.ninputs) != (1, 1):
+        # MIMO: the state space (a transfer matrix has no one num/den)
+        a, b, c, d = ss_matrices(k) if isinstance(k, ct.StateSpace) else conditioned_realization(k)
+        poles = np.linalg.eigvals(a).astype(complex) if a.size else np.zeros(0, complex)
+        return {
+            "dt": float(k.dt),
+            "order": int(a.shape[0]),
+            "shape": [k.noutputs, k.ninputs],
+            "state_space": {"A": a, "B": b, "C": c, "D": d},
+            "poles": poles,
+            "pole_radius": float(np.max(np.abs(poles))) if poles.size else 0.0,
+        }
     tf = jsonable(k)  # {"num", "den", "dt"} of a SISO model
     poles = np.atleast_1d(ct.poles(k))
     return {

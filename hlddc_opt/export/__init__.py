@@ -7,6 +7,11 @@
   :func:`write_sos_csv` / :func:`read_sos_csv`, the sections as a CSV table;
 * :mod:`.c`: :func:`to_c` / :func:`write_c`, a self-contained C99 source.
 
+A MIMO (p × m) controller is exported as its state space only: the JSON document
+holds its matrices (and its response at a few points, to check them on load),
+the C source steps ``u_k = C x_k + D e_k``, ``x_{k+1} = A x_k + B e_k``; SOS forms,
+difference equations and SOS tables are SISO.
+
 What rounding the implemented coefficients does to the controller and the loop
 is analysis: :func:`hlddc_opt.analysis.quantization_check`.
 """

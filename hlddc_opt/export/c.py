@@ -1,7 +1,9 @@
-"""A discrete controller as a self-contained C99 source (an SOS cascade, DF2T).
+"""A discrete controller as a self-contained C99 source (an SOS cascade, DF2T; a MIMO
+controller as a state space).
 
-The source is the template ``templates/controller.c`` (package data), filled in
-by :func:`to_c` with the controller's name, sampling time and coefficients.
+The source is the template ``templates/controller.c`` (SISO) or
+``templates/controller_ss.c`` (MIMO), package data, filled in by :func:`to_c` with
+the controller's name, sampling time and coefficients.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import control as ct
 import numpy as np
 
 from .._json import versions
+from ._ss import is_mimo, mimo_matrices
 from .sos import SOSForm, _as_sos, _check_tol
 
 __all__ = ["to_c", "write_c"]
@@ -32,6 +35,7 @@ _C_KEYWORDS = frozenset((
 # fmt: on
 _C_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 _TEMPLATE = "controller.c"
+_TEMPLATE_SS = "controller_ss.c"
 
 
 def _check_c_name(name: Any) -> str:
@@ -54,9 +58,9 @@ def _c_literal(x: float, precision: str) -> str:
     return f"{float(x):.16e}"
 
 
-def _template() -> Template:
-    """The C source template, read from the package data."""
-    path = resources.files(__package__) / "templates" / _TEMPLATE
+def _template(name: str = _TEMPLATE) -> Template:
+    """A C source template, read from the package data."""
+    path = resources.files(__package__) / "templates" / name
     return Template(path.read_text(encoding="utf-8"))
 
 
@@ -105,6 +109,37 @@ def _fields(form: SOSForm, name: str, real: str) -> dict[str, str]:
     }
 
 
+def _matrix_rows(m: np.ndarray, real: str) -> str:
+    """The C initialiser of a matrix, one row per line."""
+    return ",\n".join("    {" + ", ".join(_c_literal(c, real) for c in row) + "}" for row in m)
+
+
+def _ss_fields(controller: ct.LTI, name: str, real: str) -> dict[str, str]:
+    """The placeholders of the state-space template. Without states, one state whose
+    rows and columns are zero (C99 has no empty arrays): the same controller."""
+    A, B, C, D = mimo_matrices(controller)
+    n, (p, m) = A.shape[0], D.shape
+    poles = np.linalg.eigvals(A) if n else np.zeros(0)
+    if n == 0:
+        A, B, C = np.zeros((1, 1)), np.zeros((1, m)), np.zeros((p, 1))
+    return {
+        "name": name,
+        "NAME": name.upper(),
+        "version": str(versions()["hlddc_opt"]),
+        "dt": repr(float(controller.dt)),
+        "n_states": str(A.shape[0]),
+        "padded": "" if n else " (a zero state: the controller is a static gain)",
+        "n_inputs": str(m),
+        "n_outputs": str(p),
+        "pole_radius": f"{float(np.max(np.abs(poles))) if poles.size else 0.0:.6f}",
+        "real": real,
+        "digits": (
+            "17 significant digits" if real == "double" else "9 significant digits (float32)"
+        ),
+        **{f"{k}_rows": _matrix_rows(v, real) for k, v in zip("ABCD", (A, B, C, D), strict=True)},
+    }
+
+
 def to_c(
     controller: ct.LTI | SOSForm,
     *,
@@ -112,7 +147,7 @@ def to_c(
     name: str = "hlddc_controller",
     integrator_tol: float = 1e-9,
 ) -> str:
-    """A self-contained C99 source implementing the controller as an SOS cascade.
+    """A self-contained C99 source implementing the controller (SOS cascade or state space).
 
     The source needs no header and no library. Its first part (between
     ``#ifndef NAME_H`` and ``#endif``) declares the state type and the two
@@ -129,11 +164,23 @@ def to_c(
     does not fuse multiply-adds (``-ffp-contract=off``; the default of GCC under
     ``-std=c99``).
 
+    A p × m controller (MIMO) is implemented as its state space instead
+    (second-order sections are SISO), in the coordinates of
+    :func:`hlddc_opt.export.to_json` (a ``StateSpace`` as given: export
+    ``DesignResult.system``)::
+
+        typedef struct { <real> x[N]; } name_state;
+        void name_reset(name_state *s);
+        void name_step(name_state *s, const <real> e[M], <real> u[P]);
+
+    which computes ``u_k = C x_k + D e_k``, then ``x_{k+1} = A x_k + B e_k``, each
+    row as ``(C x)_i + (D e)_i``, the two sums over the columns in index order.
+
     Parameters
     ----------
     controller : control.TransferFunction or control.StateSpace or SOSForm
         Discrete SISO controller (converted by :func:`hlddc_opt.export.to_sos`) or
-        its sections.
+        its sections; or a discrete p × m controller (state space).
     precision : {"double", "float"}, optional
         C type of coefficients, state and arithmetic. Coefficients are written
         with 17 significant digits (double) or, rounded to float32, with 9 and the
@@ -141,7 +188,7 @@ def to_c(
     name : str, optional
         Prefix of every C name (a valid C identifier, not a keyword).
     integrator_tol : float, optional
-        Passed to :func:`hlddc_opt.export.to_sos`.
+        Passed to :func:`hlddc_opt.export.to_sos` (SISO; unused for MIMO).
 
     Returns
     -------
@@ -160,10 +207,18 @@ def to_c(
     >>> src = to_c(ho.examples.dc_motor().hlddc_note, precision="float", name="motor")
     >>> "float motor_step(motor_state *s, float e)" in src
     True
+
+    >>> import control as ct
+    >>> pi = ct.ss(ct.tf([1.2, -1.0], [1, -1], 0.5))
+    >>> src = to_c(ct.append(pi, pi), name="tanks")
+    >>> "#define TANKS_N_INPUTS 2" in src and "void tanks_step(tanks_state *s" in src
+    True
     """
     if precision not in ("double", "float"):
         raise ValueError(f"`precision` must be 'double' or 'float', got {precision!r}.")
     name = _check_c_name(name)
+    if is_mimo(controller):
+        return _template(_TEMPLATE_SS).substitute(_ss_fields(controller, name, precision))
     form = _as_sos(controller, _check_tol(integrator_tol, "integrator_tol"))
     return _template().substitute(_fields(form, name, precision))
 
@@ -174,7 +229,7 @@ def write_c(controller: ct.LTI | SOSForm, path: str | os.PathLike, **options: An
     Parameters
     ----------
     controller : control.TransferFunction or control.StateSpace or SOSForm
-        Discrete SISO controller.
+        Discrete controller, SISO or p × m (see :func:`to_c`).
     path : str or os.PathLike
         Output file (``.c``).
     **options

@@ -16,6 +16,20 @@ condition number (below). A numerator multiplied by 10, a pole moved, a
 truncated file, non-finite coefficients, a bad ``dt``, an unknown format or
 version are each a ``ValueError`` naming the file (or ``source``) and the entry.
 
+MIMO controllers
+----------------
+Second-order sections, zeros and poles, difference equations are SISO forms: a
+p × m controller is exported as its state space only, ``x_{k+1} = A x_k + B e_k``,
+``u_k = C x_k + D e_k`` (the same format and version, with a ``shape`` entry and no
+``transfer_function``, ``zpk``, ``sos`` and ``difference_equation``). Its second
+form, for the integrity check, is its frequency response ``K(e^{jθ})`` stored at
+:data:`MIMO_CHECK_THETA`: :func:`from_json` refuses a document whose matrices do
+not have the shapes ``A (n, n)``, ``B (n, m)``, ``C (p, n)``, ``D (p, m)`` of its
+``shape`` ``[p, m]``, are not finite, or no longer give that response, within
+``CONSISTENCY_RTOL · (|C| |RB| + |CR| |B| + |CR| |A| |RB| + |D|)`` entry by entry
+(absolute values, ``R = (zI − A)⁻¹``: the first-order change of ``K(z)`` under
+relative changes of ``CONSISTENCY_RTOL`` in every matrix entry).
+
 The tolerance at a point ``z`` on the unit circle is, with ``N(z)/D(z)`` the stored
 transfer function, ``‖N‖₁ = Σ|n_k|`` and ``‖D‖₁ = Σ|d_k|``,
 ``CONSISTENCY_RTOL · (‖N‖₁ + |K(z)| ‖D‖₁)/|D(z)|``: the first-order change of
@@ -47,6 +61,8 @@ from numpy.typing import NDArray
 
 from .._json import jsonable, versions, write
 from .._models import ss_matrices
+from ..realization import state_space_response
+from ._ss import check_response, is_mimo, matrix, mimo_matrices
 from ._zpk import tf_coefficients, zpk
 from .sos import SOSForm, _as_sos, _check_controller, difference_equation, to_sos
 
@@ -55,6 +71,7 @@ __all__ = [
     "CONSISTENCY_RTOL",
     "JSON_FORMAT",
     "JSON_VERSION",
+    "MIMO_CHECK_THETA",
     "from_json",
     "read_sos_csv",
     "to_json",
@@ -68,6 +85,12 @@ JSON_VERSION = 1
 CONSISTENCY_RTOL = 1e-9
 #: Points ``e^{jθ}``, ``θ = π k/64`` (k = 1 … 64), on which the forms are compared.
 CHECK_POINTS = np.exp(1j * np.pi * np.arange(1, 65) / 64)
+#: Angles ``θ = π k/8`` (k = 1 … 8) at which a MIMO document stores ``K(e^{jθ})``.
+MIMO_CHECK_THETA = np.pi * np.arange(1, 9) / 8
+_CONVENTION = (
+    "u_k = K(z) e_k, e_k = r_k - y_k the control error read at instant k T; "
+    "u_k is held (zero-order hold) until (k+1) T"
+)
 
 
 def to_json(
@@ -82,9 +105,10 @@ def to_json(
     Parameters
     ----------
     controller : control.TransferFunction or control.StateSpace
-        Discrete-time, SISO, proper controller, dt = T.
+        Discrete-time, proper controller, dt = T: SISO, or p × m (then exported
+        as its state space only, see the module documentation).
     integrator_tol : float, optional
-        Passed to :func:`hlddc_opt.export.to_sos`.
+        Passed to :func:`hlddc_opt.export.to_sos` (SISO).
     name : str, optional
         A label stored in the document.
     metadata : dict, optional
@@ -101,7 +125,9 @@ def to_json(
         ``D``; for a state-space input only), ``zpk`` (``zeros``, ``poles`` as
         ``[re, im]`` pairs, ``gain``), ``sos`` (:meth:`SOSForm.to_dict` and the
         ``integrator_tol`` used), ``difference_equation`` (``b``, ``a``). Plain
-        lists and floats only; all finite.
+        lists and floats only; all finite. A MIMO document has ``shape``
+        (``[p, m]``), ``state_space`` and ``response`` (``theta``, ``re``, ``im``;
+        ``K(e^{jθ})`` with shape (8, p, m)) in place of the SISO forms.
 
     Examples
     --------
@@ -111,25 +137,28 @@ def to_json(
     >>> doc = json.loads(json.dumps(to_json(K)))
     >>> from_json(doc).num[0][0].tolist() == K.num[0][0].tolist()
     True
+
+    A 2 × 2 controller (two discrete PI channels) is exported as its state space:
+
+    >>> import control as ct
+    >>> pi = ct.ss(ct.tf([1.2, -1.0], [1, -1], 0.5))
+    >>> doc = json.loads(json.dumps(to_json(ct.append(pi, pi), name="pi")))
+    >>> doc["shape"], from_json(doc).nstates
+    ([2, 2], 2)
     """
-    _check_controller(controller)
     if name is not None and not isinstance(name, str):
         raise TypeError(f"`name` must be a str or None, got {type(name).__name__}.")
     if metadata is not None and not isinstance(metadata, dict):
         raise TypeError(f"`metadata` must be a dict or None, got {type(metadata).__name__}.")
+    if is_mimo(controller):
+        return _mimo_document(controller, name, metadata)
+    _check_controller(controller)
     form = to_sos(controller, integrator_tol=integrator_tol)
     zeros, poles, k = zpk(controller)
     b, a = difference_equation(controller)
     doc: dict[str, Any] = {
-        "format": JSON_FORMAT,
-        "version": JSON_VERSION,
-        "generator": f"hlddc_opt {versions()['hlddc_opt']}",
-        "name": name,
-        "dt": float(controller.dt),
-        "convention": (
-            "u_k = K(z) e_k, e_k = r_k - y_k the control error read at instant k T; "
-            "u_k is held (zero-order hold) until (k+1) T"
-        ),
+        **_head(controller, name),
+        "convention": _CONVENTION,
         "source": "tf" if isinstance(controller, ct.TransferFunction) else "ss",
         "transfer_function": _transfer_function(controller, b, a),
         "zpk": {"variable": "z", "zeros": zeros, "poles": poles, "gain": k},
@@ -148,6 +177,49 @@ def to_json(
     return jsonable(doc)
 
 
+def _head(controller: ct.LTI, name: str | None) -> dict[str, Any]:
+    """The first entries of every document: format, version, generator, name, dt."""
+    return {
+        "format": JSON_FORMAT,
+        "version": JSON_VERSION,
+        "generator": f"hlddc_opt {versions()['hlddc_opt']}",
+        "name": name,
+        "dt": float(controller.dt),
+    }
+
+
+def _mimo_document(
+    controller: ct.LTI, name: str | None, metadata: dict[str, Any] | None
+) -> dict[str, Any]:
+    """The document of a p × m controller: its state space and its check response."""
+    A, B, C, D = mimo_matrices(controller)
+    h = state_space_response(A, B, C, D, np.exp(1j * MIMO_CHECK_THETA))  # (p, m, 8)
+    if not np.all(np.isfinite(h)):
+        raise ValueError(
+            "`controller` has a pole on the unit circle at a check point z = e^(j pi k/8) "
+            "(MIMO_CHECK_THETA): its response there is infinite."
+        )
+    doc: dict[str, Any] = {
+        **_head(controller, name),
+        "convention": _CONVENTION.replace("u_k = K(z) e_k", "u_k = K(z) e_k (vectors)"),
+        "source": "ss",
+        "shape": [int(D.shape[0]), int(D.shape[1])],
+        "state_space": {
+            "equations": "x_(k+1) = A x_k + B e_k, u_k = C x_k + D e_k",
+            **dict(zip("ABCD", (A, B, C, D), strict=True)),
+        },
+        "response": {
+            "variable": "z = exp(j theta)",
+            "theta": MIMO_CHECK_THETA,
+            "re": np.moveaxis(h.real, -1, 0),
+            "im": np.moveaxis(h.imag, -1, 0),
+        },
+    }
+    if metadata is not None:
+        doc["metadata"] = metadata
+    return jsonable(doc)
+
+
 def _transfer_function(controller: ct.LTI, b: NDArray, a: NDArray) -> dict[str, Any]:
     """The ``transfer_function`` entry: a TF's own coefficients, or those of ``(b, a)``."""
     tf = controller if isinstance(controller, ct.TransferFunction) else ct.tf(b, a, controller.dt)
@@ -161,7 +233,7 @@ def write_json(controller: ct.LTI, path: str | os.PathLike, **options: Any) -> P
     Parameters
     ----------
     controller : control.TransferFunction or control.StateSpace
-        Discrete SISO controller.
+        Discrete controller, SISO or p × m (state space only).
     path : str or os.PathLike
         Output file.
     **options
@@ -217,7 +289,8 @@ def _check_header(doc: dict[str, Any], where: str) -> float:
             f"{where}: unknown version {v!r} of the {JSON_FORMAT} format; this hlddc_opt "
             f"reads version {JSON_VERSION} (a newer file needs a newer hlddc_opt)."
         )
-    missing = [k for k in ("dt", "transfer_function", "zpk", "sos") if k not in doc]
+    keys = _MIMO_KEYS if "shape" in doc else ("dt", "transfer_function", "zpk", "sos")
+    missing = [k for k in keys if k not in doc]
     if missing:
         raise ValueError(f"{where}: the document lacks the key(s) {missing}.")
     if doc.get("source", "tf") not in ("tf", "ss"):
@@ -355,6 +428,40 @@ class _Forms:
         return tol, snap, keep
 
 
+_MIMO_KEYS = ("dt", "shape", "state_space", "response")
+
+
+def _mimo_forms(doc: dict[str, Any], where: str) -> tuple[NDArray, ...]:
+    """The state space of a MIMO document, its shapes and its stored response checked."""
+    shape = doc["shape"]
+    if (
+        not isinstance(shape, list)
+        or len(shape) != 2
+        or not all(isinstance(x, int) and not isinstance(x, bool) and x >= 1 for x in shape)
+    ):
+        raise ValueError(f"{where}: `shape` must be [p, m], two positive integers, got {shape!r}.")
+    p, m = shape
+    ss = _entry(doc, "state_space", where, tuple("ABCD"))
+    a = ss["A"]
+    n = len(a) if isinstance(a, list) else -1
+    if n < 0:
+        raise ValueError(f"{where}: `state_space.A` must be a square matrix (a list of rows).")
+    dims = {"A": (n, n), "B": (n, m), "C": (p, n), "D": (p, m)}
+    A, B, C, D = (matrix(ss[k], f"state_space.{k}", where, dims[k]) for k in "ABCD")
+    r = _entry(doc, "response", where, ("theta", "re", "im"))
+    theta = _array(r["theta"], "response.theta", where, 1)
+    k = theta.size
+    re_, im_ = (_array(r[x], f"response.{x}", where, 3) for x in ("re", "im"))
+    if k == 0 or re_.shape != (k, p, m) or im_.shape != (k, p, m):
+        raise ValueError(
+            f"{where}: `response.re` and `response.im` must have shape ({k}, {p}, {m}) "
+            f"(theta, outputs, inputs), got {re_.shape} and {im_.shape}."
+        )
+    stored = np.moveaxis(re_ + 1j * im_, 0, -1)
+    check_response((A, B, C, D), theta, stored, where, CONSISTENCY_RTOL)
+    return A, B, C, D
+
+
 def _check_consistency(forms: _Forms, where: str) -> None:
     """Refuse a document whose forms do not describe one controller (module docstring)."""
     z = CHECK_POINTS
@@ -444,6 +551,15 @@ def from_json(
         raise ValueError(f"`form` must be one of {forms_} or None, got {form!r}.")
     doc, where = _load(source)
     dt = _check_header(doc, where)
+    if "shape" in doc:
+        quad = _mimo_forms(doc, where)
+        if form not in (None, "ss"):
+            p, m = doc["shape"]
+            raise ValueError(
+                f"`form` = {form!r}: {where} is a {p}x{m} controller, exported as its state "
+                "space only (form 'ss' or None)."
+            )
+        return ct.ss(*quad, dt)
     forms = _Forms(doc, where, dt)
     _check_consistency(forms, where)
     form = form or doc.get("source", "tf")

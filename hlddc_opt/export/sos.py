@@ -56,7 +56,8 @@ def _check_controller(controller: Any, name: str = "controller") -> ct.LTI:
     if controller.ninputs != 1 or controller.noutputs != 1:
         raise ValueError(
             f"`{name}` must be SISO, got {controller.noutputs} outputs and "
-            f"{controller.ninputs} inputs."
+            f"{controller.ninputs} inputs: second-order sections and difference equations are "
+            "SISO forms; a MIMO controller is exported as its state space (to_json, to_c)."
         )
     if isinstance(controller, ct.TransferFunction):
         num, den = tf_coefficients(controller, name)

@@ -9,8 +9,9 @@ IPOPT, :mod:`.nonlinear`) optimisation; :mod:`.problem` holds what both share an
 
 from ..exceptions import LoopGuaranteeWarning, RefinementError, RefinementWarning
 from ..ideal import needs_integrator
-from .driver import RefinementResult, refine
+from .driver import refine
 from .options import DEFAULT_MODULUS_MARGIN, RefineOptions
+from .shared import RefinementResult
 from .structure import Structure, fits_structure, structure_parameters
 
 __all__ = [

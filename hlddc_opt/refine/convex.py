@@ -47,7 +47,13 @@ from ..exceptions import RefinementError
 from .problem import EPS_LOOP, EPS_POLE, ConditionGrids, Problem
 from .structure import project_roots
 
-__all__ = ["ConvexOutcome", "PartialFractions", "solve_convex"]
+__all__ = [
+    "CLARABEL_RETRIES",
+    "ConvexOutcome",
+    "PartialFractions",
+    "clarabel_solve",
+    "solve_convex",
+]
 
 MAX_REPAIRS = 10
 SEPARATION = 1e-3  # of the basis poles
@@ -287,19 +293,50 @@ class _QP:
 
     def solve(self, opts: dict[str, Any]) -> tuple[NDArray | None, str, float]:
         t0 = time.perf_counter()
-        try:
-            with warnings.catch_warnings():
-                # "solution may be inaccurate": the status says so, and every iterate
-                # is verified independently of the solver
-                warnings.simplefilter("ignore", UserWarning)
-                self.prob.solve(solver=cp.CLARABEL, **opts)
-        except cp.error.SolverError as exc:
-            return None, f"solver error: {exc}", time.perf_counter() - t0
+        error = clarabel_solve(self.prob, opts)
+        if error is not None:
+            return None, error, time.perf_counter() - t0
         status = self.prob.status
         if status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
             return None, status, time.perf_counter() - t0
         x = self.s * spla.solve_triangular(self.R, self.y.value)
         return x, status, time.perf_counter() - t0
+
+
+#: settings tried, in order, when Clarabel fails numerically with its defaults
+#: (measured: on the flexible transmission with 2 % noise, denoised, a first QP ended
+#: in InsufficientProgress with the defaults and solved with either of these)
+CLARABEL_RETRIES = ({"equilibrate_enable": False}, {"static_regularization_constant": 1e-6})
+
+
+def clarabel_solve(prob: cp.Problem, opts: dict[str, Any]) -> str | None:
+    """Solve with Clarabel; on a solver failure, again with :data:`CLARABEL_RETRIES`
+    (unless the user gave solver options). Returns the failure, or None.
+
+    Parameters
+    ----------
+    prob : cvxpy.Problem
+        The program.
+    opts : dict
+        Clarabel options.
+
+    Returns
+    -------
+    str or None
+    """
+    tries = [opts] if opts else [{}, *CLARABEL_RETRIES]
+    error = None
+    for extra in tries:
+        try:
+            with warnings.catch_warnings():
+                # "solution may be inaccurate": the status says so, and every iterate
+                # is verified independently of the solver
+                warnings.simplefilter("ignore", UserWarning)
+                prob.solve(solver=cp.CLARABEL, **extra)
+            return None
+        except cp.error.SolverError as exc:
+            error = f"solver error: {exc}"
+    return error
 
 
 def _stack(m: NDArray) -> NDArray:

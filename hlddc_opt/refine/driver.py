@@ -16,128 +16,34 @@ cvxpy and CasADi take about a second to import.
 
 from __future__ import annotations
 
+import itertools
 import time
 import warnings
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import dataclass
 from typing import Any, Literal
 
 import control as ct
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from .._models import to_transfer_function
 from ..data import FrequencyData, as_frequency_data
 from ..exceptions import (
-    LoopGuaranteeWarning,
-    MIMONotImplementedError,
     RefinementError,
     RefinementWarning,
 )
 from ..ideal import needs_integrator, plant_integrators
-from ..loop import LoopCheck, loop_plant
+from ..loop import LoopCheck
 from ..tracking import TrackingObjective
 from .options import RefineOptions
 from .problem import LoopTerms, Problem, initial_poles, resolve_weight
+from .shared import RefinementResult, loop_data, resolve_radius
 from .structure import Structure, fits_structure, structure_parameters
 
 __all__ = ["RefinementResult", "refine"]
 
 Central = tuple[str, ct.LTI | Callable[[], ct.LTI]]
-
-
-@dataclass(frozen=True, eq=False)
-class RefinementResult:
-    """A refined controller and the story of its solve.
-
-    Attributes
-    ----------
-    system : control.StateSpace
-        The controller (dt = T).
-    controller : control.TransferFunction
-        The same as a transfer function ``N/(F D)``.
-    method : str
-        ``"convex"`` or ``"nonlinear"``.
-    structure : Structure
-        Order, fixed factor (integrator) and properness.
-    objective : str
-        ``"interpolation"`` or ``"model_matching"``.
-    weights : ndarray, shape (N,)
-        ``w_i``.
-    initial_objective, final_objective : float
-        ``J`` of the starting controller and of the result (same weights).
-    history : list of float
-        ``J`` of each iterate (convex iterations, then the nonlinear solve).
-    iterations : int
-        Convex iterations, plus IPOPT iterations for the nonlinear method.
-    status : str
-        ``"converged"``, ``"max_iter"``, IPOPT's return status, ...
-    solver : str
-        ``"CLARABEL"`` or ``"CLARABEL+IPOPT"``.
-    solve_time, run_time : float
-        Time in the solvers, and of the whole refinement (s).
-    error : ndarray, shape (N,)
-        Relative interpolation error per frequency.
-    poles : ndarray
-        Controller poles.
-    stability_radius : float
-    guarantees : dict of str
-        What holds and how it was established (``controller_poles``, ``loop``).
-    loop_check : LoopCheck or None
-        A posteriori data-based check of the loop on the dense grid.
-    central : str
-        Which stabilising controller served as the first loop central.
-    central_failures : list of (str, str)
-        The candidates passed over before it, and why.
-    """
-
-    system: ct.StateSpace = field(repr=False)
-    controller: ct.TransferFunction = field(repr=False)
-    method: str
-    structure: Structure = field(repr=False)
-    objective: str
-    weights: NDArray = field(repr=False)
-    initial_objective: float
-    final_objective: float
-    history: list = field(repr=False)
-    iterations: int
-    status: str
-    solver: str
-    solve_time: float
-    run_time: float
-    error: NDArray = field(repr=False)
-    poles: NDArray = field(repr=False)
-    stability_radius: float
-    guarantees: dict = field(repr=False)
-    loop_check: LoopCheck | None = field(repr=False)
-    central: str
-    central_failures: list = field(default_factory=list, repr=False)
-
-    @property
-    def improvement(self) -> float:
-        """Relative decrease of the objective, ``1 − J_final/J_initial``."""
-        return 1.0 - self.final_objective / self.initial_objective
-
-    def to_dict(self) -> dict:
-        """The scalar story of the solve as plain data."""
-        return {
-            "method": self.method,
-            "objective": self.objective,
-            "initial_objective": self.initial_objective,
-            "final_objective": self.final_objective,
-            "improvement": self.improvement,
-            "iterations": self.iterations,
-            "status": self.status,
-            "solver": self.solver,
-            "solve_time": self.solve_time,
-            "run_time": self.run_time,
-            "stability_radius": self.stability_radius,
-            "integrator": self.structure.integrator,
-            "strictly_proper": self.structure.strictly_proper,
-            "guarantees": dict(self.guarantees),
-            "central": self.central,
-            "central_failures": [list(f) for f in self.central_failures],
-        }
 
 
 @dataclass(frozen=True, eq=False)
@@ -169,41 +75,6 @@ def _structure(
     if order < fixed.size - 1 or order < 1:
         raise ValueError(f"`order` = {order} leaves no room for the integrator.")
     return Structure(order=int(order), fixed=fixed, strictly_proper=bool(strictly_proper))
-
-
-#: ``σ`` of ``stability_radius="auto"``, relative to the reference's slowest pole
-DECAY_FRACTION = 0.02
-
-
-def _radius(radius: float | str, reference: ct.LTI | None, sampling_time: float) -> float:
-    """``stability_radius``, ``"auto"`` resolved: ``e^{−σT}``, ``σ = 0.02 min|p(M)|``."""
-    if radius != "auto":
-        return float(radius)
-    poles = np.atleast_1d(ct.poles(reference)) if reference is not None else np.zeros(0)
-    if poles.size == 0:
-        return 0.98
-    sigma = DECAY_FRACTION * float(np.min(np.abs(poles)))
-    return float(np.clip(np.exp(-sigma * sampling_time), 0.5, 1.0 - 1e-7))
-
-
-def _loop_data(
-    plant: FrequencyData | None, sampling_time: float, opts: RefineOptions, feedthrough: Any
-) -> tuple[bool, FrequencyData | None, bool, list[str]]:
-    """Whether the loop condition is on, and ``P_d⁻`` on the dense grid, exact or why not."""
-    loop_on = plant is not None if opts.loop == "auto" else bool(opts.loop)
-    if not loop_on:
-        return False, None, False, []
-    if plant is None:
-        raise ValueError("`loop=True` needs the continuous plant data `plant`.")
-    plant = as_frequency_data(plant, "plant", continuous=True)
-    pd, reasons = loop_plant(plant, sampling_time, n=opts.loop_grid_size, feedthrough=feedthrough)
-    if reasons:
-        warnings.warn(
-            "the closed-loop stability guarantee is approximate: " + "; ".join(reasons),
-            LoopGuaranteeWarning,
-            stacklevel=4,  # the caller of refine()
-        )
-    return True, pd, not reasons, reasons
 
 
 def _low_gain(problem: Problem) -> Callable[[], ct.LTI]:
@@ -241,15 +112,11 @@ def _low_gain(problem: Problem) -> Callable[[], ct.LTI]:
     return build
 
 
-def _pick_central(
-    problem: Problem, centrals: Sequence[Central]
-) -> tuple[list[tuple[str, ct.LTI]], list[tuple[str, str]]]:
-    """The first candidate (evaluated only when needed) that stabilises the loop, and
-    why each one before it was passed over (a candidate that fails is skipped)."""
-    failures: list[tuple[str, str]] = []
-    candidates = list(centrals)
-    if problem.plant_unstable == 0:
-        candidates.append(("low gain", _low_gain(problem)))
+def _stabilising(
+    problem: Problem, candidates: list[Central], failures: list[tuple[str, str]]
+) -> Iterator[tuple[str, ct.LTI]]:
+    """The candidates that stabilise the loop, evaluated one at a time when asked for;
+    why each other one was passed over goes to `failures`."""
     for name, cand in candidates:
         try:
             k = cand() if callable(cand) and not isinstance(cand, ct.LTI) else cand
@@ -261,13 +128,31 @@ def _pick_central(
             continue
         chk = problem.loop_ok(k)
         if chk.stable:
-            return [(name, k)], failures
-        failures.append((name, f"loop not stable on the data (winding {chk.winding})"))
-    tried = "; ".join(f"{n}: {r}" for n, r in failures) or "none given"
-    raise RefinementError(
-        "no controller stabilises the loop on these data to start from "
-        f"(tried: {tried}); pass a stabilising `initial=` controller."
-    )
+            yield name, k
+        else:
+            failures.append((name, f"loop not stable on the data (winding {chk.winding})"))
+
+
+def _pick_central(
+    problem: Problem, centrals: Sequence[Central]
+) -> tuple[Iterable[tuple[str, ct.LTI]], list[tuple[str, str]]]:
+    """The stabilising candidates, in order: the first found now (a candidate that
+    fails is skipped), the others evaluated only if the convex program is infeasible
+    (or its solver fails) from every one before them; and why candidates were passed
+    over."""
+    failures: list[tuple[str, str]] = []
+    candidates = list(centrals)
+    if problem.plant_unstable == 0:
+        candidates.append(("low gain", _low_gain(problem)))
+    found = _stabilising(problem, candidates, failures)
+    first = next(found, None)
+    if first is None:
+        tried = "; ".join(f"{n}: {r}" for n, r in failures) or "none given"
+        raise RefinementError(
+            "no controller stabilises the loop on these data to start from "
+            f"(tried: {tried}); pass a stabilising `initial=` controller."
+        )
+    return itertools.chain([first], found), failures
 
 
 def _warn_convex_stop(status: str, opts: RefineOptions) -> None:
@@ -420,7 +305,7 @@ def _setup(
 ) -> _Setup:
     structure = _structure(target, order, opts.integrator, opts.strictly_proper, reference, plant)
     weights = resolve_weight(opts.weight, target, plant_grid, reference_grid)
-    loop_on, pd, loop_exact, reasons = _loop_data(plant, target.sampling_time, opts, feedthrough)
+    loop_on, pd, loop_exact, reasons = loop_data(plant, target.sampling_time, opts, feedthrough)
     counts = {}
     if plant is not None:
         counts = {
@@ -435,7 +320,7 @@ def _setup(
         structure=structure,
         weights=weights,
         objective=opts.objective,
-        stability_radius=_radius(opts.stability_radius, reference, target.sampling_time),
+        stability_radius=resolve_radius(opts.stability_radius, reference, target.sampling_time),
         plant_grid=plant_grid,
         reference_grid=reference_grid,
         loop_plant=pd,
@@ -518,8 +403,6 @@ def refine(
     """
     t_start = time.perf_counter()
     target = as_frequency_data(target, "target", continuous=False)
-    if not target.issiso:
-        raise MIMONotImplementedError("refine() handles SISO controllers.")
     if method not in ("convex", "nonlinear"):
         raise ValueError(f"`method` must be 'convex' or 'nonlinear', got {method!r}.")
     if options is not None and option_values:
@@ -527,6 +410,14 @@ def refine(
     opts = options or RefineOptions.from_kwargs(**option_values)
     if plant is not None:
         plant = as_frequency_data(plant, "plant", continuous=True)
+    if not target.issiso:
+        from .mimo import refine_mimo
+
+        return refine_mimo(
+            target, initial, order=order, method=method, plant=plant, plant_grid=plant_grid,
+            reference_grid=reference_grid, reference=reference, centrals=centrals,
+            feedthrough=feedthrough, opts=opts,
+        )  # fmt: skip
     setup = _setup(
         target, initial, order, plant, plant_grid, reference_grid, reference, feedthrough, opts
     )

@@ -5,7 +5,11 @@
 * :mod:`.figures`: matplotlib figures (each function returns a ``Figure``;
   :func:`save_figure` writes it);
 * :mod:`.write`: ``report.json``, ``report.md`` and the PNG figures
-  (:func:`write_report`), ``sweep.json`` and ``sweep.png`` (:func:`write_sweep`).
+  (:func:`write_report`), ``sweep.json`` and ``sweep.png`` (:func:`write_sweep`);
+* ``_style`` (private): colours, markers, limits, dB and phase, without matplotlib.
+
+Square p × p (MIMO) designs get the same files: step responses channel by channel,
+the controllers' entries, the ISE per reference channel and the interaction.
 
 Nothing here measures anything: the numbers come from
 :func:`hlddc_opt.analysis.assess` and the results' ``to_dict()``.

@@ -38,6 +38,25 @@ from ..data import FrequencyData
 from ..interpolation import LoewnerFit
 from ..sampling import holder
 from ..sweep import SweepResult
+from ._style import (
+    _MARKERS,
+    MARGIN_CLIP,
+    PER_PANEL,
+    REFERENCE_COLOR,
+    RHO_CLIP,
+    _db,
+    _finite_limits,
+    _frequency_band,
+    _groups,
+    _legend,
+    _marks,
+    _nyquist_line,
+    _phase_deg,
+    _same_fits,
+    _style,
+    _sweep_series,
+    design_colors,
+)
 
 __all__ = [
     "DPI",
@@ -52,63 +71,16 @@ __all__ = [
 ]
 
 DPI = 120
-#: Most designs drawn in one panel; more are split into columns of at most this many.
-PER_PANEL = 5
 #: The figure class every function returns (standalone: no pyplot).
 Figure = matplotlib.figure.Figure
 _RC = {"font.size": 10, "axes.titlesize": 11, "axes.labelsize": 10, "legend.fontsize": 8.5,
        "xtick.labelsize": 9, "ytick.labelsize": 9, "axes.grid": True, "grid.alpha": 0.3,
        "grid.linestyle": ":"}  # fmt: skip
-# blue, red, green, orange, purple, brown, pink, cyan, olive, grey
-_PALETTE = ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd")
-_PALETTE += ("#8c564b", "#e377c2", "#17becf", "#bcbd22", "#7f7f7f")
-_LINESTYLES = ("-", "--", "-.", ":")
-_MARKERS = ("o", "s", "^", "D", "v", "P", "X", "<", ">", "*", "h", "p")
-#: Markers along a curve (staggered between the curves of a panel).
-_MARKS_PER_CURVE = 10
-REFERENCE_COLOR = "black"
-
-
-def design_colors(labels: Sequence[str]) -> dict[str, str]:
-    """One colour per design label, in order (cycling after ten).
-
-    Parameters
-    ----------
-    labels : sequence of str
-        Design labels, in the order of the report.
-
-    Returns
-    -------
-    dict of str to str
-        Matplotlib colour of each label.
-    """
-    return {lab: _PALETTE[i % len(_PALETTE)] for i, lab in enumerate(labels)}
-
-
-def _style(i: int, label: str, colors: Mapping[str, str] | None) -> dict:
-    """Colour and line style of design `i` (line styles change every two designs)."""
-    color = (colors or {}).get(label, _PALETTE[i % len(_PALETTE)])
-    return {"color": color, "linestyle": _LINESTYLES[(i // 2) % len(_LINESTYLES)]}
-
-
-def _marks(i: int, j: int, n_points: int, n_curves: int, size: float = 4.5) -> dict:
-    """Hollow markers of design `i`, the `j`-th of `n_curves` curves of a panel: about
-    :data:`_MARKS_PER_CURVE` per curve, shifted from curve to curve (overlaps show)."""
-    step = max(1, n_points // _MARKS_PER_CURVE)
-    every = ((j * step) // max(n_curves, 1), step)
-    return {"marker": _MARKERS[i % len(_MARKERS)], "markevery": every, "markersize": size,
-            "markerfacecolor": "none"}  # fmt: skip
 
 
 def _handle(st: dict, marker: str, label: str) -> mlines.Line2D:
     """Legend entry of a design: its line style, colour and marker."""
     return mlines.Line2D([], [], marker=marker, markerfacecolor="none", label=label, **st)
-
-
-def _groups(n: int, per_panel: int = PER_PANEL) -> list[range]:
-    """`n` designs in consecutive groups of at most `per_panel`, balanced."""
-    size = math.ceil(n / max(1, math.ceil(n / per_panel))) if n else 1
-    return [range(k, min(k + size, n)) for k in range(0, n, size)]
 
 
 def _columns(fig, nrows: int, n: int, size: tuple[float, float], height: float, **kwargs):
@@ -175,34 +147,53 @@ def save_figure(fig: matplotlib.figure.Figure, path: str | os.PathLike) -> Path:
     return out
 
 
-def _nyquist_line(ax: matplotlib.axes.Axes, sampling_time: float, *, label: bool) -> None:
-    text = f"Nyquist π/T = {np.pi / sampling_time:.4g} rad/s" if label else None
-    ax.axvline(np.pi / sampling_time, color="0.35", linestyle="--", linewidth=1.0, label=text)
-
-
-def _legend(ax, n_entries: int, *, loc="best", handles: list | None = None, below=False) -> None:
-    """Legend inside the axes when short, outside on the right when long, or below
-    the axes (`below`, for the columns of a split figure)."""
-    kw = {} if handles is None else {"handles": handles}
-    if below:
-        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.22), ncol=2, frameon=False, **kw)
-    elif n_entries > 6:
-        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, **kw)
-    else:
-        ax.legend(loc=loc, framealpha=0.9, **kw)
-
-
-def _finite_limits(arrays: Sequence[NDArray], pad: float = 0.08) -> tuple[float, float] | None:
-    vals = [np.asarray(a, dtype=float) for a in arrays if np.size(a)]
-    vals = [v[np.isfinite(v)] for v in vals if np.any(np.isfinite(v))]
-    if not vals:
-        return None
-    lo, hi = min(float(v.min()) for v in vals), max(float(v.max()) for v in vals)
-    span = hi - lo if hi > lo else max(abs(hi), 1.0)
-    return lo - pad * span, hi + pad * span
-
-
 # ======================================================================= step
+def _grid_finish(fig, axes, text: str, xlabel: str, handles: list) -> None:
+    """Title, x labels, layout and one legend below a grid of panels."""
+    for ax in axes[-1]:
+        ax.set_xlabel(xlabel)
+    fig.suptitle(text, fontsize=10.5)
+    fig.tight_layout()
+    fig.legend(handles=_with_markers(handles), loc="upper center", bbox_to_anchor=(0.5, 0.0),
+               ncol=2, frameon=False)  # fmt: skip
+
+
+def _channel_steps(fig, evaluations, colors, title: str | None) -> matplotlib.figure.Figure:
+    """A square p × p loop: outputs ``y_ij`` (top p rows) and held controls ``u_ij``
+    (bottom p rows), column j the unit step on reference channel j."""
+    ev0 = evaluations[0][1]
+    p = ev0.y.shape[0]
+    fig, axes = _subplots(fig, 2 * p, p, figsize=(3.6 * p + 1.6, 4.6 * p + 1.0), sharex=True,
+                          sharey="row", squeeze=False)  # fmt: skip
+    handles = []
+    for k, (label, ev) in enumerate(evaluations):
+        st, mk = _style(k, label, colors), _marks(k, k, ev.t_samples.size, len(evaluations), 3.5)
+        for i, j in np.ndindex(p, p):
+            axes[i, j].plot(ev.t, ev.y[i, j], lw=1.3, **st)
+            axes[i, j].plot(ev.t_samples, ev.y_samples[i, j], ls="none", color=st["color"], **mk)
+            axes[p + i, j].step(ev.t_samples, ev.u_samples[i, j], where="post", lw=1.1, **st, **mk)
+        tag = f"{label} (ISE {ev.ise:.3g}, interaction {ev.interaction:.2g})"
+        handles.append(_handle(st, mk["marker"], tag if ev.stable else f"{label} (UNSTABLE)"))
+    ref = {"color": REFERENCE_COLOR, "lw": 1.6, "linestyle": (0, (5, 3)), "zorder": 5}
+    stable = [ev for _, ev in evaluations if ev.stable] or [ev for _, ev in evaluations]
+    for i, j in np.ndindex(p, p):
+        (line,) = axes[i, j].plot(ev0.t, ev0.y_reference[i, j], label="reference M", **ref)
+        axes[i, j].set_title(f"$y_{i + 1}$, step on $r_{j + 1}$", fontsize=9.5)
+        axes[p + i, j].set_title(f"$u_{i + 1}$, step on $r_{j + 1}$", fontsize=9.5)
+    for i in range(p):
+        for r, arrays in ((i, [ev0.y_reference[i]] + [ev.y[i] for ev in stable]),
+                          (p + i, [ev.u_samples[i] for ev in stable])):  # fmt: skip
+            if lim := _finite_limits(arrays):
+                axes[r, 0].set_ylim(*lim)
+        axes[i, 0].set_ylabel(f"output $y_{i + 1}$ (–)")
+        axes[p + i, 0].set_ylabel(f"control $u_{i + 1}$ (–)")
+    axes[0, 0].set_xlim(0.0, ev0.t_final)
+    handles += [line, _handle({"color": "k", "linestyle": "none"}, "o", "samples y(kT⁻)")]
+    text = title or f"Step responses, channel by channel (T = {ev0.sampling_time:g} s)"
+    _grid_finish(fig, axes, text, "time t (s)", handles)
+    return fig
+
+
 def _step_column(axes, evaluations: Sequence[tuple[str, Evaluation]], group: range, colors):
     """Draw the designs of `group` into one column (y, error, u); their legend entries."""
     ax_y, ax_e, ax_u = axes
@@ -259,10 +250,21 @@ def plot_step_responses(
     loops are drawn but do not set the axis limits, and say so in the legend.
     Beyond :data:`PER_PANEL` designs, one column per group of designs, the axes
     shared.
+
+    A square p × p loop (:func:`hlddc_opt.evaluate` steps each reference channel
+    in turn) is drawn channel by channel: a grid of p columns, column j the unit
+    step on reference j, with the outputs ``y_ij(t)`` (and ``m_ij(t)``) in the top
+    p rows and the held controls ``u_ij`` in the bottom p rows; the legend gives
+    each loop's summed ISE and its interaction (the worst off-diagonal peak).
     """
     if not evaluations:
         raise ValueError("`evaluations` is empty: nothing to plot.")
     ev0 = evaluations[0][1]
+    if np.ndim(ev0.y) == 3:
+        if any(np.shape(ev.y)[:2] != ev0.y.shape[:2] for _, ev in evaluations):
+            raise ValueError("`evaluations` mix loops of different sizes.")
+        with mpl.rc_context(_RC):
+            return _channel_steps(fig, evaluations, colors, title)
     with mpl.rc_context(_RC):
         rows = {"height_ratios": [2.2, 1.1, 1.1]}
         fig, axes, groups = _columns(fig, 3, len(evaluations), (8.0, 8.2), 9.0, gridspec_kw=rows)
@@ -292,27 +294,6 @@ def plot_step_responses(
 
 
 # ================================================================== frequency
-def _db(h: NDArray) -> NDArray:
-    with np.errstate(divide="ignore"):
-        return 20.0 * np.log10(np.abs(h))
-
-
-def _phase_deg(h: NDArray) -> NDArray:
-    ph = np.rad2deg(np.unwrap(np.angle(h)))
-    if ph.size:
-        ph = ph - 360.0 * np.round(ph[0] / 360.0)
-    return ph
-
-
-def _frequency_band(T: float, ideal, targets, omega_max) -> tuple[float, float]:
-    nyq = np.pi / T
-    lows = [d.omega[0] for d in [ideal, *(t for _, t in targets)] if d is not None]
-    w_lo = min(lows) if lows else 1e-2 * nyq
-    w_hi = 3.0 * nyq if ideal is None else min(3.0 * nyq, float(ideal.omega[-1]))
-    w_hi = w_hi if omega_max is None else float(omega_max)
-    return w_lo, max(w_hi, 1.05 * nyq)
-
-
 def _references(ax_m, ax_p, T: float, w_hi: float, ideal, targets) -> list[NDArray]:
     """K* and the targets (times the holder) in one column; their magnitudes (dB)."""
     mags = []
@@ -339,6 +320,42 @@ _BODE_SUBTITLE = (
     "\n" + r"$K^\star(j\omega)$ (continuous), $K_d(e^{j\omega T})\,R(j\omega)$ "
     r"(discrete, $R$: ideal holder), targets $\Psi_i\,R(j\omega_i)$"
 )
+
+
+def _entry_magnitudes(fig, T: float, band, controllers, ideal, targets, colors, title):
+    """A p × m controller: the magnitude of each entry, in a p × m grid of panels."""
+    shapes = {d.shape for d in [ideal, *(t for _, t in targets)] if d is not None}
+    shapes |= {(k.noutputs, k.ninputs) for _, k in controllers}
+    if len(shapes) != 1:
+        raise ValueError(f"the controllers, `ideal` and `targets` differ in shape: {shapes}.")
+    ((p, m),) = shapes
+    w_lo, w_hi = band
+    w_disc = np.logspace(np.log10(w_lo), np.log10(np.pi / T * (1 - 1e-3)), 1500)
+    kz = [discrete_response(k, w_disc) * holder(1j * w_disc, T) for _, k in controllers]
+    fig, axes = _subplots(fig, p, m, figsize=(4.2 * m + 1.4, 3.0 * p + 1.2), sharex=True,
+                          squeeze=False)  # fmt: skip
+    for i, j in np.ndindex(p, m):
+        ax = axes[i, j]
+        if ideal is not None:
+            sel = ideal.omega <= w_hi * (1 + 1e-12)
+            h, kw = ideal.response[i, j, sel], {"color": REFERENCE_COLOR, "lw": 2.0}
+            ax.semilogx(ideal.omega[sel], _db(h), label=r"$K^\star(j\omega)$", **kw)
+        for n, (label, tgt) in enumerate(targets):
+            h = tgt.response[i, j] * holder(1j * tgt.omega, T)
+            kw = {"marker": "os^D"[n % 4], "markersize": 3.5, "markerfacecolor": "none"}
+            ax.semilogx(tgt.omega, _db(h), ls="none", color="0.55" if n else "0.25", label=label,
+                        **kw)  # fmt: skip
+        for c, (label, _) in enumerate(controllers):
+            st = {**_style(c, label, colors), **_marks(c, c, w_disc.size, len(controllers))}
+            ax.semilogx(w_disc, _db(kz[c][i, j]), lw=1.2, label=label, **st)
+        _nyquist_line(ax, T, label=i == j == 0)
+        ax.set_title(f"entry ({i + 1}, {j + 1}): $e_{j + 1}$ to $u_{i + 1}$", fontsize=9.5)
+        axes[i, 0].set_ylabel("magnitude (dB)")
+    axes[0, 0].set_xlim(w_lo, w_hi)
+    text = (title or f"Controllers, holder included (T = {T:g} s)") + _BODE_SUBTITLE
+    handles = axes[0, 0].get_legend_handles_labels()[0]
+    _grid_finish(fig, axes, text, "frequency ω (rad/s)", handles)
+    return fig
 
 
 def plot_frequency_responses(
@@ -382,10 +399,23 @@ def plot_frequency_responses(
     Returns
     -------
     matplotlib.figure.Figure
+
+    Notes
+    -----
+    A p × m controller (MIMO data, targets and controllers) is drawn entry by
+    entry, the magnitude only, in a p × m grid of panels.
     """
     T = float(sampling_time)
     nyq = np.pi / T
     w_lo, w_hi = _frequency_band(T, ideal, targets, omega_max)
+    models = [k for _, k in controllers]
+    if any(d is not None and not d.issiso for d in [ideal, *(t for _, t in targets)]) or any(
+        (k.noutputs, k.ninputs) != (1, 1) for k in models
+    ):
+        with mpl.rc_context(_RC):
+            return _entry_magnitudes(
+                fig, T, (w_lo, w_hi), controllers, ideal, targets, colors, title
+            )
     # K_d(e^{jωT}) is periodic: past π/T the curves would only mirror it
     w_disc = np.logspace(np.log10(w_lo), np.log10(nyq * (1 - 1e-3)), 1500)
     r_disc = holder(1j * w_disc, T)
@@ -421,21 +451,6 @@ def plot_frequency_responses(
 
 
 # ============================================================ singular values
-def _same_fits(fits: Sequence[tuple[str, LoewnerFit, int | None]]) -> list[tuple[list, Any]]:
-    """Designs whose fits have the same singular values (rtol 1e-9), as one curve."""
-    curves: list[tuple[list[str], LoewnerFit]] = []
-    for label, fit, _ in fits:
-        sv = np.asarray(fit.singular_values, dtype=float)
-        for labels, other in curves:
-            osv = np.asarray(other.singular_values, dtype=float)
-            if osv.shape == sv.shape and np.allclose(osv, sv, rtol=1e-9, atol=0):
-                labels.append(label)
-                break
-        else:
-            curves.append(([label], fit))
-    return curves
-
-
 def plot_singular_values(
     fits: Sequence[tuple[str, LoewnerFit, int | None]],
     *,
@@ -571,22 +586,6 @@ def plot_interpolation_errors(
 
 
 # ====================================================================== sweep
-#: Largest spectral radius drawn to scale in a sweep; larger ones sit on the top edge.
-RHO_CLIP = 2.0
-#: Modulus margins above this many times their median sit on the top edge (log axis).
-MARGIN_CLIP = 100.0
-
-
-def _sweep_series(rows: Sequence, label: str, attr: str) -> tuple[NDArray, NDArray, NDArray]:
-    """Periods, values and unstable flags of one method's successful rows."""
-    rs = [r for r in rows if r.label == label and r.ok]
-    t = np.array([r.sampling_time for r in rs], dtype=float)
-    v = np.array([np.nan if getattr(r, attr) is None else getattr(r, attr) for r in rs], float)
-    key = "stable" if attr in ("spectral_radius", "ise") else "loop_check_stable"
-    bad = np.array([getattr(r, key) is False for r in rs], dtype=bool)
-    return t, v, bad
-
-
 def _period_ticks(ax: matplotlib.axes.Axes, periods: Sequence[float]) -> None:
     """Ticks at the swept periods (at most ~8 labelled), not only at the decades."""
     if not periods:

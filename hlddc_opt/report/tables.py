@@ -6,6 +6,14 @@
 <hlddc_opt.analysis.Assessment.to_dict>`) and share the number formatting and
 the wording of the data-based loop verdict; only the spelling differs (a text
 terminal has ``-`` and ``inf``, Markdown ``–`` and ``∞``).
+
+With square p × p loops (MIMO), the ISE column is the sum over the p × p step
+responses (output i for a unit step on reference j), and more columns follow:
+``ISE rj``, the sum over the outputs for the step on reference j, and the
+interaction, the worst off-diagonal peak ``max_{i≠j, t} |y_ij(t)|``; a MIMO
+controller is listed by its state space (states, shape, largest pole modulus)
+instead of its coefficients, and the data-based loop check is the winding of
+``det(I + L)``.
 """
 
 from __future__ import annotations
@@ -146,6 +154,42 @@ _METRICS = (
 )
 
 
+def _size(table: Sequence[Row]) -> int:
+    """The largest loop size p among the rows (1: every loop SISO)."""
+    sizes = [len(r.metrics.get("ise_channels") or [[]]) for r in table if r.metrics]
+    sizes += [r.controller["shape"][0] for r in table if r.controller and "shape" in r.controller]
+    return max([1, *sizes])
+
+
+def _channel_metrics(row: Row, p: int) -> list[float | None]:
+    """``ISE rj`` for each reference j, then the interaction (None when not simulated)."""
+    m = row.metrics or {}
+    ise = m.get("ise_channels")
+    if ise is None or len(ise) != p:
+        return [None] * (p + 1)
+    return [float(np.sum(np.asarray(ise, dtype=float)[:, j])) for j in range(p)] + [
+        m.get("interaction")
+    ]
+
+
+def _controller_line(row: Row) -> str:
+    """A MIMO controller in one line: its state space (a SISO one has num and den)."""
+    k = row.controller
+    shape = "x".join(str(x) for x in k.get("shape", ("?", "?")))
+    return (
+        f"{row.label:<18} state space, {k.get('order')} states, {shape}, largest pole modulus "
+        f"{k.get('pole_radius', math.nan):.5g}"
+    )
+
+
+def _mimo_legend(p: int) -> list[str]:
+    return [
+        f"ISE: summed over the {p}x{p} step responses (output i, step on reference j); ISE rj: "
+        "over the outputs for the step on reference j; inter: worst off-diagonal peak "
+        "max |y_ij(t)|, i != j"
+    ]
+
+
 # ======================================================================= text
 def comparison_table(assessments: Sequence[Assessment], targets: Sequence[Target] = ()) -> str:
     """The assessments as a fixed-width text table, then the controllers.
@@ -164,12 +208,17 @@ def comparison_table(assessments: Sequence[Assessment], targets: Sequence[Target
         settling time (s) and ``max |u_k|`` (with a plant model; ``-``
         otherwise), the relative interpolation errors on each target, and the
         data-based loop check (``~``: approximate); then each controller's
-        coefficients and a legend of the symbols.
+        coefficients and a legend of the symbols. With p × p loops, the
+        columns ``ISE r1`` … ``ISE rp`` and ``inter`` follow ``u_max`` (module
+        documentation).
     """
     table = rows(assessments)
+    p = _size(table)
     head = f"{'design':<18} {'stable':>6}" + "".join(
         f" {name:>{w}}" for _, name, w, _, _ in _METRICS
     )
+    if p > 1:
+        head += "".join(f" {f'ISE r{j + 1}':>9}" for j in range(p)) + f" {'inter':>9}"
     for tgt in targets:
         head += f" {'max ' + tgt.symbol:>8} {'med ' + tgt.symbol:>8}"
     head += f" {'loop':>5}"
@@ -181,21 +230,29 @@ def comparison_table(assessments: Sequence[Assessment], targets: Sequence[Target
         m = row.metrics or {}
         line = f"{row.label:<18} {_num(m.get('stable'), '', _TEXT, 6)}"
         line += "".join(f" {_num(m.get(k), spec, _TEXT, w)}" for k, _, w, _, spec in _METRICS)
+        if p > 1:
+            *ise, inter = _channel_metrics(row, p)
+            line += "".join(f" {_num(x, '.3e', _TEXT, 9)}" for x in ise)
+            line += f" {_num(inter, '.2e', _TEXT, 9)}"
         for tgt in targets:
             mx, md = _error_pair(row, tgt.key)
             line += f" {_num(mx, '.3f', _TEXT, 8)} {_num(md, '.4f', _TEXT, 8)}"
         lines.append(line + f" {_loop_word(row, _TEXT):>5}")
     lines.append("")
     for row in table:
-        if row.available:
+        if row.available and "num" not in row.controller:
+            lines.append(_controller_line(row))
+        elif row.available:
             lines.append(f"{row.label:<18} num {fmt_poly(row.controller['num'])}")
             lines.append(f"{'':<18} den {fmt_poly(row.controller['den'])}")
     lines.append("")
     for tgt in targets:
         lines.append(f"{tgt.symbol}: relative interpolation error on {tgt.title}")
+    if p > 1:
+        lines += _mimo_legend(p)
     lines.append(
-        "loop: data-based discrete Nyquist check (no plant model used); ~ approximate, "
-        "see the report"
+        f"loop: data-based discrete Nyquist check{' on det(I + L)' if p > 1 else ''} (no plant "
+        "model used); ~ approximate, see the report"
     )
     if not any(row.metrics is not None for row in table):
         lines.append("stable..u_max: need a plant model (--plant-model)")
@@ -217,13 +274,17 @@ def markdown_table(assessments: Sequence[Assessment], targets: Sequence[Target] 
     -------
     list of str
         The header, the separator and one line per assessment; the exact-loop
-        columns only when some loop was simulated.
+        columns only when some loop was simulated (with p × p loops, also the ISE
+        per reference channel and the interaction).
     """
     table = rows(assessments)
     has_ev = any(row.metrics is not None for row in table)
+    p = _size(table)
     head = ["design"]
     if has_ev:
         head += ["stable", *(md for _, _, _, md, _ in _METRICS)]
+    if has_ev and p > 1:
+        head += [*(f"ISE r{j + 1}" for j in range(p)), "interaction"]
     for t in targets:
         head += [f"max {t.symbol}", f"median {t.symbol}"]
     head += ["loop check (data)", "modulus margin"]
@@ -238,6 +299,9 @@ def markdown_table(assessments: Sequence[Assessment], targets: Sequence[Target] 
             m = row.metrics or {}
             cells.append(_num(m.get("stable"), "", _MARKDOWN))
             cells += [_num(m.get(k), spec, _MARKDOWN) for k, _, _, _, spec in _METRICS]
+        if has_ev and p > 1:
+            *ise, inter = _channel_metrics(row, p)
+            cells += [*(_num(x, ".3e", _MARKDOWN) for x in ise), _num(inter, ".3g", _MARKDOWN)]
         for t in targets:
             cells += [_num(x, ".3g", _MARKDOWN) for x in _error_pair(row, t.key)]
         margin = None if row.loop is None else row.loop["modulus_margin"]

@@ -9,11 +9,18 @@ sweep (``sweep.json`` and ``sweep.png``); :func:`write_controller_files` a
 controller's implementation files beside a report (``hlddc ... --export``).
 Nothing is measured here: the numbers come from the assessments' and the
 results' ``to_dict()``.
+
+Square p × p designs (MIMO) get the same files: the step responses channel by
+channel (a grid of panels), the controllers' entries in the frequency-response
+figure, the ISE per reference channel and the interaction in the tables, each
+controller's state space, and the loop check read as the winding of
+``det(I + L)``; the interpolation errors are relative Frobenius norms.
 """
 
 from __future__ import annotations
 
 import datetime as _dt
+import math
 import os
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -24,6 +31,7 @@ import control as ct
 import numpy as np
 
 from .._json import jsonable, versions, write
+from .._models import ss_matrices
 from ..analysis.assess import Assessment, Target
 from ..data import FrequencyData
 from ..export import write_c, write_json, write_sos_csv
@@ -52,6 +60,13 @@ CAPTIONS = {
     "singular_values": "Normalised singular values of the Loewner pencil [𝕃 σ𝕃], the "
     "tolerance and the controller order.",
     "interpolation_error": "Relative interpolation error on the target data.",
+}
+
+#: What the conventions say for square p × p designs, in place of the SISO wording.
+MIMO_CONVENTIONS = {
+    "interpolation_error": "||K(z_i) - Psi_i||_F / ||Psi_i||_F (Frobenius norms)",
+    "step_responses": "y[i][j]: output i for a unit step on reference channel j",
+    "loop_check": "winding of det(I + P_d-(z) K(z)) around 0 on the unit circle",
 }
 
 #: How the report's numbers are to be read (recorded in ``report.json``).
@@ -96,13 +111,42 @@ def model_summary(model: ct.LTI) -> dict[str, Any]:
     Parameters
     ----------
     model : control.LTI
-        SISO model.
+        SISO model; or a p × m one, summarised by its ``shape`` and, for a
+        transfer matrix, the ``num`` and ``den`` of each entry (``entries``, p
+        lists of m), for a state space its matrices (``state_space``).
 
     Returns
     -------
     dict
-        ``{"num", "den"}`` (arrays).
+        ``{"num", "den"}`` (arrays); MIMO: ``{"shape", "entries"}`` or
+        ``{"shape", "state_space"}``.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> from hlddc_opt.report import model_summary
+    >>> m = ct.tf([[[1], [0]], [[0], [2]]], [[[1, 1], [1]], [[1], [1, 2]]])
+    >>> s = model_summary(m)
+    >>> s["shape"], s["entries"][1][1]["den"].tolist()
+    ([2, 2], [1.0, 2.0])
     """
+    if (model.noutputs, model.ninputs) != (1, 1):
+        shape = [int(model.noutputs), int(model.ninputs)]
+        if isinstance(model, ct.StateSpace):
+            return {
+                "shape": shape,
+                "state_space": dict(zip("ABCD", ss_matrices(model), strict=True)),
+            }
+        return {
+            "shape": shape,
+            "entries": [
+                [
+                    {"num": np.asarray(n, dtype=float), "den": np.asarray(d, dtype=float)}
+                    for n, d in zip(nr, dr, strict=True)
+                ]
+                for nr, dr in zip(model.num, model.den, strict=True)
+            ],
+        }
     t = model if isinstance(model, ct.TransferFunction) else ct.tf(model)
     return {"num": np.asarray(t.num[0][0]), "den": np.asarray(t.den[0][0])}
 
@@ -154,13 +198,18 @@ def _document(
     problems: list[str],
     extra: Mapping[str, Any] | None,
 ) -> dict:
-    num_den = jsonable(reference)
+    mimo = (reference.noutputs, reference.ninputs) != (1, 1)
+    if mimo:
+        reference_model = model_summary(reference)
+    else:
+        num_den = jsonable(reference)
+        reference_model = {"num": num_den["num"], "den": num_den["den"]}
     doc = {
         "report": "hlddc_opt",
         "title": title,
         "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "inputs": dict(inputs),
-        "reference_model": {"num": num_den["num"], "den": num_den["den"]},
+        "reference_model": reference_model,
         "sampling_time": float(sampling_time),
         "nyquist_frequency": float(np.pi / sampling_time),
         "targets": [
@@ -177,7 +226,7 @@ def _document(
         "figures": figs,
         "problems": problems,
         "versions": versions(),
-        "conventions": dict(CONVENTIONS),
+        "conventions": {**CONVENTIONS, **(MIMO_CONVENTIONS if mimo else {})},
     }
     if extra:
         doc["extra"] = dict(extra)
@@ -297,6 +346,36 @@ def _md_head(title: str, doc: dict) -> list[str]:
     ]
 
 
+def _md_notes_mimo(has_ev: bool, targets: Sequence[Target]) -> list[str]:
+    """The notes under the table of a p × p design."""
+    notes = []
+    if has_ev:
+        notes.append(
+            "ρ: spectral radius of the discrete closed loop (stable iff < 1). Each reference "
+            "channel j is stepped in turn: ISE is ∑_ij ∫(y_ij − m_ij)² dt over the outputs i "
+            "and steps j, intersample behaviour included; ISE rj the sum over the outputs for "
+            "the step on reference j; interaction: the worst off-diagonal peak "
+            "max |y_ij(t)|, i ≠ j; overshoot and settling time (2 % band): the worst diagonal "
+            "channel; max abs u: largest |u_k| of any input."
+        )
+    else:
+        notes.append(
+            "No plant model was given: the step responses and the exact stability cannot be "
+            "computed; the loop is checked from the data only."
+        )
+    notes += [
+        f"{t.symbol}: relative interpolation error ‖K(z_i) − Ψ_i‖_F/‖Ψ_i‖_F (Frobenius "
+        f"norms) on {t.title}."
+        for t in targets
+    ]
+    notes.append(
+        "Loop check (data): generalised Nyquist criterion, the winding of "
+        "det(I + P_d⁻(e^{jωT}) K(e^{jωT})) around 0, with P_d⁻ computed from the plant data "
+        "(aliasing sum); the margin, min σ_min(I + L), says how fragile the verdict is."
+    )
+    return [f"* {n}" for n in notes]
+
+
 def _md_notes(has_ev: bool, targets: Sequence[Target]) -> list[str]:
     if has_ev:
         notes = [
@@ -347,22 +426,36 @@ def _md_design(entry: dict) -> list[str]:
     return lines
 
 
+def _md_state_space(k: dict) -> list[str]:
+    """A MIMO controller's lines: its state space (the matrices are in report.json)."""
+    poles = [complex(*p) if isinstance(p, list) else complex(p) for p in k.get("poles", [])]
+    shape = "×".join(str(x) for x in k.get("shape", ("?", "?")))
+    return [
+        f"* K(z): state space x_(k+1) = A x_k + B e_k, u_k = C x_k + D e_k, {k.get('order')} "
+        f"states, {shape} (the matrices are in `report.json`)",
+        f"* poles: {_md_complex(poles)} (largest modulus {k.get('pole_radius', math.nan):.6g})",
+    ]
+
+
 def _md_controllers(assessments: Sequence[Assessment], entries: Sequence[dict]) -> list[str]:
     lines = ["", "## Controllers", ""]
     for a, entry in zip(assessments, entries, strict=True):
         if not entry["available"]:
             continue
         k = entry["controller"]
-        poles = [complex(*p) for p in k["poles"]]  # strict JSON keeps them as [re, im]
-        zeros = [complex(*z) for z in k["zeros"]]
-        lines += [
-            f"### {entry['label']}",
-            "",
-            f"* K(z) numerator: `{fmt_poly(k['num'])}`",
-            f"* K(z) denominator: `{fmt_poly(k['den'])}`",
-            f"* poles: {_md_complex(poles)} (largest modulus {k['pole_radius']:.6g})",
-            f"* zeros: {_md_complex(zeros)}",
-        ]
+        if "num" not in k:
+            lines += [f"### {entry['label']}", "", *_md_state_space(k)]
+        else:
+            poles = [complex(*p) for p in k["poles"]]  # strict JSON keeps them as [re, im]
+            zeros = [complex(*z) for z in k["zeros"]]
+            lines += [
+                f"### {entry['label']}",
+                "",
+                f"* K(z) numerator: `{fmt_poly(k['num'])}`",
+                f"* K(z) denominator: `{fmt_poly(k['den'])}`",
+                f"* poles: {_md_complex(poles)} (largest modulus {k['pole_radius']:.6g})",
+                f"* zeros: {_md_complex(zeros)}",
+            ]
         if entry["design"] is not None:
             lines += _md_design(entry)
         if a.loop_reasons:
@@ -400,7 +493,8 @@ def _markdown(
     has_ev = any(a.evaluation is not None for a in assessments)
     lines = _md_head(title, doc)
     lines += markdown_table(assessments, targets)
-    lines += ["", *_md_notes(has_ev, targets)]
+    mimo = "shape" in doc["reference_model"]
+    lines += ["", *(_md_notes_mimo if mimo else _md_notes)(has_ev, targets)]
     lines += _md_controllers(assessments, doc["designs"])
     lines += _md_figures(doc["figures"])
     lines += _md_versions(doc)
@@ -546,13 +640,16 @@ def write_controller_files(
     (:func:`hlddc_opt.export.write_sos_csv`); ``"json"``: ``controller.json``, every
     form, checked against each other when read back
     (:func:`hlddc_opt.export.write_json` / :func:`~hlddc_opt.export.from_json`).
+    A p × m controller has no second-order sections: ``"c"`` and ``"json"`` hold
+    its state space.
 
     Parameters
     ----------
     out_dir : str or path-like
         Directory, created if needed.
     controller : control.TransferFunction or control.StateSpace
-        Discrete SISO controller (a state space gives better-conditioned sections).
+        Discrete SISO controller (a state space gives better-conditioned sections),
+        or a p × m one (exported as its state space).
     kinds : sequence of {"c", "sos", "json"}
         Files to write (:data:`CONTROLLER_FILES`).
     name : str, optional
@@ -580,6 +677,11 @@ def write_controller_files(
     bad = [k for k in kinds if k not in CONTROLLER_FILES]
     if bad:
         raise ValueError(f"`kinds` must be among {list(CONTROLLER_FILES)}, got {bad}.")
+    if "sos" in kinds and (controller.noutputs, controller.ninputs) != (1, 1):
+        raise ValueError(
+            f"`kinds`: 'sos' is a SISO form; the {controller.noutputs}x{controller.ninputs} "
+            "controller is exported as its state space ('c' and 'json')."
+        )
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     written: dict[str, Path] = {}

@@ -1,17 +1,20 @@
-"""Sample data files shipped with the package: the note's two plants, measured widely.
+"""Sample data files shipped with the package: the examples' plants, measured widely.
 
-Each file is the frequency response of one of the note's examples
+Each file is the frequency response of one of the examples
 (:mod:`hlddc_opt.examples`) as a user measures it, far past the Nyquist frequency of
-its sampling period: 2000 log-spaced points over [0.01, 10⁴] rad/s, computed from
-the model (``ex.measured_data(2000)``, no noise), columns ``omega,re,im``. The
-``#`` comment lines at the top say what the plant is and which reference model,
-sampling period and order to design with. They are the data of ``hlddc demo``.
+its sampling period, computed from the model (``ex.measured_data(n)``, no noise):
+the note's two plants with 2000 log-spaced points over [0.01, 10⁴] rad/s, columns
+``omega,re,im`` (the data of ``hlddc demo``); the 2 × 2 quadruple tank with 1000
+over [10⁻⁴, 10³] rad/s in long form, ``omega,output,input,re,im`` (one row per
+frequency, output and input). The ``#`` comment lines at the top say what the
+plant is and which reference model, sampling period and order to design with.
 
 ========================  ==============================  ==================
 name                      file                            design with
 ========================  ==============================  ==================
 ``dc-motor``              ``dc_motor.csv``                T = 0.9 s, order 2
 ``flexible-transmission`` ``flexible_transmission.csv``   T = 0.02 s, order 8
+``quadruple-tank``        ``quadruple_tank.csv``          T = 1 s, order 6
 ========================  ==============================  ==================
 
 From Python, :func:`path` gives a file's path (found with :mod:`importlib.resources`,
@@ -52,7 +55,11 @@ class Sample(NamedTuple):
     sampling_time : float
         Sampling period T (s) of the note.
     order : int
-        Controller order of the note.
+        Controller order of the note (McMillan degree for MIMO).
+    points : int
+        Number of frequencies in the file.
+    method : str or None
+        ``--method`` to design with (None: the default).
     """
 
     name: str
@@ -60,6 +67,8 @@ class Sample(NamedTuple):
     reference: str
     sampling_time: float
     order: int
+    points: int = POINTS
+    method: str | None = None
 
 
 #: The sample files by name.
@@ -72,6 +81,15 @@ SAMPLES: dict[str, Sample] = {
         "1198033.0684, 25928307.108, 253649953.64, 898952814]",
         0.02,
         8,
+    ),
+    "quadruple-tank": Sample(
+        "quadruple-tank",
+        "quadruple_tank.csv",
+        "diag(second-order wn=0.1 zeta=1)",
+        1.0,
+        6,
+        points=1000,
+        method="loewner",
     ),
 }
 
@@ -87,7 +105,7 @@ def names() -> list[str]:
     --------
     >>> import hlddc_opt.samples
     >>> hlddc_opt.samples.names()
-    ['dc-motor', 'flexible-transmission']
+    ['dc-motor', 'flexible-transmission', 'quadruple-tank']
     """
     return list(SAMPLES)
 
@@ -182,31 +200,37 @@ def listing() -> str:
     lines = []
     for s in SAMPLES.values():
         lines.append(f"sample:{s.name}  {path(s.name)}")
-        lines.append(
-            f'    hlddc design --data sample:{s.name} --reference "{s.reference}" '
-            f"--sampling-time {s.sampling_time:g} --order {s.order}"
-        )
+        lines.append(f"    {_command(s)}")
     return "\n".join(lines)
 
 
+def _command(s: Sample) -> str:
+    """The ``hlddc design`` command of a sample."""
+    return (
+        f'hlddc design --data sample:{s.name} --reference "{s.reference}" '
+        f"--sampling-time {s.sampling_time:g} --order {s.order}"
+        + (f" --method {s.method}" if s.method else "")
+    )
+
+
 def _header(sample: Sample, description: str, plant: str, band: tuple[float, float]) -> list[str]:
+    n = sample.points
+    whose = "the note's reference M" if sample.method is None else "the example's reference M"
     return [
         f"hlddc_opt sample data '{sample.name}': {description}",
         f"plant P(s) = {plant}",
         f"computed from the model: hlddc_opt.examples.{sample.name.replace('-', '_')}()"
-        f".measured_data({POINTS}), {POINTS} log-spaced points in [{band[0]:g}, {band[1]:g}] "
+        f".measured_data({n}), {n} log-spaced points in [{band[0]:g}, {band[1]:g}] "
         "rad/s, no noise",
-        f"design with the note's reference M, T = {sample.sampling_time:g} s, order "
-        f"{sample.order}:",
-        f'  hlddc design --data sample:{sample.name} --reference "{sample.reference}" '
-        f"--sampling-time {sample.sampling_time:g} --order {sample.order}",
+        f"design with {whose}, T = {sample.sampling_time:g} s, order {sample.order}:",
+        f"  {_command(sample)}",
     ]
 
 
 def _write_all(directory: str | Path | None = None) -> list[Path]:
     """Write every sample file into `directory` (default: this package's directory)."""
     # the examples load python-control: only when the files are (re)written
-    from ..examples import dc_motor, flexible_transmission
+    from ..examples import dc_motor, flexible_transmission, quadruple_tank
     from ..io import write_frequency_data_csv
 
     plants = {
@@ -214,6 +238,11 @@ def _write_all(directory: str | Path | None = None) -> list[Path]:
         "flexible-transmission": (
             flexible_transmission(),
             "0.03616 (s - 140.5)(s - 40)^3 / ((s^2 + 1.071 s + 157.9)(s^2 + 3.172 s + 1936))",
+        ),
+        "quadruple-tank": (
+            quadruple_tank(),
+            "Johansson's quadruple tank at P-, 2x2: [[2.61/(1 + 62.7 s), 1.49/((1 + 23.9 s)"
+            "(1 + 62.7 s))], [1.42/((1 + 30.0 s)(1 + 90.3 s)), 2.84/(1 + 90.3 s)]]",
         ),
     }
     out_dir = Path(__file__).parent if directory is None else Path(directory)
@@ -223,7 +252,7 @@ def _write_all(directory: str | Path | None = None) -> list[Path]:
         out = out_dir / sample.filename
         write_frequency_data_csv(
             out,
-            ex.measured_data(POINTS),
+            ex.measured_data(sample.points),
             comment=_header(sample, ex.description, plant, ex.measured_band),
         )
         written.append(out)

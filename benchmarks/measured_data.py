@@ -1,0 +1,463 @@
+"""Measured data (issue 9): noise, integrating and unstable plants, small periods, exact analysis.
+
+In one run:
+
+1. **Noise** (a Monte-Carlo study): both examples of the note, plant data measured
+   over ``[10⁻², 10⁴]`` rad/s with complex Gaussian relative noise of 0, 0.5, 1, 2, 5
+   and 10 %, 20 draws each; methods ``loewner``, ``convex``, ``nonlinear`` (exact
+   target, the design defaults) and the Tustin baseline on the same noisy data. Per
+   cell: the success rate, the rate of loops stable on the exact check with the true
+   plant, the median and 90th percentile of ISE / ISE of the noise-free design of the
+   same method, and the designs whose true loop is unstable although they came back
+   without an exception or a warning (must be 0).
+2. **An integrating plant** 1/(s(s+1)²), data from 10⁻⁴ rad/s, T = 0.1 and 0.5, orders
+   2–4, every method: a stable loop or a clear error, never the marginal-modes message.
+3. **Small and large periods**: the DC motor at T = 10⁻³, 10⁻² and 0.4 on both targets.
+4. **An unstable plant** 1/((s − 1)(s + 1)²): with ``unstable_poles=1`` a design
+   verified against the exact loop, or a clear error; without it, the warning.
+5. **evaluate on a Padé(10) delay plant** against an independent simulation
+   (``scipy.integrate.solve_ivp``, the held input piecewise constant).
+
+Usage: ``python benchmarks/measured_data.py [--workers N] [--draws K]``; the study
+runs on a local Dask cluster with ``--workers`` (``hlddc_opt.parallel``), rows
+identical to the serial run. Writes ``benchmarks/results/measured_data.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import sys
+import time
+import warnings
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from pathlib import Path
+
+import control as ct
+import numpy as np
+import scipy.linalg as spla
+import scipy.signal as sig
+from scipy.integrate import solve_ivp
+
+import hlddc_opt as ho
+from hlddc_opt._json import jsonable, versions
+from hlddc_opt.parallel import dask_executor, map_tasks
+
+RESULTS = Path(__file__).resolve().parent / "results"
+NOISE = (0.0, 0.005, 0.01, 0.02, 0.05, 0.10)
+METHODS = ("loewner", "convex", "nonlinear", "tustin")
+EXAMPLES = {"dc-motor": 2, "flexible-transmission": 8}
+POINTS = 1000
+
+
+@dataclass(frozen=True)
+class Task:
+    """One noisy design (plain data: it travels to the workers by pickle)."""
+
+    example: str
+    sigma: float
+    draw: int
+    method: str
+
+
+def _example(name: str) -> ho.examples.Example:
+    return {
+        "dc-motor": ho.examples.dc_motor,
+        "flexible-transmission": ho.examples.flexible_transmission,
+    }[name]()
+
+
+def noisy_data(ex: ho.examples.Example, sigma: float, draw: int) -> ho.FrequencyData:
+    """The plant measured with complex Gaussian relative noise, seeded by the draw."""
+    data = ex.measured_data(POINTS)
+    if sigma == 0:
+        return data
+    rng = np.random.default_rng(1000 * draw + round(1e4 * sigma))
+    n = (rng.standard_normal(data.nfreq) + 1j * rng.standard_normal(data.nfreq)) / np.sqrt(2)
+    return data.with_response(data.siso * (1 + sigma * n))
+
+
+def run_task(task: Task) -> dict:
+    """Design, then the exact check with the true plant; every failure is a row."""
+    ex = _example(task.example)
+    order = EXAMPLES[task.example]
+    data = noisy_data(ex, task.sigma, task.draw)
+    out = {"task": task.__dict__, "ok": False, "error": None, "warnings": []}
+    t0 = time.perf_counter()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            if task.method == "tustin":
+                k = ho.tustin_baseline(data.thin(200), ex.reference, ex.sampling_time, order)
+            else:
+                k = ho.design(data, ex.reference, ex.sampling_time, order, task.method).controller
+        except Exception as exc:  # a row, with the message
+            out["error"] = f"{type(exc).__name__}: {exc}".splitlines()[0][:300]
+            k = None
+    out["warnings"] = sorted({w.category.__name__ for w in caught})
+    out["time"] = time.perf_counter() - t0
+    if k is None:
+        return out
+    ev = ho.evaluate(ex.plant, ex.reference, k)
+    out.update(ok=True, stable=bool(ev.stable), ise=float(ev.ise), rho=ev.spectral_radius)
+    return out
+
+
+def _flagged(row: dict) -> bool:
+    relevant = {
+        "UnstableLoopWarning",
+        "RefinementWarning",
+        "LoopGuaranteeWarning",
+        "UnstablePlantWarning",
+        "TargetWarning",
+    }
+    return bool(set(row["warnings"]) & relevant)
+
+
+def noise_study(draws: int, executor=None) -> tuple[list[dict], list[dict]]:
+    tasks = [
+        Task(name, s, d, m)
+        for name in EXAMPLES
+        for s in NOISE
+        for d in (range(draws) if s else range(1))
+        for m in METHODS
+    ]
+    rows = map_tasks(run_task, tasks, executor=executor, progress=True)
+    ref = {(r["task"]["example"], r["task"]["method"]): r for r in rows if r["task"]["sigma"] == 0}
+    cells = []
+    for name in EXAMPLES:
+        for s in NOISE:
+            for m in METHODS:
+                sel = [
+                    r
+                    for r in rows
+                    if r["task"]["example"] == name
+                    and r["task"]["sigma"] == s
+                    and r["task"]["method"] == m
+                ]
+                base = ref[(name, m)].get("ise", np.nan)
+                ok = [r for r in sel if r["ok"]]
+                stable = [r for r in ok if r["stable"]]
+                ratio = np.array([r["ise"] / base for r in stable]) if stable else np.array([])
+                silent = [r for r in ok if not r["stable"] and not _flagged(r)]
+                cells.append(
+                    {
+                        "example": name,
+                        "sigma": s,
+                        "method": m,
+                        "n": len(sel),
+                        "success_rate": len(ok) / len(sel),
+                        "stable_rate": len(stable) / len(sel),
+                        "median_ratio": float(np.median(ratio)) if ratio.size else np.nan,
+                        "p90_ratio": float(np.quantile(ratio, 0.9)) if ratio.size else np.nan,
+                        "silent_unstable": len(silent),
+                        "errors": sorted({r["error"] for r in sel if r["error"]})[:3],
+                    }
+                )
+    return rows, cells
+
+
+def integrating_plant() -> list[dict]:
+    P = ct.tf([1.0], [1.0, 2.0, 1.0, 0.0])
+    M = ct.tf([1.0], [1.0, 2.0, 1.0])
+    data = ho.FrequencyData.from_model(P, np.logspace(-4, 3, 600))
+    rows = []
+    for T in (0.1, 0.5):
+        for order in (2, 3, 4):
+            for method in ("loewner", "convex", "nonlinear"):
+                rows.append(
+                    _case(
+                        f"T={T} n={order}",
+                        method,
+                        P,
+                        M,
+                        lambda m=method, T=T, o=order: ho.design(data, M, T, o, m).controller,
+                    )
+                )
+            rows.append(
+                _case(
+                    f"T={T} n={order}",
+                    "tustin",
+                    P,
+                    M,
+                    lambda T=T, o=order: ho.tustin_baseline(data.thin(200), M, T, o),
+                )
+            )
+    return rows
+
+
+def _case(label: str, method: str, plant, reference, build) -> dict:
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            k = build()
+        except Exception as exc:
+            return {
+                "case": label,
+                "method": method,
+                "ok": False,
+                "error": f"{type(exc).__name__}: {exc}".splitlines()[0][:200],
+                "warnings": sorted({w.category.__name__ for w in caught}),
+            }
+    ev = ho.evaluate(plant, reference, k)
+    return {
+        "case": label,
+        "method": method,
+        "ok": True,
+        "stable": bool(ev.stable),
+        "ise": ev.ise,
+        "warnings": sorted({w.category.__name__ for w in caught}),
+    }
+
+
+def periods() -> list[dict]:
+    ex = ho.examples.dc_motor()
+    data = ex.measured_data(2000)
+    rows = []
+    for T in (1e-3, 1e-2, 0.4):
+        for target in ("exact", "note"):
+            for method in ("loewner", "convex"):
+                rows.append(
+                    _case(
+                        f"T={T} {target}",
+                        method,
+                        ex.plant,
+                        ex.reference,
+                        lambda T=T, t=target, m=method: (
+                            ho.design(data, ex.reference, T, 2, m, target=t).controller
+                        ),
+                    )
+                )
+    return rows
+
+
+def unstable_plant() -> list[dict]:
+    P = ct.tf([1.0], [1.0, 1.0, -1.0, -1.0])  # 1/((s - 1)(s + 1)^2)
+    M = ct.tf([1.0], [0.25, 1.0, 1.0])
+    data = ho.FrequencyData.from_model(P, np.logspace(-2, 3, 800))
+    declared = data.with_response(data.siso, unstable_poles=1)
+    rows = []
+    for label, d in (("declared", declared), ("undeclared", data)):
+        for method in ("loewner", "convex"):
+            rows.append(
+                _case(
+                    label,
+                    method,
+                    P,
+                    M,
+                    lambda d=d, m=method: ho.design(d, M, 0.1, 3, m).controller,
+                )
+            )
+    return rows
+
+
+def _balanced_tf2ss(sys):
+    a, b, c, d = sig.tf2ss(sys.num[0][0], sys.den[0][0])
+    _, (s, _) = spla.matrix_balance(a, permute=False, separate=True)
+    return a * (s[None, :] / s[:, None]), b / s[:, None], c * s[None, :], d
+
+
+def independent_ise(plant, reference, controller, t_final: float) -> float:
+    """The hybrid loop's ISE by solve_ivp, interval by interval (an independent check)."""
+    T = float(controller.dt)
+    a, b, c, d = _balanced_tf2ss(plant)
+    am, bm, cm, dm = _balanced_tf2ss(reference)
+    n, nm = a.shape[0], am.shape[0]
+    kd = np.asarray(controller.den[0][0], float)
+    kn = np.asarray(controller.num[0][0], float)
+    kn, kd = np.concatenate([np.zeros(kd.size - kn.size), kn]) / kd[0], kd / kd[0]
+    e_past, u_past = np.zeros(kd.size), np.zeros(kd.size)
+    x, u_prev = np.zeros(n + nm + 1), 0.0
+    for k in range(int(np.ceil(t_final / T - 1e-9))):
+        y = float(c[0] @ x[:n] + d[0, 0] * u_prev)
+        e_past = np.roll(e_past, 1)
+        e_past[0] = 1.0 - y
+        u_past = np.roll(u_past, 1)
+        u_past[0] = u_k = float(kn @ e_past - kd[1:] @ u_past[1:])
+
+        def rhs(_, w, u_k=u_k):
+            e = c[0] @ w[:n] + d[0, 0] * u_k - cm[0] @ w[n : n + nm] - dm[0, 0]
+            return np.concatenate(
+                [a @ w[:n] + b[:, 0] * u_k, am @ w[n : n + nm] + bm[:, 0], [e * e]]
+            )
+
+        t1 = min((k + 1) * T, t_final)
+        x = solve_ivp(rhs, (k * T, t1), x, method="DOP853", rtol=1e-12, atol=1e-14).y[:, -1]
+        u_prev = u_k
+    return float(x[-1])
+
+
+def pade_evaluate() -> dict:
+    P = ct.tf(*ct.pade(0.5, 10)) * ct.tf([1.0], [1.0, 1.0])
+    M = ct.tf([1.0], [0.25, 1.0, 1.0])
+    K = ct.tf([0.4, -0.3], [1.0, -1.0], 0.1)
+    ev = ho.evaluate(P, M, K, t_final=10.0)
+    ref = independent_ise(P, M, K, 10.0)
+    return {
+        "ise": ev.ise,
+        "independent": ref,
+        "relative_error": abs(ev.ise - ref) / ref,
+        "stable": bool(ev.stable),
+    }
+
+
+def _table(cells: list[dict]) -> str:
+    head = (
+        f"{'example':<22} {'noise':>5} {'method':<9} {'ok %':>5} {'stable %':>8} "
+        f"{'med ISE/ISE0':>12} {'p90':>8} {'silent':>6}"
+    )
+    lines = [head, "-" * len(head)]
+    for c in cells:
+        lines.append(
+            f"{c['example']:<22} {100 * c['sigma']:5.1f} {c['method']:<9} "
+            f"{100 * c['success_rate']:5.0f} {100 * c['stable_rate']:8.0f} "
+            f"{c['median_ratio']:12.3f} {c['p90_ratio']:8.3f} {c['silent_unstable']:6d}"
+        )
+    return "\n".join(lines)
+
+
+def _checks(cells, integ, per, unst, pade) -> list[tuple[str, bool, str]]:
+    out = []
+    refined = [c for c in cells if c["method"] in ("convex", "nonlinear") and c["sigma"] <= 0.05]
+    out.append(
+        (
+            "up to 5 % noise: 100 % of refined designs succeed and are stable",
+            all(c["success_rate"] == 1 and c["stable_rate"] == 1 for c in refined),
+            f"worst success {min(c['success_rate'] for c in refined):.2f}, stable "
+            f"{min(c['stable_rate'] for c in refined):.2f}",
+        )
+    )
+    worst = max(c["median_ratio"] for c in refined)
+    out.append(
+        (
+            "up to 5 % noise: refined median ISE within 2x of the noise-free design",
+            worst <= 2.0,
+            f"worst median ratio {worst:.3f}",
+        )
+    )
+    ten = [c for c in cells if c["sigma"] == 0.10]
+    silent = sum(c["silent_unstable"] for c in ten)
+    out.append(
+        (
+            "10 % noise: no unstable loop without an exception or a warning",
+            silent == 0,
+            f"{silent} silent",
+        )
+    )
+    marginal = [r for r in integ if not r["ok"] and "marginal" in r["error"]]
+    bad = [r for r in integ if r["ok"] and not r["stable"] and not r["warnings"]]
+    ref_ok = all(r["ok"] and r["stable"] for r in integ if r["method"] in ("convex", "nonlinear"))
+    out.append(
+        (
+            "integrating plant: refined designs stable; never the marginal-modes message; "
+            "no silent unstable loop",
+            ref_ok and not marginal and not bad,
+            f"{len(marginal)} marginal, {len(bad)} silent unstable",
+        )
+    )
+    per_ok = all(r["ok"] and r["stable"] for r in per)
+    out.append(
+        (
+            "DC motor at T = 1e-3, 1e-2, 0.4, both targets: designs succeed and are stable",
+            per_ok,
+            ", ".join(
+                f"{r['case']} {r['method']}: "
+                f"{'stable' if r.get('stable') else r.get('error', 'UNSTABLE')}"
+                for r in per
+                if not (r["ok"] and r["stable"])
+            )
+            or "all",
+        )
+    )
+    declared = [r for r in unst if r["case"] == "declared"]
+    undeclared = [r for r in unst if r["case"] == "undeclared"]
+    dec_ok = all((r["ok"] and r["stable"]) or (not r["ok"] and r["error"]) for r in declared)
+    und_ok = all("UnstablePlantWarning" in r["warnings"] for r in undeclared)
+    out.append(
+        (
+            "unstable plant: declared -> verified design or a clear error; undeclared -> "
+            "the warning",
+            dec_ok and und_ok,
+            "; ".join(
+                f"{r['case']} {r['method']}: "
+                f"{'stable' if r.get('stable') else (r.get('error') or 'unstable')}"
+                for r in unst
+            ),
+        )
+    )
+    out.append(
+        (
+            "evaluate on a Pade(10) delay plant within 1e-6 of an independent simulation",
+            pade["relative_error"] <= 1e-6,
+            f"relative error {pade['relative_error']:.2e}",
+        )
+    )
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--workers", type=int, default=0, help="local Dask workers (0: serial)")
+    ap.add_argument("--draws", type=int, default=20, help="noise draws per level")
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    with contextlib.ExitStack() as stack:
+        executor = stack.enter_context(dask_executor(args.workers)) if args.workers else None
+        rows, cells = noise_study(args.draws, executor)
+    t_study = time.perf_counter() - t0
+    integ, per, unst, pade = integrating_plant(), periods(), unstable_plant(), pade_evaluate()
+    print(_table(cells))
+    print("\nintegrating plant 1/(s(s+1)^2):")
+    for r in integ:
+        print(
+            f"  {r['case']:<12} {r['method']:<9} "
+            + (f"stable {r['stable']}, ISE {r['ise']:.3e}" if r["ok"] else r["error"])
+            + (f"  warnings {r['warnings']}" if r["warnings"] else "")
+        )
+    print("\nDC motor, periods:")
+    for r in per:
+        print(
+            f"  {r['case']:<14} {r['method']:<8} "
+            + (f"stable {r['stable']}, ISE {r['ise']:.3e}" if r["ok"] else r["error"])
+        )
+    print("\nunstable plant 1/((s-1)(s+1)^2):")
+    for r in unst:
+        print(
+            f"  {r['case']:<11} {r['method']:<8} "
+            + (f"stable {r['stable']}" if r["ok"] else r["error"])
+            + f"  warnings {r['warnings']}"
+        )
+    print(f"\nPade(10): evaluate ISE {pade['ise']:.10e}, independent {pade['independent']:.10e}")
+    checks = _checks(cells, integ, per, unst, pade)
+    print("\n== checks ==")
+    for name, ok, value in checks:
+        print(f"[{'ok' if ok else 'FAIL'}] {name}: {value}")
+    print(
+        f"\nnoise study: {len(rows)} designs in {t_study:.0f} s "
+        f"({'serial' if not args.workers else f'{args.workers} Dask workers'})"
+    )
+    RESULTS.mkdir(exist_ok=True)
+    doc = {
+        "benchmark": "measured_data",
+        "date": datetime.now(UTC).isoformat(timespec="seconds"),
+        "versions": versions(),
+        "points": POINTS,
+        "draws": args.draws,
+        "cells": cells,
+        "rows": rows,
+        "integrating_plant": integ,
+        "periods": per,
+        "unstable_plant": unst,
+        "pade10": pade,
+        "study_time": t_study,
+        "workers": args.workers,
+        "checks": [{"claim": c, "ok": ok, "value": v} for c, ok, v in checks],
+    }
+    (RESULTS / "measured_data.json").write_text(json.dumps(jsonable(doc), indent=2) + "\n")
+    return 0 if all(ok for _, ok, _ in checks) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

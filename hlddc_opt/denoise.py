@@ -1,0 +1,145 @@
+"""Measured plant data with their noise averaged out, when they are noisy.
+
+A design uses the plant data everywhere: the ideal controller data, the aliasing sum of
+the discrete plant, the loop checks and the tracking objective. Noise in them is noise
+in all of these, and a fixed-order controller tuned on noisy data fits the noise (on the
+flexible transmission with 2 % noise, the tracking design's ISE was 10–70× that of the
+noise-free design; with the data replaced by their fit, 1.6–8×; DC motor at 5 %: 1.2–2.2×
+against 1.00–1.02×).
+
+:func:`denoise` fits the data with :func:`hlddc_opt.adaptive.adaptive_fit` (order
+chosen against the noise) and replaces them by the fit on the same frequencies **only
+when the residual is noise**: its level is between :data:`NOISE_FLOOR` and
+:data:`NOISE_CEILING`, and it is white — the lag-1 correlation of the normalised
+residual sequence along frequency is below :data:`WHITENESS` (measurement noise is
+independent from one frequency to the next; a model that cannot follow the data, such
+as a rational fit of a delay, leaves a smooth, correlated residual, and then the data
+are kept as they are). With a ``std`` stated in the data, the residual is compared
+with it instead.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .adaptive import AdaptiveFit, adaptive_fit
+from .data import FrequencyData, as_frequency_data
+
+__all__ = ["NOISE_FLOOR", "WHITENESS", "DenoiseReport", "denoise"]
+
+#: below this relative residual the data count as exact (a model's rounding level)
+NOISE_FLOOR = 1e-4
+#: largest lag-1 correlation of the residual for it to count as white noise (measured:
+#: |0.02–0.06| for noise of 0.5–10 % on the note's examples; 0.5–1.0 for the residuals of
+#: fits of exact data that the fit cannot follow, a delay or a steep roll-off)
+WHITENESS = 0.3
+#: a relative residual above this is a fit that fails, not measurement noise
+NOISE_CEILING = 0.3
+
+
+@dataclass(frozen=True, eq=False)
+class DenoiseReport:
+    """What :func:`denoise` found.
+
+    Attributes
+    ----------
+    applied : bool
+        The data were replaced by the fit.
+    noise_level : float
+        RMS relative residual of the fit (the noise, when white).
+    correlation : float
+        Lag-1 correlation of the normalised residual along frequency.
+    order : int
+        Order of the fit.
+    reason : str
+        The decision in words.
+    fit : AdaptiveFit or None
+        The fit.
+    """
+
+    applied: bool
+    noise_level: float
+    correlation: float
+    order: int
+    reason: str
+    fit: AdaptiveFit | None = field(default=None, repr=False)
+
+    def to_dict(self) -> dict:
+        """The decision as plain data."""
+        return {
+            "applied": self.applied,
+            "noise_level": self.noise_level,
+            "correlation": self.correlation,
+            "order": self.order,
+            "reason": self.reason,
+        }
+
+
+def _lag1(r: NDArray[np.complex128]) -> float:
+    """Lag-1 correlation of a residual sequence (real and imaginary parts pooled)."""
+    x = np.concatenate([r.real, r.imag])
+    a = np.concatenate([r.real[:-1], r.imag[:-1]])
+    b = np.concatenate([r.real[1:], r.imag[1:]])
+    den = float(np.sqrt(np.sum(a * a) * np.sum(b * b)))
+    return float(np.sum(a * b) / den) if den > 0 and x.size > 2 else 0.0
+
+
+def denoise(data: FrequencyData, *, force: bool = False) -> tuple[FrequencyData, DenoiseReport]:
+    """The data with their noise averaged out by a rational fit, when they are noisy.
+
+    Parameters
+    ----------
+    data : FrequencyData
+        Continuous SISO plant data (MIMO data are returned unchanged).
+    force : bool, optional
+        Replace the data by the fit whatever the residual (the user knows the data
+        are noisy and the plant rational).
+
+    Returns
+    -------
+    FrequencyData
+        The fit on the data's frequencies (``std`` and ``unstable_poles`` kept), or the
+        data themselves.
+    DenoiseReport
+
+    Examples
+    --------
+    >>> import numpy as np, control as ct, hlddc_opt as ho
+    >>> from hlddc_opt.denoise import denoise
+    >>> w = np.logspace(-2, 3, 400)
+    >>> rng = np.random.default_rng(0)
+    >>> h = ct.tf([1], [1, 1])(1j * w) * (1 + 0.02 * rng.standard_normal(400))
+    >>> clean, rep = denoise(ho.FrequencyData(w, h))
+    >>> rep.applied, rep.order
+    (True, 1)
+    """
+    data = as_frequency_data(data, "data", continuous=True)
+    if not data.issiso or data.nfreq < 20:
+        return data, DenoiseReport(False, 0.0, 0.0, 0, "not SISO or too few points")
+    fit = adaptive_fit(data)
+    rel = data.relative_error(fit.system)
+    h = data.siso
+    resid = (data.evaluate(fit.system)[0, 0] - h) / np.maximum(np.abs(h), np.finfo(float).tiny)
+    level = float(np.sqrt(np.mean(rel**2)))
+    corr = _lag1(resid)
+    if data.std is not None:
+        stated = float(np.sqrt(np.mean(data.std**2)))
+        noisy = level <= 2.0 * stated and stated >= NOISE_FLOOR
+        why = f"stated std {stated:.3g}, fit residual {level:.3g}"
+    else:
+        noisy = NOISE_FLOOR <= level <= NOISE_CEILING and abs(corr) < WHITENESS
+        why = f"fit residual {level:.3g} (lag-1 correlation {corr:.2f})"
+    if force:
+        noisy, why = True, "forced (denoise=True); " + why
+    if not noisy:
+        return data, DenoiseReport(False, level, corr, fit.order, "kept: " + why, fit)
+    clean = FrequencyData(
+        data.omega,
+        data.evaluate(fit.system)[0, 0],
+        std=data.std,
+        unstable_poles=data.unstable_poles,
+    )
+    return clean, DenoiseReport(True, level, corr, fit.order, "replaced by the fit: " + why, fit)

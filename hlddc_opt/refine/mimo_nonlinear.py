@@ -1,0 +1,484 @@
+"""Nonlinear MIMO refinement: the exact objective by CasADi and IPOPT, from the convex result.
+
+Parameters: the controller in a real modal form of its McMillan degree,
+
+    K(z) = D + Σ_b C_b (zI − A_b)⁻¹ B_b + C_I/(z − 1),
+
+with one block per real pole (``A_b = [r]``, ``|r| <= ρ``) or per complex pair
+(``A_b`` the companion matrix of ``z² + ρ k₁(1 + k₂) z + ρ² k₂``, ``|k₁|, |k₂| < 1``:
+the reflection coefficients of :mod:`.nonlinear`, roots inside ``ρ`` iff the box bounds
+hold). The poles stay inside ``ρ`` at every IPOPT iterate by the bounds alone
+(``bound_relax_factor = 0``); the ``p`` integrators are fixed. One column of each
+``B_b`` (its best-conditioned input) is fixed to the canonical ``[0, 1]ᵀ`` (``[1]``),
+which removes the similarity freedom of the block. CasADi has no complex type: each
+``p × p`` complex matrix over the grid is a nested list of (real, imaginary) column
+pairs; inverses and determinants by cofactors (``p <= 4``).
+
+Objective: the exact ``Σ_i ‖R_i‖_F²`` of :class:`.mimo_problem.MimoTerms`, scaled to 1
+at the start. Loop condition, the generalised Nyquist criterion in scalar form:
+``Re{(det(zI − A_K)/det(zI − A_c)) det(I + P_d K)/det(I + P_d K_c)} >= ε`` on the loop
+points with the start as the central ``K_c`` (1 at the start; the block determinants
+are the section polynomials). The modulus margin where the start is within 2× of
+it: the leading principal minors of ``(I + P_d K)ᴴ(I + P_d K) − m² I`` are
+nonnegative. IPOPT's result replaces the convex one only if it is better and passes
+the same a posteriori checks (in the driver).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import control as ct
+import numpy as np
+from numpy.typing import NDArray
+
+from ..exceptions import MIMONotImplementedError
+from .mimo_problem import MimoProblem, split_integrators
+from .nonlinear import K_MARGIN, _ipopt_options
+from .problem import EPS_LOOP
+
+__all__ = ["MAX_P", "MimoNonlinearOutcome", "solve_mimo_nonlinear"]
+
+#: largest p of the cofactor formulas (p! terms)
+MAX_P = 4
+
+
+@dataclass
+class MimoNonlinearOutcome:
+    """What IPOPT found.
+
+    Attributes
+    ----------
+    controller : control.StateSpace
+        The controller at IPOPT's point.
+    objective : float
+        Its objective.
+    status : str
+        IPOPT's return status.
+    iterations : int
+        IPOPT iterations.
+    solve_time : float
+        Time in IPOPT (s).
+    """
+
+    controller: ct.StateSpace
+    objective: float
+    status: str
+    iterations: int
+    solve_time: float
+
+
+# --------------------------------------------------------------- complex algebra
+def _mul(a, b):
+    return a[0] * b[0] - a[1] * b[1], a[0] * b[1] + a[1] * b[0]
+
+
+def _add(a, b):
+    return a[0] + b[0], a[1] + b[1]
+
+
+def _sub(a, b):
+    return a[0] - b[0], a[1] - b[1]
+
+
+def _scale(a, s):
+    return a[0] * s, a[1] * s
+
+
+def _const(values: NDArray):
+    values = np.asarray(values, dtype=complex)
+    return ca.DM(values.real), ca.DM(values.imag)
+
+
+def _inv(a):
+    m = a[0] * a[0] + a[1] * a[1]
+    return a[0] / m, -a[1] / m
+
+
+def _matconst(values: NDArray) -> list:
+    """(N, p, p) -> nested list of pairs."""
+    p = values.shape[1]
+    return [[_const(values[:, r, s]) for s in range(values.shape[2])] for r in range(p)]
+
+
+def _matmul(a: list, b: list) -> list:
+    out = []
+    for r in range(len(a)):
+        row = []
+        for s in range(len(b[0])):
+            acc = _mul(a[r][0], b[0][s])
+            for k in range(1, len(b)):
+                acc = _add(acc, _mul(a[r][k], b[k][s]))
+            row.append(acc)
+        out.append(row)
+    return out
+
+
+def _minor(a: list, i: int, j: int) -> list:
+    return [[a[r][s] for s in range(len(a)) if s != j] for r in range(len(a)) if r != i]
+
+
+def _det(a: list):
+    """Determinant by cofactor expansion along the first row."""
+    if len(a) == 1:
+        return a[0][0]
+    acc = None
+    for j in range(len(a)):
+        term = _mul(a[0][j], _det(_minor(a, 0, j)))
+        acc = term if acc is None else (_add(acc, term) if j % 2 == 0 else _sub(acc, term))
+    return acc
+
+
+def _adj(a: list) -> list:
+    """Adjugate (transposed cofactors)."""
+    p = len(a)
+    if p == 1:
+        n = a[0][0][0].shape[0]
+        return [[(ca.DM.ones(n), ca.DM.zeros(n))]]
+    out = [[None] * p for _ in range(p)]
+    for i in range(p):
+        for j in range(p):
+            d = _det(_minor(a, i, j))
+            out[j][i] = d if (i + j) % 2 == 0 else (-d[0], -d[1])
+    return out
+
+
+# ------------------------------------------------------------------ modal start
+@dataclass
+class _Block:
+    kind: str  # "real" or "pair"
+    a: NDArray  # the block
+    b: NDArray  # (size, p)
+    c: NDArray  # (p, size)
+    pivot: int  # the input whose column is fixed
+
+
+def _modal_blocks(a: NDArray, b: NDArray, c: NDArray) -> list[_Block]:
+    """Real poles as 1 × 1 blocks, complex pairs as companion blocks, each with one
+    input column fixed to the canonical one (controllable canonical form for it)."""
+    if a.shape[0] == 0:
+        return []
+    lam, v = np.linalg.eig(a)
+    cols, kinds = [], []
+    used = np.zeros(lam.size, bool)
+    for i in np.argsort(-np.abs(lam)):
+        if used[i]:
+            continue
+        if abs(lam[i].imag) <= 1e-10 * max(1.0, abs(lam[i])):
+            cols.append(np.real(v[:, [i]]))
+            kinds.append("real")
+            used[i] = True
+        else:
+            j = int(np.argmin(np.where(used, np.inf, np.abs(lam - np.conj(lam[i])))))
+            vi = v[:, i] if lam[i].imag > 0 else v[:, j]
+            cols.append(np.stack([vi.real, vi.imag], axis=1))
+            kinds.append("pair")
+            used[[i, j]] = True
+    tm = np.hstack(cols)
+    tinv = np.linalg.inv(tm)
+    am, bm, cm = tinv @ a @ tm, tinv @ b, c @ tm
+    blocks, k = [], 0
+    for kind in kinds:
+        s = 1 if kind == "real" else 2
+        ab, bb, cb = am[k : k + s, k : k + s], bm[k : k + s], cm[:, k : k + s]
+        k += s
+        if kind == "real":
+            piv = int(np.argmax(np.abs(bb[0])))
+            g = bb[0, piv]
+            blocks.append(_Block(kind, np.real(ab), bb / g, cb * g, piv))
+            continue
+        # controllable canonical form from the best-conditioned input
+        best = None
+        for piv in range(bb.shape[1]):
+            w = np.stack([bb[:, piv], ab @ bb[:, piv]], axis=1)
+            cond = np.linalg.cond(w)
+            if best is None or cond < best[0]:
+                best = (cond, piv, w)
+        _, piv, w = best
+        a1, a2 = -np.trace(ab), np.linalg.det(ab)
+        wc = np.array([[0.0, 1.0], [1.0, -a1]])
+        t = w @ np.linalg.inv(wc)
+        ti = np.linalg.inv(t)
+        blocks.append(_Block(kind, np.array([[0.0, 1.0], [-a2, -a1]]), ti @ bb, cb @ t, piv))
+    return blocks
+
+
+# ----------------------------------------------------------------- the program
+class _NLP:
+    """The program in CasADi MX (module docstring)."""
+
+    def __init__(self, problem: MimoProblem, start: ct.StateSpace):
+        self.problem = problem
+        self.st = st = problem.structure
+        self.rho = problem.stability_radius
+        af, bf, cf, bi, ci, d = split_integrators(start)
+        self.blocks = _modal_blocks(af, bf, cf)
+        ci = ci @ bi if st.integrator else ci  # integrator states with B_I = I
+        self.p = p = st.p
+        syms, x0, lb, ub = [], [], [], []
+
+        def var(name, shape, value, lo=-np.inf, hi=np.inf):
+            sym = ca.MX.sym(name, *shape)
+            syms.append(ca.vec(sym))
+            x0.append(np.asarray(value, float).reshape(shape).ravel(order="F"))
+            lb.append(np.full(int(np.prod(shape)), lo))
+            ub.append(np.full(int(np.prod(shape)), hi))
+            return sym
+
+        lim = 1 - K_MARGIN
+        self.pole_vars = []
+        self.b_vars, self.c_vars = [], []
+        for i, blk in enumerate(self.blocks):
+            if blk.kind == "real":
+                r = float(np.clip(blk.a[0, 0], -lim * self.rho, lim * self.rho))
+                self.pole_vars.append(var(f"r{i}", (1, 1), r, -lim * self.rho, lim * self.rho))
+            else:
+                a1, a2 = -blk.a[1, 1], -blk.a[1, 0]
+                k2 = a2 / self.rho**2
+                k1 = a1 / (self.rho * (1 + k2))
+                self.pole_vars.append(
+                    var(f"k{i}", (2, 1), np.clip([k1, k2], -lim, lim), -lim, lim)
+                )
+            free = [j for j in range(p) if j != blk.pivot]
+            self.b_vars.append(var(f"B{i}", (blk.b.shape[0], len(free)), blk.b[:, free]))
+            self.c_vars.append(var(f"C{i}", blk.c.shape, blk.c))
+        self.ci = var("CI", (p, p), ci) if st.integrator else None
+        self.d = var("D", (p, p), d) if not st.strictly_proper else None
+        self.x = ca.vertcat(*syms)
+        self.x0, self.lb, self.ub = (np.concatenate(v) for v in (x0, lb, ub))
+        self.start = start
+        self.j0 = max(problem.objective_of(start), np.finfo(float).tiny)
+        self.objective = self._objective()
+        self.g = ca.MX(0, 1)
+        self.lbg = np.zeros(0)
+
+    # ------------------------------------------------------------- blocks
+    def _section(self, i: int):
+        """``(a1, a2)`` of a pair block, or ``r`` of a real one (symbolic)."""
+        v = self.pole_vars[i]
+        if self.blocks[i].kind == "real":
+            return v[0]
+        k1, k2 = v[0], v[1]
+        return self.rho * k1 * (1 + k2), self.rho**2 * k2
+
+    def _bmat(self, i: int) -> list:
+        """``B_b`` as nested symbolic entries, the pivot column canonical."""
+        blk, bv = self.blocks[i], self.b_vars[i]
+        size = blk.b.shape[0]
+        free = [j for j in range(self.p) if j != blk.pivot]
+        out = []
+        for u in range(size):
+            row = []
+            for j in range(self.p):
+                if j == blk.pivot:
+                    row.append(float(u == size - 1))
+                else:
+                    row.append(bv[u, free.index(j)])
+            out.append(row)
+        return out
+
+    def _k(self, z: NDArray) -> list:
+        """``K(z)`` as a nested list of pairs."""
+        p, n = self.p, z.size
+        zero = (ca.DM.zeros(n), ca.DM.zeros(n))
+        k = [[zero for _ in range(p)] for _ in range(p)]
+        if self.d is not None:
+            k = [[(ca.DM.ones(n) * self.d[r, s], ca.DM.zeros(n)) for s in range(p)]
+                 for r in range(p)]  # fmt: skip
+        zc = _const(z)
+        for i, blk in enumerate(self.blocks):
+            bm, cv = self._bmat(i), self.c_vars[i]
+            if blk.kind == "real":
+                g = [[_inv((zc[0] - self._section(i), zc[1]))]]
+            else:
+                a1, a2 = self._section(i)
+                z2 = _const(z**2)
+                det = _inv((z2[0] + a1 * zc[0] + a2, z2[1] + a1 * zc[1]))
+                g = [
+                    [_mul(det, (zc[0] + a1, zc[1])), _scale(det, 1.0)],
+                    [_scale(det, -a2), _mul(det, zc)],
+                ]
+            size = len(g)
+            for r in range(p):
+                for s in range(p):
+                    acc = k[r][s]
+                    for u in range(size):
+                        for v in range(size):
+                            coef = cv[r, u] * bm[v][s]
+                            acc = _add(acc, _scale(g[u][v], coef))
+                    k[r][s] = acc
+        if self.ci is not None:
+            gi = _const(1.0 / (z - 1.0))
+            k = [[_add(k[r][s], _scale(gi, self.ci[r, s])) for s in range(p)] for r in range(p)]
+        return k
+
+    def _sections(self, z: NDArray):
+        """``det(zI − A_free) z^{−n_f}`` (symbolic) over the start's value (numeric)."""
+        zc = _const(z)
+        out = (ca.DM.ones(z.size), ca.DM.zeros(z.size))
+        start = np.ones(z.size, dtype=complex)
+        for i, blk in enumerate(self.blocks):
+            if blk.kind == "real":
+                fac = (zc[0] - self._section(i), zc[1])
+                start *= z - blk.a[0, 0]
+            else:
+                a1, a2 = self._section(i)
+                z2 = _const(z**2)
+                fac = (z2[0] + a1 * zc[0] + a2, z2[1] + a1 * zc[1])
+                start *= z**2 - blk.a[1, 1] * z - blk.a[1, 0]
+            out = _mul(out, fac)
+        return _mul(out, _const(1.0 / start))
+
+    # ---------------------------------------------------------- objective
+    def _objective(self):
+        terms, p = self.problem.terms, self.p
+        z = np.exp(1j * terms.omega * self.problem.sampling_time)
+        k = self._k(z)
+        if terms.kind == "interpolation":
+            diff = [[_sub(k[a][b], _const(terms.target[:, a, b])) for b in range(p)]
+                    for a in range(p)]  # fmt: skip
+            res = _matmul(_matmul(_matconst(terms.left), diff), _matconst(terms.right))
+        else:
+            x = self._return_difference(_matconst(terms.plant), k, z.size)
+            ak, bx = _matmul(_matconst(terms.a), k), _matmul(_matconst(terms.b), x)
+            num = [[_add(u, v) for u, v in zip(r1, r2, strict=True)]
+                   for r1, r2 in zip(ak, bx, strict=True)]  # fmt: skip
+            num = _matmul(_matmul(_matconst(terms.left), num), _adj(x))
+            inv_d = _inv(_det(x))
+            res = [[_mul(e, inv_d) for e in row] for row in num]
+        total = 0
+        for row in res:
+            for e in row:
+                total = total + ca.dot(e[0], e[0]) + ca.dot(e[1], e[1])
+        return total / self.j0
+
+    def _return_difference(self, pd: list, k: list, n: int) -> list:
+        pk = _matmul(pd, k)
+        one = (ca.DM.ones(n), ca.DM.zeros(n))
+        return [[_add(pk[a][b], one) if a == b else pk[a][b] for b in range(self.p)]
+                for a in range(self.p)]  # fmt: skip
+
+    def add_loop(self, omega: NDArray, pd: NDArray, margin: float) -> None:
+        """The scalar Nyquist condition and the margin minors (module docstring)."""
+        problem, p = self.problem, self.p
+        z = np.exp(1j * omega * problem.sampling_time)
+        xc = np.eye(p) + pd @ problem.response(self.start, omega)
+        dc = np.linalg.det(xc)
+        x = self._return_difference(_matconst(pd), self._k(z), z.size)
+        ratio = _mul(_mul(_det(x), _const(1.0 / dc)), self._sections(z))
+        gs, lbg = [ratio[0]], [np.full(z.size, EPS_LOOP)]
+        near = np.flatnonzero(np.linalg.svd(xc, compute_uv=False)[:, -1] < 2 * margin)
+        if margin > 0 and near.size:
+            sub = [[(e[0][near], e[1][near]) for e in row] for row in x]
+            herm = _matmul([[(e[0], -e[1]) for e in col] for col in zip(*sub, strict=True)], sub)
+            herm = [[(e[0] - margin**2, e[1]) if a == b else e for b, e in enumerate(row)]
+                    for a, row in enumerate(herm)]  # fmt: skip
+            scale = ca.DM(1.0 / np.abs(dc[near]) ** (2.0 / p))
+            for m in range(1, p + 1):
+                gs.append(_det([row[:m] for row in herm[:m]])[0] * scale**m)
+                lbg.append(np.zeros(near.size))
+        self.g = ca.vertcat(*gs)
+        self.lbg = np.concatenate(lbg)
+
+    def controller(self, sol: NDArray) -> ct.StateSpace:
+        """The state space at a solution."""
+        names = [self.x]
+        f = ca.Function("parts", names, [*self.pole_vars, *self.b_vars, *self.c_vars]
+                        + ([self.ci] if self.ci is not None else [])
+                        + ([self.d] if self.d is not None else []))  # fmt: skip
+        vals = [np.asarray(v) for v in f(sol)]
+        nb = len(self.blocks)
+        poles, bs, cs = vals[:nb], vals[nb : 2 * nb], vals[2 * nb : 3 * nb]
+        rest = vals[3 * nb :]
+        ci = rest.pop(0) if self.ci is not None else None
+        d = rest.pop(0) if self.d is not None else np.zeros((self.p, self.p))
+        a_blocks, b_rows, c_cols = [], [], []
+        for blk, pv, bv, cv in zip(self.blocks, poles, bs, cs, strict=True):
+            if blk.kind == "real":
+                a_blocks.append(np.array([[float(pv.ravel()[0])]]))
+            else:
+                k1, k2 = pv.ravel()
+                a1, a2 = self.rho * k1 * (1 + k2), self.rho**2 * k2
+                a_blocks.append(np.array([[0.0, 1.0], [-a2, -a1]]))
+            size = blk.b.shape[0]
+            b = np.zeros((size, self.p))
+            free = [j for j in range(self.p) if j != blk.pivot]
+            b[:, free] = bv.reshape(size, len(free))
+            b[size - 1, blk.pivot] = 1.0
+            b_rows.append(b)
+            c_cols.append(cv.reshape(self.p, size))
+        p = self.p
+        a = np.zeros((0, 0))
+        for ab in a_blocks:
+            a = np.block([[a, np.zeros((a.shape[0], ab.shape[0]))],
+                          [np.zeros((ab.shape[0], a.shape[0])), ab]])  # fmt: skip
+        b = np.vstack(b_rows) if b_rows else np.zeros((0, p))
+        c = np.hstack(c_cols) if c_cols else np.zeros((p, 0))
+        if ci is not None:
+            n = a.shape[0]
+            a = np.block([[a, np.zeros((n, p))], [np.zeros((p, n)), np.eye(p)]])
+            b = np.vstack([b, np.eye(p)])
+            c = np.hstack([c, ci.reshape(p, p)])
+        return ct.ss(a, b, c, d.reshape(p, p), self.problem.sampling_time)
+
+
+def solve_mimo_nonlinear(
+    problem: MimoProblem,
+    start: ct.StateSpace,
+    *,
+    loop: bool,
+    loop_stride: int = 4,
+    modulus_margin: float = 0.0,
+    solver_options: dict[str, Any] | None = None,
+) -> MimoNonlinearOutcome:
+    """Minimise the exact MIMO objective from the convex result `start`.
+
+    Parameters
+    ----------
+    problem : MimoProblem
+        The refinement problem.
+    start : control.StateSpace
+        The convex result (stabilising); also the loop central.
+    loop : bool
+        Impose the loop condition.
+    loop_stride : int
+        Every `loop_stride`-th point of the dense loop grid.
+    modulus_margin : float
+        Imposed ``σ_min(I + P_d K) >= m`` where the start is within 2× of it.
+    solver_options : dict, optional
+        IPOPT options.
+
+    Returns
+    -------
+    MimoNonlinearOutcome
+
+    Raises
+    ------
+    MIMONotImplementedError
+        ``p > 4`` (the cofactor formulas).
+    """
+    if problem.structure.p > MAX_P:
+        raise MIMONotImplementedError(
+            f"method='nonlinear' handles MIMO plants up to {MAX_P}x{MAX_P}; use method='convex'."
+        )
+    nlp = _NLP(problem, start)
+    if loop and problem.loop_plant is not None:
+        w, pd = problem.loop_points(loop_stride)
+        nlp.add_loop(w, pd, modulus_margin)
+    opts = _ipopt_options(solver_options)
+    solver = ca.nlpsol("hlddc_mimo", "ipopt", {"x": nlp.x, "f": nlp.objective, "g": nlp.g}, opts)
+    t0 = time.perf_counter()
+    sol = solver(x0=nlp.x0, lbx=nlp.lb, ubx=nlp.ub, lbg=nlp.lbg, ubg=np.inf)
+    dt = time.perf_counter() - t0
+    stats = solver.stats()
+    k = nlp.controller(np.asarray(sol["x"]).ravel())
+    return MimoNonlinearOutcome(
+        controller=k,
+        objective=problem.objective_of(k),
+        status=str(stats.get("return_status", "unknown")),
+        iterations=int(stats.get("iter_count", -1)),
+        solve_time=dt,
+    )

@@ -1,0 +1,186 @@
+"""What the SISO and MIMO refinement drivers share: the result, the radius, the loop data."""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+from typing import Any
+
+import control as ct
+import numpy as np
+from numpy.typing import NDArray
+
+from ..data import FrequencyData, as_frequency_data
+from ..exceptions import LoopGuaranteeWarning
+from ..loop import LoopCheck, loop_plant
+from .options import RefineOptions
+from .structure import Structure
+
+__all__ = ["DECAY_FRACTION", "RefinementResult", "loop_data", "resolve_radius"]
+
+
+@dataclass(frozen=True, eq=False)
+class RefinementResult:
+    """A refined controller and the story of its solve.
+
+    Attributes
+    ----------
+    system : control.StateSpace
+        The controller (dt = T).
+    controller : control.TransferFunction
+        The same as a transfer function ``N/(F D)``.
+    method : str
+        ``"convex"`` or ``"nonlinear"``.
+    structure : Structure
+        Order, fixed factor (integrator) and properness.
+    objective : str
+        ``"interpolation"`` or ``"model_matching"``.
+    weights : ndarray, shape (N,)
+        ``w_i``.
+    initial_objective, final_objective : float
+        ``J`` of the starting controller and of the result (same weights).
+    history : list of float
+        ``J`` of each iterate (convex iterations, then the nonlinear solve).
+    iterations : int
+        Convex iterations, plus IPOPT iterations for the nonlinear method.
+    status : str
+        ``"converged"``, ``"max_iter"``, IPOPT's return status, ...
+    solver : str
+        ``"CLARABEL"`` or ``"CLARABEL+IPOPT"``.
+    solve_time, run_time : float
+        Time in the solvers, and of the whole refinement (s).
+    error : ndarray, shape (N,)
+        Relative interpolation error per frequency.
+    poles : ndarray
+        Controller poles.
+    stability_radius : float
+    guarantees : dict of str
+        What holds and how it was established (``controller_poles``, ``loop``).
+    loop_check : LoopCheck or None
+        A posteriori data-based check of the loop on the dense grid.
+    central : str
+        Which stabilising controller served as the first loop central.
+    central_failures : list of (str, str)
+        The candidates passed over before it, and why.
+    """
+
+    system: ct.StateSpace = field(repr=False)
+    controller: ct.TransferFunction = field(repr=False)
+    method: str
+    structure: Structure = field(repr=False)
+    objective: str
+    weights: NDArray = field(repr=False)
+    initial_objective: float
+    final_objective: float
+    history: list = field(repr=False)
+    iterations: int
+    status: str
+    solver: str
+    solve_time: float
+    run_time: float
+    error: NDArray = field(repr=False)
+    poles: NDArray = field(repr=False)
+    stability_radius: float
+    guarantees: dict = field(repr=False)
+    loop_check: LoopCheck | None = field(repr=False)
+    central: str
+    central_failures: list = field(default_factory=list, repr=False)
+
+    @property
+    def improvement(self) -> float:
+        """Relative decrease of the objective, ``1 − J_final/J_initial``."""
+        return 1.0 - self.final_objective / self.initial_objective
+
+    def to_dict(self) -> dict:
+        """The scalar story of the solve as plain data."""
+        return {
+            "method": self.method,
+            "objective": self.objective,
+            "initial_objective": self.initial_objective,
+            "final_objective": self.final_objective,
+            "improvement": self.improvement,
+            "iterations": self.iterations,
+            "status": self.status,
+            "solver": self.solver,
+            "solve_time": self.solve_time,
+            "run_time": self.run_time,
+            "stability_radius": self.stability_radius,
+            "integrator": self.structure.integrator,
+            "strictly_proper": self.structure.strictly_proper,
+            "guarantees": dict(self.guarantees),
+            "central": self.central,
+            "central_failures": [list(f) for f in self.central_failures],
+        }
+
+
+#: ``σ`` of ``stability_radius="auto"``, relative to the reference's slowest pole
+DECAY_FRACTION = 0.02
+
+
+def resolve_radius(radius: float | str, reference: ct.LTI | None, sampling_time: float) -> float:
+    """``stability_radius``, ``"auto"`` resolved: ``e^{−σT}``, ``σ = 0.02 min|p(M)|``.
+
+    Parameters
+    ----------
+    radius : float or "auto"
+        The option.
+    reference : control.LTI or None
+        The reference model (its slowest pole sets σ).
+    sampling_time : float
+        T (s).
+
+    Returns
+    -------
+    float
+    """
+    if radius != "auto":
+        return float(radius)
+    poles = np.atleast_1d(ct.poles(reference)) if reference is not None else np.zeros(0)
+    if poles.size == 0:
+        return 0.98
+    sigma = DECAY_FRACTION * float(np.min(np.abs(poles)))
+    return float(np.clip(np.exp(-sigma * sampling_time), 0.5, 1.0 - 1e-7))
+
+
+def loop_data(
+    plant: FrequencyData | None, sampling_time: float, opts: RefineOptions, feedthrough: Any
+) -> tuple[bool, FrequencyData | None, bool, list[str]]:
+    """Whether the loop condition is on, and ``P_d⁻`` on the dense grid, exact or why not.
+
+    Parameters
+    ----------
+    plant : FrequencyData or None
+        Continuous plant data.
+    sampling_time : float
+        T (s).
+    opts : RefineOptions
+        ``loop`` and ``loop_grid_size``.
+    feedthrough : float or None
+        Known plant feedthrough.
+
+    Returns
+    -------
+    loop_on : bool
+    plant_discrete : FrequencyData or None
+    exact : bool
+    reasons : list of str
+
+    Warns
+    -----
+    LoopGuaranteeWarning
+        The loop condition can only be approximate.
+    """
+    loop_on = plant is not None if opts.loop == "auto" else bool(opts.loop)
+    if not loop_on:
+        return False, None, False, []
+    if plant is None:
+        raise ValueError("`loop=True` needs the continuous plant data `plant`.")
+    plant = as_frequency_data(plant, "plant", continuous=True)
+    pd, reasons = loop_plant(plant, sampling_time, n=opts.loop_grid_size, feedthrough=feedthrough)
+    if reasons:
+        warnings.warn(
+            "the closed-loop stability guarantee is approximate: " + "; ".join(reasons),
+            LoopGuaranteeWarning,
+            stacklevel=4,  # the caller of refine()
+        )
+    return True, pd, not reasons, reasons
