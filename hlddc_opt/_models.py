@@ -134,7 +134,17 @@ def to_transfer_function(sys: ct.LTI) -> ct.TransferFunction:
     -------
     control.TransferFunction
         Same dt; leading numerator zeros above the denominator degree trimmed.
+
+    Raises
+    ------
+    ValueError
+        For a MIMO model (a transfer matrix is not one transfer function).
     """
+    if sys.ninputs != 1 or sys.noutputs != 1:
+        raise ValueError(
+            f"a SISO model is needed here, got {sys.noutputs}x{sys.ninputs}; a MIMO "
+            "controller stays a state space."
+        )
     tf = sys if isinstance(sys, ct.TransferFunction) else ct.tf(sys)
     num = np.atleast_1d(np.asarray(tf.num[0][0], dtype=float))
     den = np.atleast_1d(np.asarray(tf.den[0][0], dtype=float))

@@ -287,6 +287,13 @@ def _add_design(sub: Any) -> None:
         help="integral action of the refined controller (convex/nonlinear only)",
     )
     p.add_argument(
+        "--denoise",
+        choices=("auto", "on", "off"),
+        default=None,
+        help="replace the plant data by a rational fit when they are noisy: auto "
+        "(default) when the fit's residual is white noise, on: always, off: never",
+    )
+    p.add_argument(
         "--aliasing",
         type=_aliasing,
         default=None,

@@ -139,6 +139,8 @@ def _design_route(args: argparse.Namespace) -> Route:
     if args.reference_sampling is not None:
         options["reference_sampling"] = args.reference_sampling
     method = args.method or ("loewner" if args.target == "note" else "default")
+    if getattr(args, "denoise", None) is not None:
+        options["denoise"] = {"auto": "auto", "on": True, "off": False}[args.denoise]
     if args.integrator is not None:
         if method == "loewner":
             if args.integrator != "auto":
@@ -204,6 +206,12 @@ def _print_design(args: argparse.Namespace, data: FrequencyData, res: DesignResu
     )
     if res.order != args.order:
         print(f"note: the data support order {res.order} only (asked for {args.order}).")
+    if res.denoise is not None and res.denoise.applied:
+        print(
+            f"data: noisy (relative residual {res.denoise.noise_level:.2g}); the design used "
+            f"their order-{res.denoise.order} fit, the loop checks the data (--denoise off: "
+            "the data as they are)"
+        )
 
 
 def _inputs(
@@ -241,6 +249,7 @@ def _design_inputs(
         "method": res.method,
         "target": args.target,
         "integrator": args.integrator,
+        "denoise": args.denoise,
         "aliasing": res.options["aliasing"],
         "reference_sampling": res.options["reference_sampling"],
         "grid_points": args.grid_points,

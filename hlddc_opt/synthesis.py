@@ -74,8 +74,7 @@ def _check_order(order: Any) -> int | None:
 
 
 def _as_controller(sys: ct.LTI) -> ct.TransferFunction | ct.StateSpace:
-    """SISO: the transfer function (monic denominator); p × p: the state space itself
-    (never the (1, 1) entry: :func:`to_transfer_function` reads only that one)."""
+    """SISO: the transfer function (monic denominator); p × p: the state space itself."""
     if sys.ninputs == 1 and sys.noutputs == 1:
         return to_transfer_function(sys)
     return sys if isinstance(sys, ct.StateSpace) else ct.ss(sys)
@@ -442,8 +441,9 @@ def _final_loop_check(
 
 def _denoised(data: FrequencyData, mode: Any) -> tuple[FrequencyData, DenoiseReport | None]:
     """The plant data the design uses: the measured ones, or their fit (`denoise`)."""
-    if mode not in (True, False, "auto"):
+    if not (isinstance(mode, bool | np.bool_) or (isinstance(mode, str) and mode == "auto")):
         raise ValueError(f"`denoise` must be True, False or 'auto', got {mode!r}.")
+    mode = mode if isinstance(mode, str) else bool(mode)
     if mode is False or not data.issiso:
         return data, None
     return denoise_data(data, force=mode is True)

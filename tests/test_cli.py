@@ -572,3 +572,24 @@ def test_traceback_on_request(files, monkeypatch):
     monkeypatch.setenv("HLDDC_TRACEBACK", "1")
     with pytest.raises(ValueError, match="no such file"):
         cli.main(_design(str(files["dir"] / "nope.csv"), ref=files["dc_ref"]))
+
+
+def test_design_denoises_noisy_data_and_can_be_told_not_to(tmp_path, capsys):
+    w = np.logspace(-2, 2, 400)
+    rng = np.random.default_rng(3)
+    lag = ct.tf([1], [1, 3, 3, 1])
+    h = np.asarray(lag(1j * w)).ravel()
+    h = h * (1 + 0.03 * (rng.standard_normal(w.size) + 1j * rng.standard_normal(w.size)))
+    path = tmp_path / "noisy.csv"
+    write_frequency_data_csv(path, ho.FrequencyData(w, h))
+    common = ["design", "--data", str(path), "--reference", "[1]/[1, 3, 3, 1]",
+              "--sampling-time", "0.5", "--order", "3"]  # fmt: skip
+    assert cli.main([*common, "--out", str(tmp_path / "r")]) == 0
+    out = capsys.readouterr().out
+    assert "data: noisy" in out
+    assert "order-3 fit" in out
+    assert strict_json(tmp_path / "r" / "report.json")["inputs"]["denoise"] is None
+    assert cli.main([*common, "--denoise", "off", "--out", str(tmp_path / "r2")]) == 0
+    out = capsys.readouterr().out
+    assert "data: noisy" not in out
+    assert strict_json(tmp_path / "r2" / "report.json")["inputs"]["denoise"] == "off"

@@ -484,3 +484,9 @@ def test_nyquist_check_mimo_shapes():
     k = ct.ss(np.zeros((0, 0)), np.zeros((0, 3)), np.zeros((3, 0)), np.ones((3, 3)), 1.0)
     with pytest.raises(ValueError, match="`controller` must be 2x2"):
         ho.nyquist_check(pd, k)
+
+
+def test_to_transfer_function_refuses_a_transfer_matrix():
+    G = ct.tf([[[1.0], [0.0]], [[0.0], [1.0]]], [[[1.0, 1.0], [1.0]], [[1.0], [1.0, 2.0]]])
+    with pytest.raises(ValueError, match="SISO model is needed here, got 2x2"):
+        ho.to_transfer_function(G)
