@@ -7,7 +7,7 @@ hybrid target ``Ψ = M/(P R (1 − M))`` on N log-spaced frequencies of
 * the Loewner step (:func:`hlddc_opt.adaptive.adaptive_fit`) and scipy's AAA
   (``scipy.interpolate.AAA``, the same data closed under conjugation) fitted on the
   even-numbered points, timed, with their largest relative error on the odd-numbered
-  (held-out) points, and the ratio of the times;
+  (held-out) points, and the ratio of the times (each the best of three calls);
 * the full ``design`` (method ``loewner`` and ``convex``, exact target) from N measured
   points of the plant over ``[10⁻², 10⁴]`` rad/s, timed, with its peak memory (each
   design in a fresh process: the resident-set high-water mark of that process);
@@ -37,6 +37,8 @@ from hlddc_opt.adaptive import adaptive_fit
 RESULTS = Path(__file__).resolve().parent / "results"
 SIZES = (200, 1000, 4000, 20_000, 100_000)
 T = 0.9
+#: each fit is timed as the best of this many calls (the first pays the imports)
+REPEAT = 3
 
 #: one design in a fresh process; prints time, ISE and peak resident memory as JSON
 _CHILD = """
@@ -65,19 +67,25 @@ def _target(n: int) -> ho.FrequencyData:
     return ho.FrequencyData(w, psi, T)
 
 
+def _best_of(run, repeat: int = REPEAT):
+    """The result of `run` and its best wall time over `repeat` calls (as ``timeit``)."""
+    best, out = np.inf, None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = run()
+        best = min(best, time.perf_counter() - t0)
+    return out, best
+
+
 def loewner_vs_aaa(n: int) -> dict:
     """Both fits on the even points, errors on the odd ones."""
     tgt = _target(n)
     train, test = tgt.select(np.arange(n) % 2 == 0), tgt.select(np.arange(n) % 2 == 1)
-    t0 = time.perf_counter()
-    fit = adaptive_fit(train)
-    t_loewner = time.perf_counter() - t0
+    fit, t_loewner = _best_of(lambda: adaptive_fit(train))
     e_loewner = float(np.max(test.relative_error(fit.system)))
     z = np.concatenate([train.points, np.conj(train.points)])
     f = np.concatenate([train.siso, np.conj(train.siso)])
-    t0 = time.perf_counter()
-    aaa = AAA(z, f)
-    t_aaa = time.perf_counter() - t0
+    aaa, t_aaa = _best_of(lambda: AAA(z, f))
     e_aaa = float(np.max(np.abs(aaa(test.points) - test.siso) / np.abs(test.siso)))
     return {
         "n": n,

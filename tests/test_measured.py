@@ -177,5 +177,6 @@ def test_unstable_plant_that_cannot_be_stabilised_raises():
     M = ct.tf([1.0], [0.25, 1.0, 1.0])
     with pytest.raises(ho.DesignError, match="not stable on the data"):
         ho.design(declared, M, 0.1, 3, "loewner", **EXACT)
-    with pytest.raises(ho.RefinementError, match="no controller stabilises"):
+    # the message says why: the reference does not meet the unstable pole's condition
+    with pytest.raises(ho.RefinementError, match=r"no controller stabilises.*1 unstable pole"):
         ho.design(declared, M, 0.1, 3, "convex", **EXACT)

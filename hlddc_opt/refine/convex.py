@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import time
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -473,7 +474,7 @@ class _Iterations:
         self.qp = self._new_qp()
         return None
 
-    def relocate(self, k: ct.StateSpace, poles: NDArray) -> None:
+    def relocate(self, k: ct.StateSpace, x: NDArray, poles: NDArray) -> None:
         """The next basis is built on the zeros of σ; the iterate becomes the central."""
         self.basis = PartialFractions(project_roots(poles, self.problem.inside(5e-3)))
         self.prev_k = self.problem.response(k)
@@ -549,27 +550,47 @@ def solve_convex(
     out = ConvexOutcome(controller=None, objective=best_initial, grids=it.grids)
     x_new, central, out.central = _first_solve(it, centrals, initial, modulus_margin)
     out.margin = it.margin
+    return run_iterations(it, out, x_new, central, problem.objective_of, max_iter, rtol)
+
+
+def run_iterations(
+    it: Any,
+    out: Any,
+    x: NDArray,
+    central: ct.LTI,
+    objective_of: Callable[[ct.StateSpace], float],
+    max_iter: int,
+    rtol: float,
+) -> Any:
+    """The linearised (Sanathanan–Koerner) iterations from a first solution `x`.
+
+    Shared by the SISO and MIMO convex routes. `it` verifies an iterate (``verify(x)``
+    gives the controller, whether its poles and its loop pass, and what ``repair`` and
+    ``relocate`` need), repairs the condition grids, solves from a central and moves
+    the basis; `out` records the best verified controller, the history and the
+    status. Stops on a relative decrease below `rtol` over three iterations, at
+    `max_iter`, on a failed solve or on an iterate the grids cannot be repaired for.
+    """
     best_hist: list[float] = []
-    repairs = 0
-    n = 0
+    repairs = n = 0
     while True:
         n += 1
-        k_new, ok_p, ok, poles_new = it.verify(x_new)
+        k, ok_p, ok, info = it.verify(x)
         if not ok and repairs < MAX_REPAIRS:
             repairs += 1
-            why = it.repair(ok_p, poles_new)
+            why = it.repair(ok_p, info)
             if why is not None:
                 out.status = why
                 break
-            x_new, status = it.solve(central)
-            if x_new is None:
+            x, status = it.solve(central)
+            if x is None:
                 out.status = f"stopped: {status} after repairing the condition grids"
                 break
             continue
-        j = problem.objective_of(k_new)
+        j = objective_of(k)
         out.history.append(j)
         if ok and j < out.objective:
-            out.controller, out.objective = k_new, j
+            out.controller, out.objective = k, j
         if not ok:
             out.status = "stopped: an iterate failed the a posteriori check"
             break
@@ -581,12 +602,11 @@ def solve_convex(
         if len(best_hist) > 3 and best_hist[-4] - best_hist[-1] <= rtol * best_hist[-1]:
             out.status = "converged"
             break
-        it.relocate(k_new, poles_new)
-        central = k_new
-        x_new, status = it.solve(central)
-        if x_new is None:
+        it.relocate(k, x, info)
+        central = k
+        x, status = it.solve(central)
+        if x is None:
             out.status = f"stopped: solver returned {status}"
             break
-    out.iterations = n
-    out.solve_time = it.solve_time
+    out.iterations, out.solve_time = n, it.solve_time
     return out

@@ -148,9 +148,17 @@ def _pick_central(
     first = next(found, None)
     if first is None:
         tried = "; ".join(f"{n}: {r}" for n, r in failures) or "none given"
+        hint = (
+            f" The plant has {problem.plant_unstable} unstable pole(s): the ideal controller "
+            "M/(P(1 - M)) stabilises the loop only if the discrete reference has "
+            "1 - M_d = 0 at each of them (e^{pT}, internal stability), which a reference "
+            "chosen for a stable plant does not; choose such a reference, or"
+            if problem.plant_unstable
+            else ""
+        )
         raise RefinementError(
             "no controller stabilises the loop on these data to start from "
-            f"(tried: {tried}); pass a stabilising `initial=` controller."
+            f"(tried: {tried});{hint} pass a stabilising `initial=` controller."
         )
     return itertools.chain([first], found), failures
 

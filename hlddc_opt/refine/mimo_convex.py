@@ -29,7 +29,7 @@ import scipy.linalg as spla
 from numpy.typing import NDArray
 
 from ..exceptions import RefinementError
-from .convex import clarabel_solve
+from .convex import clarabel_solve, run_iterations
 from .mimo_problem import (
     MimoProblem,
     StateBasis,
@@ -42,8 +42,6 @@ from .mimo_problem import (
 from .problem import EPS_LOOP, EPS_POLE, ConditionGrids
 
 __all__ = ["MimoConvexOutcome", "loop_margin", "solve_mimo_convex"]
-
-MAX_REPAIRS = 10
 
 
 @dataclass
@@ -225,7 +223,7 @@ class _Iterations:
         self.grids.loop_stride = max(1, self.grids.loop_stride // 2)
         return None
 
-    def relocate(self, k: ct.StateSpace, x: NDArray) -> None:
+    def relocate(self, k: ct.StateSpace, x: NDArray, roots: Any = None) -> None:
         """The basis moves to ``(A_f − B_f C_σ, B_f)``; the iterate has ``Σ = I`` there."""
         self.basis = StateBasis(
             self.next_free(x), self.basis.B, self._inside(), self.st.integrator
@@ -380,7 +378,7 @@ def solve_mimo_convex(
     modulus_margin: float = 0.0,
     solver_options: dict[str, Any] | None = None,
 ) -> MimoConvexOutcome:
-    """Run the MIMO iterations from the common starting poles `poles0`.
+    """Run the MIMO iterations from the controller `initial`.
 
     Parameters
     ----------
@@ -414,41 +412,4 @@ def solve_mimo_convex(
     out = MimoConvexOutcome(controller=None, objective=best_initial, grids=it.grids)
     x, central, out.central = _first_solve(it, centrals or [("initial", initial)], modulus_margin)
     out.margin = it.margin
-    best_hist: list[float] = []
-    repairs = n = 0
-    while True:
-        n += 1
-        k, ok_p, ok, roots = it.verify(x)
-        if not ok and repairs < MAX_REPAIRS:
-            repairs += 1
-            why = it.repair(ok_p, roots)
-            if why is not None:
-                out.status = why
-                break
-            x, status = it.solve(central)
-            if x is None:
-                out.status = f"stopped: {status} after repairing the condition grids"
-                break
-            continue
-        j = problem.objective_of(k)
-        out.history.append(j)
-        if ok and j < out.objective:
-            out.controller, out.objective = k, j
-        if not ok:
-            out.status = "stopped: an iterate failed the a posteriori check"
-            break
-        if n >= max_iter:
-            out.status = "max_iter"
-            break
-        best_hist.append(min(j, best_hist[-1]) if best_hist else j)
-        if len(best_hist) > 3 and best_hist[-4] - best_hist[-1] <= rtol * best_hist[-1]:
-            out.status = "converged"
-            break
-        it.relocate(k, x)
-        central = k
-        x, status = it.solve(central)
-        if x is None:
-            out.status = f"stopped: solver returned {status}"
-            break
-    out.iterations, out.solve_time = n, it.solve_time
-    return out
+    return run_iterations(it, out, x, central, problem.objective_of, max_iter, rtol)
