@@ -26,7 +26,7 @@ own tree first on ``PYTHONPATH``, the current tree's copy writing under /tmp so
 that ``benchmarks/results/paper.json`` is not overwritten), and the rows,
 timings excluded, must be identical.
 
-Usage: ``python benchmarks/mimo.py [--check-paper]``; writes
+Usage: ``python benchmarks/mimo.py [--check-paper [--paper-base REV]]``; writes
 ``benchmarks/results/mimo.json``.
 """
 
@@ -360,13 +360,13 @@ def _differences(a, b, path: str = "") -> list[str]:
     return [f"{path}: {str(a)[:80]!r} vs {str(b)[:80]!r}"]
 
 
-def paper_comparison() -> dict:
-    """paper.py from a worktree of HEAD and from the current tree; rows compared."""
-    head = _git("rev-parse", "HEAD")
+def paper_comparison(base: str = "HEAD") -> dict:
+    """paper.py from a worktree of `base` and from the current tree; rows compared."""
+    head = _git("rev-parse", base)
     listed = _git("worktree", "list", "--porcelain")
     if f"worktree {HEAD_TREE}" in listed.splitlines():
         _git("worktree", "remove", "--force", str(HEAD_TREE))
-    _git("worktree", "add", "--detach", str(HEAD_TREE), "HEAD")
+    _git("worktree", "add", "--detach", str(HEAD_TREE), head)
     tmp = Path(tempfile.mkdtemp(prefix="cur_paper_"))
     try:
         (tmp / "benchmarks").mkdir()
@@ -475,7 +475,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--check-paper",
         action="store_true",
-        help="also run benchmarks/paper.py from HEAD and from this tree and compare rows",
+        help="also run benchmarks/paper.py from --paper-base and from this tree and compare rows",
+    )
+    ap.add_argument(
+        "--paper-base",
+        default="HEAD",
+        metavar="REV",
+        help="the commit of the paper.py comparison (default HEAD; the commit before the "
+        "MIMO work shows that it left the SISO results as they were)",
     )
     args = ap.parse_args(argv)
     t_start = time.perf_counter()
@@ -493,7 +500,7 @@ def main(argv: list[str] | None = None) -> int:
     paper = None
     if args.check_paper:
         try:
-            paper = paper_comparison()
+            paper = paper_comparison(args.paper_base)
         except Exception as exc:  # reported as a failed check, the study is kept
             paper = {"head_commit": "?", "identical": False, "n_rows": 0, "runs": {}}
             paper["differences"] = [f"comparison failed: {_message(exc)}"]
@@ -516,7 +523,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     print(measured_table(cells))
     if paper is not None:
-        print("\npaper.py, HEAD vs current tree:")
+        print(f"\npaper.py, {paper['head_commit'][:7]} vs current tree:")
         for k, r in paper["runs"].items():
             print(
                 f"  {k:<7} hlddc_opt from {r['hlddc_opt']}, exit {r['returncode']}, "

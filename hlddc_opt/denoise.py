@@ -53,7 +53,7 @@ class DenoiseReport:
     correlation : float
         Lag-1 correlation of the normalised residual along frequency.
     order : int
-        Order of the fit.
+        Order of the fit (MIMO data: the largest order of an entry's fit).
     reason : str
         The decision in words.
     fit : AdaptiveFit or None
@@ -93,7 +93,9 @@ def denoise(data: FrequencyData, *, force: bool = False) -> tuple[FrequencyData,
     Parameters
     ----------
     data : FrequencyData
-        Continuous SISO plant data (MIMO data are returned unchanged).
+        Continuous plant data. MIMO data are fitted entry by entry and replaced only
+        when every nonzero entry's residual is noise (an entry that is zero at every
+        frequency stays zero).
     force : bool, optional
         Replace the data by the fit whatever the residual (the user knows the data
         are noisy and the plant rational).
@@ -117,8 +119,10 @@ def denoise(data: FrequencyData, *, force: bool = False) -> tuple[FrequencyData,
     (True, 1)
     """
     data = as_frequency_data(data, "data", continuous=True)
-    if not data.issiso or data.nfreq < 20:
-        return data, DenoiseReport(False, 0.0, 0.0, 0, "not SISO or too few points")
+    if data.nfreq < 20:
+        return data, DenoiseReport(False, 0.0, 0.0, 0, "too few points")
+    if not data.issiso:
+        return _denoise_entries(data, force)
     fit = adaptive_fit(data)
     rel = data.relative_error(fit.system)
     h = data.siso
@@ -143,3 +147,28 @@ def denoise(data: FrequencyData, *, force: bool = False) -> tuple[FrequencyData,
         unstable_poles=data.unstable_poles,
     )
     return clean, DenoiseReport(True, level, corr, fit.order, "replaced by the fit: " + why, fit)
+
+
+def _denoise_entries(data: FrequencyData, force: bool) -> tuple[FrequencyData, DenoiseReport]:
+    """:func:`denoise` of p × m data: each entry on its own, all replaced or none."""
+    h = data.response
+    out = h.copy()
+    reports = []
+    for i in range(h.shape[0]):
+        for j in range(h.shape[1]):
+            if not np.any(h[i, j]):
+                continue  # a structural zero
+            entry = FrequencyData(data.omega, h[i, j], std=data.std)
+            fitted, rep = denoise(entry, force=force)
+            out[i, j] = fitted.siso
+            reports.append((f"({i + 1},{j + 1})", rep))
+    applied = bool(reports) and all(r.applied for _, r in reports)
+    level = float(np.sqrt(np.mean([r.noise_level**2 for _, r in reports]))) if reports else 0.0
+    corr = max((abs(r.correlation) for _, r in reports), default=0.0)
+    order = max((r.order for _, r in reports), default=0)
+    entries = "; ".join(f"{name}: {r.reason}" for name, r in reports)
+    if not applied:
+        return data, DenoiseReport(False, level, corr, order, "kept (entry by entry): " + entries)
+    clean = FrequencyData(data.omega, out, std=data.std, unstable_poles=data.unstable_poles)
+    why = "replaced by the entries' fits: " + entries
+    return clean, DenoiseReport(True, level, corr, order, why)

@@ -252,7 +252,7 @@ class DesignResult:
         The reference model.
     denoise : DenoiseReport or None
         Whether the design used the data's rational fit instead of the data, and why
-        (None for MIMO data or ``denoise=False``).
+        (None with ``denoise=False``).
     tracking : TrackingPrediction or None
         (property) The step-tracking ISE predicted from the data.
     loop_check : LoopCheck or None
@@ -444,7 +444,7 @@ def _denoised(data: FrequencyData, mode: Any) -> tuple[FrequencyData, DenoiseRep
     if not (isinstance(mode, bool | np.bool_) or (isinstance(mode, str) and mode == "auto")):
         raise ValueError(f"`denoise` must be True, False or 'auto', got {mode!r}.")
     mode = mode if isinstance(mode, str) else bool(mode)
-    if mode is False or not data.issiso:
+    if mode is False:
         return data, None
     return denoise_data(data, force=mode is True)
 

@@ -112,3 +112,45 @@ def test_design_denoise_argument_is_checked(bad):
     data = ho.FrequencyData(W, np.asarray(LAG(1j * W)).ravel())
     with pytest.raises(ValueError, match="`denoise`"):
         ho.design(data, REF, 0.5, order=3, denoise=bad)
+
+
+def test_mimo_data_are_denoised_entry_by_entry():
+    ex = ho.examples.quadruple_tank()
+    data = ex.measured_data(600)
+    rng = np.random.default_rng(0)
+    shape = data.response.shape
+    e = (rng.standard_normal(shape) + 1j * rng.standard_normal(shape)) / np.sqrt(2)
+    noisy = data.with_response(data.response * (1 + 0.01 * e))
+    out, rep = denoise(noisy)
+    assert rep.applied
+    assert 0.008 < rep.noise_level < 0.012
+    assert rep.reason.count("replaced") == 5  # the decision and one per entry
+    err_in = np.abs(noisy.response / data.response - 1)
+    err_out = np.abs(out.response / data.response - 1)
+    assert np.sqrt(np.mean(err_out**2)) < 0.2 * np.sqrt(np.mean(err_in**2))
+    # exact data: kept; a structural zero stays zero and does not block the others
+    kept, rep = denoise(data)
+    assert not rep.applied
+    assert kept is data
+    diag = noisy.response.copy()
+    diag[0, 1] = diag[1, 0] = 0
+    out, rep = denoise(noisy.with_response(diag))
+    assert rep.applied
+    assert not np.any(out.response[0, 1])
+
+
+def test_mimo_design_on_noisy_data_uses_the_fit():
+    ex = ho.examples.quadruple_tank()
+    data = ex.measured_data(600)
+    rng = np.random.default_rng(1)
+    shape = data.response.shape
+    e = (rng.standard_normal(shape) + 1j * rng.standard_normal(shape)) / np.sqrt(2)
+    noisy = data.with_response(data.response * (1 + 0.01 * e))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = ho.design(noisy, ex.reference, ex.sampling_time, 6, "loewner")
+    assert res.denoise.applied
+    ev = ho.evaluate(ex.plant, ex.reference, res.controller)
+    assert ev.stable
+    # the noise-free design's summed ISE is 4.3e-6; the raw noisy data gave 23
+    assert ev.ise < 1e-4
