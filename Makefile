@@ -35,9 +35,16 @@ lint: $(VENV)/.installed-test
 	$(BIN)/ruff format .
 
 bench: $(VENV)/.installed
-	$(THREADS) $(BIN)/python benchmarks/paper.py
-	$(THREADS) $(BIN)/python benchmarks/sampling_sweep.py
-	$(THREADS) $(BIN)/python benchmarks/quantization.py
+	@# a failed claim exits 1 and is reported by make ("ignored"); the others still run
+	-$(THREADS) $(BIN)/python benchmarks/paper.py
+	-$(THREADS) $(BIN)/python benchmarks/sampling_sweep.py
+	-$(THREADS) $(BIN)/python benchmarks/quantization.py
+	-$(THREADS) $(BIN)/python benchmarks/defaults.py
+	-$(THREADS) $(BIN)/python benchmarks/measured_data.py --workers 2
+	-$(THREADS) $(BIN)/python benchmarks/tracking.py --workers 2
+	-$(THREADS) $(BIN)/python benchmarks/tracking_accuracy.py
+	-$(THREADS) $(BIN)/python benchmarks/scale.py
+	-$(THREADS) $(BIN)/python benchmarks/mimo.py --check-paper
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache *.egg-info

@@ -27,7 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 from ._json import jsonable
 from .analysis.assess import Assessment, Candidate, Target, _assess_one
 from .analysis.sampled import evaluate
-from .catalogue import AWARE_TARGET, NOTE_TARGET, SWEEP, Route, build, routes
+from .catalogue import AWARE_TARGET, NOTE_TARGET, ROUTES, SWEEP, Route, build, routes
 from .data import FrequencyData, as_frequency_data, check_sampling_time
 from .ideal import ideal_discrete
 from .loop import loop_plant
@@ -224,9 +224,14 @@ def _as_methods(methods: Sequence) -> list[Route]:
     for m in methods:
         if isinstance(m, str):
             match = [d for d in DEFAULT_METHODS if d.label == m]
+            if not match:  # any other design of the catalogue (not a printed controller)
+                match = [r for r in ROUTES if r.label == m and r.method != "note"]
             if not match:
                 names = [d.label for d in DEFAULT_METHODS]
-                raise ValueError(f"`methods`: unknown label {m!r}; known: {names}.")
+                raise ValueError(
+                    f"`methods`: unknown label {m!r}; known: {names} and the designs of "
+                    "hlddc_opt.catalogue.ROUTES."
+                )
             out.append(match[0])
         else:
             label, method, opts = m

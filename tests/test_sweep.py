@@ -290,3 +290,13 @@ def test_cli_workers_and_scheduler_exclude_each_other(dc_csv, tmp_path, capsys):
     assert rc == 2
     assert "not allowed with argument" in capsys.readouterr().err
     assert cli.main(_cli_sweep(dc_csv, tmp_path, "--workers", "0")) == 2
+
+
+def test_methods_take_the_catalogue_designs_and_refuse_printed_controllers():
+    from hlddc_opt.sweep import _as_methods
+
+    (mm,) = _as_methods(["convex-aa mm"])
+    assert mm.method == "convex"
+    assert mm.options["weight"] == "model_matching"
+    with pytest.raises(ValueError, match="unknown label 'tustin \\(note\\)'"):
+        _as_methods(["tustin (note)"])
