@@ -44,6 +44,7 @@ unchanged, ``B, C`` rotate with the coordinates), which unit vectors are not.
 "full" is as accurate at ``max(p, m)³`` times the cost (0.31 s against 0.05 s at
 N = 200). With the plain "tol" rule at 1e-10 every choice reads the floor of the
 target's accuracy (~1e-10): orders 7–10, cond(E₁) 2e9–6e10, poles at |z| ≈ 2e8.
+The study is ``benchmarks/mimo_directions.py``.
 
 Orders. With ``tol`` relative to the largest singular value, ``rank[𝕃 σ𝕃]`` is
 the size ``k`` of a minimal descriptor realisation and ``rank 𝕃`` the McMillan
