@@ -396,12 +396,15 @@ def _checks(cells, more, integ, per, unst, pade) -> list[tuple[str, bool, str]]:
             )
         )
     ten = [c for c in cells if c["sigma"] == 0.10]
-    silent = sum(c["silent_unstable"] for c in ten)
+    # the Tustin baseline is the usual route, kept for comparison: it checks nothing
+    silent = sum(c["silent_unstable"] for c in ten if c["method"] != "tustin")
+    silent_t = sum(c["silent_unstable"] for c in ten if c["method"] == "tustin")
     out.append(
         (
-            "10 % noise: no unstable loop without an exception or a warning",
+            "10 % noise: no unstable loop of a design (loewner, convex, nonlinear) without "
+            "an exception or a warning",
             silent == 0,
-            f"{silent} silent",
+            f"{silent} silent (the Tustin baseline, which checks nothing: {silent_t})",
         )
     )
     marginal = [r for r in integ if not r["ok"] and "marginal" in r["error"]]

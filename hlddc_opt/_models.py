@@ -157,6 +157,32 @@ def to_transfer_function(sys: ct.LTI) -> ct.TransferFunction:
     return ct.tf(num, den_t, tf.dt)
 
 
+def transfer_form_drift(tf: ct.TransferFunction, ss: ct.StateSpace) -> str | None:
+    """Why the coefficients of `tf` do not hold the poles of `ss`, or None when they do.
+
+    The roots of a polynomial with clustered roots move by about ``ε^{1/k}`` for a
+    cluster of ``k`` when its coefficients are rounded (``ε`` = 2.2e-16): five poles
+    of a controller within 0.006 of ``z = 1`` (a noisy fit of the flexible
+    transmission, order 8) came back from the transfer function up to 0.0027 outside
+    the unit circle, the state space's all inside. Reported when a pole of the
+    transfer function is outside the closed unit disk (beyond 1e-9) and no pole of the
+    state space is.
+    """
+    p_tf = np.abs(np.roots(np.asarray(tf.den[0][0], dtype=float)))
+    p_ss = np.abs(np.linalg.eigvals(ss.A)) if ss.nstates else np.zeros(0)
+    r_tf = float(p_tf.max(initial=0.0))
+    r_ss = float(p_ss.max(initial=0.0))
+    if r_tf <= 1 + 1e-9 or r_ss > 1 + 1e-9:
+        return None
+    return (
+        f"the transfer-function coefficients of this order-{ss.nstates} controller put "
+        f"a pole at |z| = {r_tf:.6g} where its state space has all of them within "
+        f"{r_ss:.6g} (poles clustered near the unit circle): implement the state space "
+        "`res.system` or its second-order sections (`ho.export.to_sos(res.system)`), "
+        "whose poles are exact."
+    )
+
+
 def check_positive_int(value: Any, name: str, *, minimum: int = 1, none: bool = False) -> Any:
     """`value` as an int ``>= minimum`` (or None when `none`), else TypeError/ValueError."""
     if value is None and none:

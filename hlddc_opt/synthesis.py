@@ -33,7 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import defaults
-from ._models import check_positive_int, check_same_dt, to_transfer_function
+from ._models import check_positive_int, check_same_dt, to_transfer_function, transfer_form_drift
 from .aliasing import AliasingReport
 from .data import FrequencyData, as_frequency_data, check_sampling_time
 from .denoise import DenoiseReport
@@ -670,8 +670,13 @@ def design(
     if dn_report is not None:
         options["denoise"] = dn_report.to_dict()
     chk = _final_loop_check(measured, system, method, refinement, feedthrough)
+    controller = _as_controller(sys)
+    if isinstance(controller, ct.TransferFunction) and (
+        drift := transfer_form_drift(controller, system)
+    ):
+        warnings.warn(drift, UnstableLoopWarning, stacklevel=2)
     return DesignResult(
-        controller=_as_controller(sys),
+        controller=controller,
         system=system,
         method=method,
         sampling_time=t,

@@ -180,3 +180,19 @@ def test_unstable_plant_that_cannot_be_stabilised_raises():
     # the message says why: the reference does not meet the unstable pole's condition
     with pytest.raises(ho.RefinementError, match=r"no controller stabilises.*1 unstable pole"):
         ho.design(declared, M, 0.1, 3, "convex", **EXACT)
+
+
+def test_a_transfer_function_that_loses_the_poles_is_reported():
+    from hlddc_opt._models import transfer_form_drift
+
+    # seven poles within 6e-5 of z = 1: the polynomial's roots move by ~1e-2
+    p = np.array([1.0, 0.99999, 0.99998, 0.99997, 0.99996, 0.99995, 0.99994])
+    ss = ct.ss(np.diag(p), np.ones((7, 1)), np.ones((1, 7)), 0, 0.1)
+    tf = ho.to_transfer_function(ss)
+    assert np.abs(np.roots(tf.den[0][0])).max() > 1.001
+    msg = transfer_form_drift(tf, ss)
+    assert msg is not None
+    assert "order-7" in msg
+    assert "to_sos(res.system)" in msg
+    spread = ct.ss(np.diag([1.0, 0.5, 0.2]), np.ones((3, 1)), np.ones((1, 3)), 0, 0.1)
+    assert transfer_form_drift(ho.to_transfer_function(spread), spread) is None
