@@ -37,15 +37,22 @@ from dataclasses import dataclass, field
 
 import control as ct
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from ._models import check_discrete_model, discrete_response
 from .aliasing import sampled_plant
 from .data import FrequencyData, as_frequency_data
-from .exceptions import AliasingWarning
-from .ideal import check_square, plant_integrators
+from .exceptions import AliasingWarning, DesignError, UnstableLoopWarning, UnstablePlantWarning
+from .ideal import check_square, plant_integrators, unstable_plant_poles
 
-__all__ = ["LoopCheck", "loop_check", "loop_grid", "loop_plant", "nyquist_check"]
+__all__ = [
+    "LoopCheck",
+    "design_loop_check",
+    "loop_check",
+    "loop_grid",
+    "loop_plant",
+    "nyquist_check",
+]
 
 
 def loop_grid(sampling_time: float, low: float, n: int = 2000) -> NDArray[np.float64]:
@@ -370,3 +377,86 @@ def nyquist_check(
         plant_unstable_poles=int(plant_unstable),
         plant_integrators=int(plant_integrators),
     )
+
+
+def design_loop_check(
+    data: FrequencyData,
+    controller: ct.StateSpace,
+    method: str,
+    refined: LoopCheck | bool | None,
+    feedthrough: ArrayLike | None = None,
+) -> LoopCheck | None:
+    """The data-based check of a design's loop (:func:`hlddc_opt.design`'s last step).
+
+    Parameters
+    ----------
+    data : FrequencyData
+        The measured plant data.
+    controller : control.StateSpace
+        The design's controller.
+    method : str
+        The design's method (for the messages).
+    refined : LoopCheck, None or False
+        The refinement's own check (used as it is), None for a refinement without
+        one, False for an unrefined (Loewner) design.
+    feedthrough : array_like, optional
+        The plant's ``P(j∞)``.
+
+    Returns
+    -------
+    LoopCheck or None
+        None when the data cannot give the discrete plant.
+
+    Raises
+    ------
+    DesignError
+        The loop is not stable on the data and the plant has declared unstable poles.
+
+    Warns
+    -----
+    UnstableLoopWarning
+        The loop is not stable on the data (stable plant).
+    UnstablePlantWarning
+        A rational fit of the data shows unstable poles that were not declared.
+    """
+    if data.unstable_poles is None:
+        poles = unstable_plant_poles(data.thin(2000))
+        if poles.size:
+            warnings.warn(
+                f"a rational fit of the plant data shows {poles.size} unstable pole(s) at "
+                f"{np.round(poles, 4).tolist()} rad/s; the stability checks assume a stable "
+                f"plant: declare them with FrequencyData(..., unstable_poles={poles.size}).",
+                UnstablePlantWarning,
+                stacklevel=3,
+            )
+    if isinstance(refined, LoopCheck):
+        chk = refined
+    else:
+        try:
+            pd, reasons = loop_plant(data, float(controller.dt), feedthrough=feedthrough)
+        except ValueError:
+            return None
+        chk = nyquist_check(
+            pd,
+            controller,
+            reasons=reasons,
+            plant_unstable=data.unstable_poles or 0,
+            plant_integrators=plant_integrators(data),
+        )
+    if not chk.stable:
+        msg = (
+            f"the loop of this {method} design is not stable on the data (winding "
+            f"{chk.winding}, {chk.unstable_controller_poles} controller and "
+            f"{chk.plant_unstable_poles} plant pole(s) outside the unit circle"
+            + ("; the check is approximate: " + "; ".join(chk.reasons) if chk.approximate else "")
+            + ")."
+        )
+        if data.unstable_poles:
+            raise DesignError(msg + " Try method='convex' or a stabilising `initial=`.")
+        advice = (
+            " Refine it (method='convex' or 'nonlinear'), which constrains the loop."
+            if refined is False
+            else " The refinement's loop condition was off (loop=False)."
+        )
+        warnings.warn(msg + advice, UnstableLoopWarning, stacklevel=3)
+    return chk

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import time
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import Any, Literal
 
@@ -39,10 +39,10 @@ from .data import FrequencyData, as_frequency_data, check_sampling_time
 from .denoise import DenoiseReport
 from .denoise import denoise as denoise_data
 from .exceptions import (
-    DesignError,
     MIMONotImplementedError,
+    RefinementError,
+    RefinementWarning,
     UnstableLoopWarning,
-    UnstablePlantWarning,
 )
 from .ideal import (
     IntegralAction,
@@ -51,11 +51,9 @@ from .ideal import (
     ideal_continuous,
     ideal_discrete,
     integral_action,
-    plant_integrators,
-    unstable_plant_poles,
 )
 from .interpolation import DEFAULT_TOL, Loewner
-from .loop import LoopCheck, loop_plant, nyquist_check
+from .loop import LoopCheck, design_loop_check
 from .refine import RefinementResult, RefineOptions, refine
 from .route import Interpolation, LoewnerRoute, loewner_route
 from .stability import DEFAULT_MARGINAL_TOL
@@ -386,59 +384,6 @@ class DesignResult:
         )
 
 
-def _final_loop_check(
-    data: FrequencyData,
-    controller: ct.StateSpace,
-    method: str,
-    refinement: RefinementResult | None,
-    feedthrough: ArrayLike | None,
-) -> LoopCheck | None:
-    """The data-based check of the design's loop; warn (stable plant) or raise (declared
-    unstable plant) when it is not stable, warn when the data show undeclared unstable
-    poles."""
-    if data.unstable_poles is None:
-        poles = unstable_plant_poles(data.thin(2000))
-        if poles.size:
-            warnings.warn(
-                f"a rational fit of the plant data shows {poles.size} unstable pole(s) at "
-                f"{np.round(poles, 4).tolist()} rad/s; the stability checks assume a stable "
-                f"plant: declare them with FrequencyData(..., unstable_poles={poles.size}).",
-                UnstablePlantWarning,
-                stacklevel=3,
-            )
-    if refinement is not None and refinement.loop_check is not None:
-        chk = refinement.loop_check
-    else:
-        try:
-            pd, reasons = loop_plant(data, float(controller.dt), feedthrough=feedthrough)
-        except ValueError:
-            return None
-        chk = nyquist_check(
-            pd,
-            controller,
-            reasons=reasons,
-            plant_unstable=data.unstable_poles or 0,
-            plant_integrators=plant_integrators(data),
-        )
-    if not chk.stable:
-        msg = (
-            f"the loop of this {method} design is not stable on the data (winding "
-            f"{chk.winding}, {chk.unstable_controller_poles} controller and "
-            f"{chk.plant_unstable_poles} plant pole(s) outside the unit circle"
-            + ("; the check is approximate: " + "; ".join(chk.reasons) if chk.approximate else "")
-            + ")."
-        )
-        if data.unstable_poles:
-            raise DesignError(msg + " Try method='convex' or a stabilising `initial=`.")
-        advice = (
-            " Refine it (method='convex' or 'nonlinear'), which constrains the loop."
-            if refinement is None
-            else " The refinement's loop condition was off (loop=False)."
-        )
-        warnings.warn(msg + advice, UnstableLoopWarning, stacklevel=3)
-    return chk
-
-
 def _denoised(data: FrequencyData, mode: Any) -> tuple[FrequencyData, DenoiseReport | None]:
     """The plant data the design uses: the measured ones, or their fit (`denoise`)."""
     if not (isinstance(mode, bool | np.bool_) or (isinstance(mode, str) and mode == "auto")):
@@ -447,6 +392,20 @@ def _denoised(data: FrequencyData, mode: Any) -> tuple[FrequencyData, DenoiseRep
     if mode is False:
         return data, None
     return denoise_data(data, force=mode is True)
+
+
+def _on_measured(call: dict, report: DenoiseReport, exc: Exception) -> DesignResult:
+    """The design again on the measured data, after the refinement failed on their fit."""
+    why = (
+        f"the refinement failed on the fit of the noisy data ({str(exc).rstrip('.')}); "
+        "designed on the data as measured"
+    )
+    warnings.warn(why + ".", RefinementWarning, stacklevel=3)
+    kwargs = {k: v for k, v in call.items() if k != "refine_options"}
+    res = design(**{**kwargs, "denoise": False}, **call["refine_options"])
+    kept = replace(report, applied=False, reason=f"{why} (the fit: {report.reason})")
+    res.options["denoise"] = kept.to_dict()
+    return replace(res, denoise=kept)
 
 
 def design(
@@ -573,6 +532,7 @@ def design(
     >>> note.method, note.order
     ('loewner', 2)
     """
+    call = dict(locals())  # the arguments, for the retry on the measured data
     t0 = time.perf_counter()
     data = as_frequency_data(data, "data", continuous=True)
     t = check_sampling_time(sampling_time)
@@ -638,19 +598,24 @@ def design(
         centrals = [("loewner", sys), ("tustin", tustin)]
         if initial is not None:
             centrals.append(("initial", initial))
-        refinement = refine(
-            target_data,
-            start,
-            order=order if order is not None else sys.nstates,
-            method=method,
-            plant=data,
-            plant_grid=info["plant"],
-            reference_grid=info["reference"],
-            reference=reference,
-            centrals=centrals,
-            feedthrough=feedthrough,
-            options=opts,
-        )
+        try:
+            refinement = refine(
+                target_data,
+                start,
+                order=order if order is not None else sys.nstates,
+                method=method,
+                plant=data,
+                plant_grid=info["plant"],
+                reference_grid=info["reference"],
+                reference=reference,
+                centrals=centrals,
+                feedthrough=feedthrough,
+                options=opts,
+            )
+        except RefinementError as exc:
+            if dn_report is None or not dn_report.applied or denoise is True:
+                raise
+            return _on_measured(call, dn_report, exc)
         sys = refinement.system
     options = {
         "method": method,
@@ -669,7 +634,8 @@ def design(
     system = sys if isinstance(sys, ct.StateSpace) else ct.ss(sys)
     if dn_report is not None:
         options["denoise"] = dn_report.to_dict()
-    chk = _final_loop_check(measured, system, method, refinement, feedthrough)
+    refined = False if refinement is None else refinement.loop_check
+    chk = design_loop_check(measured, system, method, refined, feedthrough)
     controller = _as_controller(sys)
     if isinstance(controller, ct.TransferFunction) and (
         drift := transfer_form_drift(controller, system)

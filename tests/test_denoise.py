@@ -154,3 +154,30 @@ def test_mimo_design_on_noisy_data_uses_the_fit():
     assert ev.stable
     # the noise-free design's summed ISE is 4.3e-6; the raw noisy data gave 23
     assert ev.ise < 1e-4
+
+
+def test_a_refinement_that_fails_on_the_fit_is_redone_on_the_measured_data(monkeypatch):
+    from hlddc_opt import synthesis
+
+    real = synthesis.refine
+    calls = []
+
+    def refine_failing_on_the_fit(*args, plant, **kwargs):
+        calls.append(plant)
+        if len(calls) == 1:  # the first call works on the fit
+            raise ho.RefinementError("no admissible controller (test)")
+        return real(*args, plant=plant, **kwargs)
+
+    monkeypatch.setattr(synthesis, "refine", refine_failing_on_the_fit)
+    noisy = _noisy(LAG, 0.03, seed=1)
+    with pytest.warns(ho.RefinementWarning, match="failed on the fit of the noisy data"):
+        res = ho.design(noisy, REF, 0.5, order=3)
+    assert len(calls) == 2
+    assert not np.array_equal(calls[0].siso, noisy.siso)  # the fit, then the data
+    assert np.array_equal(calls[1].siso, noisy.siso)
+    assert not res.denoise.applied
+    assert "no admissible controller (test)" in res.options["denoise"]["reason"]
+    assert ho.evaluate(LAG, REF, res.controller).stable
+    calls.clear()
+    with pytest.raises(ho.RefinementError, match="test"):  # forced: no retry
+        ho.design(noisy, REF, 0.5, order=3, denoise=True)
