@@ -336,7 +336,7 @@ def plant_integrators(data: FrequencyData) -> int:
     return max(0, round(-slope)) if slope < -0.5 else 0
 
 
-def unstable_plant_poles(data: FrequencyData) -> NDArray[np.complex128]:
+def unstable_plant_poles(data: FrequencyData, fit: ct.LTI | None = None) -> NDArray[np.complex128]:
     """Poles of a rational fit of the plant data in the open right half-plane.
 
     The fit is :func:`hlddc_opt.adaptive.adaptive_fit` (order against the noise,
@@ -349,6 +349,9 @@ def unstable_plant_poles(data: FrequencyData) -> NDArray[np.complex128]:
     data : FrequencyData
         Continuous SISO plant data (MIMO data are not fitted: the result is then empty,
         and a MIMO plant's unstable poles must be declared, ``unstable_poles=``).
+    fit : control.LTI, optional
+        A rational fit of these data already made (the design's denoising fit), used
+        instead of fitting them again.
 
     Returns
     -------
@@ -360,11 +363,12 @@ def unstable_plant_poles(data: FrequencyData) -> NDArray[np.complex128]:
     data = as_frequency_data(data, "data", continuous=True)
     if not data.issiso or data.nfreq < 8:
         return np.zeros(0, dtype=complex)
-    try:
-        fit = adaptive_fit(data)
-    except (ValueError, np.linalg.LinAlgError):
-        return np.zeros(0, dtype=complex)
-    poles = np.atleast_1d(ct.poles(fit.system))
+    if fit is None:
+        try:
+            fit = adaptive_fit(data).system
+        except (ValueError, np.linalg.LinAlgError):
+            return np.zeros(0, dtype=complex)
+    poles = np.atleast_1d(ct.poles(fit))
     thresh = np.maximum(1e-3 * np.abs(poles), 0.1 * float(data.omega[0]))
     return poles[poles.real > thresh]
 

@@ -385,6 +385,7 @@ def design_loop_check(
     method: str,
     refined: LoopCheck | bool | None,
     feedthrough: ArrayLike | None = None,
+    plant_fit: ct.LTI | None = None,
 ) -> LoopCheck | None:
     """The data-based check of a design's loop (:func:`hlddc_opt.design`'s last step).
 
@@ -401,6 +402,9 @@ def design_loop_check(
         one, False for an unrefined (Loewner) design.
     feedthrough : array_like, optional
         The plant's ``P(j∞)``.
+    plant_fit : control.LTI, optional
+        A rational fit of `data` already made (the denoising fit), for the check of
+        undeclared unstable poles (:func:`~hlddc_opt.ideal.unstable_plant_poles`).
 
     Returns
     -------
@@ -420,7 +424,7 @@ def design_loop_check(
         A rational fit of the data shows unstable poles that were not declared.
     """
     if data.unstable_poles is None:
-        poles = unstable_plant_poles(data.thin(2000))
+        poles = unstable_plant_poles(data.thin(2000), plant_fit)
         if poles.size:
             warnings.warn(
                 f"a rational fit of the plant data shows {poles.size} unstable pole(s) at "

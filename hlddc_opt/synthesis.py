@@ -635,7 +635,8 @@ def design(
     if dn_report is not None:
         options["denoise"] = dn_report.to_dict()
     refined = False if refinement is None else refinement.loop_check
-    chk = design_loop_check(measured, system, method, refined, feedthrough)
+    fit = None if dn_report is None or dn_report.fit is None else dn_report.fit.system
+    chk = design_loop_check(measured, system, method, refined, feedthrough, plant_fit=fit)
     controller = _as_controller(sys)
     if isinstance(controller, ct.TransferFunction) and (
         drift := transfer_form_drift(controller, system)

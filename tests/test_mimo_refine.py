@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 from scipy.integrate import solve_ivp
+from tank_model import G_TF, M_TF, TAU, T, tank_state_space
 
 import hlddc_opt as ho
 from hlddc_opt.refine.mimo_problem import (
@@ -23,29 +24,6 @@ from hlddc_opt.refine.mimo_problem import (
     realize,
     split,
 )
-
-T = 5.0
-TAU = 30.0
-G_TF = ct.tf(
-    [[[2.6], [1.5]], [[1.4], [2.8]]],
-    [[[62, 1], np.polymul([23, 1], [62, 1])], [np.polymul([30, 1], [90, 1]), [90, 1]]],
-)
-M_TF = ct.tf(
-    [[[1.0], [0.0]], [[0.0], [1.0]]],
-    [[[TAU**2, 2 * TAU, 1.0], [1.0]], [[1.0], [TAU**2, 2 * TAU, 1.0]]],
-)
-
-
-def tank_state_space() -> ct.StateSpace:
-    a = np.array([
-        [-1 / 62, 0.0, 1 / 62, 0.0],
-        [0.0, -1 / 90, 0.0, 1 / 90],
-        [0.0, 0.0, -1 / 23, 0.0],
-        [0.0, 0.0, 0.0, -1 / 30],
-    ])  # fmt: skip
-    b = np.array([[2.6 / 62, 0.0], [0.0, 2.8 / 90], [0.0, 1.5 / 23], [1.4 / 30, 0.0]])
-    c = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])
-    return ct.ss(a, b, c, np.zeros((2, 2)))
 
 
 @pytest.fixture(scope="module")

@@ -60,8 +60,7 @@ from numpy.typing import NDArray
 
 from .._models import discrete_response, ss_matrices
 from ..data import FrequencyData
-from ..loop import LoopCheck, nyquist_check
-from .problem import ADAPTIVE_PER_ROOT, MAX_CUTS, POLE_MARGIN
+from .problem import ADAPTIVE_PER_ROOT, MAX_CUTS, POLE_MARGIN, APosterioriChecks
 
 __all__ = [
     "MIMO_OBJECTIVES",
@@ -96,6 +95,11 @@ class MimoStructure:
     n_f: int
     integrator: bool
     strictly_proper: bool = False
+
+    @property
+    def integrators(self) -> int:
+        """Poles fixed at ``z = 1``: one per channel with integral action."""
+        return self.p * int(self.integrator)
 
     @property
     def order(self) -> int:
@@ -510,7 +514,7 @@ def central_factor(controller: ct.LTI, omega: NDArray, dt: float, integrator: bo
 
 
 @dataclass(frozen=True, eq=False)
-class MimoProblem:
+class MimoProblem(APosterioriChecks):
     """Data of one MIMO refinement problem (immutable, shared by both methods).
 
     Parameters
@@ -583,30 +587,6 @@ class MimoProblem:
         """Frequencies and ``P_d⁻`` (N, p, p) of the loop condition (every stride-th)."""
         pd = self.loop_plant
         return pd.omega[::stride], _as_matrices(pd.response[:, :, ::stride])
-
-    def free_poles(self, controller: ct.LTI) -> NDArray:
-        """Controller poles without the integrators."""
-        poles = np.atleast_1d(ct.poles(controller))
-        if self.structure.integrator:
-            poles = poles[np.abs(poles - 1.0) > 1e-9]
-        return poles
-
-    def poles_ok(self, controller: ct.LTI) -> tuple[bool, float, NDArray]:
-        """(free poles inside ``ρ``, their largest modulus, the poles)."""
-        p = self.free_poles(controller)
-        rad = float(np.max(np.abs(p))) if p.size else 0.0
-        return rad <= self.stability_radius * (1 + 1e-9), rad, p
-
-    def loop_ok(self, controller: ct.LTI) -> LoopCheck | None:
-        """Dense a posteriori check: the winding of ``det(I + L)`` on the data."""
-        if self.loop_plant is None:
-            return None
-        return nyquist_check(
-            self.loop_plant,
-            controller,
-            plant_unstable=self.plant_unstable,
-            plant_integrators=self.plant_integrators,
-        )
 
     def interpolation_error(self, controller: ct.LTI) -> NDArray:
         """``‖K_i − Ψ_i‖_F / ‖Ψ_i‖_F`` on the target grid."""

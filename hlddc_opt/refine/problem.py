@@ -191,8 +191,35 @@ class ConditionGrids:
         return added
 
 
+class APosterioriChecks:
+    """The exact checks of a refined controller, shared by :class:`Problem` and the MIMO
+    problem: its free poles against the radius, its loop on the data.
+
+    Uses the attributes ``structure.integrators``, ``stability_radius``, ``loop_plant``,
+    ``plant_unstable`` and ``plant_integrators`` of the class it is mixed into.
+    """
+
+    def poles_ok(self, controller: ct.LTI) -> tuple[bool, float, NDArray]:
+        """Exact check of the free poles against the radius: (ok, max radius, poles)."""
+        p = free_poles(controller, self.structure.integrators)
+        rad = float(np.max(np.abs(p))) if p.size else 0.0
+        return rad <= self.stability_radius * (1 + 1e-9), rad, p
+
+    def loop_ok(self, controller: ct.LTI) -> LoopCheck | None:
+        """Dense a posteriori check of the loop on the data: the winding of ``1 + L``
+        (``det(I + L)`` for MIMO); None without loop data."""
+        if self.loop_plant is None:
+            return None
+        return nyquist_check(
+            self.loop_plant,
+            controller,
+            plant_unstable=self.plant_unstable,
+            plant_integrators=self.plant_integrators,
+        )
+
+
 @dataclass(frozen=True, eq=False)
-class Problem:
+class Problem(APosterioriChecks):
     """Data of one refinement problem (built once, shared by both methods, immutable).
 
     Parameters
@@ -381,23 +408,6 @@ class Problem:
         """``K = N/(F D)`` from structure parameters (monomial form), dt = T."""
         num, d = self.structure.split(x)
         return ct.tf(num, self.structure.denominator(d), self.sampling_time)
-
-    def poles_ok(self, controller: ct.LTI) -> tuple[bool, float, NDArray]:
-        """Exact check of the free poles against the radius: (ok, max radius, poles)."""
-        p = free_poles(controller, self.structure.integrator)
-        rad = float(np.max(np.abs(p))) if p.size else 0.0
-        return rad <= self.stability_radius * (1 + 1e-9), rad, p
-
-    def loop_ok(self, controller: ct.LTI) -> LoopCheck | None:
-        """Dense a posteriori check of the loop on the data (None without loop data)."""
-        if self.loop_plant is None:
-            return None
-        return nyquist_check(
-            self.loop_plant,
-            controller,
-            plant_unstable=self.plant_unstable,
-            plant_integrators=self.plant_integrators,
-        )
 
 
 def initial_poles(controller: ct.LTI, structure: Structure, radius: float) -> NDArray:

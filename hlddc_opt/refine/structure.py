@@ -59,6 +59,11 @@ class Structure:
         """Whether ``F`` contains ``z − 1``."""
         return self.fixed.size > 1 and abs(np.polyval(self.fixed, 1.0)) < 1e-12
 
+    @property
+    def integrators(self) -> int:
+        """Poles fixed at ``z = 1`` (0 or 1)."""
+        return int(self.integrator)
+
     def split(self, x: NDArray) -> tuple[NDArray, NDArray]:
         """Parameters -> (numerator of degree ``order``, monic ``D``)."""
         num = x[: self.n_num]
@@ -104,15 +109,16 @@ def project_roots(roots: NDArray, radius: float) -> NDArray:
     return r * scale
 
 
-def free_poles(controller: ct.LTI, integrator: bool, tol: float = 1e-9) -> NDArray:
-    """Controller poles, without the one at ``z = 1`` when the structure fixes it.
+def free_poles(controller: ct.LTI, integrator: bool | int, tol: float = 1e-9) -> NDArray:
+    """Controller poles, without the ones at ``z = 1`` that the structure fixes.
 
     Parameters
     ----------
     controller : control.LTI
         Discrete controller.
-    integrator : bool
-        Whether the structure fixes ``z − 1``.
+    integrator : bool or int
+        How many poles at ``z = 1`` the structure fixes (True: one; a p × p
+        controller with integral action: p).
     tol : float, optional
         Distance from ``z = 1`` within which a pole is the integrator.
 
@@ -122,10 +128,13 @@ def free_poles(controller: ct.LTI, integrator: bool, tol: float = 1e-9) -> NDArr
         The free poles.
     """
     poles = np.atleast_1d(ct.poles(controller))
-    if integrator and poles.size:
+    for _ in range(int(integrator)):
+        if not poles.size:
+            break
         i = int(np.argmin(np.abs(poles - 1.0)))
-        if abs(poles[i] - 1.0) <= tol:
-            poles = np.delete(poles, i)
+        if abs(poles[i] - 1.0) > tol:
+            break
+        poles = np.delete(poles, i)
     return poles
 
 
