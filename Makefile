@@ -45,6 +45,8 @@ bench: $(VENV)/.installed
 	-$(THREADS) $(BIN)/python benchmarks/tracking_accuracy.py
 	-$(THREADS) $(BIN)/python benchmarks/scale.py
 	-$(THREADS) $(BIN)/python benchmarks/mimo.py --check-paper
+	-$(THREADS) $(BIN)/python benchmarks/mimo_directions.py
+	-$(THREADS) $(BIN)/python benchmarks/import_time.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache *.egg-info
