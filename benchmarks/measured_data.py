@@ -11,7 +11,10 @@ In one run:
    same method, and the designs whose true loop is unstable although they came back
    without an exception or a warning (must be 0). Then the flexible transmission at
    2 and 5 % with 1000 and 10 000 points (convex, 10 draws): whether the excess ISE
-   is the data's statistical floor (it falls with N) or the design's fault.
+   is the data's statistical floor (it falls with N) or the design's fault; and the
+   floor itself: the same design on the maximum-likelihood fit of the plant's true
+   structure started at the true plant (:func:`floor_fit`, an oracle no user has: the
+   best a fit-then-design route can do on these data).
 2. **An integrating plant** 1/(s(s+1)²), reference 1/(s+1)³, data from 10⁻⁴ rad/s,
    T = 0.1 and 0.5, orders 2–4, every method: a stable loop or a clear error, never the
    marginal-modes message.
@@ -43,6 +46,7 @@ import numpy as np
 import scipy.linalg as spla
 import scipy.signal as sig
 from scipy.integrate import solve_ivp
+from scipy.optimize import least_squares
 
 import hlddc_opt as ho
 from hlddc_opt._json import jsonable, versions
@@ -87,8 +91,49 @@ def noisy_data(
     return data.with_response(data.siso * (1 + sigma * n))
 
 
+def floor_fit(plant: ct.TransferFunction, data: ho.FrequencyData) -> ho.FrequencyData:
+    """The oracle: the maximum-likelihood fit of the plant's own structure to `data`.
+
+    Poles, residues and feedthrough of the true plant's modal form are the parameters
+    (its order and pole structure known), the residual is weighted by ``1/|P(jω)|`` of
+    the true plant (the noise's true relative size), and :func:`scipy.optimize.
+    least_squares` starts at the true values: for Gaussian noise this is the efficient
+    estimator, whose error no fit of the data can beat on average. Independent of
+    :mod:`hlddc_opt`'s own fitting code.
+    """
+    omega = data.omega
+    scale = float(omega[-1])
+    x = 1j * omega / scale
+    sys_ = ct.ss(plant)
+    lam, v = np.linalg.eig(sys_.A)
+    res = (sys_.C @ v).ravel() * np.linalg.solve(v, sys_.B).ravel()
+    up = lam.imag > 0
+    if np.any(np.abs(lam.imag) <= 1e-12 * np.abs(lam)):
+        raise ValueError("floor_fit() is written for plants whose poles are all complex.")
+    p0, r0 = lam[up] / scale, res[up] / scale
+    k = p0.size
+    w = 1.0 / np.abs(ct.frequency_response(plant, omega).complex.ravel())
+    h = data.siso
+
+    def model(t: np.ndarray) -> np.ndarray:
+        p = t[:k] + 1j * t[k : 2 * k]
+        r = t[2 * k : 3 * k] + 1j * t[3 * k : 4 * k]
+        return t[-1] + np.sum(r / (x[:, None] - p) + np.conj(r) / (x[:, None] - np.conj(p)), 1)
+
+    def resid(t: np.ndarray) -> np.ndarray:
+        e = w * (model(t) - h)
+        return np.concatenate([e.real, e.imag])
+
+    t0 = np.concatenate([p0.real, p0.imag, r0.real, r0.imag, [float(sys_.D[0, 0])]])
+    sol = least_squares(resid, t0, method="lm")
+    return data.with_response(model(sol.x))
+
+
 def run_task(task: Task) -> dict:
-    """Design, then the exact check with the true plant; every failure is a row."""
+    """Design, then the exact check with the true plant; every failure is a row.
+
+    ``method="floor"``: the convex design on :func:`floor_fit` of the noisy data.
+    """
     ex = _example(task.example)
     order = EXAMPLES[task.example]
     data = noisy_data(ex, task.sigma, task.draw, task.points)
@@ -99,6 +144,10 @@ def run_task(task: Task) -> dict:
         try:
             if task.method == "tustin":
                 k = ho.tustin_baseline(data.thin(200), ex.reference, ex.sampling_time, order)
+            elif task.method == "floor":
+                fitted = floor_fit(ex.plant, data) if task.sigma else data
+                T = ex.sampling_time
+                k = ho.design(fitted, ex.reference, T, order, "convex", denoise=False).controller
             else:
                 k = ho.design(data, ex.reference, ex.sampling_time, order, task.method).controller
         except Exception as exc:  # a row, with the message
@@ -173,23 +222,41 @@ def more_data_study(draws: int, executor=None) -> list[dict]:
     The noise-free design matches the reference almost exactly (ISE 1.5e-7), so the
     ratio to it measures the noise's own contribution, which falls as 1/N: the test of
     whether a ratio above 2 at 1000 points is a floor of the data or a fault of the
-    design.
+    design. The ``floor`` rows are the same design on :func:`floor_fit` of the same
+    draws (paired: the same noise).
     """
     sigmas, sizes = (0.02, 0.05), SIZES
     draws = min(draws, 10)
     tasks = [
-        Task("flexible-transmission", s, d, "convex", n)
+        Task("flexible-transmission", s, d, m, n)
         for n in sizes
         for s in (0.0, *sigmas)
         for d in (range(draws) if s else range(1))
+        for m in ("convex", "floor")
     ]
     rows = map_tasks(run_task, tasks, executor=executor, progress=True)
+
+    def ratios(n, s, m, base):
+        sel = [
+            r
+            for r in rows
+            if r["task"]["points"] == n and r["task"]["sigma"] == s and r["task"]["method"] == m
+        ]
+        ok = np.array([r["ise"] / base for r in sel if r["ok"] and r["stable"]])
+        return sel, ok
+
     cells = []
     for n in sizes:
-        base = next(r for r in rows if r["task"]["points"] == n and r["task"]["sigma"] == 0)
+        base = next(
+            r
+            for r in rows
+            if r["task"]["points"] == n
+            and r["task"]["sigma"] == 0
+            and r["task"]["method"] == "convex"
+        )
         for s in sigmas:
-            sel = [r for r in rows if r["task"]["points"] == n and r["task"]["sigma"] == s]
-            ratio = np.array([r["ise"] / base["ise"] for r in sel if r["ok"] and r["stable"]])
+            sel, ratio = ratios(n, s, "convex", base["ise"])
+            _, floor = ratios(n, s, "floor", base["ise"])
             cells.append(
                 {
                     "points": n,
@@ -198,6 +265,8 @@ def more_data_study(draws: int, executor=None) -> list[dict]:
                     "stable_rate": ratio.size / len(sel),
                     "median_ratio": float(np.median(ratio)) if ratio.size else np.nan,
                     "p90_ratio": float(np.quantile(ratio, 0.9)) if ratio.size else np.nan,
+                    "floor_median_ratio": float(np.median(floor)) if floor.size else np.nan,
+                    "floor_p90_ratio": float(np.quantile(floor, 0.9)) if floor.size else np.nan,
                     "base_ise": base["ise"],
                 }
             )
@@ -395,6 +464,16 @@ def _checks(cells, more, integ, per, unst, pade) -> list[tuple[str, bool, str]]:
                 f"{b['median_ratio']:.2f} at {SIZES[1]}",
             )
         )
+    for c in more:
+        out.append(
+            (
+                f"flexible transmission, {100 * c['sigma']:.0f} % noise, {c['points']} points: "
+                "refined median ISE ratio within 1.25x of the statistical floor (the oracle "
+                "maximum-likelihood fit of the true structure)",
+                c["median_ratio"] <= 1.25 * c["floor_median_ratio"],
+                f"median ratio {c['median_ratio']:.2f}, floor {c['floor_median_ratio']:.2f}",
+            )
+        )
     ten = [c for c in cells if c["sigma"] == 0.10]
     # the Tustin baseline is the usual route, kept for comparison: it checks nothing
     silent = sum(c["silent_unstable"] for c in ten if c["method"] != "tustin")
@@ -481,7 +560,8 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"  N = {c['points']:>5}  noise {100 * c['sigma']:.0f} %  stable "
             f"{100 * c['stable_rate']:.0f} %  median ISE/ISE0 {c['median_ratio']:.2f}  "
-            f"p90 {c['p90_ratio']:.2f}  (ISE0 {c['base_ise']:.3e})"
+            f"p90 {c['p90_ratio']:.2f}  floor: median {c['floor_median_ratio']:.2f} "
+            f"p90 {c['floor_p90_ratio']:.2f}  (ISE0 {c['base_ise']:.3e})"
         )
     print("\nintegrating plant 1/(s(s+1)^2), reference 1/(s+1)^3:")
     for r in integ:

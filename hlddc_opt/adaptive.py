@@ -26,11 +26,26 @@ fit here keeps the Loewner framework and changes three things:
    the noise level at every data point is a spurious pole–zero pair (AAA's
    cleanup criterion, scaled by the noise); it is removed, the residues refitted,
    and reported.
+4. **Noisy data: the maximum-likelihood fit.** Vector fitting can stall above the
+   optimum at the true order (then a higher order passes the discrepancy test), and
+   weights from the noisy magnitudes bias the fit. So, on noisy data, the chosen fit
+   is minimised over its poles (:func:`hlddc_opt.vectfit.varpro_fit`) with weights
+   from the fit's own magnitude, renewed from each result (iteratively reweighted least squares,
+   :data:`IRLS_ROUNDS`); then its smallest terms are dropped one by one, the rest
+   minimised again, while the BIC ``2M ln χ² + (2r + 1) ln 2M`` falls (``M``
+   validation points; at most :data:`ORDER_BACKOFF` terms).
 
 Weights: the error is relative, ``w_i = 1/|h_i|``; with a per-frequency relative
 ``std`` it is ``w_i = 1/(|h_i| s_i)``, ``s_i`` the std relative to its RMS, which is
 weighted least squares with weights proportional to ``1/std``: the maximum-
-likelihood estimator for independent Gaussian errors of known relative size.
+likelihood estimator for independent Gaussian errors of known relative size. On
+noisy data ``|h_i|`` is the fit's magnitude, not the measured one (step 4): a weight
+from the noisy value is correlated with its own error.
+
+Measured (flexible transmission, 1000 points, 5 % noise, 8 draws; probe in
+``benchmarks/measured_data.py``'s oracle study): relative fit error 3.9–6.6e-3 with
+steps 1–3, 2.8–5.2e-3 with step 4; the maximum-likelihood fit started from the true
+plant (the statistical floor) 2.6–4.6e-3.
 """
 
 from __future__ import annotations
@@ -45,7 +60,7 @@ from ._models import check_positive_int
 from .data import FrequencyData, as_frequency_data
 from .interpolation import DEFAULT_TOL, Loewner, LoewnerFit
 from .realization import state_space_response
-from .vectfit import RationalFit, fit_residues, vector_fit
+from .vectfit import RationalFit, _split_poles, fit_residues, varpro_fit, vector_fit
 
 __all__ = ["AdaptiveFit", "adaptive_fit"]
 
@@ -61,6 +76,12 @@ EXACT_LEVEL = 1e-6
 PLATEAU = 6
 #: validation points at most (evenly spread over the data)
 MAX_VALIDATION = 4000
+#: noisy data: terms (a real pole or a pair) the backward elimination may drop
+ORDER_BACKOFF = 3
+#: noisy data: residual evaluations per parameter of the order scan's minimisation
+SCAN_EVALUATIONS = 10
+#: noisy data: reweighting rounds with the fit's own magnitude
+IRLS_ROUNDS = 2
 
 
 @dataclass(frozen=True, eq=False)
@@ -235,7 +256,12 @@ def _candidates(
 
     Starts: the poles of the truncated pencil (residues by least squares); with
     `polish` (noisy data, whose truncated poles can be far off), also vector fitting
-    from them and from poles spread over the band. The scan stops at `rtol` or after
+    from them and from poles spread over the band, and the best of these minimised
+    over its poles (:func:`hlddc_opt.vectfit.varpro_fit`, at most
+    :data:`SCAN_EVALUATIONS` residuals per parameter): vector fitting alone stalls
+    on noisy data, at every order (measured: flexible transmission, 10 % noise,
+    χ = 0.36–0.55 at orders 1–8, hence a plateau at 0.36 and order 2; with the
+    minimisation χ = 0.099 at order 6). The scan stops at `rtol` or after
     :data:`PLATEAU` orders without a gain of ``DELTA/2``.
     """
     out: list[RationalFit | None] = []
@@ -253,6 +279,8 @@ def _candidates(
             if poles is not None:
                 fits.append(vector_fit(x, h, w, poles, n_iter=4))
             fits.append(vector_fit(x, h, w, _spread_poles(x, r, discrete), n_iter=6))
+            start = min(fits, key=lambda f: f.chi)
+            fits.append(varpro_fit(x, h, w, start.poles, max_nfev=SCAN_EVALUATIONS * (r + 1)))
         fit = min(fits, key=lambda f: f.chi) if fits else None
         out.append(fit)
         if fit is None:
@@ -269,6 +297,28 @@ def _candidates(
     return out
 
 
+def _smallest_term(fit: RationalFit, x: NDArray, w: NDArray) -> tuple[float, NDArray]:
+    """The pole (or pair) of least weighted contribution ``max_i w_i |β_k φ_k(x_i)|``:
+    its size and its poles."""
+    real, pairs = _split_poles(fit.poles)
+    beta = fit.c[0]
+    terms = [
+        (float(np.max(w * np.abs(beta[i] / (x - c)))), [complex(c)]) for i, c in enumerate(real)
+    ]
+    k = real.size
+    for p in pairs:
+        q = (x - p) * (x - np.conj(p))
+        v = beta[k] * 2 * (x - p.real) / q - beta[k + 1] * 2 * p.imag / q
+        terms.append((float(np.max(w * np.abs(v))), [p, np.conj(p)]))
+        k += 2
+    size, poles = min(terms, key=lambda t: t[0])
+    return size, np.array(poles, dtype=complex)
+
+
+def _without(poles: NDArray, drop: NDArray) -> NDArray[np.complex128]:
+    return np.array([p for p in poles if not np.any(np.abs(p - drop) < 1e-12)], dtype=complex)
+
+
 def _cleanup(
     fit: RationalFit, x: NDArray, h: NDArray, w: NDArray, level: float
 ) -> tuple[RationalFit, NDArray]:
@@ -279,29 +329,58 @@ def _cleanup(
     """
     removed: list[complex] = []
     while fit.poles.size:
-        real = fit.poles[np.abs(fit.poles.imag) <= 1e-9 * np.maximum(1, np.abs(fit.poles))].real
-        n_real = real.size
-        contrib = []
-        beta = fit.c[0]
-        for i, c in enumerate(np.sort(real)):
-            contrib.append((np.max(w * np.abs(beta[i] / (x - c))), [complex(c)]))
-        k = n_real
-        pairs = fit.poles[fit.poles.imag > 1e-9 * np.maximum(1, np.abs(fit.poles))]
-        for p in pairs:
-            q = (x - p) * (x - np.conj(p))
-            v = beta[k] * 2 * (x - p.real) / q - beta[k + 1] * 2 * p.imag / q
-            contrib.append((np.max(w * np.abs(v)), [p, np.conj(p)]))
-            k += 2
-        small = min(contrib, key=lambda t: t[0])
-        if small[0] >= level:
+        size, drop = _smallest_term(fit, x, w)
+        if size >= level:
             break
-        keep = [p for p in fit.poles if not any(abs(p - q) < 1e-12 for q in small[1])]
-        trial = fit_residues(x, h, w, np.array(keep, dtype=complex))
+        trial = fit_residues(x, h, w, _without(fit.poles, drop))
         if trial.chi > max(1.1 * fit.chi, level):
             break
-        removed += small[1]
+        removed += list(drop)
         fit = trial
     return fit, np.array(removed, dtype=complex)
+
+
+def _magnitude_weights(fit: RationalFit, x: NDArray, shape: NDArray) -> NDArray:
+    """Weights ``1/(|H(x)| s)`` from a fit's own magnitude."""
+    return 1.0 / (np.maximum(np.abs(fit(x)), np.finfo(float).tiny) * shape)
+
+
+def _bic(fit: RationalFit, m: int) -> float:
+    """BIC of a fit of order ``r`` on ``m`` complex points (``2r + 1`` parameters)."""
+    k = 2 * fit.poles.size + 1
+    return 2 * m * np.log(max(fit.chi, np.finfo(float).tiny) ** 2) + k * np.log(2 * m)
+
+
+def _maximum_likelihood(
+    x: NDArray, h: NDArray, w0: NDArray, chosen: RationalFit, backoff: int
+) -> RationalFit:
+    """Step 4 of the module docs.
+
+    The chosen fit is minimised over its poles with weights from its own magnitude;
+    then, up to `backoff` times, its smallest term is dropped and the rest minimised
+    again with the same weights, kept while the BIC falls (backward elimination); a
+    smaller winner is reweighted once more. `w0` are the data's own weights
+    (:func:`_weights`): a result whose residual in them exceeds the discrepancy
+    level of `chosen` (a reweighting from a poor fit) is not taken.
+    """
+    shape = 1.0 / (w0 * np.maximum(np.abs(h), np.finfo(float).tiny))  # s_i, or ones
+    best = chosen
+    for _ in range(IRLS_ROUNDS):
+        w = _magnitude_weights(best, x, shape)
+        best = varpro_fit(x, h, w, best.poles)
+    order = best.poles.size
+    for _ in range(backoff):
+        if best.poles.size <= 1:
+            break
+        trial = varpro_fit(x, h, w, _without(best.poles, _smallest_term(best, x, w)[1]))
+        if _bic(trial, x.size) >= _bic(best, x.size):
+            break
+        best = trial
+    if best.poles.size < order:
+        best = varpro_fit(x, h, _magnitude_weights(best, x, shape), best.poles)
+    if fit_residues(x, h, w0, best.poles).chi > (1 + DELTA) * chosen.chi:
+        return chosen
+    return best
 
 
 def _to_state_space(fit: RationalFit, target: FrequencyData, scale: float) -> ct.StateSpace:
@@ -398,6 +477,11 @@ def adaptive_fit(
             )
         r = order
     chosen, removed = _cleanup(fits[r - 1], x[val], h[val], w[val], min(sigma, level))
+    if polish:
+        backoff = 0 if order is not None else ORDER_BACKOFF
+        chosen = _maximum_likelihood(x[val], h[val], w[val], chosen, backoff)
+        shape = 1.0 / (w * np.maximum(np.abs(h), np.finfo(float).tiny))
+        w = _magnitude_weights(chosen, x, shape)
     # the final residues use every data point (averaging the noise)
     chosen = fit_residues(x, h, w, chosen.poles)
     sys = _to_state_space(chosen, target, scale)
