@@ -5,10 +5,11 @@ In one run:
 1. **Noise** (a Monte-Carlo study): both examples of the note, plant data measured
    over ``[10⁻², 10⁴]`` rad/s with complex Gaussian relative noise of 0, 0.5, 1, 2, 5
    and 10 %, 20 draws each; methods ``loewner``, ``convex``, ``nonlinear`` (exact
-   target, the design defaults) and the Tustin baseline on the same noisy data. Per
-   cell: the success rate, the rate of loops stable on the exact check with the true
-   plant, the median and 90th percentile of ISE / ISE of the noise-free design of the
-   same method, and the designs whose true loop is unstable although they came back
+   target, the design defaults), the Tustin baseline and ``floor`` (the convex design
+   on :func:`floor_fit`) on the same noisy data. Per cell: the success rate, the rate
+   of loops stable on the exact check with the true plant, the median and 90th
+   percentile of ISE / ISE of the noise-free design of the same method, and the
+   designs whose true loop is unstable although they came back
    without an exception or a warning (must be 0). Then the flexible transmission at
    2 and 5 % with 1000 and 10 000 points (convex, 10 draws): whether the excess ISE
    is the data's statistical floor (it falls with N) or the design's fault; and the
@@ -54,7 +55,8 @@ from hlddc_opt.parallel import dask_executor, map_tasks
 
 RESULTS = Path(__file__).resolve().parent / "results"
 NOISE = (0.0, 0.005, 0.01, 0.02, 0.05, 0.10)
-METHODS = ("loewner", "convex", "nonlinear", "tustin")
+#: "floor": the convex design on the oracle fit of the same noisy data (floor_fit)
+METHODS = ("loewner", "convex", "nonlinear", "tustin", "floor")
 EXAMPLES = {"dc-motor": 2, "flexible-transmission": 8}
 POINTS = 1000
 #: data sizes of the more-points study
@@ -453,6 +455,25 @@ def _checks(cells, more, integ, per, unst, pade) -> list[tuple[str, bool, str]]:
             f"worst median ratio {worst:.3f}",
         )
     )
+    at_floor = []
+    for c in refined:
+        floor = next(
+            f
+            for f in cells
+            if f["method"] == "floor" and f["example"] == c["example"] and f["sigma"] == c["sigma"]
+        )
+        at_floor.append((c["median_ratio"] / floor["median_ratio"], c, floor))
+    worst_floor = max(at_floor, key=lambda t: t[0])
+    out.append(
+        (
+            "up to 5 % noise: refined median ISE ratio within 1.25x of the statistical floor "
+            "on the same draws (the convex design on the oracle maximum-likelihood fit)",
+            worst_floor[0] <= 1.25,
+            f"worst {worst_floor[0]:.3f} ({worst_floor[1]['example']}, "
+            f"{100 * worst_floor[1]['sigma']:.1f} %, {worst_floor[1]['method']}: "
+            f"{worst_floor[1]['median_ratio']:.3f}, floor {worst_floor[2]['median_ratio']:.3f})",
+        )
+    )
     for s in (0.02, 0.05):
         a, b = (next(c for c in more if c["sigma"] == s and c["points"] == n) for n in SIZES)
         out.append(
@@ -476,7 +497,7 @@ def _checks(cells, more, integ, per, unst, pade) -> list[tuple[str, bool, str]]:
         )
     ten = [c for c in cells if c["sigma"] == 0.10]
     # the Tustin baseline is the usual route, kept for comparison: it checks nothing
-    silent = sum(c["silent_unstable"] for c in ten if c["method"] != "tustin")
+    silent = sum(c["silent_unstable"] for c in ten if c["method"] not in ("tustin", "floor"))
     silent_t = sum(c["silent_unstable"] for c in ten if c["method"] == "tustin")
     out.append(
         (

@@ -42,10 +42,11 @@ likelihood estimator for independent Gaussian errors of known relative size. On
 noisy data ``|h_i|`` is the fit's magnitude, not the measured one (step 4): a weight
 from the noisy value is correlated with its own error.
 
-Measured (flexible transmission, 1000 points, 5 % noise, 8 draws; probe in
-``benchmarks/measured_data.py``'s oracle study): relative fit error 3.9–6.6e-3 with
-steps 1–3, 2.8–5.2e-3 with step 4; the maximum-likelihood fit started from the true
-plant (the statistical floor) 2.6–4.6e-3.
+Measured (flexible transmission, 1000 points, 5 % noise, the first 8 draws of
+``benchmarks/measured_data.py``): relative error to the true plant 4.0–6.6e-3 and
+orders 4–6 with steps 1–3; 2.6–4.6e-3 and order 4 in every draw with step 4, within 1 %
+of the oracle of that benchmark (the maximum-likelihood fit of the true structure
+started at the true plant, :func:`floor_fit` there).
 """
 
 from __future__ import annotations
