@@ -109,24 +109,27 @@ def floor_fit(plant: ct.TransferFunction, data: ho.FrequencyData) -> ho.Frequenc
     sys_ = ct.ss(plant)
     lam, v = np.linalg.eig(sys_.A)
     res = (sys_.C @ v).ravel() * np.linalg.solve(v, sys_.B).ravel()
-    up = lam.imag > 0
-    if np.any(np.abs(lam.imag) <= 1e-12 * np.abs(lam)):
-        raise ValueError("floor_fit() is written for plants whose poles are all complex.")
-    p0, r0 = lam[up] / scale, res[up] / scale
-    k = p0.size
+    real = np.abs(lam.imag) <= 1e-12 * np.abs(lam)
+    up = (lam.imag > 0) & ~real
+    q0, s0 = lam[real].real / scale, res[real].real / scale  # real poles, residues
+    p0, r0 = lam[up] / scale, res[up] / scale  # upper members of the pairs
+    nq, k = q0.size, p0.size
     w = 1.0 / np.abs(ct.frequency_response(plant, omega).complex.ravel())
     h = data.siso
 
     def model(t: np.ndarray) -> np.ndarray:
-        p = t[:k] + 1j * t[k : 2 * k]
-        r = t[2 * k : 3 * k] + 1j * t[3 * k : 4 * k]
-        return t[-1] + np.sum(r / (x[:, None] - p) + np.conj(r) / (x[:, None] - np.conj(p)), 1)
+        q, sr = t[:nq], t[nq : 2 * nq]
+        u = t[2 * nq :]
+        p = u[:k] + 1j * u[k : 2 * k]
+        r = u[2 * k : 3 * k] + 1j * u[3 * k : 4 * k]
+        pairs = np.sum(r / (x[:, None] - p) + np.conj(r) / (x[:, None] - np.conj(p)), 1)
+        return t[-1] + np.sum(sr / (x[:, None] - q), 1) + pairs
 
     def resid(t: np.ndarray) -> np.ndarray:
         e = w * (model(t) - h)
         return np.concatenate([e.real, e.imag])
 
-    t0 = np.concatenate([p0.real, p0.imag, r0.real, r0.imag, [float(sys_.D[0, 0])]])
+    t0 = np.concatenate([q0, s0, p0.real, p0.imag, r0.real, r0.imag, [float(sys_.D[0, 0])]])
     sol = least_squares(resid, t0, method="lm")
     return data.with_response(model(sol.x))
 
@@ -462,7 +465,8 @@ def _checks(cells, more, integ, per, unst, pade) -> list[tuple[str, bool, str]]:
             for f in cells
             if f["method"] == "floor" and f["example"] == c["example"] and f["sigma"] == c["sigma"]
         )
-        at_floor.append((c["median_ratio"] / floor["median_ratio"], c, floor))
+        ratio = c["median_ratio"] / floor["median_ratio"]
+        at_floor.append((np.inf if np.isnan(ratio) else ratio, c, floor))  # nan: a failure
     worst_floor = max(at_floor, key=lambda t: t[0])
     out.append(
         (

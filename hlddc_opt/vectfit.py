@@ -263,8 +263,8 @@ def varpro_fit(
     The residual ``w (H(x; poles, β(poles)) − h)``, with the residues ``β(poles)`` of
     :func:`fit_residues`, is minimised over the real parameters of the poles (each
     real pole, and ``α``, ``β`` of each pair ``α ± jβ``; the pole structure is kept) by
-    :func:`scipy.optimize.least_squares` (trust-region reflective, finite-difference
-    Jacobian): variable projection. For Gaussian errors with standard deviations
+    :func:`scipy.optimize.least_squares` (trust-region reflective, the analytic Jacobian
+    of :class:`_Projection`): variable projection. For Gaussian errors with standard deviations
     ``1/w`` this is the maximum-likelihood fit of the given order.
 
     Parameters
