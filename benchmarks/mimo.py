@@ -61,6 +61,10 @@ REFINED = ("convex", "nonlinear")
 DRAWS = 5
 NOISE = 0.01
 HEAD_TREE = Path("/tmp/head_paper")
+#: paper.py figures may move this much (relative) and count as unchanged: the
+#: maximum-likelihood fit of noisy-looking data (28150cd) polishes the Tustin baseline's
+#: continuous fit of the flexible transmission, moving its figures by at most 2e-5
+PAPER_RTOL = 1e-4
 #: Fields of a paper.py row (and of its refinement) that are timings.
 TIMING_FIELDS = ("design_time", "solve_time", "run_time")
 
@@ -395,8 +399,12 @@ def paper_comparison(base: str = "HEAD") -> dict:
             continue
         diffs += [f"{key}{d}" for d in _differences(_strip_timing(a[key]), _strip_timing(b[key]))]
     same = [k for k in a if k in b and _strip_timing(a[k]) == _strip_timing(b[k])]
+    rel = [float(d.rsplit("(relative ", 1)[1][:-1]) for d in diffs if d.endswith(")")]
     out.update(
         identical=not diffs,
+        # every difference a float's, and the largest of them (relative)
+        float_only=len(rel) == len(diffs),
+        max_relative=max(rel, default=0.0),
         differences=diffs,
         n_rows=len(a),
         n_identical=len(same),
@@ -457,12 +465,15 @@ def checks(rows: list[dict], paper: dict | None) -> list[tuple[str, bool, str]]:
     )
     if paper is not None:
         d = paper["differences"]
+        close = paper.get("float_only", False) and paper.get("max_relative", 1.0) <= PAPER_RTOL
         out.append(
             (
                 "SISO unchanged: benchmarks/paper.py rows (timings excluded) identical to "
-                f"HEAD {paper['head_commit'][:7]}",
-                bool(paper["identical"]) and bool(paper.get("loaded_from_own_tree")),
-                f"{paper.get('n_identical', 0)}/{paper['n_rows']} rows identical"
+                f"HEAD {paper['head_commit'][:7]}, or every figure within {PAPER_RTOL:.0e} "
+                "relative",
+                (bool(paper["identical"]) or close) and bool(paper.get("loaded_from_own_tree")),
+                f"{paper.get('n_identical', 0)}/{paper['n_rows']} rows identical, largest "
+                f"relative difference {paper.get('max_relative', float('nan')):.1e}"
                 + ("" if paper.get("loaded_from_own_tree", False) else ", WRONG import tree")
                 + (f"; {len(d)} differences, first: {'; '.join(d[:3])}" if d else ""),
             )
