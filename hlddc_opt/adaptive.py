@@ -353,7 +353,7 @@ def _bic(fit: RationalFit, m: int) -> float:
 
 
 def _maximum_likelihood(
-    x: NDArray, h: NDArray, w0: NDArray, chosen: RationalFit, backoff: int
+    x: NDArray, h: NDArray, w0: NDArray, shape: NDArray, chosen: RationalFit, backoff: int
 ) -> RationalFit:
     """Step 4 of the module docs.
 
@@ -362,9 +362,9 @@ def _maximum_likelihood(
     again with the same weights, kept while the BIC falls (backward elimination); a
     smaller winner is reweighted once more. `w0` are the data's own weights
     (:func:`_weights`): a result whose residual in them exceeds the discrepancy
-    level of `chosen` (a reweighting from a poor fit) is not taken.
+    level of `chosen` (a reweighting from a poor fit) is not taken; `shape` is the
+    std's shape ``s_i`` (ones without a std).
     """
-    shape = 1.0 / (w0 * np.maximum(np.abs(h), np.finfo(float).tiny))  # s_i, or ones
     best = chosen
     for _ in range(IRLS_ROUNDS):
         w = _magnitude_weights(best, x, shape)
@@ -480,8 +480,8 @@ def adaptive_fit(
     chosen, removed = _cleanup(fits[r - 1], x[val], h[val], w[val], min(sigma, level))
     if polish:
         backoff = 0 if order is not None else ORDER_BACKOFF
-        chosen = _maximum_likelihood(x[val], h[val], w[val], chosen, backoff)
-        shape = 1.0 / (w * np.maximum(np.abs(h), np.finfo(float).tiny))
+        shape = 1.0 / (w * np.maximum(np.abs(h), np.finfo(float).tiny))  # s_i, or ones
+        chosen = _maximum_likelihood(x[val], h[val], w[val], shape[val], chosen, backoff)
         w = _magnitude_weights(chosen, x, shape)
     # the final residues use every data point (averaging the noise)
     chosen = fit_residues(x, h, w, chosen.poles)

@@ -337,9 +337,11 @@ class _Projection:
     def _factor(self, theta: NDArray) -> None:
         if self._theta is not None and np.array_equal(theta, self._theta):
             return
-        real, pairs = _split_poles(_params_poles(theta, self.n_real))
-        # the split sorts real poles; keep the parameter order instead
+        # the columns in the parameter order (not re-split: a pair whose β nears 0
+        # must keep its two columns, or the Jacobian's layout would not match)
+        n_pairs = (theta.size - self.n_real) // 2
         real = theta[: self.n_real]
+        pairs = theta[self.n_real : self.n_real + n_pairs] + 1j * theta[self.n_real + n_pairs :]
         phi = _basis(self.x, real, pairs)
         x = self.x
         cols = np.hstack([np.ones((x.size, 1)), phi]) if self.proper else phi
