@@ -276,3 +276,15 @@ def test_data_below_nyquist_warn_that_the_loop_guarantee_is_approximate(dc):
     with pytest.warns(ho.LoopGuaranteeWarning, match="approximate"):
         res = ho.design(dc.data, dc.reference, dc.sampling_time, 2, "convex", target="note")
     assert res.refinement.guarantees["loop"].startswith("approximate")
+
+
+def test_ipopt_iteration_limit_on_a_stationary_objective_is_convergence():
+    # the last 100 objective values within 1e-7 relative: converged in value
+    flat = {"return_status": "Maximum_Iterations_Exceeded",
+            "iterations": {"obj": list(1.0 + 1e-9 * np.sin(np.arange(300)))}}  # fmt: skip
+    assert nonlinear_mod.ipopt_status(flat) == "Stationary_Objective"
+    assert "Stationary_Objective" in nonlinear_mod.ACCEPTED
+    moving = {"return_status": "Maximum_Iterations_Exceeded",
+              "iterations": {"obj": list(np.linspace(2.0, 1.0, 300))}}  # fmt: skip
+    assert nonlinear_mod.ipopt_status(moving) == "Maximum_Iterations_Exceeded"
+    assert nonlinear_mod.ipopt_status({"return_status": "Solve_Succeeded"}) == "Solve_Succeeded"

@@ -37,7 +37,7 @@ from numpy.typing import NDArray
 
 from ..exceptions import MIMONotImplementedError
 from .mimo_problem import MimoProblem, split_integrators
-from .nonlinear import K_MARGIN, _ipopt_options
+from .nonlinear import K_MARGIN, _ipopt_options, ipopt_status
 from .problem import EPS_LOOP
 
 __all__ = ["MAX_P", "MimoNonlinearOutcome", "solve_mimo_nonlinear"]
@@ -478,7 +478,7 @@ def solve_mimo_nonlinear(
     return MimoNonlinearOutcome(
         controller=k,
         objective=problem.objective_of(k),
-        status=str(stats.get("return_status", "unknown")),
+        status=ipopt_status(stats),
         iterations=int(stats.get("iter_count", -1)),
         solve_time=dt,
     )

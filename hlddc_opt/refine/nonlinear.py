@@ -34,14 +34,27 @@ from numpy.typing import NDArray
 
 from .problem import EPS_LOOP, Problem
 
-__all__ = ["ACCEPTED", "FAILED", "NonlinearOutcome", "solve_nonlinear"]
+__all__ = ["ACCEPTED", "FAILED", "NonlinearOutcome", "ipopt_status", "solve_nonlinear"]
 
 K_MARGIN = 1e-9
 
 #: IPOPT return statuses: converged (to tolerance, or as far as the numerics allow).
 #: Any status in neither tuple (iteration or time limits, ...) is an early stop: the
 #: result is kept if it is better, with a warning.
-ACCEPTED = ("Solve_Succeeded", "Solved_To_Acceptable_Level", "Search_Direction_Becomes_Too_Small")
+ACCEPTED = (
+    "Solve_Succeeded",
+    "Solved_To_Acceptable_Level",
+    "Search_Direction_Becomes_Too_Small",
+    "Stationary_Objective",
+)
+#: the iteration limit reached with the objective unchanged to this relative amount over
+#: the last :data:`STATIONARY_WINDOW` iterations is convergence in value, reported as
+#: ``"Stationary_Objective"`` (measured: the flexible transmission at order 8 reached
+#: its optimum to 7 digits by iteration 370 of 500, then moved by 1.7e-8 over the last
+#: 100 while the dual infeasibility of the variable-projection objective hovered at
+#: 1e-3, above every IPOPT tolerance)
+STATIONARY_RTOL = 1e-7
+STATIONARY_WINDOW = 100
 #: failures: an error
 FAILED = (
     "Infeasible_Problem_Detected",
@@ -319,6 +332,28 @@ class _NLP:
         return self.rinv @ zopt[: self.n_num]
 
 
+def ipopt_status(stats: dict) -> str:
+    """IPOPT's return status, ``"Stationary_Objective"`` for an iteration limit reached
+    with an objective that no longer moves (:data:`STATIONARY_RTOL`).
+
+    Parameters
+    ----------
+    stats : dict
+        ``solver.stats()`` of a CasADi ``nlpsol``.
+
+    Returns
+    -------
+    str
+    """
+    status = str(stats.get("return_status", "unknown"))
+    obj = np.asarray(stats.get("iterations", {}).get("obj", []), dtype=float)
+    if status == "Maximum_Iterations_Exceeded" and obj.size > STATIONARY_WINDOW:
+        tail = obj[-STATIONARY_WINDOW:]
+        if np.ptp(tail) <= STATIONARY_RTOL * max(1.0, float(np.max(np.abs(tail)))):
+            return "Stationary_Objective"
+    return status
+
+
 def _ipopt_options(solver_options: dict[str, Any] | None) -> dict[str, Any]:
     opts = {
         "ipopt.print_level": 0,
@@ -426,7 +461,7 @@ def solve_nonlinear(
     return NonlinearOutcome(
         x=xf,
         objective=problem.objective_value(xf),
-        status=str(stats.get("return_status", "unknown")),
+        status=ipopt_status(stats),
         iterations=int(stats.get("iter_count", -1)),
         solve_time=dt,
     )
