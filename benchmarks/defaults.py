@@ -161,7 +161,7 @@ def run(case: dict) -> dict:
         except Exception as exc:
             row["default"] = {"error": f"{type(exc).__name__}: {exc}".splitlines()[0][:200]}
         try:
-            row["tustin"] = _evaluate(case, ho.tustin_baseline(data.thin(200), M, T, n))
+            row["tustin"] = _evaluate(case, ho.tustin_baseline(data.thin(200), M, T, order=n))
         except Exception as exc:
             row["tustin"] = {"error": f"{type(exc).__name__}: {exc}".splitlines()[0][:200]}
     row["warnings"] = sorted({f"{w.category.__name__}: {str(w.message)[:90]}" for w in caught})

@@ -26,7 +26,7 @@ In one run:
    (``scipy.integrate.solve_ivp``, the held input piecewise constant).
 
 Usage: ``python benchmarks/measured_data.py [--workers N] [--draws K]``; the study
-runs on a local Dask cluster with ``--workers`` (``hlddc_opt.parallel``), rows
+runs on a local Dask cluster with ``--workers`` (``hlddc_opt.studies.parallel``), rows
 identical to the serial run. Writes ``benchmarks/results/measured_data.json``.
 """
 
@@ -51,7 +51,7 @@ from scipy.optimize import least_squares
 
 import hlddc_opt as ho
 from hlddc_opt._json import jsonable, versions
-from hlddc_opt.parallel import dask_executor, map_tasks
+from hlddc_opt.studies.parallel import dask_executor, map_tasks
 
 RESULTS = Path(__file__).resolve().parent / "results"
 NOISE = (0.0, 0.005, 0.01, 0.02, 0.05, 0.10)
@@ -148,13 +148,17 @@ def run_task(task: Task) -> dict:
         warnings.simplefilter("always")
         try:
             if task.method == "tustin":
-                k = ho.tustin_baseline(data.thin(200), ex.reference, ex.sampling_time, order)
+                k = ho.tustin_baseline(data.thin(200), ex.reference, ex.sampling_time, order=order)
             elif task.method == "floor":
                 fitted = floor_fit(ex.plant, data) if task.sigma else data
                 T = ex.sampling_time
-                k = ho.design(fitted, ex.reference, T, order, "convex", denoise=False).controller
+                k = ho.design(
+                    fitted, ex.reference, T, order=order, method="convex", denoise=False
+                ).controller
             else:
-                k = ho.design(data, ex.reference, ex.sampling_time, order, task.method).controller
+                k = ho.design(
+                    data, ex.reference, ex.sampling_time, order=order, method=task.method
+                ).controller
         except Exception as exc:  # a row, with the message
             out["error"] = f"{type(exc).__name__}: {exc}".splitlines()[0][:300]
             k = None
@@ -294,7 +298,9 @@ def integrating_plant() -> list[dict]:
                         method,
                         P,
                         M,
-                        lambda m=method, T=T, o=order: ho.design(data, M, T, o, m).controller,
+                        lambda m=method, T=T, o=order: (
+                            ho.design(data, M, T, order=o, method=m).controller
+                        ),
                     )
                 )
             rows.append(
@@ -303,7 +309,7 @@ def integrating_plant() -> list[dict]:
                     "tustin",
                     P,
                     M,
-                    lambda T=T, o=order: ho.tustin_baseline(data.thin(200), M, T, o),
+                    lambda T=T, o=order: ho.tustin_baseline(data.thin(200), M, T, order=o),
                 )
             )
     return rows
@@ -347,7 +353,9 @@ def periods() -> list[dict]:
                         ex.plant,
                         ex.reference,
                         lambda T=T, t=target, m=method: (
-                            ho.design(data, ex.reference, T, 2, m, target=t).controller
+                            ho.design(
+                                data, ex.reference, T, order=2, method=m, target=t
+                            ).controller
                         ),
                     )
                 )
@@ -368,7 +376,7 @@ def unstable_plant() -> list[dict]:
                     method,
                     P,
                     M,
-                    lambda d=d, m=method: ho.design(d, M, 0.1, 3, m).controller,
+                    lambda d=d, m=method: ho.design(d, M, 0.1, order=3, method=m).controller,
                 )
             )
     return rows

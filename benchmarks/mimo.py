@@ -112,9 +112,9 @@ def run_design(
         t0 = time.perf_counter()
         try:
             if method == "tustin":
-                k = ho.tustin_baseline(data.thin(200), ex.reference, T, order)
+                k = ho.tustin_baseline(data.thin(200), ex.reference, T, order=order)
             else:
-                res = ho.design(data, ex.reference, T, order, method, target=target)
+                res = ho.design(data, ex.reference, T, order=order, method=method, target=target)
                 k = res.controller
         except Exception as exc:  # a row, with the message
             k = None
@@ -502,7 +502,7 @@ def main(argv: list[str] | None = None) -> int:
     with warnings.catch_warnings():  # one untimed warm-up: imports, first compilations
         warnings.simplefilter("ignore")
         with contextlib.suppress(Exception):
-            ho.design(data.thin(300), ex.reference, ex.sampling_time, 2, "nonlinear")
+            ho.design(data.thin(300), ex.reference, ex.sampling_time, order=2, method="nonlinear")
     rows = main_study(ex, data)
     t_main = time.perf_counter() - t_start
     mrows = measured_study(ex, data)

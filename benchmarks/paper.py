@@ -32,26 +32,26 @@ import control as ct
 import numpy as np
 
 import hlddc_opt as ho
-from hlddc_opt import catalogue
 from hlddc_opt._json import dumps, versions
 from hlddc_opt.analysis import Candidate, Target, assess
+from hlddc_opt.studies import catalogue
 
 RESULTS = Path(__file__).resolve().parent / "results"
-#: The rows of both cases (routes of hlddc_opt.catalogue), then the flexible
+#: The rows of both cases (routes of hlddc_opt.studies.catalogue), then the flexible
 #: transmission's model-matching rows.
 ROWS = (
     "tustin (note)",
-    "tustin (ours)",
+    "tustin",
     "hlddc (note)",
-    "loewner",
-    "convex",
-    "nonlinear",
-    "loewner-aa",
-    "convex-aa",
-    "nonlinear-aa",
+    "note-loewner",
+    "note-convex",
+    "note-nonlinear",
+    "exact-loewner",
+    "exact-convex-relative",
+    "exact-nonlinear-relative",
 )
-MM_ROWS = ("convex (mm weight)", "convex-aa (mm weight)", "nonlinear-aa (mm weight)")
-#: The data-based loop check on 4000 points (``loop_check``'s default grid).
+MM_ROWS = ("note-convex-mm", "exact-convex-mm", "exact-nonlinear-mm")
+#: The data-based loop check on 4000 points (twice the design's own loop grid).
 LOOP_POINTS = 4000
 
 
@@ -166,7 +166,7 @@ def checks_dc(case: dict, ex: ho.examples.Example) -> list[tuple[str, bool, str]
     out = []
     T = ex.sampling_time
     # --- foundation
-    tus = rows["tustin (ours)"]
+    tus = rows["tustin"]
     note_num, note_den = [2.751, 1.607, -0.09104], [1.0, -1.053, 0.05263]
     dev = max(
         np.max(np.abs(np.array(tus["num"]) / note_num - 1)),
@@ -202,7 +202,7 @@ def checks_dc(case: dict, ex: ho.examples.Example) -> list[tuple[str, bool, str]
             f"order {full.order}, max relative error {rep:.1e}",
         )
     )
-    lw = rows["loewner"]
+    lw = rows["note-loewner"]
     poles = np.asarray(lw["poles"])
     integ = float(np.min(np.abs(poles - 1)))
     ok = (
@@ -231,7 +231,7 @@ def checks_dc(case: dict, ex: ho.examples.Example) -> list[tuple[str, bool, str]
         )
     )
     # --- aliasing-aware
-    aa = rows["loewner-aa"]
+    aa = rows["exact-loewner"]
     ratio = aa["ise"] / tus["ise"]
     out.append(
         (
@@ -240,7 +240,7 @@ def checks_dc(case: dict, ex: ho.examples.Example) -> list[tuple[str, bool, str]
             f"ISE {aa['ise']:.3e} / {tus['ise']:.3e} = {ratio:.3f}, OS {aa['overshoot']:.2f} %",
         )
     )
-    for lab in ("convex-aa", "nonlinear-aa"):
+    for lab in ("exact-convex-relative", "exact-nonlinear-relative"):
         r = rows[lab]
         q = r["ise"] / tus["ise"]
         out.append(
@@ -251,7 +251,7 @@ def checks_dc(case: dict, ex: ho.examples.Example) -> list[tuple[str, bool, str]
             )
         )
     # --- refinement at the note's target
-    for lab in ("convex", "nonlinear"):
+    for lab in ("note-convex", "note-nonlinear"):
         r = rows[lab]
         f = r["refinement"]
         out.append(
@@ -263,17 +263,18 @@ def checks_dc(case: dict, ex: ho.examples.Example) -> list[tuple[str, bool, str]
                 f"({100 * f['improvement']:.1f} %), OS {r['overshoot']:.2f} %",
             )
         )
-    for suffix in ("", "-aa"):
-        c = rows[f"convex{suffix}"]["refinement"]["final_objective"]
-        n = rows[f"nonlinear{suffix}"]["refinement"]["final_objective"]
+    for target, suffix in (("note", ""), ("exact", "-relative")):
+        c = rows[f"{target}-convex{suffix}"]["refinement"]["final_objective"]
+        n = rows[f"{target}-nonlinear{suffix}"]["refinement"]["final_objective"]
         out.append(
             (
-                f"nonlinear{suffix} warm-started from convex{suffix} is no worse",
+                f"{target}-nonlinear{suffix} warm-started from {target}-convex{suffix} "
+                "is no worse",
                 n <= c * (1 + 1e-9),
                 f"{n:.6g} vs {c:.6g}",
             )
         )
-    for lab, limit in (("convex", 1.0), ("nonlinear", 3.0)):
+    for lab, limit in (("note-convex", 1.0), ("note-nonlinear", 3.0)):
         t = rows[lab]["design_time"]
         out.append((f"design time {lab} < {limit} s (benchmark figure)", t < limit, f"{t:.3f} s"))
     del res
@@ -283,7 +284,7 @@ def checks_dc(case: dict, ex: ho.examples.Example) -> list[tuple[str, bool, str]
 def checks_flex(case: dict, ex: ho.examples.Example) -> list[tuple[str, bool, str]]:
     rows = {r["design"]: r for r in case["rows"]}
     out = []
-    tus, lw = rows["tustin (ours)"], rows["loewner"]
+    tus, lw = rows["tustin"], rows["note-loewner"]
     ok = tus["stable"] and lw["stable"]
     out.append(
         (
@@ -307,10 +308,15 @@ def checks_flex(case: dict, ex: ho.examples.Example) -> list[tuple[str, bool, st
         )
     )
     for ref, labs in (
-        ("loewner", ("convex", "nonlinear", "convex (mm weight)")),
+        ("note-loewner", ("note-convex", "note-nonlinear", "note-convex-mm")),
         (
-            "loewner-aa",
-            ("convex-aa", "nonlinear-aa", "convex-aa (mm weight)", "nonlinear-aa (mm weight)"),
+            "exact-loewner",
+            (
+                "exact-convex-relative",
+                "exact-nonlinear-relative",
+                "exact-convex-mm",
+                "exact-nonlinear-mm",
+            ),
         ),
     ):
         base = rows[ref]["ise"]
@@ -323,7 +329,12 @@ def checks_flex(case: dict, ex: ho.examples.Example) -> list[tuple[str, bool, st
                     f"{r['ise']:.3e} vs {base:.3e}",
                 )
             )
-    for lab in ("convex", "nonlinear", "convex-aa", "nonlinear-aa"):
+    for lab in (
+        "note-convex",
+        "note-nonlinear",
+        "exact-convex-relative",
+        "exact-nonlinear-relative",
+    ):
         t = rows[lab]["design_time"]
         out.append(
             (f"design time {lab} (order 8, {ex.omega.size} points) < 15 s", t < 15, f"{t:.3f} s")
@@ -374,8 +385,8 @@ def main() -> int:
             ex0.measured_data(300),
             ex0.reference,
             ex0.sampling_time,
-            2,
-            "nonlinear",
+            order=2,
+            method="nonlinear",
             grid=ex0.omega,
         )
     report = {

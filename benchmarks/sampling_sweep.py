@@ -13,9 +13,9 @@ Run:  .venv/bin/python benchmarks/sampling_sweep.py [--quick]
 Writes benchmarks/results/sampling_sweep.json and sampling_sweep_<case>.png.
 
 With ``--cluster`` it measures instead the same sweep run serially and on a local
-Dask cluster (DC motor, 12 periods x tustin, loewner-aa, convex-aa, nonlinear-aa,
-two worker processes of one thread each), checks that the rows are identical and
-writes the wall times and the speed-up to benchmarks/results/sweep_cluster.json:
+Dask cluster (DC motor, 12 periods x tustin, exact-loewner, exact-convex-relative,
+exact-nonlinear-relative, two worker processes of one thread each), checks that the rows
+are identical and writes the wall times and the speed-up to benchmarks/results/sweep_cluster.json:
 
     OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/sampling_sweep.py --cluster
 """
@@ -36,10 +36,10 @@ from pathlib import Path
 import numpy as np
 
 import hlddc_opt as ho
-from hlddc_opt import catalogue
 from hlddc_opt._json import dumps, versions
-from hlddc_opt.parallel import dask_executor
 from hlddc_opt.report.figures import plot_sweep, save_figure
+from hlddc_opt.studies import catalogue
+from hlddc_opt.studies.parallel import dask_executor
 
 RESULTS = Path(__file__).resolve().parent / "results"
 
@@ -49,7 +49,8 @@ CASES = {
         "periods": np.round(np.linspace(0.1, 1.2, 12), 4),
         "order": catalogue.EXAMPLE_ORDERS["dc-motor"],
         "grid_points": 50,
-        "claim_beats_tustin": True,  # issue: convex-aa beats Tustin at every T (DC motor)
+        # issue: exact-convex-relative beats Tustin at every T (DC motor)
+        "claim_beats_tustin": True,
     },
     "flexible-transmission": {
         "example": ho.examples.flexible_transmission,
@@ -68,7 +69,14 @@ def checks(
     out = []
     ref = ho.examples.dc_motor().reference if reference is None else reference
     slowest = float(np.min(np.abs(np.atleast_1d(ref.poles()))))
-    for label in ("convex", "nonlinear", "convex-aa", "nonlinear-aa", "default", "tracking"):
+    for label in (
+        "note-convex",
+        "note-nonlinear",
+        "exact-convex-relative",
+        "exact-nonlinear-relative",
+        "default",
+        "exact-convex-tracking",
+    ):
         rows = result.select(label)
         if not rows:
             continue
@@ -89,7 +97,7 @@ def checks(
             )
         )
     tus = {r.sampling_time: r for r in result.select("tustin")}
-    cvx = {r.sampling_time: r for r in result.select("convex-aa")}
+    cvx = {r.sampling_time: r for r in result.select("exact-convex-relative")}
     if tus and cvx:
         ratios = [
             cvx[t].ise / tus[t].ise
@@ -99,9 +107,9 @@ def checks(
         beats = len(ratios) == len(cvx) and all(q < 1 for q in ratios)
         out.append(
             (
-                f"{name}: convex-aa ISE below the Tustin baseline's at every T",
+                f"{name}: exact-convex-relative ISE below the Tustin baseline's at every T",
                 bool(beats) if claim else None,
-                f"ISE ratio convex-aa/tustin: max {max(ratios):.3g}, median "
+                f"ISE ratio exact-convex-relative/tustin: max {max(ratios):.3g}, median "
                 f"{np.median(ratios):.3g} over {len(ratios)} periods",
             )
         )
@@ -117,7 +125,7 @@ def checks(
                 "at every period" if not worse else f"not at T = {worse}",
             )
         )
-    track = {r.sampling_time: r for r in result.select("tracking")}
+    track = {r.sampling_time: r for r in result.select("exact-convex-tracking")}
     if track:
         lost = []
         for r in result.rows:
@@ -125,7 +133,7 @@ def checks(
             # "default" is the tracking design itself on these data (they reach 3x
             # Nyquist), on its own grid (the data below Nyquist) instead of the sweep's:
             # the ISE differs by up to 2 % (flexible transmission), either way
-            rival = r.label not in ("tracking", "default") and r.ok and r.stable
+            rival = r.label not in ("exact-convex-tracking", "default") and r.ok and r.stable
             rival = rival and t is not None
             if rival and not (t.ok and t.stable and t.ise <= r.ise * (1 + 1e-6)):
                 lost.append(f"{r.label}@{r.sampling_time:g}")
@@ -143,7 +151,7 @@ def checks(
 
 
 #: The cluster comparison: the DC motor's 12 periods, these methods, 2 workers.
-CLUSTER_METHODS = ("tustin", "loewner-aa", "convex-aa", "nonlinear-aa")
+CLUSTER_METHODS = ("tustin", "exact-loewner", "exact-convex-relative", "exact-nonlinear-relative")
 
 
 def row_differences(a: ho.SweepResult, b: ho.SweepResult) -> list[str]:

@@ -30,28 +30,35 @@ from pathlib import Path
 import numpy as np
 
 import hlddc_opt as ho
-from hlddc_opt import catalogue
 from hlddc_opt._json import jsonable, versions
-from hlddc_opt.parallel import dask_executor
+from hlddc_opt.studies import catalogue
+from hlddc_opt.studies.parallel import dask_executor
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import sampling_sweep
 import tracking_accuracy
 
 RESULTS = Path(__file__).resolve().parent / "results"
-SWEEP_METHODS = ("tustin", "loewner-aa", "convex-aa", "nonlinear-aa", "convex-aa mm", "tracking")
+SWEEP_METHODS = (
+    "tustin",
+    "exact-loewner",
+    "exact-convex-relative",
+    "exact-nonlinear-relative",
+    "exact-convex-mm",
+    "exact-convex-tracking",
+)
 FLEX_ROUTES = (
-    "tustin (ours)",
-    "loewner",
-    "loewner-aa",
-    "convex",
-    "convex-aa",
-    "nonlinear-aa",
-    "convex-aa mm",
-    "nonlinear-aa (mm weight)",
+    "tustin",
+    "note-loewner",
+    "exact-loewner",
+    "note-convex",
+    "exact-convex-relative",
+    "exact-nonlinear-relative",
+    "exact-convex-mm",
+    "exact-nonlinear-mm",
     "default",
-    "tracking",
-    "tracking-nl",
+    "exact-convex-tracking",
+    "exact-nonlinear-tracking",
 )
 
 
@@ -61,7 +68,9 @@ def dc_motor() -> dict:
     out = {}
     for method in ("convex", "nonlinear"):
         t0 = time.perf_counter()
-        res = ho.design(data, ex.reference, ex.sampling_time, 2, method, objective="tracking")
+        res = ho.design(
+            data, ex.reference, ex.sampling_time, order=2, method=method, objective="tracking"
+        )
         dt = time.perf_counter() - t0
         ev = ho.evaluate(ex.plant, ex.reference, res.controller, t_final=100.0)
         pred = ho.tracking_ise(data, ex.reference, res.controller)
@@ -121,7 +130,7 @@ def noise(draws: int = 20, sigma: float = 0.02) -> dict:
         top = 10 * np.pi / ex.sampling_time
         w = np.logspace(-2, np.log10(top), 1000)
         clean = ho.FrequencyData.from_model(ex.plant, w)
-        base = ho.design(clean, ex.reference, ex.sampling_time, order, objective="tracking")
+        base = ho.design(clean, ex.reference, ex.sampling_time, order=order, objective="tracking")
         ise0 = ho.evaluate(ex.plant, ex.reference, base.controller).ise
         rows = []
         for d in range(draws):
@@ -130,7 +139,9 @@ def noise(draws: int = 20, sigma: float = 0.02) -> dict:
             data = clean.with_response(clean.siso * (1 + sigma * n))
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                res = ho.design(data, ex.reference, ex.sampling_time, order, objective="tracking")
+                res = ho.design(
+                    data, ex.reference, ex.sampling_time, order=order, objective="tracking"
+                )
             ev = ho.evaluate(ex.plant, ex.reference, res.controller)
             rows.append({"ise": ev.ise, "stable": bool(ev.stable), "ratio": ev.ise / ise0})
         ratios = np.array([r["ratio"] for r in rows])
@@ -205,7 +216,7 @@ def main(argv: list[str] | None = None) -> int:
         ),
         (
             "flexible transmission: a tracking design has the lowest ISE of all routes",
-            best_flex in ("tracking", "tracking-nl", "default"),
+            best_flex in ("exact-convex-tracking", "exact-nonlinear-tracking", "default"),
             f"lowest: {best_flex} {flex[best_flex]['ise']:.4e}",
         ),
     ]

@@ -4,9 +4,10 @@
 step-tracking ISE of the hybrid loop, ``evaluate(plant, M, K, t_final).ise`` (exact
 sampled-data simulation, horizon 100 s for the DC motor and 40 s for the flexible
 transmission; the change to twice the horizon is printed), for both examples of the
-note and five controllers each with an exact integrator (catalogue routes ``tustin
-(ours)``, ``loewner``, ``loewner-aa``, ``convex-aa``, ``nonlinear-aa``; designs on the
-measured data of the other benchmarks, 2000 log-spaced points in [0.01, 1e4] rad/s).
+note and five controllers each with an exact integrator (catalogue routes ``tustin``,
+``note-loewner``, ``exact-loewner``, ``exact-convex-relative``,
+``exact-nonlinear-relative``; designs on the measured data of the other benchmarks,
+2000 log-spaced points in [0.01, 1e4] rad/s).
 
 Data settings:
 
@@ -40,9 +41,9 @@ import control as ct
 import numpy as np
 
 import hlddc_opt as ho
-from hlddc_opt import catalogue
 from hlddc_opt._json import dumps, versions
 from hlddc_opt._models import discrete_response
+from hlddc_opt.studies import catalogue
 from hlddc_opt.tracking import (
     TrackingAccuracyWarning,
     TrackingObjective,
@@ -51,7 +52,13 @@ from hlddc_opt.tracking import (
 )
 
 RESULTS = Path(__file__).resolve().parent / "results"
-ROUTES = ("tustin (ours)", "loewner", "loewner-aa", "convex-aa", "nonlinear-aa")
+ROUTES = (
+    "tustin",
+    "note-loewner",
+    "exact-loewner",
+    "exact-convex-relative",
+    "exact-nonlinear-relative",
+)
 CASES = {
     "dc-motor": {"example": ho.examples.dc_motor, "horizon": 100.0, "grid_base": (20, 50, 50)},
     "flexible-transmission": {

@@ -9,7 +9,8 @@ or nonlinear optimisation under explicit stability constraints.
 The package is imported lazily: ``import hlddc_opt`` loads nothing heavy, and each
 public name imports its module on first use (python-control, which every module
 needs, itself imports matplotlib; cvxpy and CasADi are loaded only by a
-refinement). See ARCHITECTURE.md for where each step lives.
+refinement). See ARCHITECTURE.md for where each step lives; every default is in
+:mod:`hlddc_opt.defaults`.
 
 >>> import hlddc_opt as ho
 >>> ex = ho.examples.dc_motor()
@@ -17,6 +18,112 @@ refinement). See ARCHITECTURE.md for where each step lives.
 >>> ev = ho.evaluate(ex.plant, ex.reference, res.controller)
 >>> bool(ev.stable), round(ev.ise, 4)
 (True, 0.0012)
+
+Data
+----
+
+``FrequencyData``    frequency-response data: one (p, m, N) layout, validated once
+``target_grid``      the target grid rule: data frequencies log-spread below 0.95 π/T
+
+Designs
+-------
+
+``design``              the hybrid design: exact target, Loewner start, refinement
+``DesignResult``        a controller and how it was obtained
+``design_lddc``         the continuous L-DDC controller
+``tustin_baseline``     the usual route: L-DDC, then Tustin
+``RefineOptions``       the refinement's options (unset: hlddc_opt.defaults)
+``RefinementResult``    a refined controller and the story of its solve
+``to_transfer_function``    a SISO model as a transfer function, monic denominator
+
+Targets and the sampled plant
+-----------------------------
+
+``ideal_discrete``            the ideal discrete controller data Ψ on e^{jωT}
+``ideal_continuous``          the ideal continuous controller data K*(jω)
+``sampled_plant``             the exact discrete plant P_d⁻ from continuous data
+``alias_grid``                the frequencies of each alias term
+``AliasingReport``            how the discrete plant was obtained, its error
+``HighFrequencyAsymptote``    the fitted asymptote beyond the data
+``discretize``                P_d⁻ of a model: ZOH, the y(kT⁻) convention
+``holder``                    R(s) = (1 − e^{−sT})/(sT)
+
+Loewner fits, projection, reduction
+-----------------------------------
+
+``loewner``                    the Loewner fit the design uses (greedy, order against the noise)
+``loewner_interpolant``        the dense Loewner interpolant of every point
+``Loewner``                    the Loewner framework (cached pencils, tangential MIMO)
+``LoewnerFit``                 a Loewner realisation and its singular values
+``stable_projection``          the stable part, causal constants kept
+``ProjectionResult``           what the projection kept and moved
+``pole_radius``                largest pole modulus (discrete) or real part (continuous)
+``balanced_truncation``        discrete balanced truncation, integrators kept
+``hankel_singular_values``     of the stable part
+``ReductionResult``            the reduced model and its error bound
+``conditioned_realization``    a well-conditioned state space of a model
+
+Plant facts
+-----------
+
+``plant_integrators``       the plant's integrators, from the low-frequency slope
+``unstable_plant_poles``    unstable poles a rational fit of the data shows
+``integral_action``         the integrators of the ideal controller, and why
+``IntegralAction``          their count and the reason
+``needs_integrator``        whether the ideal controller has one
+
+Loop checks from data
+---------------------
+
+``loop_check``       stability of the sampled-data loop from plant data
+``loop_plant``       P_d⁻ on the loop grid over (0, π/T)
+``nyquist_check``    the discrete Nyquist criterion on a discrete plant
+``LoopCheck``        the verdict, the winding, the modulus margin
+
+Analysis
+--------
+
+``evaluate``              the exact hybrid loop of a plant model: step, ISE, ρ
+``Evaluation``            its metrics and trajectories
+``closed_loop``           the discrete closed loop of a model and a controller
+``DiscreteLoop``          its matrices and poles
+``tracking_ise``          the loop's true step-tracking ISE, predicted from data
+``TrackingPrediction``    the prediction and its accuracy
+``TrackingObjective``     the folded quadratic of the tracking objective
+``tracking_grid``         its frequency grid
+
+Studies
+-------
+
+``sampling_sweep``    the catalogue's designs over sampling periods
+``SweepResult``       its rows, a table, plain data
+
+Exceptions and warnings
+-----------------------
+
+``DesignError``                no route gives a controller the data show stable
+``RefinementError``            a refinement solve failed or is infeasible
+``DataFileError``              a frequency-data file cannot be read
+``ModelSpecError``             a model given as text cannot be parsed
+``MIMONotImplementedError``    SISO only
+``RefinementWarning``          a refinement stopped early or did not improve
+``LoopGuaranteeWarning``       the loop condition is only approximate
+``UnstableLoopWarning``        the design's loop is not stable on the data
+``UnstablePlantWarning``       the data show undeclared unstable poles
+``TargetWarning``              the exact target was asked, the data stop below Nyquist
+``AliasingWarning``            the aliasing sum used values the data lack
+``TrackingAccuracyWarning``    the tracking prediction is less accurate than asked
+
+Modules
+-------
+
+``analysis``    the exact hybrid loop, quantisation, the one assessment
+``examples``    the note's plants and references
+``export``      second-order sections, JSON, C code
+``io``          frequency-data files
+``refine``      the refinement driver and its SISO and MIMO backends
+``report``      tables, figures, report files
+``specs``       models given as text
 """
 
 from __future__ import annotations
@@ -26,66 +133,76 @@ from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"
 
-#: public name -> module (relative to the package) that defines it
+#: public name -> module (relative to the package) that defines it, grouped as above
 _NAMES: dict[str, str] = {
+    # data
+    "FrequencyData": "data",
+    "target_grid": "data",
+    # designs
+    "design": "synthesis",
+    "DesignResult": "synthesis",
+    "design_lddc": "synthesis",
+    "tustin_baseline": "synthesis",
+    "RefineOptions": "options",
+    "RefinementResult": "refine.result",
+    "to_transfer_function": "_models",
+    # targets and the sampled plant
+    "ideal_discrete": "ideal",
+    "ideal_continuous": "ideal",
+    "sampled_plant": "aliasing",
+    "alias_grid": "aliasing",
     "AliasingReport": "aliasing",
     "HighFrequencyAsymptote": "aliasing",
-    "alias_grid": "aliasing",
-    "sampled_plant": "aliasing",
-    "DiscreteLoop": "analysis.sampled",
-    "Evaluation": "analysis.sampled",
-    "closed_loop": "analysis.sampled",
-    "evaluate": "analysis.sampled",
-    "FrequencyData": "data",
-    "AliasingWarning": "exceptions",
-    "DataFileError": "exceptions",
-    "DesignError": "exceptions",
-    "UnstableLoopWarning": "exceptions",
-    "UnstablePlantWarning": "exceptions",
-    "LoopGuaranteeWarning": "exceptions",
-    "MIMONotImplementedError": "exceptions",
-    "ModelSpecError": "exceptions",
-    "RefinementError": "exceptions",
-    "RefinementWarning": "exceptions",
-    "ideal_continuous": "ideal",
-    "ideal_discrete": "ideal",
+    "discretize": "sampling",
+    "holder": "sampling",
+    # loewner fits, projection, reduction
+    "loewner": "adaptive",
+    "loewner_interpolant": "interpolation",
     "Loewner": "interpolation",
     "LoewnerFit": "interpolation",
-    "loewner": "interpolation",
-    "LoopCheck": "loop",
+    "stable_projection": "stability",
+    "ProjectionResult": "stability",
+    "pole_radius": "stability",
+    "balanced_truncation": "reduction",
+    "hankel_singular_values": "reduction",
+    "ReductionResult": "reduction",
+    "conditioned_realization": "realization",
+    # plant facts
+    "plant_integrators": "ideal",
+    "unstable_plant_poles": "ideal",
+    "integral_action": "ideal",
+    "IntegralAction": "ideal",
+    "needs_integrator": "ideal",
+    # loop checks from data
     "loop_check": "loop",
     "loop_plant": "loop",
     "nyquist_check": "loop",
-    "ReductionResult": "reduction",
-    "balanced_truncation": "reduction",
-    "hankel_singular_values": "reduction",
-    "RefineOptions": "refine.options",
-    "RefinementResult": "refine.shared",
-    "needs_integrator": "ideal",
-    "integral_action": "ideal",
-    "plant_integrators": "ideal",
-    "unstable_plant_poles": "ideal",
-    "IntegralAction": "ideal",
-    "discretize": "sampling",
-    "holder": "sampling",
-    "ProjectionResult": "stability",
-    "pole_radius": "stability",
-    "stable_projection": "stability",
-    "TrackingAccuracyWarning": "exceptions",
-    "TargetWarning": "exceptions",
-    "TrackingObjective": "tracking",
-    "TrackingPrediction": "tracking",
-    "tracking_grid": "tracking",
+    "LoopCheck": "loop",
+    # analysis
+    "evaluate": "analysis.sampled",
+    "Evaluation": "analysis.sampled",
+    "closed_loop": "analysis.sampled",
+    "DiscreteLoop": "analysis.sampled",
     "tracking_ise": "tracking",
-    "conditioned_realization": "realization",
-    "SweepResult": "sweep",
-    "sampling_sweep": "sweep",
-    "target_grid": "sweep",
-    "DesignResult": "synthesis",
-    "design": "synthesis",
-    "design_lddc": "synthesis",
-    "tustin_baseline": "synthesis",
-    "to_transfer_function": "_models",
+    "TrackingPrediction": "tracking",
+    "TrackingObjective": "tracking",
+    "tracking_grid": "tracking",
+    # studies
+    "sampling_sweep": "studies.sweep",
+    "SweepResult": "studies.sweep",
+    # exceptions and warnings
+    "DesignError": "exceptions",
+    "RefinementError": "exceptions",
+    "DataFileError": "exceptions",
+    "ModelSpecError": "exceptions",
+    "MIMONotImplementedError": "exceptions",
+    "RefinementWarning": "exceptions",
+    "LoopGuaranteeWarning": "exceptions",
+    "UnstableLoopWarning": "exceptions",
+    "UnstablePlantWarning": "exceptions",
+    "TargetWarning": "exceptions",
+    "AliasingWarning": "exceptions",
+    "TrackingAccuracyWarning": "exceptions",
 }
 
 #: public subpackages and modules reachable as attributes (``ho.examples.dc_motor()``)
@@ -110,8 +227,9 @@ def __dir__() -> list[str]:
 
 if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerly
     from . import analysis, examples, export, io, refine, report, specs  # noqa: F401
-    from ._models import (  # noqa: F401
-        to_transfer_function,
+    from ._models import to_transfer_function  # noqa: F401
+    from .adaptive import (  # noqa: F401
+        loewner,
     )
     from .aliasing import (  # noqa: F401
         AliasingReport,
@@ -127,6 +245,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
     )
     from .data import (  # noqa: F401
         FrequencyData,
+        target_grid,
     )
     from .exceptions import (  # noqa: F401
         AliasingWarning,
@@ -154,13 +273,16 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
     from .interpolation import (  # noqa: F401
         Loewner,
         LoewnerFit,
-        loewner,
+        loewner_interpolant,
     )
     from .loop import (  # noqa: F401
         LoopCheck,
         loop_check,
         loop_plant,
         nyquist_check,
+    )
+    from .options import (  # noqa: F401
+        RefineOptions,
     )
     from .realization import (  # noqa: F401
         conditioned_realization,
@@ -170,10 +292,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
         balanced_truncation,
         hankel_singular_values,
     )
-    from .refine.options import (  # noqa: F401
-        RefineOptions,
-    )
-    from .refine.shared import (  # noqa: F401
+    from .refine.result import (  # noqa: F401
         RefinementResult,
     )
     from .sampling import (  # noqa: F401
@@ -185,10 +304,9 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
         pole_radius,
         stable_projection,
     )
-    from .sweep import (  # noqa: F401
+    from .studies.sweep import (  # noqa: F401
         SweepResult,
         sampling_sweep,
-        target_grid,
     )
     from .synthesis import (  # noqa: F401
         DesignResult,

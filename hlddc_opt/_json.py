@@ -24,7 +24,7 @@ import numpy as np
 
 from .data import FrequencyData
 
-__all__ = ["VERSION_PACKAGES", "dumps", "jsonable", "versions", "write"]
+__all__ = ["VERSION_PACKAGES", "PlainData", "dumps", "jsonable", "versions", "write"]
 
 #: Python distributions whose versions a report or a benchmark records.
 VERSION_PACKAGES = (
@@ -171,3 +171,28 @@ def versions() -> dict[str, str | None]:
         except metadata.PackageNotFoundError:
             out[name] = None
     return out
+
+
+class PlainData:
+    """Mixin of the result dataclasses: :meth:`to_dict` as plain data.
+
+    Every public field through :func:`jsonable`: arrays as lists, complex numbers as
+    ``[re, im]``, SISO models as ``{"num", "den", "dt"}``, nested results through their
+    own ``to_dict()``; the fields named in ``_plain_skip`` (bulky per-frequency arrays a
+    summary does without) are left out.
+    """
+
+    _plain_skip: tuple[str, ...] = ()
+
+    def to_dict(self) -> dict[str, Any]:
+        """The result as plain, JSON-serialisable data.
+
+        Returns
+        -------
+        dict
+        """
+        return {
+            f.name: jsonable(getattr(self, f.name))
+            for f in dataclasses.fields(self)  # type: ignore[arg-type]
+            if not f.name.startswith("_") and f.name not in self._plain_skip
+        }

@@ -63,7 +63,7 @@ from .interpolation import DEFAULT_TOL, Loewner, LoewnerFit
 from .realization import state_space_response
 from .vectfit import RationalFit, _split_poles, fit_residues, varpro_fit, vector_fit
 
-__all__ = ["AdaptiveFit", "adaptive_fit"]
+__all__ = ["AdaptiveFit", "adaptive_fit", "loewner"]
 
 #: the held-out error an interpolant must reach on exact data
 DEFAULT_RTOL = 1e-9
@@ -508,3 +508,45 @@ def adaptive_fit(
         validation_error=chosen.chi,
         history=history,
     )
+
+
+def loewner(
+    target: FrequencyData, order: int | None = None, *, tol: float = DEFAULT_TOL
+) -> ct.StateSpace:
+    """The Loewner fit of frequency data that the design uses, as a python-control model.
+
+    SISO data: :func:`adaptive_fit` (interpolation points chosen greedily, the order
+    against the noise; 4000 points in well under a second). Square MIMO data: the dense
+    tangential Loewner interpolant with the order at the largest singular-value gap. The
+    dense interpolant of every point is :func:`hlddc_opt.loewner_interpolant`.
+
+    Parameters
+    ----------
+    target : FrequencyData
+        Data to fit. Continuous data give a continuous model; discrete data
+        (``sampling_time = T``, points on the unit circle) a discrete one.
+    order : int, optional
+        McMillan degree; default: chosen against the noise of the data.
+    tol : float, optional
+        Relative singular-value tolerance of the interpolation pencils.
+
+    Returns
+    -------
+    control.StateSpace
+
+    See Also
+    --------
+    adaptive_fit : the fit with its diagnostics (support points, residual, order scan).
+
+    Examples
+    --------
+    >>> import numpy as np, control as ct, hlddc_opt as ho
+    >>> H = ct.tf([0.5, 6, 10.01], [1, 2, 0])
+    >>> data = ho.FrequencyData.from_model(H, np.logspace(-1, 3, 4000))
+    >>> ho.loewner(data).nstates
+    2
+    """
+    target = as_frequency_data(target, "target")
+    if target.issiso and target.nfreq >= 4:
+        return adaptive_fit(target, order, tol=tol).system
+    return Loewner(target).fit(order, tol=tol, order_rule="gap").system

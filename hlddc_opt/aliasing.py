@@ -37,6 +37,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import CubicSpline
 
+from ._json import PlainData
 from .data import FrequencyData, _check_omega, as_frequency_data, check_sampling_time
 from .exceptions import AliasingWarning
 from .realization import state_space_response
@@ -162,7 +163,7 @@ class _ChannelValues:
 
 # --------------------------------------------------------------------- asymptote
 @dataclass(frozen=True)
-class HighFrequencyAsymptote:
+class HighFrequencyAsymptote(PlainData):
     """Model of the plant's high-frequency behaviour used for the aliasing tail.
 
     ``G_a(s) = P∞ + Σ_{i} c_i (s + a)^{-(d+i)}``, ``i = 0, 1, 2``, ``d >= 1``.

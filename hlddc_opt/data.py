@@ -17,10 +17,11 @@ import control as ct
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import defaults
 from ._models import ss_matrices
 from .realization import state_space_response
 
-__all__ = ["FrequencyData", "as_frequency_data", "check_sampling_time"]
+__all__ = ["FrequencyData", "as_frequency_data", "check_sampling_time", "target_grid"]
 
 
 def check_sampling_time(sampling_time: Any, name: str = "sampling_time") -> float:
@@ -479,3 +480,53 @@ def as_frequency_data(data: Any, name: str = "data", *, continuous: bool | None 
     if continuous is False and not out.isdiscrete:
         raise ValueError(f"`{name}` must be discrete-time frequency data (H(e^{{jωT}})).")
     return out
+
+
+def target_grid(
+    data: FrequencyData, sampling_time: float, n: int | None = None, *, low: float | None = None
+) -> NDArray[np.float64]:
+    """At most `n` data frequencies in ``[low, 0.95 π/T)``, log-spread: the target grid rule.
+
+    The note's rule (n log-spaced points up to :data:`hlddc_opt.defaults.TARGET_BAND`
+    ``× π/T``) applied to measured data: the nearest data frequency to each log-spaced
+    point, without repeats and without interpolation (:meth:`FrequencyData.log_spread`).
+    :func:`hlddc_opt.design` uses it with ``n =`` :data:`~hlddc_opt.defaults.MAX_GRID`,
+    the sweep and the command line with :data:`~hlddc_opt.defaults.SWEEP_GRID`.
+
+    Parameters
+    ----------
+    data : FrequencyData
+        Continuous plant data.
+    sampling_time : float
+        Sampling period T (s).
+    n : int, optional
+        Number of frequencies (>= 2); default :data:`hlddc_opt.defaults.SWEEP_GRID`.
+    low : float, optional
+        Lowest frequency (rad/s); default: the lowest data frequency.
+
+    Returns
+    -------
+    ndarray
+        At most `n` data frequencies, increasing (all of them when there are fewer).
+
+    Raises
+    ------
+    ValueError
+        When no data frequency lies in the band.
+
+    Examples
+    --------
+    >>> import numpy as np, hlddc_opt as ho
+    >>> d = ho.FrequencyData(np.logspace(-2, 2, 41), np.ones(41))
+    >>> ho.target_grid(d, 1.0, 3)
+    array([0.01      , 0.15848932, 2.51188643])
+    """
+    t = check_sampling_time(sampling_time)
+    top = defaults.TARGET_BAND * np.pi / t
+    avail = data.band(0.0 if low is None else float(low), top)
+    if avail.nfreq == 0:
+        raise ValueError(
+            f"`data` has no frequency below {defaults.TARGET_BAND:g} π/T = {top:.6g} rad/s "
+            "for the target; pass `grid=`."
+        )
+    return avail.log_spread(defaults.SWEEP_GRID if n is None else n).omega

@@ -15,6 +15,7 @@ import control as ct
 import numpy as np
 from numpy.typing import NDArray
 
+from . import defaults
 from .data import FrequencyData
 
 __all__ = [
@@ -96,7 +97,7 @@ class Example:
         """The note's target grid rule at another period: ``n`` log points in
         ``[omega[0], 0.95 π/T]``."""
         n = self.omega.size if n is None else int(n)
-        top = 0.95 * np.pi / sampling_time
+        top = defaults.TARGET_BAND * np.pi / sampling_time
         return np.logspace(np.log10(self.omega[0]), np.log10(top), n)
 
 
@@ -114,7 +115,7 @@ def dc_motor() -> Example:
         plant=ct.tf([0.01], [0.005, 0.06, 0.1001]),
         reference=ct.tf([1.0], [1.0, 2.0, 1.0]),
         sampling_time=T,
-        omega=np.logspace(-1, np.log10(0.95 * wn), 50),
+        omega=np.logspace(-1, np.log10(defaults.TARGET_BAND * wn), 50),
         omega_lddc=np.logspace(-1, 3, 100),
         tustin_note=ct.tf([2.751, 1.607, -0.09104], [1.0, -1.053, 0.05263], T),
         hlddc_note=ct.tf([4.244, 3.945, 0.2366], [1.0, -0.1295, -0.8705], T),
@@ -149,7 +150,7 @@ def flexible_transmission() -> Example:
         plant=plant,
         reference=ct.tf(num_m, den_m),
         sampling_time=T,
-        omega=np.logspace(-1, np.log10(0.95 * wn), 200),
+        omega=np.logspace(-1, np.log10(defaults.TARGET_BAND * wn), 200),
         omega_lddc=np.logspace(-1, 3, 200),
         tustin_note=ct.tf(num_tus, den_tus, T),
         hlddc_note=ct.tf(num_hl, den_hl, T),
@@ -246,7 +247,7 @@ def quadruple_tank() -> Example:
         plant=_tank_transfer_matrix(QUADRUPLE_TANK_PARAMETERS),
         reference=ct.tf([[m_num, [0.0]], [[0.0], m_num]], [[m_den, [1.0]], [[1.0], m_den]]),
         sampling_time=T,
-        omega=np.logspace(-3, np.log10(0.95 * np.pi / T), 100),
+        omega=np.logspace(-3, np.log10(defaults.TARGET_BAND * np.pi / T), 100),
         omega_lddc=np.logspace(-3, 2, 200),
         measured_band=(1e-4, 1e3),
         description="Johansson's quadruple tank, minimum-phase point P-, diagonal reference",

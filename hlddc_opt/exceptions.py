@@ -21,6 +21,7 @@ __all__ = [
     "TrackingAccuracyWarning",
     "UnstableLoopWarning",
     "UnstablePlantWarning",
+    "warn",
 ]
 
 
@@ -80,3 +81,30 @@ class TrackingAccuracyWarning(UserWarning):
 class TargetWarning(UserWarning):
     """The exact target was asked but the data stop below Nyquist: the note's
     approximation ``P(jω)R(jω)`` is used instead."""
+
+
+def warn(message: str, category: type[Warning]) -> None:
+    """``warnings.warn`` pointing at the first caller outside the package.
+
+    The same warning can be raised several calls deep (a refinement inside
+    :func:`hlddc_opt.design`, or called directly): the stack level is counted at run
+    time, so that the warning always names the user's line (Python 3.12's
+    ``skip_file_prefixes``).
+
+    Parameters
+    ----------
+    message : str
+        The warning's text.
+    category : type
+        A ``Warning`` subclass.
+    """
+    import os
+    import sys
+    import warnings
+
+    package = os.path.dirname(os.path.abspath(__file__))
+    level, frame = 2, sys._getframe(1)
+    while frame is not None and os.path.abspath(frame.f_code.co_filename).startswith(package):
+        frame = frame.f_back
+        level += 1
+    warnings.warn(message, category, stacklevel=level)

@@ -64,10 +64,11 @@ import control as ct
 import numpy as np
 from numpy.typing import NDArray
 
+from ._json import PlainData
 from ._models import check_positive_int
 from .data import FrequencyData, as_frequency_data
 
-__all__ = ["Loewner", "LoewnerFit", "loewner"]
+__all__ = ["Loewner", "LoewnerFit", "loewner_interpolant"]
 
 DEFAULT_TOL = 1e-10
 #: smallest ratio of consecutive singular values that ``order_rule="gap"`` takes as a gap
@@ -144,7 +145,7 @@ def _tangential(
 
 
 @dataclass(frozen=True, eq=False)
-class LoewnerFit:
+class LoewnerFit(PlainData):
     """A Loewner interpolant and how it was obtained.
 
     Attributes
@@ -434,14 +435,17 @@ class Loewner:
         )
 
 
-def loewner(
+def loewner_interpolant(
     target: FrequencyData,
     order: int | None = None,
-    tol: float = DEFAULT_TOL,
     *,
+    tol: float = DEFAULT_TOL,
     feedthrough: Literal["auto", "none"] = "auto",
 ) -> ct.StateSpace:
-    """Loewner interpolant of frequency data, as a python-control model.
+    """The dense Loewner interpolant of every data point (the note's), as a model.
+
+    Its cost grows as ``N³`` (about 90 s at N = 4000): :func:`hlddc_opt.loewner`, the
+    fit the design uses, chooses its interpolation points greedily instead.
 
     Parameters
     ----------
@@ -462,13 +466,14 @@ def loewner(
     See Also
     --------
     Loewner : the cached matrices and singular values, for diagnostics.
+    hlddc_opt.loewner : the fit the design uses (greedy points, order against the noise).
 
     Examples
     --------
     >>> import numpy as np, control as ct, hlddc_opt as ho
     >>> H = ct.tf([0.5, 6, 10.01], [1, 2, 0])
     >>> data = ho.FrequencyData.from_model(H, np.logspace(-1, 3, 100))
-    >>> ho.loewner(data).nstates
+    >>> ho.loewner_interpolant(data).nstates
     2
     """
     return Loewner(target).fit(order, tol=tol, feedthrough=feedthrough).system

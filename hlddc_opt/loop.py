@@ -39,6 +39,8 @@ import control as ct
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import defaults
+from ._json import PlainData
 from ._models import check_discrete_model, discrete_response
 from .aliasing import sampled_plant
 from .data import FrequencyData, as_frequency_data
@@ -55,7 +57,9 @@ __all__ = [
 ]
 
 
-def loop_grid(sampling_time: float, low: float, n: int = 2000) -> NDArray[np.float64]:
+def loop_grid(
+    sampling_time: float, low: float, n: int = defaults.LOOP_GRID
+) -> NDArray[np.float64]:
     """Frequencies (rad/s) covering ``(low, π/T)``: log-spaced near 0, linear near Nyquist.
 
     Parameters
@@ -82,7 +86,7 @@ def loop_plant(
     data: FrequencyData,
     sampling_time: float,
     *,
-    n: int = 2000,
+    n: int = defaults.LOOP_GRID,
     aliasing: int | str = "auto",
     rtol: float = 1e-6,
     feedthrough=None,
@@ -144,7 +148,7 @@ def loop_plant(
 
 
 @dataclass(frozen=True, eq=False)
-class LoopCheck:
+class LoopCheck(PlainData):
     """Result of :func:`loop_check`.
 
     Attributes
@@ -176,6 +180,8 @@ class LoopCheck:
         The plant's integrators indented around.
     """
 
+    _plain_skip = ("omega", "loop")
+
     stable: bool
     winding: int
     unstable_controller_poles: int
@@ -194,7 +200,7 @@ def loop_check(
     controller: ct.LTI,
     *,
     aliasing: int | str = "auto",
-    n: int = 4000,
+    n: int = defaults.LOOP_GRID,
     circle_tol: float = 1e-6,
     plant_discrete: FrequencyData | None = None,
 ) -> LoopCheck:
@@ -212,7 +218,8 @@ def loop_check(
     aliasing : int or "auto", optional
         Alias terms of the discrete plant (see :func:`sampled_plant`).
     n : int, optional
-        Grid size over ``(0, π/T)``.
+        Grid size over ``(0, π/T)`` (:data:`hlddc_opt.defaults.LOOP_GRID`, the grid of
+        a design's own check).
     circle_tol : float, optional
         Controller poles with ``||p| − 1| <= circle_tol`` are on the circle.
     plant_discrete : FrequencyData, optional

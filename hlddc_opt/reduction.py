@@ -21,6 +21,7 @@ import numpy as np
 import scipy.linalg as spla
 from numpy.typing import NDArray
 
+from ._json import PlainData
 from ._models import check_positive_int, ss_matrices
 from .data import FrequencyData
 from .realization import block_diagonal_split
@@ -73,7 +74,7 @@ def hankel_singular_values(sys: ct.LTI) -> NDArray:
 
 
 @dataclass(frozen=True, eq=False)
-class ReductionResult:
+class ReductionResult(PlainData):
     """Result of :func:`balanced_truncation`.
 
     Attributes

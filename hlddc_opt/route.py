@@ -41,6 +41,7 @@ from typing import Literal
 import control as ct
 import numpy as np
 
+from ._json import PlainData
 from ._models import ss_matrices
 from .adaptive import AdaptiveFit, adaptive_fit
 from .data import FrequencyData
@@ -54,7 +55,7 @@ Interpolation = Literal["adaptive", "dense"]
 
 
 @dataclass(frozen=True, eq=False)
-class LoewnerRoute:
+class LoewnerRoute(PlainData):
     """The steps of the note's route and their diagnostics.
 
     Attributes

@@ -23,6 +23,7 @@ import control as ct
 import numpy as np
 from numpy.typing import NDArray
 
+from ._json import PlainData
 from ._models import ss_matrices
 from .data import FrequencyData
 from .realization import block_diagonal_split, conditioned_realization
@@ -111,7 +112,7 @@ def _snap(a: NDArray, target: float, tol: float) -> list[tuple[float, float]]:
 
 
 @dataclass(frozen=True, eq=False)
-class ProjectionResult:
+class ProjectionResult(PlainData):
     """Result of :func:`stable_projection`.
 
     Attributes

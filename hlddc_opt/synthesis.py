@@ -23,8 +23,8 @@ the tracking objective is SISO for now. Non-square data are refused.
 from __future__ import annotations
 
 import time
-import warnings
-from dataclasses import dataclass, field, replace
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any, Literal
 
@@ -32,43 +32,32 @@ import control as ct
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import defaults
-from ._models import check_positive_int, check_same_dt, to_transfer_function, transfer_form_drift
+from ._json import jsonable
+from ._models import check_positive_int, to_transfer_function, transfer_form_drift
 from .aliasing import AliasingReport
-from .data import FrequencyData, as_frequency_data, check_sampling_time
+from .context import METHODS, DesignContext, design_context
+from .data import FrequencyData, check_sampling_time
 from .denoise import DenoiseReport
-from .denoise import denoise as denoise_data
 from .exceptions import (
     MIMONotImplementedError,
     RefinementError,
     RefinementWarning,
     UnstableLoopWarning,
+    warn,
 )
-from .ideal import (
-    IntegralAction,
-    check_reference,
-    check_square,
-    ideal_continuous,
-    ideal_discrete,
-    integral_action,
-)
+from .ideal import IntegralAction, ideal_continuous, integral_action
 from .interpolation import DEFAULT_TOL, Loewner
 from .loop import LoopCheck, design_loop_check
-from .refine import RefinementResult, RefineOptions, refine
+from .options import RefineOptions
+from .refine.driver import refine_plants
+from .refine.result import RefinementResult
 from .route import Interpolation, LoewnerRoute, loewner_route
-from .stability import DEFAULT_MARGINAL_TOL
 from .tracking import TrackingPrediction, tracking_ise
 
-__all__ = ["DesignResult", "design", "design_lddc", "tustin_baseline"]
+__all__ = ["METHODS", "DesignResult", "design", "design_from_context", "design_lddc",
+           "tustin_baseline"]  # fmt: skip
 
 Method = Literal["loewner", "convex", "nonlinear"]
-#: most target frequencies taken from the data by default
-MAX_GRID = 500
-METHODS = ("loewner", "convex", "nonlinear")
-
-
-def _check_order(order: Any) -> int | None:
-    return check_positive_int(order, "order", none=True)
 
 
 def _as_controller(sys: ct.LTI) -> ct.TransferFunction | ct.StateSpace:
@@ -78,14 +67,32 @@ def _as_controller(sys: ct.LTI) -> ct.TransferFunction | ct.StateSpace:
     return sys if isinstance(sys, ct.StateSpace) else ct.ss(sys)
 
 
+def _lddc(
+    data: FrequencyData,
+    reference: ct.LTI,
+    order: int | None,
+    action: IntegralAction,
+    tol: float,
+    interpolation: Interpolation = "adaptive",
+) -> ct.StateSpace:
+    """The stabilised L-DDC route of the continuous target, the integral action given."""
+    return loewner_route(
+        ideal_continuous(data, reference),
+        order,
+        tol=tol,
+        integrators=action.count,
+        integrators_reason=action.reason,
+        interpolation=interpolation,
+    ).system
+
+
 def design_lddc(
     data: FrequencyData,
     reference: ct.LTI,
-    order: int | None = None,
     *,
+    order: int | None = None,
     tol: float = DEFAULT_TOL,
     stabilize: bool = True,
-    marginal_tol: float = DEFAULT_MARGINAL_TOL,
     interpolation: Interpolation = "adaptive",
 ) -> ct.TransferFunction | ct.StateSpace:
     """Continuous L-DDC controller: Loewner interpolant of ``K*(jω_i)``.
@@ -105,9 +112,6 @@ def design_lddc(
         Project onto the stable part (the integrators of ``K*``, see
         :func:`hlddc_opt.integral_action`, kept) and, with `order`, reduce by
         balanced truncation (default True).
-    marginal_tol : float, optional
-        Tolerance for marginal poles of the unstabilised interpolant (unused when
-        `stabilize`: the integrators are structure, see :mod:`hlddc_opt.route`).
     interpolation : {"adaptive", "dense"}, optional
         The fit: order chosen against the noise of the data (default), or the dense
         Loewner interpolant of every point (always, for MIMO data).
@@ -131,20 +135,12 @@ def design_lddc(
     >>> K.num[0][0].round(4).tolist(), K.den[0][0].round(4).tolist()
     ([0.5, 6.0, 10.01], [1.0, 2.0, 0.0])
     """
-    order = _check_order(order)
-    target = ideal_continuous(data, reference)
+    order = check_positive_int(order, "order", none=True)
     if stabilize:
         action = integral_action(reference, data)
-        sys = loewner_route(
-            target,
-            order,
-            tol=tol,
-            integrators=0 if action is None else action.count,
-            integrators_reason="" if action is None else action.reason,
-            interpolation=interpolation,
-        ).system
+        sys = _lddc(data, reference, order, action, tol, interpolation)
     else:
-        sys = Loewner(target).fit(order, tol=tol).system
+        sys = Loewner(ideal_continuous(data, reference)).fit(order, tol=tol).system
     return _as_controller(sys)
 
 
@@ -152,10 +148,9 @@ def tustin_baseline(
     data: FrequencyData,
     reference: ct.LTI,
     sampling_time: float,
-    order: int | None = None,
     *,
+    order: int | None = None,
     tol: float = DEFAULT_TOL,
-    marginal_tol: float = DEFAULT_MARGINAL_TOL,
     interpolation: Interpolation = "adaptive",
 ) -> ct.TransferFunction | ct.StateSpace:
     """The usual route: continuous L-DDC design, then Tustin discretisation.
@@ -173,8 +168,6 @@ def tustin_baseline(
         balanced truncation, see :func:`design_lddc`).
     tol : float, optional
         Relative singular-value tolerance of the Loewner step.
-    marginal_tol : float, optional
-        See :func:`design_lddc`.
     interpolation : {"adaptive", "dense"}, optional
         See :func:`design_lddc`.
 
@@ -198,9 +191,7 @@ def tustin_baseline(
     [1.0, -1.0526, 0.0526]
     """
     t = check_sampling_time(sampling_time)
-    kc = design_lddc(
-        data, reference, order, tol=tol, marginal_tol=marginal_tol, interpolation=interpolation
-    )
+    kc = design_lddc(data, reference, order=order, tol=tol, interpolation=interpolation)
     return _as_controller(ct.c2d(kc, t, "tustin"))
 
 
@@ -215,8 +206,7 @@ class DesignResult:
         denominator (SISO), a p × p state space (square MIMO, the same object as
         :attr:`system`: MIMO transfer functions need slycot for conversions).
     system : control.StateSpace
-        The same controller as computed (better conditioned than the TF);
-        ``state_space`` is its former name.
+        The same controller as computed (better conditioned than the TF).
     method : str
         ``"loewner"``, ``"convex"`` or ``"nonlinear"``.
     sampling_time : float
@@ -298,16 +288,6 @@ class DesignResult:
             return None
 
     @property
-    def state_space(self) -> ct.StateSpace:
-        """Former name of :attr:`system` (deprecated)."""
-        warnings.warn(
-            "DesignResult.state_space is deprecated; use DesignResult.system.",
-            DeprecationWarning,
-            stacklevel=2,
-        )
-        return self.system
-
-    @property
     def max_error(self) -> float:
         """Largest relative interpolation error on the target grid."""
         return float(np.max(self.error))
@@ -333,48 +313,54 @@ class DesignResult:
         return self.target.omega
 
     def to_dict(self) -> dict:
-        """How the controller was obtained, as plain data (the report's design entry)."""
+        """How the controller was obtained, as plain data (the report's design entry;
+        JSON-serialisable: the initial controller as ``{"num", "den", "dt"}``)."""
         fit = self.loewner.fit
         proj = self.loewner.projection
         red = self.loewner.reduction
         ref = self.refinement
-        return {
-            "method": self.method,
-            "order": self.order,
-            "sampling_time": self.sampling_time,
-            "design_time": self.design_time,
-            "options": self.options,
-            "data_usage": self.data_usage,
-            "grid": {
-                "points": int(self.target.nfreq),
-                "band": [float(self.target.omega[0]), float(self.target.omega[-1])],
-            },
-            "interpolation_error": {"max": self.max_error, "median": self.median_error},
-            "aliasing": self.aliasing.to_dict(),
-            "loewner": {
-                "rank": fit.rank,
-                "mcmillan_degree": fit.mcmillan_degree,
-                "order": fit.order,
-                "descriptor_order": fit.descriptor_order,
-                "feedthrough_rank": fit.feedthrough_rank,
-                "tol": fit.tol,
-                "e_condition": fit.e_condition,
-                "singular_values": np.asarray(fit.singular_values),
-            },
-            "stable_projection": {
-                "stable_poles": proj.stable_poles,
-                "marginal_poles": proj.marginal_poles,
-                "unstable_poles": proj.unstable_poles,
-                "max_error": proj.max_error,
-                "median_error": proj.median_error,
-            },
-            "reduction": None
-            if red is None
-            else {"order": red.order, "error_bound": red.error_bound},
-            "initial_controller": self.initial,
-            "refinement": None if ref is None else {"type": type(ref).__name__, **ref.to_dict()},
-            "denoise": None if self.denoise is None else self.denoise.to_dict(),
-        }
+        return jsonable(
+            {
+                "method": self.method,
+                "order": self.order,
+                "sampling_time": self.sampling_time,
+                "design_time": self.design_time,
+                "options": self.options,
+                "data_usage": self.data_usage,
+                "grid": {
+                    "points": int(self.target.nfreq),
+                    "band": [float(self.target.omega[0]), float(self.target.omega[-1])],
+                },
+                "interpolation_error": {"max": self.max_error, "median": self.median_error},
+                "aliasing": self.aliasing.to_dict(),
+                "loewner": {
+                    "rank": fit.rank,
+                    "mcmillan_degree": fit.mcmillan_degree,
+                    "order": fit.order,
+                    "descriptor_order": fit.descriptor_order,
+                    "feedthrough_rank": fit.feedthrough_rank,
+                    "tol": fit.tol,
+                    "e_condition": fit.e_condition,
+                    "singular_values": np.asarray(fit.singular_values),
+                },
+                "stable_projection": {
+                    "stable_poles": proj.stable_poles,
+                    "marginal_poles": proj.marginal_poles,
+                    "unstable_poles": proj.unstable_poles,
+                    "max_error": proj.max_error,
+                    "median_error": proj.median_error,
+                },
+                "reduction": None
+                if red is None
+                else {"order": red.order, "error_bound": red.error_bound},
+                "initial_controller": self.initial,
+                "refinement": None
+                if ref is None
+                else {"type": type(ref).__name__, **ref.to_dict()},
+                "denoise": None if self.denoise is None else self.denoise.to_dict(),
+                "loop_check": None if self.loop_check is None else self.loop_check.to_dict(),
+            }
+        )
 
     def __repr__(self) -> str:
         return (
@@ -384,44 +370,167 @@ class DesignResult:
         )
 
 
-def _denoised(data: FrequencyData, mode: Any) -> tuple[FrequencyData, DenoiseReport | None]:
-    """The plant data the design uses: the measured ones, or their fit (`denoise`)."""
-    if not (isinstance(mode, bool | np.bool_) or (isinstance(mode, str) and mode == "auto")):
-        raise ValueError(f"`denoise` must be True, False or 'auto', got {mode!r}.")
-    mode = mode if isinstance(mode, str) else bool(mode)
-    if mode is False:
-        return data, None
-    return denoise_data(data, force=mode is True)
+def _tustin(ctx: DesignContext) -> ct.TransferFunction | ct.StateSpace:
+    """The Tustin baseline of the context's first plant (a central candidate)."""
+    plant = ctx.nominal
+    kc = _lddc(plant.data.thin(200), ctx.reference, ctx.order, ctx.integral_action, ctx.tol)
+    return _as_controller(ct.c2d(kc, ctx.sampling_time, "tustin"))
 
 
-def _on_measured(call: dict, report: DenoiseReport, exc: Exception) -> DesignResult:
-    """The design again on the measured data, after the refinement failed on their fit."""
-    why = (
-        f"the refinement failed on the fit of the noisy data ({str(exc).rstrip('.')}); "
-        "designed on the data as measured"
+def _refine(ctx: DesignContext, route: LoewnerRoute, start: ct.LTI) -> RefinementResult:
+    """The refinement of the Loewner start (or the user's) for the context's plants."""
+    sys = route.system
+    centrals = [("loewner", sys), ("tustin", lambda: _tustin(ctx))]
+    if ctx.initial is not None:
+        centrals.append(("initial", ctx.initial))
+    return refine_plants(
+        ctx.plants,
+        start,
+        order=ctx.order if ctx.order is not None else sys.nstates,
+        method=ctx.method,
+        reference=ctx.reference,
+        action=ctx.integral_action,
+        centrals=centrals,
+        options=ctx.options,
     )
-    warnings.warn(why + ".", RefinementWarning, stacklevel=3)
-    kwargs = {k: v for k, v in call.items() if k != "refine_options"}
-    res = design(**{**kwargs, "denoise": False}, **call["refine_options"])
-    kept = replace(report, applied=False, reason=f"{why} (the fit: {report.reason})")
-    res.options["denoise"] = kept.to_dict()
-    return replace(res, denoise=kept)
+
+
+def _options(ctx: DesignContext) -> dict:
+    """What the design used, as plain data: the inputs and every choice resolved."""
+    plant = ctx.nominal
+    refined = {}
+    if ctx.method != "loewner":
+        refined = {k: v for k, v in ctx.options.to_dict().items() if v is not None}
+    out = {
+        "method": ctx.method,
+        "order": ctx.order,
+        "grid_size": int(plant.target.nfreq),
+        "aliasing": plant.aliasing.aliasing,
+        "reference_sampling": ctx.choices.reference_sampling,
+        "feedthrough": None if ctx.feedthrough is None else np.asarray(ctx.feedthrough).tolist(),
+        "tol": ctx.tol,
+        "interpolation": ctx.interpolation,
+        "initial": "user" if ctx.initial is not None else "loewner",
+        "target": ctx.choices.target,
+        **refined,
+        "defaults": list(ctx.choices.reasons),
+    }
+    if plant.denoise is not None:
+        out["denoise"] = plant.denoise.to_dict()
+    return out
+
+
+def _final_check(ctx: DesignContext, system: ct.StateSpace, refinement) -> LoopCheck | None:
+    """The loop checked on the data as measured (the refinement's own check when it ran
+    on them)."""
+    plant = ctx.nominal
+    if refinement is None:
+        refined = False
+    elif plant.denoised or refinement.loop_check is None:
+        refined = None
+    else:
+        refined = refinement.loop_check
+    return design_loop_check(
+        plant.measured, system, ctx.method, refined, ctx.feedthrough, plant_fit=plant.fit
+    )
+
+
+def _result(
+    ctx: DesignContext,
+    route: LoewnerRoute,
+    start: ct.LTI,
+    refinement: RefinementResult | None,
+) -> DesignResult:
+    sys = route.system if refinement is None else refinement.system
+    system = sys if isinstance(sys, ct.StateSpace) else ct.ss(sys)
+    chk = _final_check(ctx, system, refinement)
+    controller = _as_controller(sys)
+    if isinstance(controller, ct.TransferFunction) and (
+        drift := transfer_form_drift(controller, system)
+    ):
+        warn(drift, UnstableLoopWarning)
+    plant = ctx.nominal
+    return DesignResult(
+        controller=controller,
+        system=system,
+        method=ctx.method,
+        sampling_time=ctx.sampling_time,
+        order=int(system.nstates),
+        target=plant.target,
+        plant_discrete=plant.plant_grid,
+        error=plant.target.relative_error(sys),
+        loewner=route,
+        integral_action=ctx.integral_action,
+        initial=start,
+        refinement=refinement,
+        aliasing=plant.aliasing,
+        options=_options(ctx),
+        data_usage=ctx.choices.usage[0],
+        loop_check=chk,
+        design_time=time.perf_counter() - ctx.started,
+        plant_data=plant.measured,
+        reference=ctx.reference,
+        denoise=plant.denoise,
+    )
+
+
+def design_from_context(ctx: DesignContext) -> DesignResult:
+    """The design of a :class:`~hlddc_opt.context.DesignContext` (:func:`design`'s steps
+    after the context is built): the Loewner route, the refinement, the final check.
+
+    A refinement that fails on the fit of noisy data (denoised, ``denoise="auto"``) is
+    redone on the data as measured (:meth:`DesignContext.on_measured`), with a
+    :class:`~hlddc_opt.RefinementWarning`.
+
+    Parameters
+    ----------
+    ctx : DesignContext
+        The context.
+
+    Returns
+    -------
+    DesignResult
+    """
+    plant = ctx.nominal
+    action = ctx.integral_action
+    route = loewner_route(
+        plant.target,
+        ctx.order,
+        tol=ctx.tol,
+        integrators=action.count,
+        integrators_reason=action.reason,
+        interpolation=ctx.interpolation,
+    )
+    start = _as_controller(route.system if ctx.initial is None else ctx.initial)
+    if ctx.method == "loewner":
+        return _result(ctx, route, start, None)
+    try:
+        refinement = _refine(ctx, route, start)
+    except RefinementError as exc:
+        if not any(p.denoised for p in ctx.plants) or ctx.denoise_mode is True:
+            raise
+        why = (
+            f"the refinement failed on the fit of the noisy data ({str(exc).rstrip('.')}); "
+            "designed on the data as measured"
+        )
+        warn(why + ".", RefinementWarning)
+        return design_from_context(ctx.on_measured(why))
+    return _result(ctx, route, start, refinement)
 
 
 def design(
-    data: FrequencyData,
+    data: FrequencyData | Sequence[FrequencyData],
     reference: ct.LTI,
     sampling_time: float,
+    *,
     order: int | None = None,
     method: Method | None = None,
-    *,
     target: Literal["exact", "note"] = "exact",
     grid: ArrayLike | None = None,
     aliasing: int | str | None = None,
     reference_sampling: Literal["note", "zoh"] | None = None,
     feedthrough: ArrayLike | None = None,
     tol: float = DEFAULT_TOL,
-    marginal_tol: float = DEFAULT_MARGINAL_TOL,
     initial: ct.LTI | None = None,
     interpolation: Interpolation = "adaptive",
     denoise: bool | Literal["auto"] = "auto",
@@ -435,7 +544,9 @@ def design(
     against the noise, stable projection, balanced truncation: Algorithm 1), then the
     convex refinement at fixed order under stability constraints, minimising the loop's
     true tracking error when the data reach 3× Nyquist (:mod:`hlddc_opt.defaults` says
-    why). ``target="note"`` is the note's Algorithm 1 itself.
+    why). ``target="note"`` is the note's Algorithm 1 itself. Everything the design
+    derives from its inputs is derived once, in its context
+    (:func:`hlddc_opt.context.design_context`).
 
     Parameters
     ----------
@@ -466,7 +577,8 @@ def design(
         ``aliasing=0`` and ``reference_sampling="note"``.
     grid : array_like, optional
         Target frequencies (rad/s) below Nyquist. Default: the data's frequencies
-        below ``0.95 π/T``, at most 500 of them, log-spread.
+        below ``0.95 π/T``, at most 500 of them, log-spread
+        (:func:`hlddc_opt.target_grid`).
     aliasing : int or "auto", optional
         Alias terms of the discrete plant (:func:`sampled_plant`); 0 is the note's
         formula. Default: from `target`.
@@ -476,10 +588,6 @@ def design(
         Known plant feedthrough ``P∞`` (default: estimated from the data).
     tol : float, optional
         Relative singular-value tolerance of the Loewner step.
-    marginal_tol : float, optional
-        Kept for compatibility: the integrators are structure
-        (:func:`hlddc_opt.integral_action`), factored out of the target and put
-        back exactly; no other pole is kept for being close to the circle.
     initial : control.LTI, optional
         Discrete controller (dt = T) to start the refinement from, instead of
         the Loewner design.
@@ -489,17 +597,18 @@ def design(
         :func:`hlddc_opt.adaptive.adaptive_fit`), or the dense interpolant of
         every point (the note's).
     denoise : bool or "auto", optional
-        Replace noisy SISO plant data by their rational fit before the design
+        Replace noisy plant data by their rational fit before the design
         (:func:`hlddc_opt.denoise.denoise`): ``"auto"`` (default) when the fit's
         residual is white noise between 10⁻⁴ and 30 % (exact data, and data a rational
         fit cannot follow, such as a delay, are kept as they are); True always; False
-        never. The final loop check uses the data as given.
+        never. The final loop check always reads the data as measured.
     **refine_options
         For ``method="convex"`` or ``"nonlinear"``: the fields of
         :class:`hlddc_opt.refine.RefineOptions` (``objective``, ``weight``,
         ``integrator``, ``stability_radius``, ``modulus_margin``, ``loop``,
-        ``max_iter``, ``rtol``, ``solver_options`` ...). Without ``objective`` and
-        ``weight``, the exact target chooses them (:mod:`hlddc_opt.defaults`).
+        ``max_iter``, ``rtol``, ``solver_options`` ...). Unset ones are chosen by the
+        design context (:mod:`hlddc_opt.defaults`) and reported in
+        ``DesignResult.options``.
 
     Returns
     -------
@@ -509,6 +618,8 @@ def design(
     ------
     ValueError
         Non-square data (square plants are required), or a reference of another shape.
+    TypeError
+        An unknown keyword, or refinement options with ``method="loewner"``.
     MIMONotImplementedError
         ``method="nonlinear"`` for a plant larger than 4 × 4.
 
@@ -532,135 +643,21 @@ def design(
     >>> note.method, note.order
     ('loewner', 2)
     """
-    call = dict(locals())  # the arguments, for the retry on the measured data
-    t0 = time.perf_counter()
-    data = as_frequency_data(data, "data", continuous=True)
-    t = check_sampling_time(sampling_time)
-    check_reference(reference, check_square(data))
-    order = _check_order(order)
-    if method is not None and method not in METHODS:
-        raise ValueError(f"`method` must be one of {METHODS}, got {method!r}.")
-    if method == "loewner" and refine_options:
-        raise TypeError(
-            f"design(method='loewner') got refinement options {sorted(refine_options)}; "
-            "they apply to method='convex' or 'nonlinear'."
-        )
-    RefineOptions.from_kwargs("design()", **refine_options)  # names and ranges, early
-    if initial is not None:
-        check_same_dt(initial, t, "initial")
-    measured = data
-    data, dn_report = _denoised(data, denoise)
-    action = integral_action(reference, data)
-    choices = defaults.resolve(
+    ctx = design_context(
         data,
-        t,
+        reference,
+        sampling_time,
+        order=order,
         method=method,
         target=target,
         grid=grid,
         aliasing=aliasing,
         reference_sampling=reference_sampling,
-        refine_options=refine_options,
-        integrators=action.count,
-    )
-    method, aliasing, reference_sampling = (
-        choices.method,
-        choices.aliasing,
-        choices.reference_sampling,
-    )
-    w, usage = choices.grid, choices.usage
-    opts = RefineOptions.from_kwargs("design()", **choices.refine_options)
-    target_data, info = ideal_discrete(
-        data,
-        reference,
-        t,
-        grid=w,
-        aliasing=aliasing,
-        reference_sampling=reference_sampling,
         feedthrough=feedthrough,
-        full_output=True,
-    )
-    route = loewner_route(
-        target_data,
-        order,
         tol=tol,
-        integrators=action.count,
-        integrators_reason=action.reason,
+        initial=initial,
         interpolation=interpolation,
+        denoise=denoise,
+        options=RefineOptions.from_kwargs("design()", **refine_options),
     )
-    sys = route.system
-    refinement = None
-    start = _as_controller(sys if initial is None else initial)
-    if method != "loewner":
-
-        def tustin() -> ct.TransferFunction:
-            return tustin_baseline(data.thin(200), reference, t, order, tol=tol)
-
-        centrals = [("loewner", sys), ("tustin", tustin)]
-        if initial is not None:
-            centrals.append(("initial", initial))
-        try:
-            refinement = refine(
-                target_data,
-                start,
-                order=order if order is not None else sys.nstates,
-                method=method,
-                plant=data,
-                plant_grid=info["plant"],
-                reference_grid=info["reference"],
-                reference=reference,
-                centrals=centrals,
-                feedthrough=feedthrough,
-                options=opts,
-            )
-        except RefinementError as exc:
-            if dn_report is None or not dn_report.applied or denoise is True:
-                raise
-            return _on_measured(call, dn_report, exc)
-        sys = refinement.system
-    options = {
-        "method": method,
-        "order": order,
-        "grid_size": int(w.size),
-        "aliasing": info["aliasing"].aliasing,
-        "reference_sampling": reference_sampling,
-        "feedthrough": None if feedthrough is None else np.asarray(feedthrough).tolist(),
-        "tol": tol,
-        "interpolation": interpolation,
-        "initial": "user" if initial is not None else "loewner",
-        "target": choices.target,
-        **{k: v for k, v in choices.refine_options.items() if k != "solver_options"},
-        "defaults": list(choices.reasons),
-    }
-    system = sys if isinstance(sys, ct.StateSpace) else ct.ss(sys)
-    if dn_report is not None:
-        options["denoise"] = dn_report.to_dict()
-    refined = False if refinement is None else refinement.loop_check
-    fit = None if dn_report is None or dn_report.fit is None else dn_report.fit.system
-    chk = design_loop_check(measured, system, method, refined, feedthrough, plant_fit=fit)
-    controller = _as_controller(sys)
-    if isinstance(controller, ct.TransferFunction) and (
-        drift := transfer_form_drift(controller, system)
-    ):
-        warnings.warn(drift, UnstableLoopWarning, stacklevel=2)
-    return DesignResult(
-        controller=controller,
-        system=system,
-        method=method,
-        sampling_time=t,
-        order=int(system.nstates),
-        target=target_data,
-        plant_discrete=info["plant"],
-        error=target_data.relative_error(sys),
-        loewner=route,
-        integral_action=action,
-        initial=start,
-        refinement=refinement,
-        aliasing=info["aliasing"],
-        options=options,
-        data_usage=usage,
-        loop_check=chk,
-        design_time=time.perf_counter() - t0,
-        plant_data=measured,
-        reference=reference,
-        denoise=dn_report,
-    )
+    return design_from_context(ctx)

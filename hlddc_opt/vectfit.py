@@ -34,6 +34,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import least_squares
 
+from ._json import PlainData
+
 __all__ = ["RationalFit", "fit_residues", "relocate_poles", "varpro_fit", "vector_fit"]
 
 PAIR_TOL = 1e-9  # |Im p| below which a pole counts as real (relative to max(1, |p|))
@@ -84,7 +86,7 @@ def _lstsq(m: NDArray[np.complex128], rhs: NDArray[np.complex128]) -> NDArray[np
 
 
 @dataclass(frozen=True, eq=False)
-class RationalFit:
+class RationalFit(PlainData):
     """A real rational fit ``D + C (xI − A)⁻¹ B`` and its weighted residual.
 
     Attributes

@@ -19,7 +19,11 @@ PACKAGE = ROOT / "hlddc_opt"
 
 #: third-party modules allowed in one place only
 CONFINED = {
-    "cvxpy": {"hlddc_opt.refine.convex", "hlddc_opt.refine.mimo_convex"},
+    "cvxpy": {
+        "hlddc_opt.refine.convex",
+        "hlddc_opt.refine.mimo_convex",
+        "hlddc_opt.refine.iterations",
+    },
     "casadi": {"hlddc_opt.refine.nonlinear", "hlddc_opt.refine.mimo_nonlinear"},
     "matplotlib": {"hlddc_opt.report.figures"},
 }

@@ -148,7 +148,7 @@ def test_mimo_design_on_noisy_data_uses_the_fit():
     noisy = data.with_response(data.response * (1 + 0.01 * e))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        res = ho.design(noisy, ex.reference, ex.sampling_time, 6, "loewner")
+        res = ho.design(noisy, ex.reference, ex.sampling_time, order=6, method="loewner")
     assert res.denoise.applied
     ev = ho.evaluate(ex.plant, ex.reference, res.controller)
     assert ev.stable
@@ -159,16 +159,16 @@ def test_mimo_design_on_noisy_data_uses_the_fit():
 def test_a_refinement_that_fails_on_the_fit_is_redone_on_the_measured_data(monkeypatch):
     from hlddc_opt import synthesis
 
-    real = synthesis.refine
+    real = synthesis.refine_plants
     calls = []
 
-    def refine_failing_on_the_fit(*args, plant, **kwargs):
-        calls.append(plant)
+    def refine_failing_on_the_fit(plants, *args, **kwargs):
+        calls.append(plants[0].data)
         if len(calls) == 1:  # the first call works on the fit
             raise ho.RefinementError("no admissible controller (test)")
-        return real(*args, plant=plant, **kwargs)
+        return real(plants, *args, **kwargs)
 
-    monkeypatch.setattr(synthesis, "refine", refine_failing_on_the_fit)
+    monkeypatch.setattr(synthesis, "refine_plants", refine_failing_on_the_fit)
     noisy = _noisy(LAG, 0.03, seed=1)
     with pytest.warns(ho.RefinementWarning, match="failed on the fit of the noisy data"):
         res = ho.design(noisy, REF, 0.5, order=3)

@@ -90,6 +90,11 @@ def test_every_parameter_is_documented(qualname, obj):
             return
         if getattr(obj, "__dataclass_fields__", None) and "Attributes" in (obj.__doc__ or ""):
             return  # a result dataclass documents its fields as Attributes
+        if "__init__" not in vars(obj):
+            # an inherited constructor is documented by the class that defines it
+            owner = next(c for c in obj.__mro__ if "__init__" in vars(c))
+            if owner.__module__.split(".")[0] == "hlddc_opt":
+                obj = owner
         doc = ClassDoc(obj, config={"show_class_members": False})
     else:
         doc = FunctionDoc(obj)

@@ -62,7 +62,7 @@ def test_adaptive_fit_order_follows_the_noise_and_uses_a_given_std():
 
 def test_no_pole_next_to_the_circle_from_noise(dc):
     data = noisy(dc.plant, np.logspace(-2, 3, 300), 0.01, seed=1)
-    res = ho.design(data, dc.reference, 0.5, 2, "loewner", **EXACT)
+    res = ho.design(data, dc.reference, 0.5, order=2, method="loewner", **EXACT)
     free = res.poles[np.abs(res.poles - 1) > 1e-12]
     assert np.min(np.abs(res.poles - 1)) == 0.0  # the integrator, exact
     assert np.all(np.abs(free) < 0.999)
@@ -86,7 +86,7 @@ def test_integral_action_is_structure():
 def test_order_too_small_for_the_integrator_names_the_cause(dc):
     data = ho.FrequencyData.from_model(dc.plant, np.logspace(-2, 3, 200))
     M = ct.tf([1.0], [1.0, 1.0])
-    res = ho.design(data, M, 0.5, 1, **EXACT)  # order 1 = the integrator alone
+    res = ho.design(data, M, 0.5, order=1, **EXACT)  # order 1 = the integrator alone
     assert res.order == 1
     assert abs(res.poles[0] - 1) < 1e-15
     with pytest.raises(ValueError, match=r"cannot hold the 1 integrator.*M\(0\) = 1"):
@@ -97,14 +97,14 @@ def test_order_too_small_for_the_integrator_names_the_cause(dc):
 def test_integrating_plant_designs_are_stable_or_warn(T):
     data = ho.FrequencyData.from_model(INTEG, np.logspace(-4, 3, 500))
     M = ct.tf([1.0], [1.0, 2.0, 1.0])
-    res = ho.design(data, M, T, 3, "convex", **EXACT)
+    res = ho.design(data, M, T, order=3, method="convex", **EXACT)
     assert res.integral_action.count == 0  # the plant integrates
     assert ho.evaluate(INTEG, M, res.controller).stable
     assert res.loop_check.stable
     assert res.loop_check.plant_integrators == 1
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        lw = ho.design(data, M, T, 3, "loewner", **EXACT)
+        lw = ho.design(data, M, T, order=3, method="loewner", **EXACT)
     if not ho.evaluate(INTEG, M, lw.controller).stable:
         assert any(issubclass(w.category, ho.UnstableLoopWarning) for w in caught)
 
@@ -122,7 +122,7 @@ def test_loop_check_counts_plant_integrators():
 def test_small_and_large_periods(dc, T):
     data = dc.measured_data(600)
     for method in ("loewner", "convex"):
-        res = ho.design(data, dc.reference, T, 2, method, **EXACT)
+        res = ho.design(data, dc.reference, T, order=2, method=method, **EXACT)
         assert ho.evaluate(dc.plant, dc.reference, res.controller).stable, method
 
 
@@ -133,7 +133,7 @@ def test_noisy_lag_designs_succeed_and_are_stable(sigma):
     # (with 5 % noise the refinement may keep its Loewner start, and says so)
     data = noisy(LAG3, np.logspace(-2, 3, 400), sigma, seed=4)
     for method in ("loewner", "convex"):
-        res = ho.design(data, M3, 0.2, 3, method, **EXACT)
+        res = ho.design(data, M3, 0.2, order=3, method=method, **EXACT)
         ev = ho.evaluate(LAG3, M3, res.controller)
         assert ev.stable, method
         assert abs(np.min(np.abs(res.poles - 1))) < 1e-12  # integrator exact
@@ -142,7 +142,9 @@ def test_noisy_lag_designs_succeed_and_are_stable(sigma):
 def test_noisy_flexible_transmission(flex):
     data = noisy(flex.plant, np.logspace(-2, 4, 1200), 0.02, seed=5)
     grid = ho.target_grid(data.band(0.1), flex.sampling_time, 120)
-    res = ho.design(data, flex.reference, flex.sampling_time, 8, "convex", grid=grid, **EXACT)
+    res = ho.design(
+        data, flex.reference, flex.sampling_time, order=8, method="convex", grid=grid, **EXACT
+    )
     assert ho.evaluate(flex.plant, flex.reference, res.controller).stable
     assert res.refinement.loop_check.stable
 
@@ -156,7 +158,7 @@ def test_undeclared_unstable_plant_warns():
     poles = ho.unstable_plant_poles(data)
     assert_allclose(poles, [1.0], rtol=1e-6)
     with pytest.warns(ho.UnstablePlantWarning, match="unstable_poles=1"):
-        ho.design(data, ct.tf([1.0], [0.25, 1.0, 1.0]), 0.1, 3, "loewner", **EXACT)
+        ho.design(data, ct.tf([1.0], [0.25, 1.0, 1.0]), 0.1, order=3, method="loewner", **EXACT)
 
 
 def test_declared_unstable_plant_is_counted():
@@ -176,10 +178,10 @@ def test_unstable_plant_that_cannot_be_stabilised_raises():
     declared = data.with_response(data.siso, unstable_poles=1)
     M = ct.tf([1.0], [0.25, 1.0, 1.0])
     with pytest.raises(ho.DesignError, match="not stable on the data"):
-        ho.design(declared, M, 0.1, 3, "loewner", **EXACT)
+        ho.design(declared, M, 0.1, order=3, method="loewner", **EXACT)
     # the message says why: the reference does not meet the unstable pole's condition
     with pytest.raises(ho.RefinementError, match=r"no controller stabilises.*1 unstable pole"):
-        ho.design(declared, M, 0.1, 3, "convex", **EXACT)
+        ho.design(declared, M, 0.1, order=3, method="convex", **EXACT)
 
 
 def test_a_transfer_function_that_loses_the_poles_is_reported():

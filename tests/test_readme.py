@@ -22,7 +22,7 @@ import pytest
 
 from hlddc_opt import cli
 from hlddc_opt.analysis import Candidate, assess
-from hlddc_opt.demo import DEMO_MEASURED_POINTS, demo_designs
+from hlddc_opt.cli.demo import DEMO_MEASURED_POINTS, demo_designs
 from hlddc_opt.export import from_json, read_sos_csv
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -118,7 +118,7 @@ def test_readme_numbers_are_the_demos(dc):
     rows = {d.label: d for d in demo_designs(dc, 2, measured)}
     cands = [
         Candidate("tustin (note)", rows["tustin (note)"].build(), kind="note"),
-        Candidate.from_result("loewner-aa", rows["loewner-aa"].build()),
+        Candidate.from_result("exact-loewner", rows["exact-loewner"].build()),
     ]
     found = assess(cands, sampling_time=dc.sampling_time, reference=dc.reference, plant=dc.plant)
     note, aware = (a.evaluation for a in found)

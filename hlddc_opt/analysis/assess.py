@@ -19,7 +19,8 @@ from typing import Any
 import control as ct
 import numpy as np
 
-from .._json import jsonable
+from .. import defaults
+from .._json import PlainData, jsonable
 from .._models import ss_matrices
 from ..data import FrequencyData
 from ..loop import LoopCheck, loop_plant, nyquist_check
@@ -31,7 +32,7 @@ __all__ = ["Assessment", "Candidate", "Target", "assess"]
 
 
 @dataclass(frozen=True, eq=False)
-class Candidate:
+class Candidate(PlainData):
     """A controller to assess, or a design that could not be made.
 
     Attributes
@@ -250,7 +251,7 @@ def assess(
     data: FrequencyData | None = None,
     targets: Sequence[Target] = (),
     t_final: float | None = None,
-    loop_points: int = 2000,
+    loop_points: int = defaults.LOOP_GRID,
 ) -> list[Assessment]:
     """Measure every candidate: exact loop, data-based loop check, interpolation errors.
 

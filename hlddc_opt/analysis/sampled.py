@@ -27,6 +27,7 @@ import numpy as np
 import scipy.linalg as spla
 from numpy.typing import NDArray
 
+from .._json import PlainData
 from .._models import check_continuous_model, check_discrete_model, dc_gain, ss_matrices
 from ..realization import conditioned_realization
 from ..sampling import _discrete_minus
@@ -251,7 +252,7 @@ def evaluate(
 
 
 @dataclass(frozen=True, eq=False)
-class DiscreteLoop:
+class DiscreteLoop(PlainData):
     """The discrete closed loop ``r → y_k`` of a strictly proper ``P_d⁻`` and a controller.
 
     State ``[x_P; x_K]`` (``x_P`` the state of :func:`hlddc_opt.discretize`, whose

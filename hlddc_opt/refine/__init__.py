@@ -1,21 +1,22 @@
 """Fixed-order refinement of a discrete controller under explicit stability constraints.
 
-:func:`refine` (in :mod:`.driver`) fits ``K(z) = N(z)/(F(z) D(z))`` to the ideal
-controller data by convex (cvxpy + Clarabel, :mod:`.convex`) or nonlinear (CasADi +
-IPOPT, :mod:`.nonlinear`) optimisation; :mod:`.problem` holds what both share and
-:mod:`.options` the validated options. Normally reached through
-:func:`hlddc_opt.design`. This package ``__init__`` only re-exports.
+One driver (:mod:`.driver`: :func:`refine`, and :func:`~.driver.refine_plants` for the
+plants of a design context) runs one algorithm over a backend per shape: :mod:`.siso`
+(``K = N/(F D)``, partial fractions, :mod:`.convex`, :mod:`.nonlinear`) and :mod:`.mimo`
+(right matrix fractions, :mod:`.mimo_convex`, :mod:`.mimo_nonlinear`). What the convex
+routes share is :mod:`.iterations`, what the problems share :class:`.problem.ProblemBase`.
+Normally reached through :func:`hlddc_opt.design`. This package ``__init__`` only
+re-exports.
 """
 
 from ..exceptions import LoopGuaranteeWarning, RefinementError, RefinementWarning
 from ..ideal import needs_integrator
+from ..options import RefineOptions
 from .driver import refine
-from .options import DEFAULT_MODULUS_MARGIN, RefineOptions
-from .shared import RefinementResult
+from .result import RefinementResult
 from .structure import Structure, fits_structure, structure_parameters
 
 __all__ = [
-    "DEFAULT_MODULUS_MARGIN",
     "LoopGuaranteeWarning",
     "RefineOptions",
     "RefinementError",

@@ -33,9 +33,6 @@ verified initial controller.
 from __future__ import annotations
 
 import time
-import warnings
-from collections.abc import Callable
-from dataclasses import dataclass, field
 from typing import Any
 
 import control as ct
@@ -44,19 +41,12 @@ import numpy as np
 import scipy.linalg as spla
 from numpy.typing import NDArray
 
-from ..exceptions import RefinementError
+from .iterations import Iterations, Whitening, clarabel_solve
 from .problem import EPS_LOOP, EPS_POLE, ConditionGrids, Problem
 from .structure import project_roots
 
-__all__ = [
-    "CLARABEL_RETRIES",
-    "ConvexOutcome",
-    "PartialFractions",
-    "clarabel_solve",
-    "solve_convex",
-]
+__all__ = ["PartialFractions", "SisoIterations"]
 
-MAX_REPAIRS = 10
 SEPARATION = 1e-3  # of the basis poles
 
 
@@ -143,43 +133,6 @@ class PartialFractions:
         return np.stack(cols, axis=1) @ self.Linv.T
 
 
-@dataclass
-class ConvexOutcome:
-    """What the convex iterations found.
-
-    Attributes
-    ----------
-    controller : control.StateSpace or None
-        The best verified iterate (None if none beat the admissible start).
-    objective : float
-        Its objective (or that of the admissible start).
-    history : list of float
-        Objective of each verified iterate.
-    iterations : int
-    status : str
-        ``"converged"``, ``"max_iter"`` or ``"stopped: ..."``.
-    solve_time : float
-        Time in Clarabel (s).
-    central : str
-        Name of the first loop central for which the QP was feasible.
-    margin : float
-        The modulus margin imposed.
-    grids : ConditionGrids
-        The condition grids as the iterations left them (the nonlinear method and
-        the guarantees use the same loop points).
-    """
-
-    controller: ct.StateSpace | None
-    objective: float
-    history: list = field(default_factory=list)
-    iterations: int = 0
-    status: str = ""
-    solve_time: float = 0.0
-    central: str = ""
-    margin: float = 0.0
-    grids: ConditionGrids = field(default_factory=ConditionGrids)
-
-
 class _Layout:
     """Positions of ``δ, β, ν, γ`` in the parameter vector."""
 
@@ -252,45 +205,27 @@ class _QP:
             sigma = cp.vstack([self.Sr @ self.y + self.sr, self.Si @ self.y])
             cons.append(self.Gl @ self.y - cp.norm(sigma, 2, axis=0) >= self.hl)
         self.prob = cp.Problem(cp.Minimize(cp.sum_squares(self.y - self.c)), cons)
-        self.R = np.eye(nx)
-        self.s = np.ones(nx)
+        self.white: Whitening | None = None
 
     def set(self, A, b, Gp, hp, loop=None, x_ref=None) -> None:
-        # columns scaled to unit norm (x = s ⊙ x̂), then a Tikhonov term
-        # μ‖x̂ − x̂_ref‖² with μ = 1e-5 ‖Â‖: it bounds cond(R) by about 1e5 and so the
-        # amplification of the solver's tolerance when x = R⁻¹ y is formed (the
-        # weighted fit reached cond 1e10 at small T and its solution broke the
-        # constraints; with μ = 1e-6 the 5e-9 tolerance still became a 2e-2 breach
-        # of the margin condition on the flexible transmission at T = 0.04); the
-        # directions it damps change the objective by < 0.1 % on both examples
-        s = np.linalg.norm(A, axis=0)
-        s[s == 0] = 1.0
-        self.s = 1.0 / s
-        A = A * self.s
-        mu = 1e-5 * np.linalg.norm(A, 2)
-        xr = np.zeros(A.shape[1]) if x_ref is None else x_ref / self.s
-        A = np.vstack([A, mu * np.eye(A.shape[1])])
-        b = np.concatenate([b, mu * xr])
-        q, r = np.linalg.qr(A)
-        sign = np.where(np.diag(r) < 0, -1.0, 1.0)
-        self.R = r * sign[:, None]
-        self.c.value = (q * sign[None, :]).T @ b
-
-        def to_y(G: NDArray) -> NDArray:
-            return spla.solve_triangular(self.R, (G * self.s).T, trans="T").T  # G S R⁻¹
-
-        Gy = to_y(Gp)
+        """The program's data for one iteration, in whitened coordinates
+        (:class:`~hlddc_opt.refine.iterations.Whitening`), every row normalised."""
+        self.white = white = Whitening(A, b, x_ref)
+        self.c.value = white.c
+        Gy = white.to_y(Gp)
         nrm = np.linalg.norm(Gy, axis=1)
         nrm[nrm == 0] = 1.0
         self.Gp.value, self.hp.value = Gy / nrm[:, None], hp / nrm
         if self.has_loop:
             Gl, hl, Sr, sr, Si, mk = loop
-            Gy = to_y(Gl)
+            Gy = white.to_y(Gl)
             nrm = np.linalg.norm(Gy, axis=1)
             nrm[nrm == 0] = 1.0
             self.Gl.value, self.hl.value = Gy / nrm[:, None], hl / nrm
             k = (mk / nrm)[:, None]
-            self.Sr.value, self.sr.value, self.Si.value = k * to_y(Sr), k[:, 0] * sr, k * to_y(Si)
+            self.Sr.value = k * white.to_y(Sr)
+            self.sr.value = k[:, 0] * sr
+            self.Si.value = k * white.to_y(Si)
 
     def solve(self, opts: dict[str, Any]) -> tuple[NDArray | None, str, float]:
         t0 = time.perf_counter()
@@ -300,44 +235,7 @@ class _QP:
         status = self.prob.status
         if status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
             return None, status, time.perf_counter() - t0
-        x = self.s * spla.solve_triangular(self.R, self.y.value)
-        return x, status, time.perf_counter() - t0
-
-
-#: settings tried, in order, when Clarabel fails numerically with its defaults
-#: (measured: on the flexible transmission with 2 % noise, denoised, a first QP ended
-#: in InsufficientProgress with the defaults and solved with either of these)
-CLARABEL_RETRIES = ({"equilibrate_enable": False}, {"static_regularization_constant": 1e-6})
-
-
-def clarabel_solve(prob: cp.Problem, opts: dict[str, Any]) -> str | None:
-    """Solve with Clarabel; on a solver failure, again with :data:`CLARABEL_RETRIES`
-    (unless the user gave solver options). Returns the failure, or None.
-
-    Parameters
-    ----------
-    prob : cvxpy.Problem
-        The program.
-    opts : dict
-        Clarabel options.
-
-    Returns
-    -------
-    str or None
-    """
-    tries = [opts] if opts else [{}, *CLARABEL_RETRIES]
-    error = None
-    for extra in tries:
-        try:
-            with warnings.catch_warnings():
-                # "solution may be inaccurate": the status says so, and every iterate
-                # is verified independently of the solver
-                warnings.simplefilter("ignore", UserWarning)
-                prob.solve(solver=cp.CLARABEL, **extra)
-            return None
-        except cp.error.SolverError as exc:
-            error = f"solver error: {exc}"
-    return error
+        return self.white.x_of(self.y.value), status, time.perf_counter() - t0
 
 
 def _stack(m: NDArray) -> NDArray:
@@ -404,14 +302,24 @@ def _rows(
     return A, b, Gp, hp, loop
 
 
-class _Iterations:
-    """State of one run of the SK iterations: basis, previous controller, QP, grids."""
+class SisoIterations(Iterations):
+    """The SISO run: partial-fraction basis, previous controller, the QP.
+
+    Parameters
+    ----------
+    problem : Problem
+        The refinement problem.
+    poles0 : ndarray
+        ``n_D`` starting poles (the central polynomial), closed under conjugation.
+    initial : control.LTI
+        The starting controller (for the model-matching linearisation).
+    opts : dict
+        Clarabel options.
+    """
 
     def __init__(self, problem: Problem, poles0: NDArray, initial: ct.LTI, opts: dict) -> None:
-        self.problem = problem
-        self.opts = opts
+        super().__init__(problem, opts)
         self.lay = _Layout(problem)
-        self.grids = ConditionGrids()
         self.qp = self._new_qp()
         self.basis = PartialFractions(project_roots(poles0, problem.inside(5e-3)))
         self.prev_k = problem.response(initial)
@@ -419,20 +327,13 @@ class _Iterations:
         # the initial one, which can fit the target to rounding error
         zero = problem.residual_of(np.zeros(problem.omega.size))
         self.scale = np.sqrt(np.sum(np.abs(zero) ** 2))
-        self.margin = 0.0
-        self.solve_time = 0.0
 
     def _new_qp(self) -> _QP:
         pts = self.problem.loop_points(self.grids.loop_stride)
         return _QP(self.lay.size, self.problem.n_pole_rows, 0 if pts is None else pts.size)
 
-    def margin_of(self, k: ct.LTI) -> float:
-        """``min |1 + P_d K|`` on the loop condition points."""
-        pts = self.problem.loop_points(self.grids.loop_stride)
-        if pts is None:
-            return 0.0
-        kv = self.problem.response(k, pts)
-        return float(np.min(np.abs(1 + self.problem.loop_values(self.grids.loop_stride) * kv)))
+    def grid_changed(self) -> None:
+        self.qp = self._new_qp()
 
     def solve(self, central: ct.LTI) -> tuple[NDArray | None, str]:
         """One QP in the current basis with `central` as the loop central."""
@@ -451,162 +352,13 @@ class _Iterations:
         self.solve_time += dt
         return x, status
 
-    def verify(self, x: NDArray) -> tuple[ct.StateSpace, bool, bool, NDArray]:
-        """The iterate as a controller, and whether it passes the exact checks:
-        (controller, poles ok, loop ok, poles)."""
-        problem = self.problem
-        k = self.lay.realize(self.basis, x, problem.sampling_time)
-        ok_p, _, poles = problem.poles_ok(k)
-        chk = problem.loop_ok(k) if ok_p else None
-        # stable, and the margin held between the condition points too (5 % slack)
-        ok_l = chk is None or (chk.stable and chk.modulus_margin >= 0.95 * self.margin)
-        return k, ok_p, ok_p and ok_l, poles
+    def controller(self, x: NDArray) -> ct.StateSpace:
+        return self.lay.realize(self.basis, x, self.problem.sampling_time)
 
-    def repair(self, ok_poles: bool, poles: NDArray) -> str | None:
-        """A condition held on its points but not between them: cut the escaped roots
-        off (controller) or densify the loop grid. Returns why it cannot, or None."""
-        problem = self.problem
-        if not ok_poles:
-            if not self.grids.add_cuts(poles, problem.stability_radius, problem.rc):
-                return "stopped: no room left for cutting planes"
-            return None
-        self.grids.loop_stride = max(1, self.grids.loop_stride // 2)
-        self.qp = self._new_qp()
-        return None
+    def free_roots(self, k: ct.StateSpace, x: NDArray) -> NDArray:
+        return self.problem.poles_ok(k)[2]
 
-    def relocate(self, k: ct.StateSpace, x: NDArray, poles: NDArray) -> None:
+    def relocate(self, k: ct.StateSpace, x: NDArray, roots: NDArray) -> None:
         """The next basis is built on the zeros of σ; the iterate becomes the central."""
-        self.basis = PartialFractions(project_roots(poles, self.problem.inside(5e-3)))
+        self.basis = PartialFractions(project_roots(roots, self.problem.inside(5e-3)))
         self.prev_k = self.problem.response(k)
-
-
-def _first_solve(
-    it: _Iterations, centrals: list[tuple[str, ct.LTI]], initial: ct.LTI, modulus_margin: float
-) -> tuple[NDArray, ct.LTI, str]:
-    """The first QP, from the first central controller for which it is feasible."""
-    tried = []
-    for name, cand in centrals or [("none", initial)]:
-        # the margin imposed at every iteration: min(m, 0.99 × the first central's), so
-        # that the central and every later iterate (the next centrals) are feasible
-        it.margin = min(modulus_margin, 0.99 * it.margin_of(cand)) if modulus_margin > 0 else 0.0
-        x, status = it.solve(cand)
-        tried.append(f"{name}: {status}")
-        if x is not None:
-            return x, cand, name
-    raise RefinementError(
-        "the convex refinement is infeasible from every stabilising central controller "
-        f"({'; '.join(tried)})."
-    )
-
-
-def solve_convex(
-    problem: Problem,
-    poles0: NDArray,
-    centrals: list[tuple[str, ct.LTI]],
-    initial: ct.LTI,
-    *,
-    best_initial: float = np.inf,
-    max_iter: int = 30,
-    rtol: float = 2e-3,
-    modulus_margin: float = 0.0,
-    solver_options: dict[str, Any] | None = None,
-) -> ConvexOutcome:
-    """Run the iterations from the starting poles `poles0` (inside ``ρ_c``).
-
-    Parameters
-    ----------
-    problem : Problem
-        The refinement problem.
-    poles0 : ndarray
-        ``n_D`` starting poles (the central polynomial), closed under conjugation.
-    centrals : list of (name, controller)
-        Stabilising controllers to try, in order, as the first loop central.
-    initial : control.LTI
-        The starting controller (for the model-matching linearisation).
-    best_initial : float
-        Objective of the initial controller when it is admissible: no iterate
-        worse than it is returned.
-    max_iter : int
-        Iteration limit.
-    rtol : float
-        Stop when the best objective gained less than `rtol` (relative) in 3 iterations.
-    modulus_margin : float
-        Target ``m`` of ``min |1 + P_d K|`` on the loop grid; every iteration imposes
-        ``min(m, 0.99 × the first central's margin)``, which the central and every
-        later iterate satisfy.
-    solver_options : dict, optional
-        Clarabel options.
-
-    Returns
-    -------
-    ConvexOutcome
-
-    Raises
-    ------
-    RefinementError
-        The first QP is infeasible from every central.
-    """
-    it = _Iterations(problem, poles0, initial, dict(solver_options or {}))
-    out = ConvexOutcome(controller=None, objective=best_initial, grids=it.grids)
-    x_new, central, out.central = _first_solve(it, centrals, initial, modulus_margin)
-    out.margin = it.margin
-    return run_iterations(it, out, x_new, central, problem.objective_of, max_iter, rtol)
-
-
-def run_iterations(
-    it: Any,
-    out: Any,
-    x: NDArray,
-    central: ct.LTI,
-    objective_of: Callable[[ct.StateSpace], float],
-    max_iter: int,
-    rtol: float,
-) -> Any:
-    """The linearised (Sanathanan–Koerner) iterations from a first solution `x`.
-
-    Shared by the SISO and MIMO convex routes. `it` verifies an iterate (``verify(x)``
-    gives the controller, whether its poles and its loop pass, and what ``repair`` and
-    ``relocate`` need), repairs the condition grids, solves from a central and moves
-    the basis; `out` records the best verified controller, the history and the
-    status. Stops on a relative decrease below `rtol` over three iterations, at
-    `max_iter`, on a failed solve or on an iterate the grids cannot be repaired for.
-    """
-    best_hist: list[float] = []
-    repairs = n = 0
-    while True:
-        n += 1
-        k, ok_p, ok, info = it.verify(x)
-        if not ok and repairs < MAX_REPAIRS:
-            repairs += 1
-            why = it.repair(ok_p, info)
-            if why is not None:
-                out.status = why
-                break
-            x, status = it.solve(central)
-            if x is None:
-                out.status = f"stopped: {status} after repairing the condition grids"
-                break
-            continue
-        j = objective_of(k)
-        out.history.append(j)
-        if ok and j < out.objective:
-            out.controller, out.objective = k, j
-        if not ok:
-            out.status = "stopped: an iterate failed the a posteriori check"
-            break
-        if n >= max_iter:
-            out.status = "max_iter"
-            break
-        best_hist.append(min(j, best_hist[-1]) if best_hist else j)
-        # stop on relative decrease: the best value gained less than rtol in 3 iterations
-        if len(best_hist) > 3 and best_hist[-4] - best_hist[-1] <= rtol * best_hist[-1]:
-            out.status = "converged"
-            break
-        it.relocate(k, x, info)
-        central = k
-        x, status = it.solve(central)
-        if x is None:
-            out.status = f"stopped: solver returned {status}"
-            break
-    out.iterations, out.solve_time = n, it.solve_time
-    return out

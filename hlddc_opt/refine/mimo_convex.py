@@ -19,17 +19,13 @@ condition slipped between its points, and the best verified iterate is returned.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
-from typing import Any
 
 import control as ct
 import cvxpy as cp
 import numpy as np
-import scipy.linalg as spla
 from numpy.typing import NDArray
 
-from ..exceptions import RefinementError
-from .convex import clarabel_solve, run_iterations
+from .iterations import Iterations, Whitening, clarabel_solve
 from .mimo_problem import (
     MimoProblem,
     StateBasis,
@@ -39,74 +35,15 @@ from .mimo_problem import (
     root_factor,
     split,
 )
-from .problem import EPS_LOOP, EPS_POLE, ConditionGrids
+from .problem import EPS_LOOP, EPS_POLE
 
-__all__ = ["MimoConvexOutcome", "loop_margin", "solve_mimo_convex"]
-
-
-@dataclass
-class MimoConvexOutcome:
-    """What the MIMO convex iterations found.
-
-    Attributes
-    ----------
-    controller : control.StateSpace or None
-        The best verified iterate (None if none beat the admissible start).
-    objective : float
-        Its objective (or that of the admissible start).
-    history : list of float
-        Objective of each verified iterate.
-    iterations : int
-        Programs solved.
-    status : str
-        ``"converged"``, ``"max_iter"`` or ``"stopped: ..."``.
-    solve_time : float
-        Time in Clarabel (s).
-    central : str
-        The first loop central for which the program was feasible.
-    margin : float
-        The modulus margin imposed.
-    grids : ConditionGrids
-        The condition grids as the iterations left them.
-    """
-
-    controller: ct.StateSpace | None
-    objective: float
-    history: list = field(default_factory=list)
-    iterations: int = 0
-    status: str = ""
-    solve_time: float = 0.0
-    central: str = ""
-    margin: float = 0.0
-    grids: ConditionGrids = field(default_factory=ConditionGrids)
+__all__ = ["MimoIterations"]
 
 
 def _polar(m: NDArray) -> NDArray:
     """Unitary polar factors of matrices (N, p, p)."""
     u, _, vh = np.linalg.svd(m)
     return u @ vh
-
-
-def loop_margin(problem: MimoProblem, controller: ct.LTI, stride: int) -> float:
-    """``min σ_min(I + P_d K)`` on the loop condition points.
-
-    Parameters
-    ----------
-    problem : MimoProblem
-        The problem (its loop plant).
-    controller : control.LTI
-        A ``p × p`` controller.
-    stride : int
-        Every `stride`-th point of the dense loop grid.
-
-    Returns
-    -------
-    float
-    """
-    w, pd = problem.loop_points(stride)
-    k = problem.response(controller, w)
-    rd = np.eye(k.shape[1]) + pd @ k
-    return float(np.min(np.linalg.svd(rd, compute_uv=False)[:, -1]))
 
 
 def _cols(left: NDArray, rows: NDArray) -> NDArray:
@@ -117,21 +54,28 @@ def _cols(left: NDArray, rows: NDArray) -> NDArray:
     return np.einsum("lra,ljs->lajrs", left, rows).reshape(n, pa * nj, p, rows.shape[2])
 
 
-class _Iterations:
-    """State of one run: basis, previous controller, condition grids."""
+class MimoIterations(Iterations):
+    """The MIMO run: state basis, previous controller, parameters of the iterate.
+
+    Parameters
+    ----------
+    problem : MimoProblem
+        The refinement problem.
+    initial : control.LTI
+        The starting controller: its free part is the first basis, and the first
+        linearisation is at it.
+    opts : dict
+        Clarabel options.
+    """
 
     def __init__(self, problem: MimoProblem, initial: ct.LTI, opts: dict):
-        self.problem = problem
+        super().__init__(problem, opts)
         self.st = problem.structure
-        self.opts = opts
-        self.grids = ConditionGrids()
         self.basis = StateBasis.from_controller(initial, self.st, self._inside())
         self.k_prev = problem.response(initial)
         self.x_ref = parameters_of(self.st, self.basis, initial, problem.terms.omega)
         zero = problem.terms.residual(np.zeros_like(self.k_prev))
         self.scale = float(np.sqrt(np.sum(np.abs(zero) ** 2))) or 1.0
-        self.margin = 0.0
-        self.solve_time = 0.0
 
     def _inside(self) -> float:
         return 1.0 - 1.005 * (1.0 - self.problem.rc)
@@ -164,7 +108,8 @@ class _Iterations:
         columns (nl, nx, p, p)."""
         st, problem = self.st, self.problem
         T = problem.sampling_time
-        w, pd = problem.loop_points(self.grids.loop_stride)
+        w = problem.loop_points(self.grids.loop_stride)
+        pd = problem.loop_values(self.grids.loop_stride)
         z = np.exp(1j * w * T)
         p, f = st.p, int(st.integrator)
         kc = problem.response(central, w)
@@ -201,29 +146,11 @@ class _Iterations:
         _, _, cs = split(self.st, x)
         return self.basis.A - self.basis.B @ cs
 
-    def verify(self, x: NDArray) -> tuple[ct.StateSpace, bool, bool, NDArray]:
-        """(controller, poles ok, poles and loop ok, free poles)."""
-        k = self.controller(x)
+    def free_roots(self, k: ct.StateSpace, x: NDArray) -> NDArray:
         af = self.next_free(x)
-        roots = np.linalg.eigvals(af) if af.size else np.zeros(0, complex)
-        ok_p = bool(np.all(np.abs(roots) <= self.problem.stability_radius * (1 + 1e-9)))
-        chk = self.problem.loop_ok(k) if ok_p else None
-        ok_l = chk is None or (chk.stable and chk.modulus_margin >= 0.95 * self.margin)
-        return k, ok_p, ok_p and ok_l, roots
+        return np.linalg.eigvals(af) if af.size else np.zeros(0, complex)
 
-    def repair(self, ok_poles: bool, roots: NDArray) -> str | None:
-        """Cutting planes for escaped roots, or a denser loop grid; why not, or None."""
-        problem = self.problem
-        if not ok_poles:
-            if not self.grids.add_cuts(roots, problem.stability_radius, problem.rc):
-                return "stopped: no room left for cutting planes"
-            return None
-        if self.grids.loop_stride == 1:
-            return "stopped: the loop condition failed on the full loop grid"
-        self.grids.loop_stride = max(1, self.grids.loop_stride // 2)
-        return None
-
-    def relocate(self, k: ct.StateSpace, x: NDArray, roots: Any = None) -> None:
+    def relocate(self, k: ct.StateSpace, x: NDArray, roots: NDArray) -> None:
         """The basis moves to ``(A_f − B_f C_σ, B_f)``; the iterate has ``Σ = I`` there."""
         self.basis = StateBasis(
             self.next_free(x), self.basis.B, self._inside(), self.st.integrator
@@ -232,29 +159,12 @@ class _Iterations:
         self.x_ref = parameters_of(self.st, self.basis, k, self.problem.terms.omega)
 
 
-def _whiten(A: NDArray, b: NDArray, x_ref: NDArray) -> tuple[NDArray, NDArray, NDArray]:
-    """Column scaling, a Tikhonov term ``μ‖x̂ − x̂_ref‖²`` (``μ = 10⁻⁵ ‖Â‖``, as SISO)
-    and the QR factor: ``x = s ⊙ R⁻¹ y``, objective ``‖y − c‖²``."""
-    s = np.linalg.norm(A, axis=0)
-    s[s == 0] = 1.0
-    s = 1.0 / s
-    A = A * s
-    mu = 1e-5 * np.linalg.norm(A, 2)
-    A = np.vstack([A, mu * np.eye(A.shape[1])])
-    b = np.concatenate([b, mu * x_ref / s])
-    q, r = np.linalg.qr(A)
-    sign = np.where(np.diag(r) < 0, -1.0, 1.0)
-    return s, r * sign[:, None], (q * sign[None, :]).T @ b
-
-
 def _solve_program(A, b, pole, loop, margin, x_ref, opts) -> tuple[NDArray | None, str, float]:
     """Build and solve the program (constants, rebuilt per iteration: the MIMO programs
-    are small and few)."""
-    s, R, c = _whiten(A, b, x_ref)
-
-    def to_y(G: NDArray) -> NDArray:
-        return spla.solve_triangular(R, (G * s).T, trans="T").T
-
+    are small and few), in the whitened coordinates of
+    :class:`~hlddc_opt.refine.iterations.Whitening`."""
+    white = Whitening(A, b, x_ref)
+    to_y, c = white.to_y, white.c
     y = cp.Variable(A.shape[1])
     cons = _hermitian_psd(y, to_y, pole[0], pole[1], EPS_POLE)
     if loop is not None:
@@ -267,7 +177,7 @@ def _solve_program(A, b, pole, loop, margin, x_ref, opts) -> tuple[NDArray | Non
         return None, error, dt
     if prob.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
         return None, prob.status, dt
-    return s * spla.solve_triangular(R, y.value), prob.status, dt
+    return white.x_of(y.value), prob.status, dt
 
 
 def _hermitian_part(cols: NDArray, z0: NDArray, to_y) -> tuple[NDArray, NDArray]:
@@ -347,69 +257,3 @@ def _loop_constraints(y, to_y, loop, margin: float) -> list:
     vec = cp.vstack([r.real @ y for r in rows] + [r.imag @ y for r in rows])
     cons.append(cp.SOC(t / margin - 1.0, vec, axis=0))
     return cons
-
-
-def _first_solve(it: _Iterations, centrals, modulus_margin: float) -> tuple[NDArray, Any, str]:
-    tried = []
-    for name, cand in centrals:
-        it.margin = (
-            min(modulus_margin, 0.99 * loop_margin(it.problem, cand, it.grids.loop_stride))
-            if modulus_margin > 0 and it.problem.loop_plant is not None
-            else 0.0
-        )
-        x, status = it.solve(cand)
-        tried.append(f"{name}: {status}")
-        if x is not None:
-            return x, cand, name
-    raise RefinementError(
-        "the MIMO convex refinement is infeasible from every stabilising central "
-        f"controller ({'; '.join(tried)})."
-    )
-
-
-def solve_mimo_convex(
-    problem: MimoProblem,
-    centrals: list[tuple[str, ct.LTI]],
-    initial: ct.LTI,
-    *,
-    best_initial: float = np.inf,
-    max_iter: int = 30,
-    rtol: float = 2e-3,
-    modulus_margin: float = 0.0,
-    solver_options: dict[str, Any] | None = None,
-) -> MimoConvexOutcome:
-    """Run the MIMO iterations from the controller `initial`.
-
-    Parameters
-    ----------
-    problem : MimoProblem
-    centrals : list of (name, controller)
-        Stabilising controllers to try, in order, as the first loop central.
-    initial : control.LTI
-        The starting controller: its free part is the first basis, and the first
-        linearisation is at it.
-    best_initial : float
-        Objective of the initial controller when admissible: nothing worse is returned.
-    max_iter : int
-    rtol : float
-        Stop when the best objective gained less than `rtol` (relative) in 3 iterations.
-    modulus_margin : float
-        Target ``m`` of ``min σ_min(I + P_d K)``; imposed as
-        ``min(m, 0.99 × the first central's)``.
-    solver_options : dict, optional
-        Clarabel options.
-
-    Returns
-    -------
-    MimoConvexOutcome
-
-    Raises
-    ------
-    RefinementError
-        The first program is infeasible from every central.
-    """
-    it = _Iterations(problem, initial, dict(solver_options or {}))
-    out = MimoConvexOutcome(controller=None, objective=best_initial, grids=it.grids)
-    x, central, out.central = _first_solve(it, centrals or [("initial", initial)], modulus_margin)
-    out.margin = it.margin
-    return run_iterations(it, out, x, central, problem.objective_of, max_iter, rtol)

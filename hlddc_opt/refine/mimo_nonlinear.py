@@ -37,38 +37,13 @@ from numpy.typing import NDArray
 
 from ..exceptions import MIMONotImplementedError
 from .mimo_problem import MimoProblem, split_integrators
-from .nonlinear import K_MARGIN, _ipopt_options, ipopt_status
+from .nonlinear import K_MARGIN, NonlinearOutcome, _ipopt_options, ipopt_status
 from .problem import EPS_LOOP
 
-__all__ = ["MAX_P", "MimoNonlinearOutcome", "solve_mimo_nonlinear"]
+__all__ = ["MAX_P", "solve_mimo_nonlinear"]
 
 #: largest p of the cofactor formulas (p! terms)
 MAX_P = 4
-
-
-@dataclass
-class MimoNonlinearOutcome:
-    """What IPOPT found.
-
-    Attributes
-    ----------
-    controller : control.StateSpace
-        The controller at IPOPT's point.
-    objective : float
-        Its objective.
-    status : str
-        IPOPT's return status.
-    iterations : int
-        IPOPT iterations.
-    solve_time : float
-        Time in IPOPT (s).
-    """
-
-    controller: ct.StateSpace
-    objective: float
-    status: str
-    iterations: int
-    solve_time: float
 
 
 # --------------------------------------------------------------- complex algebra
@@ -433,7 +408,7 @@ def solve_mimo_nonlinear(
     loop_stride: int = 4,
     modulus_margin: float = 0.0,
     solver_options: dict[str, Any] | None = None,
-) -> MimoNonlinearOutcome:
+) -> NonlinearOutcome:
     """Minimise the exact MIMO objective from the convex result `start`.
 
     Parameters
@@ -453,7 +428,7 @@ def solve_mimo_nonlinear(
 
     Returns
     -------
-    MimoNonlinearOutcome
+    NonlinearOutcome
 
     Raises
     ------
@@ -466,8 +441,9 @@ def solve_mimo_nonlinear(
         )
     nlp = _NLP(problem, start)
     if loop and problem.loop_plant is not None:
-        w, pd = problem.loop_points(loop_stride)
-        nlp.add_loop(w, pd, modulus_margin)
+        nlp.add_loop(
+            problem.loop_points(loop_stride), problem.loop_values(loop_stride), modulus_margin
+        )
     opts = _ipopt_options(solver_options)
     solver = ca.nlpsol("hlddc_mimo", "ipopt", {"x": nlp.x, "f": nlp.objective, "g": nlp.g}, opts)
     t0 = time.perf_counter()
@@ -475,7 +451,7 @@ def solve_mimo_nonlinear(
     dt = time.perf_counter() - t0
     stats = solver.stats()
     k = nlp.controller(np.asarray(sol["x"]).ravel())
-    return MimoNonlinearOutcome(
+    return NonlinearOutcome(
         controller=k,
         objective=problem.objective_of(k),
         status=ipopt_status(stats),

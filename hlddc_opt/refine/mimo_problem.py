@@ -60,7 +60,7 @@ from numpy.typing import NDArray
 
 from .._models import discrete_response, ss_matrices
 from ..data import FrequencyData
-from .problem import ADAPTIVE_PER_ROOT, MAX_CUTS, POLE_MARGIN, APosterioriChecks
+from .problem import MAX_CUTS, ProblemBase
 
 __all__ = [
     "MIMO_OBJECTIVES",
@@ -514,7 +514,7 @@ def central_factor(controller: ct.LTI, omega: NDArray, dt: float, integrator: bo
 
 
 @dataclass(frozen=True, eq=False)
-class MimoProblem(APosterioriChecks):
+class MimoProblem(ProblemBase):
     """Data of one MIMO refinement problem (immutable, shared by both methods).
 
     Parameters
@@ -550,15 +550,6 @@ class MimoProblem(APosterioriChecks):
     plant_integrators: int = 0
     n_pole: int = 256
 
-    @property
-    def sampling_time(self) -> float:
-        return self.target.sampling_time
-
-    @property
-    def rc(self) -> float:
-        """Radius of the controller condition circle, ``1 − 1.05 (1 − ρ)``."""
-        return 1.0 - (1.0 + POLE_MARGIN) * (1.0 - self.stability_radius)
-
     def response(self, controller: ct.LTI, omega: NDArray | None = None) -> NDArray:
         """``K(e^{jωT})`` as (N, p, p) on the objective's grid (or at `omega`)."""
         w = self.terms.omega if omega is None else omega
@@ -569,24 +560,19 @@ class MimoProblem(APosterioriChecks):
         return float(np.sum(np.abs(self.terms.residual(self.response(controller))) ** 2))
 
     def pole_points(self, roots: NDArray, cut_angles: list | tuple = ()) -> NDArray:
-        """Points of ``|ζ| = ρ_c`` (upper half) for the controller condition: a uniform
-        grid, 32 points clustered at each basis root's angle, the cutting planes."""
-        rc = self.rc
-        theta = [np.linspace(0.0, np.pi, self.n_pole)]
-        half = ADAPTIVE_PER_ROOT // 2
-        for r in np.atleast_1d(roots):
-            if r.imag < 0:
-                continue
-            dist = max(rc - abs(r), 1e-6)
-            off = np.geomspace(0.1 * dist, max(0.2, 10 * dist), half)
-            theta.append(np.clip(abs(np.angle(r)) + np.concatenate([-off, off]), 0, np.pi))
-        theta.append(np.asarray(cut_angles, dtype=float)[:MAX_CUTS])
-        return rc * np.exp(1j * np.concatenate(theta))
+        """The controller condition's points (:meth:`ProblemBase.condition_points`) for the
+        basis roots of the upper half plane, at most :data:`MAX_CUTS` cutting planes."""
+        roots = np.atleast_1d(roots)
+        return self.condition_points(roots[roots.imag >= 0], list(cut_angles)[:MAX_CUTS])
 
-    def loop_points(self, stride: int) -> tuple[NDArray, NDArray]:
-        """Frequencies and ``P_d⁻`` (N, p, p) of the loop condition (every stride-th)."""
-        pd = self.loop_plant
-        return pd.omega[::stride], _as_matrices(pd.response[:, :, ::stride])
+    def fits(self, controller: ct.LTI) -> bool:
+        """McMillan degree of the structure and one integrator per channel (if any)."""
+        sys = controller if isinstance(controller, ct.StateSpace) else ct.ss(controller)
+        st = self.structure
+        if sys.nstates != st.order:
+            return False
+        at_one = int(np.sum(np.abs(np.atleast_1d(ct.poles(sys)) - 1.0) <= 1e-9))
+        return at_one == (st.p if st.integrator else 0)
 
     def interpolation_error(self, controller: ct.LTI) -> NDArray:
         """``‖K_i − Ψ_i‖_F / ‖Ψ_i‖_F`` on the target grid."""

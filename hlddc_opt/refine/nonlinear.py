@@ -73,27 +73,30 @@ FAILED = (
 
 @dataclass
 class NonlinearOutcome:
-    """What IPOPT found.
+    """What IPOPT found (the SISO and the MIMO nonlinear refinements).
 
     Attributes
     ----------
-    x : ndarray
-        Structure parameters ``[n; d]`` (monomial form) of the result.
+    controller : control.StateSpace
+        The controller at IPOPT's point.
     objective : float
         Its objective.
     status : str
-        IPOPT's return status.
+        IPOPT's return status (:func:`ipopt_status`).
     iterations : int
         IPOPT iterations.
     solve_time : float
         Time in IPOPT (s).
+    x : ndarray or None
+        SISO: the structure parameters ``[n; d]`` (monomial form) of the result.
     """
 
-    x: NDArray
+    controller: ct.StateSpace
     objective: float
     status: str
     iterations: int
     solve_time: float
+    x: NDArray | None = None
 
 
 class _Denominator:
@@ -459,6 +462,7 @@ def solve_nonlinear(
     zopt = np.asarray(sol["x"]).ravel()
     xf = np.concatenate([nlp.numerator(zopt), den.polynomial(zopt[n_free:])[1:]])
     return NonlinearOutcome(
+        controller=ct.ss(problem.controller(xf)),
         x=xf,
         objective=problem.objective_value(xf),
         status=ipopt_status(stats),

@@ -40,9 +40,16 @@ from numpy.typing import ArrayLike, NDArray
 from .._models import discrete_response
 from ..data import FrequencyData
 from ..loop import LoopCheck, nyquist_check
-from .structure import Structure, free_poles, project_roots
+from .structure import Structure, fits_structure, free_poles, project_roots
 
-__all__ = ["ConditionGrids", "LoopTerms", "Problem", "initial_poles", "resolve_weight"]
+__all__ = [
+    "ConditionGrids",
+    "LoopTerms",
+    "Problem",
+    "ProblemBase",
+    "initial_poles",
+    "resolve_weight",
+]
 
 
 EPS_POLE = 1e-3  # Re σ >= ε on the controller circle
@@ -191,13 +198,89 @@ class ConditionGrids:
         return added
 
 
-class APosterioriChecks:
-    """The exact checks of a refined controller, shared by :class:`Problem` and the MIMO
-    problem: its free poles against the radius, its loop on the data.
+class ProblemBase:
+    """What the SISO :class:`Problem` and the MIMO problem share: the condition circles
+    and grids, the exact checks of a refined controller (its free poles against the
+    radius, its loop on the data) and the margin on the loop condition's points.
 
-    Uses the attributes ``structure.integrators``, ``stability_radius``, ``loop_plant``,
-    ``plant_unstable`` and ``plant_integrators`` of the class it is mixed into.
+    Uses the attributes ``target``, ``structure.integrators``, ``stability_radius``,
+    ``loop_plant``, ``plant_unstable`` and ``plant_integrators`` of the class it is
+    mixed into, and its ``response(controller, omega)``.
     """
+
+    @property
+    def sampling_time(self) -> float:
+        """T (s)."""
+        return self.target.sampling_time
+
+    @property
+    def rc(self) -> float:
+        """Radius of the controller condition circle, ``1 − 1.05 (1 − ρ)``.
+
+        The margin is relative to the distance to the unit circle (``ρ (1 − 10⁻³)`` at
+        ρ = 0.98 as before), so that at small T, where ρ = e^{−σT} is close to 1, the
+        condition circle does not cut off the poles the design needs.
+        """
+        return 1.0 - (1.0 + POLE_MARGIN) * (1.0 - self.stability_radius)
+
+    def inside(self, fraction: float) -> float:
+        """``1 − (1 + fraction)(1 − ρ_c)``: a radius a little inside the condition circle."""
+        return 1.0 - (1.0 + fraction) * (1.0 - self.rc)
+
+    def condition_points(
+        self, roots: NDArray, cut_angles: list | tuple, size: int | None = None
+    ) -> NDArray[np.complex128]:
+        """Points on the upper half of ``|ζ| = ρ_c`` for the controller condition.
+
+        The circle is a little inside ``ρ`` so that roots held on it by an active
+        constraint cannot bulge beyond ``ρ`` between points. Besides a uniform grid of
+        ``n_pole`` points, 32 points cluster around the angle of each of `roots`,
+        geometrically spaced from its distance to the circle (where ``σ`` has a pole
+        close by, it turns fast), and the cutting-plane angles of
+        :meth:`ConditionGrids.add_cuts`; padded with ``ζ = ρ_c`` to `size` points when
+        given (a fixed-size program).
+        """
+        rc = self.rc
+        theta = [np.linspace(0.0, np.pi, self.n_pole)]
+        half = ADAPTIVE_PER_ROOT // 2
+        for r in np.atleast_1d(roots):
+            dist = max(rc - abs(r), 1e-6)
+            # geometric offsets from a tenth of the distance out to ±0.2 rad: resolves
+            # the fast turn next to the root and roots that slip out a little further
+            off = np.geomspace(0.1 * dist, max(0.2, 10 * dist), half)
+            theta.append(np.clip(abs(np.angle(r)) + np.concatenate([-off, off]), 0, np.pi))
+        theta.append(np.asarray(cut_angles, dtype=float))
+        th = np.concatenate(theta)
+        if size is not None:
+            th = np.concatenate([th, np.zeros(size - th.size)])
+        return rc * np.exp(1j * th)
+
+    def loop_points(self, stride: int) -> NDArray[np.float64] | None:
+        """Frequencies (rad/s) of the loop condition: every `stride`-th of the dense grid."""
+        if self.loop_plant is None:
+            return None
+        return self.loop_plant.omega[::stride]
+
+    def loop_values(self, stride: int) -> NDArray[np.complex128] | None:
+        """``P_d⁻`` at :meth:`loop_points`: (N,) for SISO, (N, p, p) for MIMO."""
+        if self.loop_plant is None:
+            return None
+        if self.loop_plant.issiso:
+            return self.loop_plant.siso[::stride]
+        return np.moveaxis(self.loop_plant.response[:, :, ::stride], -1, 0)
+
+    def margin_of(self, controller: ct.LTI, stride: int) -> float:
+        """``min σ_min(I + P_d K)`` (SISO ``min |1 + P_d K|``) on the loop condition's
+        points; 0 without loop data."""
+        pts = self.loop_points(stride)
+        if pts is None:
+            return 0.0
+        k = self.response(controller, pts)
+        pd = self.loop_values(stride)
+        if self.loop_plant.issiso:
+            return float(np.min(np.abs(1 + pd * k)))
+        rd = np.eye(k.shape[1]) + pd @ k
+        return float(np.min(np.linalg.svd(rd, compute_uv=False)[:, -1]))
 
     def poles_ok(self, controller: ct.LTI) -> tuple[bool, float, NDArray]:
         """Exact check of the free poles against the radius: (ok, max radius, poles)."""
@@ -217,9 +300,16 @@ class APosterioriChecks:
             plant_integrators=self.plant_integrators,
         )
 
+    def admissible(self, controller: ct.LTI) -> bool:
+        """Whether `controller` is one the refinement may return: the structure's order
+        and integrators, its free poles inside the radius, its loop stable on the data."""
+        if not self.fits(controller) or not self.poles_ok(controller)[0]:
+            return False
+        return self.loop_plant is None or bool(self.loop_ok(controller).stable)
+
 
 @dataclass(frozen=True, eq=False)
-class Problem(APosterioriChecks):
+class Problem(ProblemBase):
     """Data of one refinement problem (built once, shared by both methods, immutable).
 
     Parameters
@@ -293,24 +383,6 @@ class Problem(APosterioriChecks):
         for name, value in zip(("VN", "VD", "zD", "Fz"), matrices, strict=True):
             object.__setattr__(self, name, value)
 
-    @property
-    def sampling_time(self) -> float:
-        return self.target.sampling_time
-
-    @property
-    def rc(self) -> float:
-        """Radius of the controller condition circle, ``1 − 1.05 (1 − ρ)``.
-
-        The margin is relative to the distance to the unit circle (``ρ (1 − 10⁻³)`` at
-        ρ = 0.98 as before), so that at small T, where ρ = e^{−σT} is close to 1, the
-        condition circle does not cut off the poles the design needs.
-        """
-        return 1.0 - (1.0 + POLE_MARGIN) * (1.0 - self.stability_radius)
-
-    def inside(self, fraction: float) -> float:
-        """``1 − (1 + fraction)(1 − ρ_c)``: a radius a little inside the condition circle."""
-        return 1.0 - (1.0 + fraction) * (1.0 - self.rc)
-
     # ------------------------------------------------------------- objective
     def response(self, controller: ct.LTI, omega: NDArray | None = None) -> NDArray:
         """``K(e^{jωT})`` on the objective's grid (or at `omega`), from a state space."""
@@ -355,40 +427,14 @@ class Problem(APosterioriChecks):
     def pole_points(
         self, central_roots: NDArray, cut_angles: list | tuple = ()
     ) -> NDArray[np.complex128]:
-        """Points on the upper half of ``|ζ| = ρ_c`` for the controller condition.
+        """The controller condition's points (:meth:`ProblemBase.condition_points`) for
+        the central roots, padded to :attr:`n_pole_rows` (the QP has a fixed size)."""
+        roots = np.atleast_1d(central_roots)[: self.structure.n_d]
+        return self.condition_points(roots, cut_angles, self.n_pole_rows)
 
-        The circle is a little inside ``ρ`` so that roots held on it by an active
-        constraint cannot bulge beyond ``ρ`` between points. Besides a uniform grid,
-        32 points cluster around the angle of each central root, geometrically spaced
-        from its distance to the circle (where ``σ`` has a pole close by, it turns
-        fast), and
-        the cutting-plane angles of :meth:`ConditionGrids.add_cuts`. The size is fixed.
-        """
-        rc = self.rc
-        theta = [np.linspace(0.0, np.pi, self.n_pole)]
-        half = ADAPTIVE_PER_ROOT // 2
-        for r in np.atleast_1d(central_roots)[: self.structure.n_d]:
-            dist = max(rc - abs(r), 1e-6)
-            # geometric offsets from a tenth of the distance out to ±0.2 rad: resolves
-            # the fast turn next to the root and roots that slip out a little further
-            off = np.geomspace(0.1 * dist, max(0.2, 10 * dist), half)
-            theta.append(np.clip(abs(np.angle(r)) + np.concatenate([-off, off]), 0, np.pi))
-        theta.append(np.asarray(cut_angles, dtype=float))
-        th = np.concatenate(theta)
-        th = np.concatenate([th, np.zeros(self.n_pole_rows - th.size)])
-        return rc * np.exp(1j * th)
-
-    def loop_points(self, stride: int) -> NDArray[np.float64] | None:
-        """Frequencies (rad/s) of the loop condition: every `stride`-th of the dense grid."""
-        if self.loop_plant is None:
-            return None
-        return self.loop_plant.omega[::stride]
-
-    def loop_values(self, stride: int) -> NDArray[np.complex128] | None:
-        """``P_d⁻`` at :meth:`loop_points`."""
-        if self.loop_plant is None:
-            return None
-        return self.loop_plant.siso[::stride]
+    def fits(self, controller: ct.LTI) -> bool:
+        """The controller has the structure: order, integrator, properness."""
+        return fits_structure(controller, self.structure)
 
     def phi_tilde(self, controller: ct.LTI, omega: NDArray, pd: NDArray) -> NDArray:
         """``φ̃ = Π_j (1 − p_j/z) (1 + P_d K)`` of a controller, at `omega` (rad/s).

@@ -15,6 +15,7 @@ import control as ct
 import numpy as np
 from numpy.typing import NDArray
 
+from .._json import PlainData
 from .._models import discrete_response
 
 __all__ = [
@@ -27,7 +28,7 @@ __all__ = [
 
 
 @dataclass(frozen=True)
-class Structure:
+class Structure(PlainData):
     """Degrees and fixed factor of ``K = N/(F D)``.
 
     Attributes

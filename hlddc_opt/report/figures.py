@@ -37,7 +37,7 @@ from ..analysis.sampled import Evaluation
 from ..data import FrequencyData
 from ..interpolation import LoewnerFit
 from ..sampling import holder
-from ..sweep import SweepResult
+from ..studies.sweep import SweepResult
 from ._style import (
     _MARKERS,
     MARGIN_CLIP,
@@ -608,7 +608,7 @@ def plot_sweep(
     Parameters
     ----------
     result : SweepResult
-        :func:`hlddc_opt.sweep.sampling_sweep` result.
+        :func:`hlddc_opt.studies.sweep.sampling_sweep` result.
     title : str, optional
         Figure title.
     fig : matplotlib.figure.Figure, optional

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from ..analysis.assess import Assessment, Target
-from ..sweep import SweepResult
+from ..studies.sweep import SweepResult
 
 __all__ = ["Row", "comparison_table", "markdown_table", "rows", "sweep_loop_table"]
 
@@ -172,12 +172,17 @@ def _channel_metrics(row: Row, p: int) -> list[float | None]:
     ]
 
 
-def _controller_line(row: Row) -> str:
+def _label_width(table: Sequence[Row]) -> int:
+    """Width of the design column: the longest label and a space, at least 18."""
+    return max([18, *(len(r.label) + 1 for r in table)])
+
+
+def _controller_line(row: Row, lw: int = 18) -> str:
     """A MIMO controller in one line: its state space (a SISO one has num and den)."""
     k = row.controller
     shape = "x".join(str(x) for x in k.get("shape", ("?", "?")))
     return (
-        f"{row.label:<18} state space, {k.get('order')} states, {shape}, largest pole modulus "
+        f"{row.label:<{lw}} state space, {k.get('order')} states, {shape}, largest pole modulus "
         f"{k.get('pole_radius', math.nan):.5g}"
     )
 
@@ -214,7 +219,8 @@ def comparison_table(assessments: Sequence[Assessment], targets: Sequence[Target
     """
     table = rows(assessments)
     p = _size(table)
-    head = f"{'design':<18} {'stable':>6}" + "".join(
+    lw = _label_width(table)
+    head = f"{'design':<{lw}} {'stable':>6}" + "".join(
         f" {name:>{w}}" for _, name, w, _, _ in _METRICS
     )
     if p > 1:
@@ -225,10 +231,10 @@ def comparison_table(assessments: Sequence[Assessment], targets: Sequence[Target
     lines = [head, "-" * len(head)]
     for row in table:
         if not row.available:
-            lines.append(f"{row.label:<18} {row.failure}"[: len(head) + 40])
+            lines.append(f"{row.label:<{lw}} {row.failure}"[: len(head) + 40])
             continue
         m = row.metrics or {}
-        line = f"{row.label:<18} {_num(m.get('stable'), '', _TEXT, 6)}"
+        line = f"{row.label:<{lw}} {_num(m.get('stable'), '', _TEXT, 6)}"
         line += "".join(f" {_num(m.get(k), spec, _TEXT, w)}" for k, _, w, _, spec in _METRICS)
         if p > 1:
             *ise, inter = _channel_metrics(row, p)
@@ -241,10 +247,10 @@ def comparison_table(assessments: Sequence[Assessment], targets: Sequence[Target
     lines.append("")
     for row in table:
         if row.available and "num" not in row.controller:
-            lines.append(_controller_line(row))
+            lines.append(_controller_line(row, lw))
         elif row.available:
-            lines.append(f"{row.label:<18} num {fmt_poly(row.controller['num'])}")
-            lines.append(f"{'':<18} den {fmt_poly(row.controller['den'])}")
+            lines.append(f"{row.label:<{lw}} num {fmt_poly(row.controller['num'])}")
+            lines.append(f"{'':<{lw}} den {fmt_poly(row.controller['den'])}")
     lines.append("")
     for tgt in targets:
         lines.append(f"{tgt.symbol}: relative interpolation error on {tgt.title}")
@@ -326,10 +332,11 @@ def sweep_loop_table(result: SweepResult) -> str:
         A blank line, a title and ``T``, method, verdict, modulus margin per
         designed row.
     """
+    lw = max([13, *(len(r.label) for r in result.rows)])
     lines = [
         "",
         "data-based loop check (no plant model): stable? and modulus margin min|1 + L|",
-        f"{'T':>7} {'method':<13} {'loop':>5} {'margin':>7}",
+        f"{'T':>7} {'method':<{lw}} {'loop':>5} {'margin':>7}",
     ]
     for r in result.rows:
         if not r.ok:
@@ -337,5 +344,5 @@ def sweep_loop_table(result: SweepResult) -> str:
         st = "-" if r.loop_check_stable is None else ("yes" if r.loop_check_stable else "NO")
         m = r.loop_modulus_margin
         ms = "-" if m is None or not np.isfinite(m) else f"{m:.3f}"
-        lines.append(f"{r.sampling_time:7.4g} {r.label:<13} {st:>5} {ms:>7}")
+        lines.append(f"{r.sampling_time:7.4g} {r.label:<{lw}} {st:>5} {ms:>7}")
     return "\n".join(lines)

@@ -30,13 +30,13 @@ from typing import Any
 import control as ct
 import numpy as np
 
-from .._json import jsonable, versions, write
+from .._json import PlainData, jsonable, versions, write
 from .._models import ss_matrices
 from ..analysis.assess import Assessment, Target
 from ..data import FrequencyData
 from ..export import write_c, write_json, write_sos_csv
 from ..ideal import ideal_continuous
-from ..sweep import SweepResult
+from ..studies.sweep import SweepResult
 from . import figures
 from .tables import fmt_poly, markdown_table
 
@@ -80,7 +80,7 @@ CONVENTIONS = {
 
 
 @dataclass(frozen=True)
-class ReportFiles:
+class ReportFiles(PlainData):
     """Paths written by :func:`write_report`.
 
     Attributes

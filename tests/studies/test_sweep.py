@@ -18,11 +18,11 @@ import pytest
 import hlddc_opt as ho
 from hlddc_opt import cli
 from hlddc_opt.io import write_frequency_data_csv
-from hlddc_opt.parallel import BLAS_ENV, dask_executor, map_tasks, show_progress_bar
+from hlddc_opt.studies.parallel import BLAS_ENV, dask_executor, map_tasks, show_progress_bar
 
 PERIODS = [0.5, 1.0]
 #: two cheap routes of the catalogue, and one whose design fails (a row with its error)
-METHODS = ["tustin", "loewner-aa", ("broken", "loewner", {"reference_sampling": "nope"})]
+METHODS = ["tustin", "exact-loewner", ("broken", "loewner", {"reference_sampling": "nope"})]
 DC_REF = "second-order wn=1 zeta=1"
 DC_PLANT = "[0.01]/[0.005, 0.06, 0.1001]"
 
@@ -80,9 +80,11 @@ def dask_pool():
 
 def test_serial_rows_in_order_with_the_failure_as_a_row(serial):
     keys = [(r.sampling_time, r.label) for r in serial.rows]
-    assert keys == [(T, m) for T in PERIODS for m in ("tustin", "loewner-aa", "broken")]
+    assert keys == [(T, m) for T in PERIODS for m in ("tustin", "exact-loewner", "broken")]
     by = {(r.sampling_time, r.label): r for r in serial.rows}
-    assert all(by[T, m].ok and by[T, m].stable for T in PERIODS for m in ("tustin", "loewner-aa"))
+    assert all(
+        by[T, m].ok and by[T, m].stable for T in PERIODS for m in ("tustin", "exact-loewner")
+    )
     assert not by[0.5, "broken"].ok
     assert "reference_sampling" in by[0.5, "broken"].error
 
@@ -197,7 +199,7 @@ def test_progress_bar_only_on_a_terminal():
 
 
 def test_progress_callable_gets_each_design_in_order(serial):
-    names = [f"T={T:g} {m}" for T in PERIODS for m in ("tustin", "loewner-aa", "broken")]
+    names = [f"T={T:g} {m}" for T in PERIODS for m in ("tustin", "exact-loewner", "broken")]
     assert [(i + 1, 6, label) for i, label in enumerate(names)] == CALLS
 
 
@@ -293,9 +295,9 @@ def test_cli_workers_and_scheduler_exclude_each_other(dc_csv, tmp_path, capsys):
 
 
 def test_methods_take_the_catalogue_designs_and_refuse_printed_controllers():
-    from hlddc_opt.sweep import _as_methods
+    from hlddc_opt.studies.sweep import _as_methods
 
-    (mm,) = _as_methods(["convex-aa mm"])
+    (mm,) = _as_methods(["exact-convex-mm"])
     assert mm.method == "convex"
     assert mm.options["weight"] == "model_matching"
     with pytest.raises(ValueError, match="unknown label 'tustin \\(note\\)'"):

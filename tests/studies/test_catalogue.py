@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 import hlddc_opt as ho
-from hlddc_opt import catalogue, synthesis
+from hlddc_opt import synthesis
+from hlddc_opt.studies import catalogue
 
 
 def test_labels_are_unique_and_the_selections_exist():
@@ -16,9 +17,11 @@ def test_labels_are_unique_and_the_selections_exist():
     for selection in (catalogue.SWEEP, catalogue.DEMO):
         assert set(selection) <= set(labels)
     assert catalogue.SWEEP == (
-        "tustin", "loewner", "convex", "nonlinear", "loewner-aa", "convex-aa", "nonlinear-aa",
-        "default", "tracking",
+        "tustin", "note-loewner", "note-convex", "note-nonlinear", "exact-loewner",
+        "exact-convex-relative", "exact-nonlinear-relative", "default", "exact-convex-tracking",
     )  # fmt: skip
+    # a label is never a method name (issue 18: one word, one meaning)
+    assert not set(labels) & {"loewner", "convex", "nonlinear"}
 
 
 def test_design_methods_are_those_of_design():
@@ -27,21 +30,17 @@ def test_design_methods_are_those_of_design():
 
 def test_route_kinds_and_targets():
     assert catalogue.route("tustin (note)").kind == "note"
-    assert catalogue.route("tustin (ours)").kind == "baseline"
-    assert catalogue.route("convex").kind == "design"
-    # the exact target: the "-aa" routes, the default and the tracking designs
-    exact = ("default", "tracking", "tracking-nl")
+    assert catalogue.route("tustin").kind == "baseline"
+    assert catalogue.route("note-convex").kind == "design"
+    # the exact target: the "exact-" routes and the default
     for r in catalogue.ROUTES:
-        assert r.aliasing_aware == ("-aa" in r.label or r.label in exact), r.label
+        assert r.aliasing_aware == (r.label.startswith("exact-") or r.label == "default"), r.label
         assert r.refined == (r.method in ("convex", "nonlinear", "default")), r.label
-    assert catalogue.route("convex-aa mm").options == {
+    assert catalogue.route("exact-convex-mm").options == {
         "aliasing": "auto",
         "reference_sampling": "zoh",
         "weight": "model_matching",
     }
-    assert catalogue.route("convex-aa (mm weight)") == catalogue.route("convex-aa mm")._replace(
-        label="convex-aa (mm weight)"
-    )
 
 
 def test_unknown_route():
@@ -53,7 +52,7 @@ def test_build_tustin_thins_the_data(dc):
     data = dc.measured_data(500)
     T = dc.sampling_time
     k = catalogue.build(catalogue.route("tustin"), data, dc.reference, T, 2)
-    ref = ho.tustin_baseline(data.thin(200), dc.reference, T, 2)
+    ref = ho.tustin_baseline(data.thin(200), dc.reference, T, order=2)
     np.testing.assert_allclose(k.num[0][0], ref.num[0][0], rtol=1e-12, atol=0)
     np.testing.assert_allclose(k.den[0][0], ref.den[0][0], rtol=1e-12, atol=0)
 
@@ -62,9 +61,16 @@ def test_build_design_passes_the_route_options(dc):
     data = dc.measured_data(500)
     T = dc.sampling_time
     grid = ho.target_grid(data, T, 30)
-    res = catalogue.build(catalogue.route("loewner-aa"), data, dc.reference, T, 2, grid=grid)
+    res = catalogue.build(catalogue.route("exact-loewner"), data, dc.reference, T, 2, grid=grid)
     ref = ho.design(
-        data, dc.reference, T, 2, "loewner", grid=grid, aliasing="auto", reference_sampling="zoh"
+        data,
+        dc.reference,
+        T,
+        order=2,
+        method="loewner",
+        grid=grid,
+        aliasing="auto",
+        reference_sampling="zoh",
     )
     assert res.options["reference_sampling"] == "zoh"
     np.testing.assert_allclose(res.controller.den[0][0], ref.controller.den[0][0], rtol=1e-12)
@@ -79,14 +85,16 @@ def test_build_example(dc):
     measured = dc.measured_data(300)
     note = catalogue.build_example(catalogue.route("hlddc (note)"), dc, 2, measured)
     assert note is dc.hlddc_note
-    res = catalogue.build_example(catalogue.route("loewner"), dc, 2, measured)
-    ref = ho.design(dc.data, dc.reference, dc.sampling_time, 2, target="note")  # the note's data
+    res = catalogue.build_example(catalogue.route("note-loewner"), dc, 2, measured)
+    ref = ho.design(
+        dc.data, dc.reference, dc.sampling_time, order=2, target="note"
+    )  # the note's data
     np.testing.assert_allclose(res.controller.num[0][0], ref.controller.num[0][0], rtol=1e-12)
 
 
 def test_catalogue_import_is_light():
     code = (
-        "import sys, hlddc_opt.catalogue; "
+        "import sys, hlddc_opt.studies.catalogue; "
         "print(sorted(m for m in ('control', 'cvxpy', 'casadi', 'matplotlib') "
         "if m in sys.modules))"
     )

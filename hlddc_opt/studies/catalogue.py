@@ -4,9 +4,13 @@ A route is ``(label, method, options)``: ``method`` is ``"note"`` (a controller
 printed in the note), ``"tustin"`` (the L-DDC-then-Tustin baseline,
 :func:`~hlddc_opt.tustin_baseline`) or a :func:`~hlddc_opt.design` method, and
 ``options`` are the keyword options of that call. Two targets recur: the note's
-(:data:`NOTE_TARGET`: aliasing 0, the note's sampled reference) and the
-aliasing-aware one (:data:`AWARE_TARGET`: the exact ``P_d⁻`` from the data and the
-ZOH-sampled reference, labels ending in ``-aa``).
+(:data:`NOTE_TARGET`: aliasing 0, the note's sampled reference, labels starting with
+``note-``) and the exact one (:data:`AWARE_TARGET`: the exact ``P_d⁻`` from the data
+and the ZOH-sampled reference, labels starting with ``exact-``). A label is never a
+method name: ``"note-convex"`` is ``design(method="convex", target="note")``, and
+``design(method="convex")`` itself, with every choice left to the data, is
+``"default"``. The weight or objective follows: ``-relative`` (``weight="relative"``),
+``-mm`` (``weight="model_matching"``), ``-tracking`` (``objective="tracking"``).
 
 :func:`build` makes a design from a route on given data; :func:`build_example`
 does it for one of the note's examples, with the data and grid each route uses
@@ -24,9 +28,9 @@ if TYPE_CHECKING:
     import control as ct
     from numpy.typing import ArrayLike
 
-    from .data import FrequencyData
-    from .examples import Example
-    from .synthesis import DesignResult
+    from ..data import FrequencyData
+    from ..examples import Example
+    from ..synthesis import DesignResult
 
 __all__ = [
     "AWARE_TARGET",
@@ -105,53 +109,49 @@ def _route(label: str, method: str, *options: Mapping[str, Any]) -> Route:
     return Route(label, method, merged)
 
 
-#: Every route, by label. Two are there under two names, so that each output keeps
-#: its own: ``"tustin"`` (sweeps) is ``"tustin (ours)"`` (demo, paper), and
-#: ``"convex-aa mm"`` (demo) is ``"convex-aa (mm weight)"`` (paper).
+#: Every route, by label (one label each).
 ROUTES: tuple[Route, ...] = (
     _route("tustin (note)", "note", {"controller": "tustin_note"}),
-    _route("tustin (ours)", "tustin"),
     _route("hlddc (note)", "note", {"controller": "hlddc_note"}),
     _route("tustin", "tustin"),
-    _route("loewner", "loewner", NOTE_TARGET),
-    _route("convex", "convex", NOTE_TARGET),
-    _route("nonlinear", "nonlinear", NOTE_TARGET),
-    _route("loewner-aa", "loewner", AWARE_TARGET),
-    _route("convex-aa", "convex", AWARE_TARGET, _REL),
-    _route("nonlinear-aa", "nonlinear", AWARE_TARGET, _REL),
+    _route("note-loewner", "loewner", NOTE_TARGET),
+    _route("note-convex", "convex", NOTE_TARGET),
+    _route("note-nonlinear", "nonlinear", NOTE_TARGET),
+    _route("exact-loewner", "loewner", AWARE_TARGET),
+    _route("exact-convex-relative", "convex", AWARE_TARGET, _REL),
+    _route("exact-nonlinear-relative", "nonlinear", AWARE_TARGET, _REL),
     _route("default", "default"),
-    _route("tracking", "convex", AWARE_TARGET, _TRACK),
-    _route("tracking-nl", "nonlinear", AWARE_TARGET, _TRACK),
-    _route("convex-aa mm", "convex", AWARE_TARGET, _MM),
-    _route("convex (mm weight)", "convex", NOTE_TARGET, _MM),
-    _route("convex-aa (mm weight)", "convex", AWARE_TARGET, _MM),
-    _route("nonlinear-aa (mm weight)", "nonlinear", AWARE_TARGET, _MM),
+    _route("exact-convex-tracking", "convex", AWARE_TARGET, _TRACK),
+    _route("exact-nonlinear-tracking", "nonlinear", AWARE_TARGET, _TRACK),
+    _route("note-convex-mm", "convex", NOTE_TARGET, _MM),
+    _route("exact-convex-mm", "convex", AWARE_TARGET, _MM),
+    _route("exact-nonlinear-mm", "nonlinear", AWARE_TARGET, _MM),
 )
 
 #: The routes of a sampling-period sweep (:func:`hlddc_opt.sampling_sweep`).
 SWEEP = (
     "tustin",
-    "loewner",
-    "convex",
-    "nonlinear",
-    "loewner-aa",
-    "convex-aa",
-    "nonlinear-aa",
+    "note-loewner",
+    "note-convex",
+    "note-nonlinear",
+    "exact-loewner",
+    "exact-convex-relative",
+    "exact-nonlinear-relative",
     "default",
-    "tracking",
+    "exact-convex-tracking",
 )
 #: The rows of ``hlddc demo``, in order.
 DEMO = (
     "tustin (note)",
-    "tustin (ours)",
+    "tustin",
     "hlddc (note)",
-    "loewner",
-    "loewner-aa",
-    "convex",
-    "convex-aa",
-    "nonlinear",
-    "nonlinear-aa",
-    "convex-aa mm",
+    "note-loewner",
+    "exact-loewner",
+    "note-convex",
+    "exact-convex-relative",
+    "note-nonlinear",
+    "exact-nonlinear-relative",
+    "exact-convex-mm",
     "default",
 )
 
@@ -177,8 +177,8 @@ def route(label: str) -> Route:
 
     Examples
     --------
-    >>> from hlddc_opt import catalogue
-    >>> r = catalogue.route("convex-aa")
+    >>> from hlddc_opt.studies import catalogue
+    >>> r = catalogue.route("exact-convex-relative")
     >>> r.method, r.options
     ('convex', {'aliasing': 'auto', 'reference_sampling': 'zoh', 'weight': 'relative'})
     """
@@ -261,19 +261,21 @@ def build(
     """
     # imported here: the catalogue is read by `hlddc --help`, which must not load
     # python-control and the solvers
-    from .synthesis import design, tustin_baseline
+    from ..synthesis import design, tustin_baseline
 
     if spec.method == "note":
         raise ValueError(f"route {spec.label!r} is a controller printed in the note.")
     if spec.method == "tustin":
         lddc = data.thin(200) if lddc_data is None else lddc_data
-        return tustin_baseline(lddc, reference, sampling_time, order, **spec.options, **options)
+        return tustin_baseline(
+            lddc, reference, sampling_time, order=order, **spec.options, **options
+        )
     return design(
         data,
         reference,
         sampling_time,
-        order,
-        None if spec.method == "default" else spec.method,
+        order=order,
+        method=None if spec.method == "default" else spec.method,
         grid=grid,
         **spec.options,
         **options,

@@ -13,23 +13,23 @@ from numpy.testing import assert_allclose
 
 import hlddc_opt as ho
 from hlddc_opt import cli, synthesis
-from hlddc_opt import demo as demo_module
-from hlddc_opt.catalogue import EXAMPLE_ORDERS
+from hlddc_opt.cli import demo as demo_module
 from hlddc_opt.export import from_json, read_sos_csv
 from hlddc_opt.io import write_frequency_data_csv, write_frequency_data_npz
+from hlddc_opt.studies.catalogue import EXAMPLE_ORDERS
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 DEMO_LABELS = [
     "tustin (note)",
-    "tustin (ours)",
+    "tustin",
     "hlddc (note)",
-    "loewner",
-    "loewner-aa",
-    "convex",
-    "convex-aa",
-    "nonlinear",
-    "nonlinear-aa",
-    "convex-aa mm",
+    "note-loewner",
+    "exact-loewner",
+    "note-convex",
+    "exact-convex-relative",
+    "note-nonlinear",
+    "exact-nonlinear-relative",
+    "exact-convex-mm",
     "default",
 ]
 FIGURES = ("step_response", "frequency_response", "singular_values", "interpolation_error")
@@ -149,7 +149,8 @@ def test_demo_report_json_matches_the_table(demo, dc):
     by = {d["label"]: d for d in doc["designs"]}
     assert list(by) == DEMO_LABELS
     table = proc.stdout.splitlines()[3 : 3 + len(DEMO_LABELS)]
-    rows = {x[:18].strip(): x[18:].split() for x in table}
+    width = proc.stdout.splitlines()[1].index("stable") - 1  # the design column
+    rows = {x[:width].strip(): x[width:].split() for x in table}
     for label, entry in by.items():
         if not entry["available"]:  # a refinement not available in this installation
             assert entry["failure"].startswith("n/a")
@@ -166,7 +167,7 @@ def test_demo_report_json_matches_the_table(demo, dc):
     np.testing.assert_allclose(by["tustin (note)"]["controller"]["num"], [2.751, 1.607, -0.09104])
     np.testing.assert_allclose(by["hlddc (note)"]["controller"]["den"], [1.0, -0.1295, -0.8705])
     # the aliasing-aware Loewner design is the best of the non-refined ones (DESIGN.md §4)
-    assert by["loewner-aa"]["metrics"]["ise"] < 0.1 * by["tustin (ours)"]["metrics"]["ise"]
+    assert by["exact-loewner"]["metrics"]["ise"] < 0.1 * by["tustin"]["metrics"]["ise"]
     assert doc["inputs"]["order"] == 2
     assert doc["inputs"]["sampling_time"] == dc.sampling_time
 
@@ -208,11 +209,11 @@ def test_demo_refinement_rows_are_guarded(monkeypatch, dc, exc):
 
     monkeypatch.setattr(synthesis, "design", fake_design)  # what catalogue.build calls
     designs = {d.label: d for d in demo_module.demo_designs(dc, 2, dc.measured_data(200))}
-    cand = demo_module._candidate(*designs["convex-aa"])
+    cand = demo_module._candidate(*designs["exact-convex-relative"])
     assert not cand.available
     assert cand.failure.startswith("n/a (failed")
     with pytest.raises(type(exc)):  # the Loewner rows are not guarded: a bug must show
-        demo_module._candidate(*designs["loewner"])
+        demo_module._candidate(*designs["note-loewner"])
 
 
 # ----------------------------------------------------------------------- design
@@ -238,7 +239,7 @@ def test_design_without_plant_model(files, tmp_path, capsys):
     assert doc["inputs"]["data_file"] == str(d / "flex.csv")
     assert doc["inputs"]["plant_model"] is None
     design = doc["designs"][-1]
-    assert design["label"] == "convex-aa"
+    assert design["label"] == "exact-convex"
     assert design["metrics"] is None
     assert design["loop_check"]["stable"] is True
     # the target on the data below 0.95 π/T (at most 500 of them)
@@ -261,12 +262,12 @@ def test_design_with_plant_model(files, tmp_path, capsys):
         assert (out / name).stat().st_size > 0, name
     doc = strict_json(out / "report.json")
     design = doc["designs"][-1]
-    assert design["label"] == "loewner-aa"
+    assert design["label"] == "exact-loewner"
     assert design["metrics"]["stable"] is True
     assert design["metrics"]["ise"] < 1e-3
     assert design["loop_check"]["stable"] is True
     assert doc["inputs"]["plant_model_spec"] == files["flex_plant"]
-    table_row = next(x for x in cap.out.splitlines() if x.startswith("loewner-aa "))
+    table_row = next(x for x in cap.out.splitlines() if x.startswith("exact-loewner "))
     assert f"{design['metrics']['ise']:.3e}" in table_row
 
 
@@ -380,15 +381,15 @@ def test_sweep_writes_json_and_png(files, tmp_path, capsys):
     out = tmp_path / "sweep"
     rc = cli.main(
         ["sweep", "--data", str(files["dir"] / "dc.csv"), "--reference", files["dc_ref"],
-         "--order", "2", "--periods", "0.9", "--methods", "tustin,loewner-aa",
+         "--order", "2", "--periods", "0.9", "--methods", "tustin,exact-loewner",
          "--out", str(out)]
     )  # fmt: skip
     cap = capsys.readouterr()
     assert rc == 0, cap.err
-    assert "loewner-aa" in cap.out
+    assert "exact-loewner" in cap.out
     assert "data-based loop check" in cap.out
     doc = strict_json(out / "sweep.json")
-    assert [r["label"] for r in doc["rows"]] == ["tustin", "loewner-aa"]
+    assert [r["label"] for r in doc["rows"]] == ["tustin", "exact-loewner"]
     assert doc["inputs"]["periods"] == [0.9]
     assert (out / "sweep.png").read_bytes()[:4] == b"\x89PNG"
 

@@ -7,7 +7,7 @@ plant model when one is given, else by the data-based Nyquist check), the step
 metrics and the interpolation errors on the note's target and on the
 aliasing-aware target. A design that fails is a row with its error message, not
 an exception. The designs can run in parallel, on any ``concurrent.futures``
-executor (a process pool, a Dask cluster: :mod:`hlddc_opt.parallel`), with the
+executor (a process pool, a Dask cluster: :mod:`hlddc_opt.studies.parallel`), with the
 same rows as a serial run.
 """
 
@@ -24,18 +24,19 @@ import control as ct
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._json import jsonable
-from .analysis.assess import Assessment, Candidate, Target, _assess_one
-from .analysis.sampled import evaluate
+from .. import defaults
+from .._json import PlainData, jsonable
+from ..analysis.assess import Assessment, Candidate, Target, _assess_one
+from ..analysis.sampled import evaluate
+from ..data import FrequencyData, as_frequency_data, check_sampling_time, target_grid
+from ..ideal import ideal_discrete
+from ..loop import loop_plant
 from .catalogue import AWARE_TARGET, NOTE_TARGET, ROUTES, SWEEP, Route, build, routes
-from .data import FrequencyData, as_frequency_data, check_sampling_time
-from .ideal import ideal_discrete
-from .loop import loop_plant
 from .parallel import map_tasks
 
-__all__ = ["DEFAULT_METHODS", "SweepResult", "SweepRow", "sampling_sweep", "target_grid"]
+__all__ = ["DEFAULT_METHODS", "SweepResult", "SweepRow", "sampling_sweep"]
 
-#: (label, method, options) of the sweep (:data:`hlddc_opt.catalogue.SWEEP`): the
+#: (label, method, options) of the sweep (:data:`hlddc_opt.studies.catalogue.SWEEP`): the
 #: note's target and the aliasing-aware one.
 DEFAULT_METHODS: tuple[Route, ...] = routes(SWEEP)
 
@@ -49,58 +50,8 @@ _TARGETS = (
 _LOOP_POINTS = 2000
 
 
-def target_grid(
-    data: FrequencyData, sampling_time: float, n: int = 50, *, low: float | None = None
-) -> NDArray[np.float64]:
-    """`n` data frequencies in ``[low, 0.95 π/T)``, log-uniformly spread (no interpolation).
-
-    The note's rule (n log-spaced points up to ``0.95 ω_N``) applied to measured
-    data: the nearest data frequency to each log-spaced point, without repeats.
-
-    Parameters
-    ----------
-    data : FrequencyData
-        Continuous plant data.
-    sampling_time : float
-        Sampling period T (s).
-    n : int, optional
-        Number of frequencies.
-    low : float, optional
-        Lowest frequency (rad/s); default: the lowest data frequency.
-
-    Returns
-    -------
-    ndarray
-        At most `n` data frequencies, increasing (all of them when there are
-        fewer).
-
-    Raises
-    ------
-    ValueError
-        When no data frequency lies below ``0.95 π/T``.
-
-    Examples
-    --------
-    >>> import numpy as np, hlddc_opt as ho
-    >>> d = ho.FrequencyData(np.logspace(-2, 2, 41), np.ones(41))
-    >>> ho.target_grid(d, 1.0, 3)
-    array([0.01      , 0.15848932, 2.51188643])
-    """
-    top = 0.95 * np.pi / sampling_time
-    avail = data.omega[data.omega < top]
-    if low is not None:
-        avail = avail[avail >= low]
-    if avail.size == 0:
-        raise ValueError(f"`data` has no frequency below 0.95 π/T = {top:.4g} rad/s.")
-    if avail.size <= n:
-        return avail
-    wanted = np.logspace(np.log10(avail[0]), np.log10(avail[-1]), n)
-    idx = np.unique(np.abs(np.log(avail)[:, None] - np.log(wanted)[None, :]).argmin(axis=0))
-    return avail[idx]
-
-
 @dataclass(frozen=True)
-class SweepRow:
+class SweepRow(PlainData):
     """One design at one period (JSON-friendly; NaN where not applicable).
 
     Attributes
@@ -108,7 +59,7 @@ class SweepRow:
     sampling_time : float
         The period T (s).
     label, method : str
-        The route's label and method (:mod:`hlddc_opt.catalogue`).
+        The route's label and method (:mod:`hlddc_opt.studies.catalogue`).
     ok : bool
         Whether the design was made; `error` says why not.
     error : str or None
@@ -230,7 +181,7 @@ def _as_methods(methods: Sequence) -> list[Route]:
                 names = [d.label for d in DEFAULT_METHODS]
                 raise ValueError(
                     f"`methods`: unknown label {m!r}; known: {names} and the designs of "
-                    "hlddc_opt.catalogue.ROUTES."
+                    "hlddc_opt.studies.catalogue.ROUTES."
                 )
             out.append(match[0])
         else:
@@ -247,7 +198,7 @@ def sampling_sweep(
     order: int,
     methods: Sequence = DEFAULT_METHODS,
     plant: ct.LTI | None = None,
-    grid_points: int = 50,
+    grid_points: int = defaults.SWEEP_GRID,
     grid_low: float | None = None,
     lddc_data: FrequencyData | None = None,
     design_options: dict | None = None,
@@ -258,7 +209,7 @@ def sampling_sweep(
     """Design with every method at every sampling period and measure the loops.
 
     Each (period, method) design and its assessment is one task of
-    :func:`~hlddc_opt.parallel.map_tasks`: with an `executor` they run in
+    :func:`~hlddc_opt.studies.parallel.map_tasks`: with an `executor` they run in
     parallel, and the rows are the same as in a serial run, in the same order
     (every number but the wall time `design_time`). What the designs of one
     period share (target grid, targets, the discrete plant of the loop check)
@@ -300,7 +251,7 @@ def sampling_sweep(
     executor : concurrent.futures.Executor, optional
         Where the tasks run, e.g. ``ProcessPoolExecutor(2)`` or
         ``dask.distributed.Client(...).get_executor()``
-        (:func:`~hlddc_opt.parallel.dask_executor`); default: serially here.
+        (:func:`~hlddc_opt.studies.parallel.dask_executor`); default: serially here.
         The inputs travel to it by pickle.
 
     Returns
@@ -312,10 +263,10 @@ def sampling_sweep(
     >>> import hlddc_opt as ho
     >>> ex = ho.examples.dc_motor()
     >>> res = ho.sampling_sweep(ex.measured_data(300), ex.reference, [0.5, 1.0], order=2,
-    ...                         methods=["tustin", "loewner-aa"], plant=ex.plant)
+    ...                         methods=["tustin", "exact-loewner"], plant=ex.plant)
     >>> [(r.sampling_time, r.label, r.ok, bool(r.stable)) for r in res.rows]
-    [(0.5, 'tustin', True, True), (0.5, 'loewner-aa', True, True),
-     (1.0, 'tustin', True, True), (1.0, 'loewner-aa', True, True)]
+    [(0.5, 'tustin', True, True), (0.5, 'exact-loewner', True, True),
+     (1.0, 'tustin', True, True), (1.0, 'exact-loewner', True, True)]
     """
     data = as_frequency_data(data, "data", continuous=True)
     periods = [check_sampling_time(t, "periods") for t in np.atleast_1d(periods)]

@@ -30,7 +30,7 @@ def dc_refined(dc, dc_measured):
     for kind, opts in (("note", {}), ("exact", EXACT)):
         for method in ("loewner", "convex", "nonlinear"):
             out[kind, method] = ho.design(
-                dc_measured, dc.reference, T, 2, method, grid=dc.omega, **opts
+                dc_measured, dc.reference, T, order=2, method=method, grid=dc.omega, **opts
             )
     out["tustin"] = ho.tustin_baseline(dc.data_lddc, dc.reference, T)
     return out
@@ -84,7 +84,7 @@ def test_flexible_transmission_refinements_no_worse_than_loewner(flex):
     T = flex.sampling_time
     data = flex.measured_data(2000)
     designs = {
-        m: ho.design(data, flex.reference, T, 8, m, grid=flex.omega, **EXACT)
+        m: ho.design(data, flex.reference, T, order=8, method=m, grid=flex.omega, **EXACT)
         for m in ("loewner", "convex", "nonlinear")
     }
     ev = {m: ho.evaluate(flex.plant, flex.reference, r.controller) for m, r in designs.items()}
@@ -98,8 +98,8 @@ def test_flexible_transmission_refinements_no_worse_than_loewner(flex):
 
 def test_results_are_reproducible(dc, dc_measured):
     T = dc.sampling_time
-    a = ho.design(dc_measured, dc.reference, T, 2, "convex", grid=dc.omega, **EXACT)
-    b = ho.design(dc_measured, dc.reference, T, 2, "convex", grid=dc.omega, **EXACT)
+    a = ho.design(dc_measured, dc.reference, T, order=2, method="convex", grid=dc.omega, **EXACT)
+    b = ho.design(dc_measured, dc.reference, T, order=2, method="convex", grid=dc.omega, **EXACT)
     np.testing.assert_array_equal(a.controller.num[0][0], b.controller.num[0][0])
     np.testing.assert_array_equal(a.controller.den[0][0], b.controller.den[0][0])
 
@@ -162,12 +162,26 @@ def test_partial_fraction_basis_is_orthonormal():
 def test_structure_options(dc, dc_measured):
     T = dc.sampling_time
     sp = ho.design(
-        dc_measured, dc.reference, T, 2, "convex", grid=dc.omega, strictly_proper=True, **EXACT
+        dc_measured,
+        dc.reference,
+        T,
+        order=2,
+        method="convex",
+        grid=dc.omega,
+        strictly_proper=True,
+        **EXACT,
     )
     assert abs(sp.controller.num[0][0][0]) < 1e-14 or len(sp.controller.num[0][0]) < 3
     assert abs(np.asarray(sp.system.D)[0, 0]) < 1e-12
     no_int = ho.design(
-        dc_measured, dc.reference, T, 2, "convex", grid=dc.omega, integrator=False, **EXACT
+        dc_measured,
+        dc.reference,
+        T,
+        order=2,
+        method="convex",
+        grid=dc.omega,
+        integrator=False,
+        **EXACT,
     )
     assert np.min(np.abs(no_int.poles - 1.0)) > 1e-6
     assert ho.needs_integrator(dc.reference, dc_measured)
@@ -176,7 +190,9 @@ def test_structure_options(dc, dc_measured):
 def test_model_matching_objective_and_weight(dc, dc_measured):
     T = dc.sampling_time
     for opts in ({"objective": "model_matching"}, {"weight": "model_matching"}):
-        res = ho.design(dc_measured, dc.reference, T, 2, "convex", grid=dc.omega, **EXACT, **opts)
+        res = ho.design(
+            dc_measured, dc.reference, T, order=2, method="convex", grid=dc.omega, **EXACT, **opts
+        )
         assert res.refinement.final_objective <= res.refinement.initial_objective
         assert ho.evaluate(dc.plant, dc.reference, res.controller).stable
 
@@ -195,9 +211,11 @@ def test_refinement_option_errors(dc, dc_measured):
         ({"max_iter": 0}, "max_iter"),
     ):
         with pytest.raises(ValueError, match=match):
-            ho.design(dc_measured, dc.reference, T, 2, "convex", **common, **bad)
+            ho.design(dc_measured, dc.reference, T, order=2, method="convex", **common, **bad)
     with pytest.raises(TypeError, match="unexpected keyword"):
-        ho.design(dc_measured, dc.reference, T, 2, "convex", stability_radiuss=0.9, **common)
+        ho.design(
+            dc_measured, dc.reference, T, order=2, method="convex", stability_radiuss=0.9, **common
+        )
 
 
 def test_no_stabilising_controller_is_an_error(dc, dc_measured):
@@ -235,7 +253,9 @@ def test_failed_convex_solve_raises(dc, dc_measured, monkeypatch):
 
     monkeypatch.setattr(convex_mod._QP, "solve", fail)
     with pytest.raises(ho.RefinementError, match="infeasible"):
-        ho.design(dc_measured, dc.reference, dc.sampling_time, 2, "convex", grid=dc.omega)
+        ho.design(
+            dc_measured, dc.reference, dc.sampling_time, order=2, method="convex", grid=dc.omega
+        )
 
 
 def test_failed_ipopt_solve_keeps_the_convex_result(dc, dc_measured, monkeypatch):
@@ -250,8 +270,12 @@ def test_failed_ipopt_solve_keeps_the_convex_result(dc, dc_measured, monkeypatch
     # issue 9: one failed solver does not abort the design; the verified convex
     # result is returned, with a warning and the failure in the status
     with pytest.warns(ho.RefinementWarning, match="IPOPT failed"):
-        res = ho.design(dc_measured, dc.reference, dc.sampling_time, 2, "nonlinear", grid=dc.omega)
-    convex = ho.design(dc_measured, dc.reference, dc.sampling_time, 2, "convex", grid=dc.omega)
+        res = ho.design(
+            dc_measured, dc.reference, dc.sampling_time, order=2, method="nonlinear", grid=dc.omega
+        )
+    convex = ho.design(
+        dc_measured, dc.reference, dc.sampling_time, order=2, method="convex", grid=dc.omega
+    )
     assert "Infeasible_Problem_Detected (convex result kept)" in res.refinement.status
     np.testing.assert_allclose(res.controller.num[0][0], convex.controller.num[0][0], rtol=1e-12)
 
@@ -259,14 +283,16 @@ def test_failed_ipopt_solve_keeps_the_convex_result(dc, dc_measured, monkeypatch
 def test_early_stops_warn(dc, dc_measured):
     T = dc.sampling_time
     with pytest.warns(ho.RefinementWarning, match="max_iter"):
-        ho.design(dc_measured, dc.reference, T, 2, "convex", grid=dc.omega, max_iter=1)
+        ho.design(
+            dc_measured, dc.reference, T, order=2, method="convex", grid=dc.omega, max_iter=1
+        )
     with pytest.warns(ho.RefinementWarning, match="IPOPT stopped early"):
         ho.design(
             dc_measured,
             dc.reference,
             T,
-            2,
-            "nonlinear",
+            order=2,
+            method="nonlinear",
             grid=dc.omega,
             solver_options={"max_iter": 1, "acceptable_iter": 0, "tol": 1e-14},
         )
@@ -274,7 +300,9 @@ def test_early_stops_warn(dc, dc_measured):
 
 def test_data_below_nyquist_warn_that_the_loop_guarantee_is_approximate(dc):
     with pytest.warns(ho.LoopGuaranteeWarning, match="approximate"):
-        res = ho.design(dc.data, dc.reference, dc.sampling_time, 2, "convex", target="note")
+        res = ho.design(
+            dc.data, dc.reference, dc.sampling_time, order=2, method="convex", target="note"
+        )
     assert res.refinement.guarantees["loop"].startswith("approximate")
 
 

@@ -266,7 +266,7 @@ def test_cli_design_mimo_with_plant_model(tank_files, tmp_path, capsys):
     cap = capsys.readouterr()
     assert rc == 0, cap.err
     assert "ISE r1    ISE r2     inter" in cap.out
-    row = next(x for x in cap.out.splitlines() if x.startswith("loewner-aa"))
+    row = next(x for x in cap.out.splitlines() if x.startswith("exact-loewner"))
     assert row.split()[1] == "True"  # the exact loop (printed G−) is stable
     assert row.split()[-1] == "yes"  # and so is the data-based det(I + L) check
     doc = json.loads((out / "report.json").read_text())
@@ -290,7 +290,7 @@ def test_cli_design_mimo_npz_without_plant_model(tank_files, capsys):
     cap = capsys.readouterr()
     assert rc == 0, cap.err
     assert "stable..u_max: need a plant model (--plant-model)" in cap.out
-    row = next(x for x in cap.out.splitlines() if x.startswith("loewner-aa"))
+    row = next(x for x in cap.out.splitlines() if x.startswith("exact-loewner"))
     assert row.split()[-1] == "yes"  # det(I + L) from the data alone
     assert "loop: data-based discrete Nyquist check on det(I + L)" in cap.out
     assert "state space, 4 states, 2x2" in cap.out

@@ -14,7 +14,7 @@ from hlddc_opt.analysis import Candidate, Target, assess
 @pytest.fixture(scope="module")
 def assessed(dc):
     measured = dc.measured_data(400)
-    res = ho.design(dc.data, dc.reference, dc.sampling_time, 2, target="note")
+    res = ho.design(dc.data, dc.reference, dc.sampling_time, order=2, target="note")
     target = Target("note", "the note's target", "e", res.target)
     cands = [
         Candidate.from_result("loewner", res),
@@ -28,7 +28,6 @@ def assessed(dc):
         plant=dc.plant,
         data=measured,
         targets=[target],
-        loop_points=4000,
     )
     return measured, res, out
 
@@ -53,7 +52,7 @@ def test_same_numbers_as_the_single_tools(assessed, dc):
     a = out[0]
     ev = ho.evaluate(dc.plant, dc.reference, res.controller)
     assert a.evaluation.ise == pytest.approx(ev.ise, rel=1e-12)
-    chk = ho.loop_check(measured, res.controller)  # n = 4000, as assessed
+    chk = ho.loop_check(measured, res.controller)  # the same grid as assessed
     assert a.loop.stable == chk.stable
     assert a.loop.winding == chk.winding
     assert a.loop.modulus_margin == pytest.approx(chk.modulus_margin, rel=1e-12)

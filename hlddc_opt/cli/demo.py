@@ -1,6 +1,6 @@
 """The demo: the note's example designed every way, assessed and reported (``hlddc demo``).
 
-:func:`run_demo` makes every row of :data:`hlddc_opt.catalogue.DEMO` for one of the
+:func:`run_demo` makes every row of :data:`hlddc_opt.studies.catalogue.DEMO` for one of the
 note's examples (the note's printed controllers, our Tustin baseline, the Loewner
 design on the note's target and on the aliasing-aware one, the convex and
 nonlinear refinements), measures them all with
@@ -19,19 +19,18 @@ from typing import Any, NamedTuple
 import control as ct
 import numpy as np
 
-from .analysis.assess import Assessment, Candidate, Target, assess
-from .catalogue import AWARE_TARGET, DEMO, EXAMPLE_ORDERS, Route, build_example, routes
-from .data import FrequencyData
-from .examples import Example, dc_motor, flexible_transmission
-from .ideal import ideal_discrete
-from .report.write import (
+from ..analysis.assess import Assessment, Candidate, Target, assess
+from ..data import FrequencyData, target_grid
+from ..examples import Example, dc_motor, flexible_transmission
+from ..ideal import ideal_discrete
+from ..report.write import (
     ReportFiles,
     data_summary,
     model_summary,
     write_controller_files,
     write_report,
 )
-from .sweep import target_grid
+from ..studies.catalogue import AWARE_TARGET, DEMO, EXAMPLE_ORDERS, Route, build_example, routes
 
 __all__ = [
     "DEMO_ORDERS",
@@ -103,7 +102,7 @@ def _demo_grid(ex: Example, measured: FrequencyData) -> np.ndarray:
 
 
 def demo_designs(ex: Example, order: int, measured: FrequencyData) -> list[DemoDesign]:
-    """Every design the demo compares, in one place (:data:`hlddc_opt.catalogue.DEMO`).
+    """Every design the demo compares, in one place (:data:`hlddc_opt.studies.catalogue.DEMO`).
 
     Parameters
     ----------

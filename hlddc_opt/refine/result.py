@@ -1,22 +1,19 @@
-"""What the SISO and MIMO refinement drivers share: the result, the radius, the loop data."""
+"""The refinement's result, and the stability radius it resolves."""
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass, field
-from typing import Any
 
 import control as ct
 import numpy as np
 from numpy.typing import NDArray
 
-from ..data import FrequencyData, as_frequency_data
-from ..exceptions import LoopGuaranteeWarning
-from ..loop import LoopCheck, loop_plant
-from .options import RefineOptions
+from .. import defaults
+from .._json import jsonable
+from ..loop import LoopCheck
 from .structure import Structure
 
-__all__ = ["DECAY_FRACTION", "RefinementResult", "loop_data", "resolve_radius"]
+__all__ = ["RefinementResult", "resolve_radius"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -92,33 +89,32 @@ class RefinementResult:
         return 1.0 - self.final_objective / self.initial_objective
 
     def to_dict(self) -> dict:
-        """The scalar story of the solve as plain data."""
-        return {
-            "method": self.method,
-            "objective": self.objective,
-            "initial_objective": self.initial_objective,
-            "final_objective": self.final_objective,
-            "improvement": self.improvement,
-            "iterations": self.iterations,
-            "status": self.status,
-            "solver": self.solver,
-            "solve_time": self.solve_time,
-            "run_time": self.run_time,
-            "stability_radius": self.stability_radius,
-            "integrator": self.structure.integrator,
-            "strictly_proper": self.structure.strictly_proper,
-            "guarantees": dict(self.guarantees),
-            "central": self.central,
-            "central_failures": [list(f) for f in self.central_failures],
-        }
-
-
-#: ``σ`` of ``stability_radius="auto"``, relative to the reference's slowest pole
-DECAY_FRACTION = 0.02
+        """The scalar story of the solve as plain data (JSON-serialisable)."""
+        return jsonable(
+            {
+                "method": self.method,
+                "objective": self.objective,
+                "initial_objective": self.initial_objective,
+                "final_objective": self.final_objective,
+                "improvement": self.improvement,
+                "iterations": self.iterations,
+                "status": self.status,
+                "solver": self.solver,
+                "solve_time": self.solve_time,
+                "run_time": self.run_time,
+                "stability_radius": self.stability_radius,
+                "integrator": self.structure.integrator,
+                "strictly_proper": self.structure.strictly_proper,
+                "guarantees": dict(self.guarantees),
+                "central": self.central,
+                "central_failures": [list(f) for f in self.central_failures],
+            }
+        )
 
 
 def resolve_radius(radius: float | str, reference: ct.LTI | None, sampling_time: float) -> float:
-    """``stability_radius``, ``"auto"`` resolved: ``e^{−σT}``, ``σ = 0.02 min|p(M)|``.
+    """``stability_radius``, ``"auto"`` resolved: ``e^{−σT}``, ``σ = 0.02 min|p(M)|``
+    (:data:`hlddc_opt.defaults.DECAY_FRACTION`).
 
     Parameters
     ----------
@@ -138,49 +134,5 @@ def resolve_radius(radius: float | str, reference: ct.LTI | None, sampling_time:
     poles = np.atleast_1d(ct.poles(reference)) if reference is not None else np.zeros(0)
     if poles.size == 0:
         return 0.98
-    sigma = DECAY_FRACTION * float(np.min(np.abs(poles)))
-    return float(np.clip(np.exp(-sigma * sampling_time), 0.5, 1.0 - 1e-7))
-
-
-def loop_data(
-    plant: FrequencyData | None, sampling_time: float, opts: RefineOptions, feedthrough: Any
-) -> tuple[bool, FrequencyData | None, bool, list[str]]:
-    """Whether the loop condition is on, and ``P_d⁻`` on the dense grid, exact or why not.
-
-    Parameters
-    ----------
-    plant : FrequencyData or None
-        Continuous plant data.
-    sampling_time : float
-        T (s).
-    opts : RefineOptions
-        ``loop`` and ``loop_grid_size``.
-    feedthrough : float or None
-        Known plant feedthrough.
-
-    Returns
-    -------
-    loop_on : bool
-    plant_discrete : FrequencyData or None
-    exact : bool
-    reasons : list of str
-
-    Warns
-    -----
-    LoopGuaranteeWarning
-        The loop condition can only be approximate.
-    """
-    loop_on = plant is not None if opts.loop == "auto" else bool(opts.loop)
-    if not loop_on:
-        return False, None, False, []
-    if plant is None:
-        raise ValueError("`loop=True` needs the continuous plant data `plant`.")
-    plant = as_frequency_data(plant, "plant", continuous=True)
-    pd, reasons = loop_plant(plant, sampling_time, n=opts.loop_grid_size, feedthrough=feedthrough)
-    if reasons:
-        warnings.warn(
-            "the closed-loop stability guarantee is approximate: " + "; ".join(reasons),
-            LoopGuaranteeWarning,
-            stacklevel=4,  # the caller of refine()
-        )
-    return True, pd, not reasons, reasons
+    sigma = defaults.DECAY_FRACTION * float(np.min(np.abs(poles)))
+    return float(np.clip(np.exp(-sigma * sampling_time), defaults.LOWER_RADIUS, 1.0 - 1e-7))

@@ -10,10 +10,10 @@ are printed as ``hlddc: warning: ...`` lines at the end of the run.
 :mod:`hlddc_opt.samples`). ``--export c,sos,json`` (with ``--out``) writes the
 controller's files beside the report
 (:func:`hlddc_opt.report.write.write_controller_files`); for ``demo``, those of
-its best design (:func:`hlddc_opt.demo.best_design`).
+its best design (:func:`hlddc_opt.cli.demo.best_design`).
 
 This module is argparse and :func:`main` only: the demo lives in
-:mod:`hlddc_opt.demo`, the designs in :mod:`hlddc_opt.catalogue`, the tables and
+:mod:`hlddc_opt.cli.demo`, the designs in :mod:`hlddc_opt.studies.catalogue`, the tables and
 files in :mod:`hlddc_opt.report`. Those load python-control, the solvers and
 matplotlib, so each command imports them when it runs and ``hlddc --help`` stays
 fast.
@@ -28,7 +28,7 @@ Examples
     hlddc design --data sample:dc-motor --reference "second-order wn=1 zeta=1" \\
         --sampling-time 0.9 --order 2 --out report/ --export c,sos,json
     hlddc sweep --data plant.csv --reference "[1]/[1, 2, 1]" --order 2 \\
-        --period-range 0.1:1:5 --methods tustin,loewner,loewner-aa --out sweep/
+        --period-range 0.1:1:5 --methods tustin,loewner,exact-loewner --out sweep/
     hlddc design --data sample:quadruple-tank \\
         --reference "diag(second-order wn=0.1 zeta=1)" --sampling-time 1 --order 4 \\
         --method loewner --out report/ --export c,json
@@ -50,7 +50,8 @@ import warnings
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from .catalogue import EXAMPLE_ORDERS, SWEEP, design_methods
+from .. import defaults
+from ..studies.catalogue import EXAMPLE_ORDERS, SWEEP, design_methods
 from .commands import (
     EXPORT_KINDS,
     INPUT_ERRORS,
@@ -310,8 +311,8 @@ def _add_design(sub: Any) -> None:
     _grid_argument(
         p,
         None,
-        "target grid: N data frequencies log-spread below 0.95 π/T (default: the data "
-        "below 0.95 π/T, at most 500 of them)",
+        f"target grid: N data frequencies log-spread below {defaults.TARGET_BAND:g} π/T "
+        f"(default: the data below it, at most {defaults.MAX_GRID} of them)",
     )
     _out_argument(p, _REPORT_FILES)
     _export_argument(p, "the controller's files")
@@ -341,7 +342,9 @@ def _add_sweep(sub: Any) -> None:
         metavar="LABELS",
         help="comma-separated labels among " + ", ".join(SWEEP),
     )
-    _grid_argument(p, 50, "target grid size at each period (default 50)")
+    _grid_argument(
+        p, defaults.SWEEP_GRID, f"target grid size at each period (default {defaults.SWEEP_GRID})"
+    )
     where = p.add_mutually_exclusive_group()
     where.add_argument(
         "--workers",

@@ -14,14 +14,14 @@ import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .catalogue import SWEEP, Route, build, route
+from ..studies.catalogue import SWEEP, Route, build, route
 
 if TYPE_CHECKING:
     import control as ct
 
-    from .analysis import Candidate
-    from .data import FrequencyData
-    from .synthesis import DesignResult
+    from ..analysis import Candidate
+    from ..data import FrequencyData
+    from ..synthesis import DesignResult
 
 __all__ = [
     "EXPORT_KINDS",
@@ -91,8 +91,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
         The exit code (0).
     """
     # the demo loads python-control, the solvers and matplotlib: not for `--help`
+    from ..report import comparison_table
     from .demo import DEMO_ORDERS, EXAMPLES, export_best_design, run_demo, write_demo_report
-    from .report import comparison_table
 
     _check_export(args)
     ex = EXAMPLES[args.example]()
@@ -110,9 +110,9 @@ def cmd_demo(args: argparse.Namespace) -> int:
 # ==================================================================== design
 def _read_inputs(args: argparse.Namespace) -> tuple[FrequencyData, ct.LTI, ct.LTI | None]:
     # python-control is loaded by the parsers: imported when a command runs
-    from .io import read_frequency_data
-    from .samples import resolve
-    from .specs import parse_plant, parse_reference
+    from ..io import read_frequency_data
+    from ..samples import resolve
+    from ..specs import parse_plant, parse_reference
 
     data = read_frequency_data(resolve(args.data), units=args.units)  # or sample:NAME
     p, m = data.shape
@@ -154,8 +154,8 @@ def _design_route(args: argparse.Namespace) -> Route:
 
 
 def _label(res: DesignResult) -> str:
-    """The design's row label: its method, ``-aa`` on the exact target."""
-    return res.method + ("-aa" if res.options["aliasing"] != 0 else "")
+    """The design's row label: its target and method (``exact-convex``, ``note-loewner``)."""
+    return ("exact-" if res.options["aliasing"] != 0 else "note-") + res.method
 
 
 def _design_candidates(
@@ -164,8 +164,8 @@ def _design_candidates(
     """The design asked for and the Tustin baseline (which may fail: then a row n/a)."""
     import numpy as np
 
-    from .analysis import Candidate
-    from .sweep import target_grid  # numerical modules: not for `--help`
+    from ..analysis import Candidate
+    from ..data import target_grid  # numerical modules: not for `--help`
 
     T, order = args.sampling_time, args.order
     grid = None if args.grid_points is None else target_grid(data, T, args.grid_points)
@@ -218,7 +218,7 @@ def _inputs(
     command: str, args: argparse.Namespace, data: FrequencyData, reference: ct.LTI
 ) -> dict:
     """What ``report.json`` / ``sweep.json`` record first of a command on a data file."""
-    from .report import data_summary, model_summary  # python-control: not for `--help`
+    from ..report import data_summary, model_summary  # python-control: not for `--help`
 
     return {
         "command": command,
@@ -239,7 +239,7 @@ def _design_inputs(
     res: DesignResult,
 ) -> dict:
     """What ``report.json`` records of a design command."""
-    from .report import model_summary  # python-control: not for `--help`
+    from ..report import model_summary  # python-control: not for `--help`
 
     return {
         **_inputs("design", args, data, reference),
@@ -274,9 +274,9 @@ def cmd_design(args: argparse.Namespace) -> int:
         The exit code (0).
     """
     # the analysis and the report load python-control and matplotlib: not for `--help`
-    from .analysis import Target, assess
+    from ..analysis import Target, assess
+    from ..report import comparison_table, write_report
     from .demo import AA_TARGET_TITLE, NOTE_TARGET_TITLE
-    from .report import comparison_table, write_report
 
     _check_export(args)
     data, reference, plant = _read_inputs(args)
@@ -313,7 +313,7 @@ def cmd_design(args: argparse.Namespace) -> int:
         )
         _print_files(files)
     if args.export:
-        from .report.write import write_controller_files
+        from ..report.write import write_controller_files
 
         meta = {"command": "design", "data_file": args.data, "reference_spec": args.reference}
         meta.update(sampling_time=args.sampling_time, order=res.order, method=res.method)
@@ -328,7 +328,7 @@ def _sweep_executor(args: argparse.Namespace, stack: contextlib.ExitStack) -> An
     """The executor of ``--workers`` / ``--scheduler`` (closed by `stack`), else None."""
     if args.workers is None and args.scheduler is None:
         return None
-    from .parallel import dask_executor  # dask.distributed: only when asked for
+    from ..studies.parallel import dask_executor  # dask.distributed: only when asked for
 
     try:
         return stack.enter_context(dask_executor(args.workers, scheduler=args.scheduler))
@@ -355,8 +355,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         The exit code (0).
     """
     # the sweep and its report load python-control, the solvers and matplotlib
-    from .report import sweep_loop_table, write_sweep
-    from .sweep import sampling_sweep
+    from ..report import sweep_loop_table, write_sweep
+    from ..studies.sweep import sampling_sweep
 
     data, reference, plant = _read_inputs(args)
     if not data.issiso:
@@ -408,7 +408,7 @@ def cmd_samples(args: argparse.Namespace) -> int:
     int
         The exit code (0).
     """
-    from .samples import listing, path  # importlib.resources only: fast
+    from ..samples import listing, path  # importlib.resources only: fast
 
     print(listing() if args.name is None else path(args.name))
     return 0

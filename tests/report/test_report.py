@@ -14,7 +14,7 @@ import hlddc_opt as ho
 from hlddc_opt._json import jsonable, versions
 from hlddc_opt.analysis import Candidate, Target, assess
 from hlddc_opt.report import comparison_table, figures, write_report
-from hlddc_opt.sweep import SweepResult, SweepRow
+from hlddc_opt.studies.sweep import SweepResult, SweepRow
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 FIGURES = ("step_response", "frequency_response", "singular_values", "interpolation_error")
@@ -47,7 +47,7 @@ def report(tmp_path_factory, dc):
     out = tmp_path_factory.mktemp("report")
     T = dc.sampling_time
     measured = dc.measured_data(400)
-    res = ho.design(dc.data, dc.reference, T, 2, target="note")
+    res = ho.design(dc.data, dc.reference, T, order=2, target="note")
     refined = dataclasses.replace(res, refinement=_Refinement())
     cands = [
         Candidate("tustin (note)", dc.tustin_note, kind="note"),
@@ -168,7 +168,7 @@ def test_comparison_table(report):
 
 
 def test_table_without_plant_model(dc):
-    res = ho.design(dc.data, dc.reference, dc.sampling_time, 2, target="note")
+    res = ho.design(dc.data, dc.reference, dc.sampling_time, order=2, target="note")
     a = assess([Candidate.from_result("loewner", res)], sampling_time=0.9, reference=dc.reference)
     table = comparison_table(a, [Target("note", "the note's target", "e", res.target)])
     row = next(x for x in table.splitlines() if x.startswith("loewner"))
@@ -298,17 +298,17 @@ def test_singular_values_label_each_design_with_its_own_order(report):
     (an order-8 refinement of an order-7 Loewner start is not "order 7")."""
     res = report.res
     fits = [
-        ("loewner-aa", res.loewner.fit, 7),
-        ("convex-aa", res.loewner.fit, 8),
-        ("nonlinear-aa", res.loewner.fit, 8),
+        ("exact-loewner", res.loewner.fit, 7),
+        ("exact-convex-relative", res.loewner.fit, 8),
+        ("exact-nonlinear-relative", res.loewner.fit, 8),
     ]
     fig = figures.plot_singular_values(fits)
     texts = _legend_texts(fig)
-    assert "controller order 7 (loewner-aa)" in texts
-    assert "controller order 8 (convex-aa, nonlinear-aa)" in texts
+    assert "controller order 7 (exact-loewner)" in texts
+    assert "controller order 8 (exact-convex-relative, exact-nonlinear-relative)" in texts
     curves = [t for t in texts if "rank" in t]
-    assert curves == [f"loewner-aa / convex-aa / nonlinear-aa: rank {res.loewner.fit.rank} at "
-                      "the tolerance"]  # fmt: skip
+    assert curves == [f"exact-loewner / exact-convex-relative / exact-nonlinear-relative: rank "
+                      f"{res.loewner.fit.rank} at the tolerance"]  # fmt: skip
     fig = figures.plot_singular_values([("a", res.loewner.fit, 2), ("b", res.loewner.fit, 2)])
     assert "controller order 2" in _legend_texts(fig)  # one order: no names needed
 
@@ -345,11 +345,11 @@ def test_ten_designs_are_split_into_columns_with_every_curve_marked(report):
 def _margin_sweep(extreme):
     rows = []
     for T in (0.1, 0.2, 0.4, 0.9):
-        for k, label in enumerate(("tustin", "loewner", "loewner-aa")):
+        for k, label in enumerate(("tustin", "loewner", "exact-loewner")):
             margin = extreme if (label == "loewner" and T == 0.2) else 0.3 + 0.05 * k + 0.1 * T
             rows.append(SweepRow(T, label, label, True, max_error_exact=0.01 * (k + 1),
                                  loop_check_stable=True, loop_modulus_margin=margin))  # fmt: skip
-    return SweepResult(rows, [0.1, 0.2, 0.4, 0.9], ["tustin", "loewner", "loewner-aa"], {})
+    return SweepResult(rows, [0.1, 0.2, 0.4, 0.9], ["tustin", "loewner", "exact-loewner"], {})
 
 
 def test_sweep_margin_axis_is_readable_with_an_extreme_value():

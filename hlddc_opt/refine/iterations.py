@@ -1,0 +1,396 @@
+"""What the SISO and MIMO convex refinements share: the Sanathanan–Koerner iterations.
+
+Each convex route (:mod:`.convex` for SISO, :mod:`.mimo_convex` for square MIMO) writes
+the controller relative to its current poles, solves one convex program per iteration
+(cvxpy, Clarabel) and moves the basis to the iterate's poles. What does not depend on
+the parametrisation lives here, written once:
+
+* the program's conditioning: column scaling, a Tikhonov term and the QR factor of the
+  least-squares objective (:class:`Whitening`);
+* Clarabel with its retries (:func:`clarabel_solve`);
+* the first solve from the first stabilising central for which the program is feasible,
+  with the modulus margin it can carry (:func:`first_solve`);
+* the iterations themselves, with the exact verification of every iterate, the repair
+  of the condition grids (cutting planes, a denser loop grid) and the best verified
+  iterate kept (:func:`run_iterations`, over an :class:`Iterations` state);
+* their outcome (:class:`ConvexOutcome`).
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from typing import Any
+
+import control as ct
+import cvxpy as cp
+import numpy as np
+import scipy.linalg as spla
+from numpy.typing import NDArray
+
+from ..exceptions import RefinementError
+from .problem import ConditionGrids
+
+__all__ = [
+    "CLARABEL_RETRIES",
+    "MAX_REPAIRS",
+    "ConvexOutcome",
+    "Iterations",
+    "Whitening",
+    "clarabel_solve",
+    "first_solve",
+    "run_iterations",
+]
+
+MAX_REPAIRS = 10
+#: settings tried, in order, when Clarabel fails numerically with its defaults
+#: (measured: on the flexible transmission with 2 % noise, denoised, a first QP ended
+#: in InsufficientProgress with the defaults and solved with either of these)
+CLARABEL_RETRIES = ({"equilibrate_enable": False}, {"static_regularization_constant": 1e-6})
+
+
+@dataclass
+class ConvexOutcome:
+    """What the convex iterations found.
+
+    Attributes
+    ----------
+    controller : control.StateSpace or None
+        The best verified iterate (None if none beat the admissible start).
+    objective : float
+        Its objective (or that of the admissible start).
+    history : list of float
+        Objective of each verified iterate.
+    iterations : int
+        Programs solved.
+    status : str
+        ``"converged"``, ``"max_iter"`` or ``"stopped: ..."``.
+    solve_time : float
+        Time in Clarabel (s).
+    central : str
+        Name of the first loop central for which the program was feasible.
+    margin : float
+        The modulus margin imposed.
+    grids : ConditionGrids
+        The condition grids as the iterations left them (the nonlinear method and
+        the guarantees use the same loop points).
+    """
+
+    controller: ct.StateSpace | None
+    objective: float
+    history: list = field(default_factory=list)
+    iterations: int = 0
+    status: str = ""
+    solve_time: float = 0.0
+    central: str = ""
+    margin: float = 0.0
+    grids: ConditionGrids = field(default_factory=ConditionGrids)
+
+
+class Whitening:
+    """The least-squares objective ``‖A x − b‖²`` in whitened coordinates ``y``.
+
+    Columns scaled to unit norm (``x = s ⊙ x̂``), then a Tikhonov term
+    ``μ‖x̂ − x̂_ref‖²`` with ``μ = 1e-5 ‖Â‖``: it bounds ``cond(R)`` by about 1e5 and so
+    the amplification of the solver's tolerance when ``x = R⁻¹ y`` is formed (the
+    weighted fit reached cond 1e10 at small T and its solution broke the constraints;
+    with μ = 1e-6 the 5e-9 tolerance still became a 2e-2 breach of the margin condition
+    on the flexible transmission at T = 0.04); the directions it damps change the
+    objective by < 0.1 % on both examples. With the QR factors of the stacked matrix,
+    ``y = R x̂`` and the objective reads ``‖y − c‖²`` (plus a constant).
+
+    Parameters
+    ----------
+    A : ndarray, shape (m, n)
+    b : ndarray, shape (m,)
+    x_ref : ndarray, shape (n,), optional
+        The reference point of the regularisation (default 0).
+    """
+
+    def __init__(self, A: NDArray, b: NDArray, x_ref: NDArray | None = None) -> None:
+        s = np.linalg.norm(A, axis=0)
+        s[s == 0] = 1.0
+        self.s = 1.0 / s
+        A = A * self.s
+        mu = 1e-5 * np.linalg.norm(A, 2)
+        xr = np.zeros(A.shape[1]) if x_ref is None else x_ref / self.s
+        A = np.vstack([A, mu * np.eye(A.shape[1])])
+        b = np.concatenate([b, mu * xr])
+        q, r = np.linalg.qr(A)
+        sign = np.where(np.diag(r) < 0, -1.0, 1.0)
+        self.R = r * sign[:, None]
+        self.c = (q * sign[None, :]).T @ b
+
+    def to_y(self, G: NDArray) -> NDArray:
+        """Constraint rows ``G x`` as rows in ``y``: ``G S R⁻¹``."""
+        return spla.solve_triangular(self.R, (G * self.s).T, trans="T").T
+
+    def x_of(self, y: NDArray) -> NDArray:
+        """The parameters ``x = s ⊙ R⁻¹ y``."""
+        return self.s * spla.solve_triangular(self.R, y)
+
+
+def clarabel_solve(prob: cp.Problem, opts: dict[str, Any]) -> str | None:
+    """Solve with Clarabel; on a solver failure, again with :data:`CLARABEL_RETRIES`
+    (unless the user gave solver options). Returns the failure, or None.
+
+    Parameters
+    ----------
+    prob : cvxpy.Problem
+        The program.
+    opts : dict
+        Clarabel options.
+
+    Returns
+    -------
+    str or None
+    """
+    tries = [opts] if opts else [{}, *CLARABEL_RETRIES]
+    error = None
+    for extra in tries:
+        try:
+            with warnings.catch_warnings():
+                # "solution may be inaccurate": the status says so, and every iterate
+                # is verified independently of the solver
+                warnings.simplefilter("ignore", UserWarning)
+                prob.solve(solver=cp.CLARABEL, **extra)
+            return None
+        except cp.error.SolverError as exc:
+            error = f"solver error: {exc}"
+    return error
+
+
+class Iterations:
+    """The state of one run of the iterations: problem, options, condition grids, margin.
+
+    The SISO and MIMO routes subclass it with their basis and program: ``solve(central)``
+    (one program; returns the parameters or None, and the status), ``controller(x)`` (the
+    iterate as a state space), ``free_roots(k, x)`` (its free poles), ``relocate(k, x,
+    roots)`` (the next basis on the iterate's poles) and ``grid_changed()`` (the loop grid
+    became denser).
+
+    Parameters
+    ----------
+    problem : Problem or MimoProblem
+        The refinement problem (:class:`~hlddc_opt.refine.problem.ProblemBase`).
+    opts : dict
+        Clarabel options.
+    """
+
+    def __init__(self, problem: Any, opts: dict) -> None:
+        self.problem = problem
+        self.opts = opts
+        self.grids = ConditionGrids()
+        self.margin = 0.0
+        self.solve_time = 0.0
+
+    def verify(self, x: NDArray) -> tuple[ct.StateSpace, bool, bool, NDArray]:
+        """The iterate as a controller, and whether it passes the exact checks:
+        (controller, poles ok, poles and loop ok, free poles)."""
+        k = self.controller(x)
+        roots = self.free_roots(k, x)
+        ok_p = bool(np.all(np.abs(roots) <= self.problem.stability_radius * (1 + 1e-9)))
+        chk = self.problem.loop_ok(k) if ok_p else None
+        # stable, and the margin held between the condition points too (5 % slack)
+        ok_l = chk is None or (chk.stable and chk.modulus_margin >= 0.95 * self.margin)
+        return k, ok_p, ok_p and ok_l, roots
+
+    def repair(self, ok_poles: bool, roots: NDArray) -> str | None:
+        """A condition held on its points but not between them: cut the escaped roots
+        off (controller) or densify the loop grid. Returns why it cannot, or None."""
+        problem = self.problem
+        if not ok_poles:
+            if not self.grids.add_cuts(roots, problem.stability_radius, problem.rc):
+                return "stopped: no room left for cutting planes"
+            return None
+        if self.grids.loop_stride == 1:
+            return "stopped: the loop condition failed on the full loop grid"
+        self.grids.loop_stride = max(1, self.grids.loop_stride // 2)
+        self.grid_changed()
+        return None
+
+    def grid_changed(self) -> None:
+        """Called when the loop grid became denser (a program of fixed size is rebuilt)."""
+
+    def controller(self, x: NDArray) -> ct.StateSpace:
+        raise NotImplementedError
+
+    def free_roots(self, k: ct.StateSpace, x: NDArray) -> NDArray:
+        raise NotImplementedError
+
+    def solve(self, central: ct.LTI) -> tuple[NDArray | None, str]:
+        raise NotImplementedError
+
+    def relocate(self, k: ct.StateSpace, x: NDArray, roots: NDArray) -> None:
+        raise NotImplementedError
+
+
+def first_solve(
+    it: Iterations, centrals: Iterable[tuple[str, ct.LTI]], modulus_margin: float
+) -> tuple[NDArray, ct.LTI, str]:
+    """The first program, from the first central controller for which it is feasible.
+
+    The margin imposed at every iteration is ``min(m, 0.99 × the first central's)``, so
+    that the central and every later iterate (the next centrals) are feasible.
+
+    Parameters
+    ----------
+    it : Iterations
+        The run's state.
+    centrals : iterable of (name, controller)
+        Stabilising controllers, in order (evaluated one at a time).
+    modulus_margin : float
+        The margin asked for (0: none).
+
+    Returns
+    -------
+    x : ndarray
+        The first solution.
+    central : control.LTI
+        Its central.
+    name : str
+        The central's name.
+
+    Raises
+    ------
+    RefinementError
+        Infeasible (or a failed solve) from every central.
+    """
+    tried = []
+    for name, cand in centrals:
+        stride = it.grids.loop_stride
+        it.margin = (
+            min(modulus_margin, 0.99 * it.problem.margin_of(cand, stride))
+            if modulus_margin > 0
+            else 0.0
+        )
+        x, status = it.solve(cand)
+        tried.append(f"{name}: {status}")
+        if x is not None:
+            return x, cand, name
+    raise RefinementError(
+        "the convex refinement is infeasible from every stabilising central controller "
+        f"({'; '.join(tried)})."
+    )
+
+
+def run_iterations(
+    it: Iterations,
+    out: ConvexOutcome,
+    x: NDArray,
+    central: ct.LTI,
+    objective_of: Callable[[ct.StateSpace], float],
+    max_iter: int,
+    rtol: float,
+) -> ConvexOutcome:
+    """The linearised (Sanathanan–Koerner) iterations from a first solution `x`.
+
+    `it` verifies an iterate, repairs the condition grids, solves from a central and
+    moves the basis; `out` records the best verified controller, the history and the
+    status. Stops on a relative decrease below `rtol` over three iterations, at
+    `max_iter`, on a failed solve or on an iterate the grids cannot be repaired for.
+
+    Parameters
+    ----------
+    it : Iterations
+        The run's state.
+    out : ConvexOutcome
+        Filled in and returned.
+    x : ndarray
+        The first solution.
+    central : control.LTI
+        Its central.
+    objective_of : callable
+        ``J`` of a controller.
+    max_iter : int
+        Iteration limit.
+    rtol : float
+        Relative decrease over three iterations below which the iterations stop.
+
+    Returns
+    -------
+    ConvexOutcome
+    """
+    best_hist: list[float] = []
+    repairs = n = 0
+    while True:
+        n += 1
+        k, ok_p, ok, info = it.verify(x)
+        if not ok and repairs < MAX_REPAIRS:
+            repairs += 1
+            why = it.repair(ok_p, info)
+            if why is not None:
+                out.status = why
+                break
+            x, status = it.solve(central)
+            if x is None:
+                out.status = f"stopped: {status} after repairing the condition grids"
+                break
+            continue
+        j = objective_of(k)
+        out.history.append(j)
+        if ok and j < out.objective:
+            out.controller, out.objective = k, j
+        if not ok:
+            out.status = "stopped: an iterate failed the a posteriori check"
+            break
+        if n >= max_iter:
+            out.status = "max_iter"
+            break
+        best_hist.append(min(j, best_hist[-1]) if best_hist else j)
+        # stop on relative decrease: the best value gained less than rtol in 3 iterations
+        if len(best_hist) > 3 and best_hist[-4] - best_hist[-1] <= rtol * best_hist[-1]:
+            out.status = "converged"
+            break
+        it.relocate(k, x, info)
+        central = k
+        x, status = it.solve(central)
+        if x is None:
+            out.status = f"stopped: solver returned {status}"
+            break
+    out.iterations, out.solve_time = n, it.solve_time
+    return out
+
+
+def solve_iterations(
+    it: Iterations,
+    centrals: Iterable[tuple[str, ct.LTI]],
+    objective_of: Callable[[ct.StateSpace], float],
+    *,
+    best_initial: float,
+    max_iter: int,
+    rtol: float,
+    modulus_margin: float,
+) -> ConvexOutcome:
+    """The first solve, then the iterations (:func:`first_solve`, :func:`run_iterations`).
+
+    Parameters
+    ----------
+    it : Iterations
+        The run's state (SISO or MIMO).
+    centrals : iterable of (name, controller)
+        Stabilising controllers to try, in order, as the first loop central.
+    objective_of : callable
+        ``J`` of a controller.
+    best_initial : float
+        Objective of the initial controller when it is admissible: no iterate worse
+        than it is returned.
+    max_iter, rtol : int, float
+        See :func:`run_iterations`.
+    modulus_margin : float
+        Target ``m`` of ``min σ_min(I + P_d K)`` on the loop grid.
+
+    Returns
+    -------
+    ConvexOutcome
+
+    Raises
+    ------
+    RefinementError
+        The first program is infeasible from every central.
+    """
+    out = ConvexOutcome(controller=None, objective=best_initial, grids=it.grids)
+    x, central, out.central = first_solve(it, centrals, modulus_margin)
+    out.margin = it.margin
+    return run_iterations(it, out, x, central, objective_of, max_iter, rtol)

@@ -1,0 +1,175 @@
+"""The SISO backend of the refinement driver: ``K(z) = N(z)/(F(z) D(z))``.
+
+What a SISO refinement does differently from a MIMO one (:mod:`.mimo`), behind the
+interface :mod:`.driver` calls: the structure (order, the integrator ``F = z − 1``,
+properness), the problem (:class:`.problem.Problem`: weights, the model-matching or
+tracking loop terms), the low-gain central controller, the convex iterations in a
+partial-fraction basis (:mod:`.convex`) and the nonlinear model with its poles inside
+the radius by construction (:mod:`.nonlinear`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import control as ct
+import numpy as np
+
+from .._models import to_transfer_function
+from ..context import PlantContext
+from ..exceptions import RefinementError
+from ..ideal import IntegralAction, needs_integrator
+from ..options import RefineOptions
+from ..tracking import TrackingObjective
+from .backend import Backend
+from .convex import SisoIterations
+from .problem import LoopTerms, Problem, initial_poles, resolve_weight
+from .result import resolve_radius
+from .structure import Structure, structure_parameters
+
+__all__ = ["SisoRefinement"]
+
+
+def _structure(
+    plant: PlantContext, order: int, opts: RefineOptions, action: IntegralAction | None
+) -> Structure:
+    """The controller structure: order, integrator (decided when "auto"), properness."""
+    integrator = opts.integrator
+    if integrator == "auto":
+        integrator = (
+            action.count > 0 if action is not None else needs_integrator(target=plant.target)
+        )
+    fixed = np.array([1.0, -1.0]) if integrator else np.array([1.0])
+    if order < fixed.size - 1 or order < 1:
+        raise ValueError(f"`order` = {order} leaves no room for the integrator.")
+    return Structure(order=int(order), fixed=fixed, strictly_proper=bool(opts.strictly_proper))
+
+
+def _tracking_terms(
+    plant: PlantContext, reference: ct.LTI | None, structure: Structure
+) -> LoopTerms:
+    """The folded tracking objective of the plant data (issue 13)."""
+    if plant.data is None or reference is None:
+        raise ValueError("`objective='tracking'` needs the plant data and the reference.")
+    if not structure.integrator and plant.integrators == 0:
+        raise ValueError(
+            "`objective='tracking'` needs integral action: the ISE of a step response is "
+            "finite only with an integrator in the loop; use integrator=True (or 'auto' "
+            "with a reference of unit static gain)."
+        )
+    return LoopTerms.tracking(
+        TrackingObjective.from_data(plant.data, reference, plant.sampling_time, loop=False)
+    )
+
+
+class SisoRefinement(Backend):
+    """A SISO refinement: structure, problem, centrals, convex and nonlinear steps
+    (the parameters of :class:`.backend.Backend`)."""
+
+    integrator_note = "integrator exactly at z = 1"
+    condition_note = "with the discrete plant from the data"
+    check_note = "(winding number; modulus margin {margin:.3g}, imposed >= {imposed:.3g})"
+
+    def build(self, plant: PlantContext, order: int, reference, action) -> Problem:
+        """The SISO problem: structure, weights, loop terms, loop plant and counts."""
+        options, loop_on = self.options, self.loop_on
+        st = _structure(plant, order, options, action)
+        target = plant.target
+        weights = resolve_weight(options.weight, target, plant.plant_grid, plant.reference_grid)
+        pd, reasons = plant.loop if loop_on else (None, [])
+        terms = _tracking_terms(plant, reference, st) if options.objective == "tracking" else None
+        return Problem(
+            target=target,
+            structure=st,
+            weights=weights,
+            objective=options.objective,
+            stability_radius=resolve_radius(
+                options.stability_radius, reference, target.sampling_time
+            ),
+            plant_grid=plant.plant_grid,
+            reference_grid=plant.reference_grid,
+            loop_plant=pd,
+            loop_exact=loop_on and not reasons,
+            loop_reasons=list(reasons),
+            loop_terms=terms,
+            plant_unstable=plant.unstable_poles,
+            plant_integrators=plant.integrators,
+        )
+
+    def accepts(self, k: ct.LTI | None) -> ct.LTI | None:
+        """A candidate central as the loop check takes it, or None."""
+        return k
+
+    def low_gain(self) -> Callable[[], ct.LTI] | None:
+        """``K = g (z/(z − 1))^f``: the structure's fixed factor with a small gain.
+
+        For a stable plant a small enough gain of the right sign stabilises the loop
+        (the loop gain is small except near ``z = 1``, where the sign makes it turn the
+        right way), so that a central controller exists whatever the other candidates
+        do. The sign and the scale come from the discrete plant on the loop grid; the
+        gain is lowered by 3× until the loop check passes (8 tries). None for an
+        unstable plant.
+        """
+        problem = self.problem
+        if problem.plant_unstable:
+            return None
+
+        def build() -> ct.LTI:
+            T = problem.sampling_time
+            st = problem.structure
+            w = problem.loop_plant.omega
+            z = np.exp(1j * w * T)
+            fixed = np.polyval(st.fixed, z) / z ** (st.fixed.size - 1)  # (1 − z⁻¹)^f
+            unit = problem.loop_plant.siso / fixed
+            z0 = z[0]
+            lead = unit[0] * (z0 - 1) ** (st.fixed.size - 1 + problem.plant_integrators)
+            sign = 1.0 if lead.real >= 0 else -1.0
+            g = sign / max(float(np.max(np.abs(unit[w > 0.1 * w[-1]]))), 1e-300)
+            den = st.fixed
+            num = np.zeros(den.size)
+            for _ in range(8):
+                num[0] = g
+                k = ct.tf(num, den, T)
+                if problem.loop_ok(k).stable:
+                    return k
+                g /= 3.0
+            raise RefinementError("no small gain stabilises the loop (is the plant unstable?)")
+
+        return build
+
+    def iterations(self, initial: ct.LTI, opts: dict) -> SisoIterations:
+        """The SK iterations in a partial-fraction basis on the poles of `initial`."""
+        problem = self.problem
+        poles0 = initial_poles(initial, problem.structure, problem.stability_radius)
+        return SisoIterations(problem, poles0, initial, opts)
+
+    def nonlinear(self, conv: Any, best: ct.LTI, extra: dict) -> Any:
+        """IPOPT from `best` (:func:`.nonlinear.solve_nonlinear`)."""
+        from .nonlinear import solve_nonlinear  # CasADi, imported when used
+
+        problem, opts = self.problem, self.options
+        return solve_nonlinear(
+            problem,
+            structure_parameters(best, problem.structure),
+            best,
+            loop=self.loop_on,
+            loop_stride=conv.grids.loop_stride,
+            parametrization=opts.parametrization,
+            hessian=opts.hessian,
+            modulus_margin=conv.margin,
+            solver_options={**extra, **(opts.solver_options or {})},
+        )
+
+    def describe(self, sys: ct.StateSpace) -> dict:
+        """The backend's fields of the result: transfer function, structure, weights,
+        interpolation error."""
+        problem = self.problem
+        target = problem.target
+        k_resp = problem.response(sys, target.omega)
+        return {
+            "controller": to_transfer_function(sys),
+            "structure": problem.structure,
+            "weights": problem.weights,
+            "error": np.abs(k_resp - target.siso) / np.abs(target.siso),
+        }
