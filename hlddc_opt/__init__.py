@@ -56,6 +56,9 @@ _NAMES: dict[str, str] = {
     "loop_check": "loop",
     "loop_plant": "loop",
     "nyquist_check": "loop",
+    "Margins": "loop_margins",
+    "loop_spectral_radius": "loop_margins",
+    "margins": "loop_margins",
     "ReductionResult": "reduction",
     "balanced_truncation": "reduction",
     "hankel_singular_values": "reduction",
@@ -161,6 +164,11 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
         loop_check,
         loop_plant,
         nyquist_check,
+    )
+    from .loop_margins import (  # noqa: F401
+        Margins,
+        loop_spectral_radius,
+        margins,
     )
     from .realization import (  # noqa: F401
         conditioned_realization,

@@ -23,7 +23,7 @@ from ._models import check_continuous_model
 from .data import check_sampling_time
 from .realization import conditioned_realization
 
-__all__ = ["discretize", "holder", "zoh_matrices"]
+__all__ = ["check_input_delay", "discretize", "holder", "split_delay", "zoh_matrices"]
 
 
 def holder(s: ArrayLike, sampling_time: float) -> NDArray[np.complex128]:
@@ -82,7 +82,9 @@ def zoh_matrices(a: NDArray, b: NDArray, tau: float) -> tuple[NDArray, NDArray]:
     return e[:n, :n], e[:n, n:]
 
 
-def discretize(plant: ct.LTI, sampling_time: float) -> ct.StateSpace:
+def discretize(
+    plant: ct.LTI, sampling_time: float, *, input_delay: float | ArrayLike = 0.0
+) -> ct.StateSpace:
     """Discrete plant seen by the controller, ``P_d⁻(z)`` (module convention).
 
     The plant is first given well-conditioned real coordinates
@@ -90,19 +92,42 @@ def discretize(plant: ct.LTI, sampling_time: float) -> ct.StateSpace:
     poles and zeros, balanced), never python-control's companion form, whose
     matrix exponential fails on high-order plants such as Padé delays.
 
+    With an input delay ``τ = (d + f) T`` (``d`` whole periods, ``0 <= f < 1``) the
+    result is the modified z-transform of ``P(s) e^{−sτ}`` in state space, under the
+    same convention: over ``[kT, (k+1)T)`` the delayed held input is ``u_{k−d−1}``
+    until ``kT + fT`` and ``u_{k−d}`` after, so
+
+        x_{k+1} = e^{AT} x_k + Γ_a u_{k−d−1} + Γ_b u_{k−d},
+        y_k = y(kT⁻) = C x_k + P∞ u_{k−d−1},
+
+    with ``Γ_b = ∫_0^{(1−f)T} e^{As} ds B`` and ``Γ_a = e^{A(1−f)T} ∫_0^{fT} e^{As} ds B``.
+    The strictly proper part is continuous in ``τ``; the feedthrough path jumps from
+    ``P∞ z^{−d}`` to ``P∞ z^{−(d+1)}`` at ``τ = dT`` (the output's jump moves from just
+    before a sampling instant to the instant itself, where ``y(kT⁻)`` does not see
+    it). A ``τ/T`` within 1e-10 relative of an integer counts as that integer.
+
     Parameters
     ----------
     plant : control.TransferFunction or control.StateSpace
         Continuous-time, proper plant, shape (p, m).
     sampling_time : float
         Sampling period T > 0 (s).
+    input_delay : float or array_like of shape (m,), optional
+        Extra input delay τ >= 0 (s), one for every input or one per input.
 
     Returns
     -------
     control.StateSpace
-        ``x_{k+1} = A_d x_k + B_d u_k``, ``y_k = C x_k + P∞ u_{k-1}`` with dt = T.
-        A biproper plant gets one extra state per input holding ``u_{k-1}``;
-        the first states are those of the continuous plant's realisation.
+        ``x_{k+1} = A_d x_k + B_d u_k``, ``y_k = C x_k + P∞ u_{k-1}`` with dt = T
+        (without delay). A biproper plant gets one extra state per input holding
+        ``u_{k-1}``; a delay adds a shift register of past inputs per input (``d``
+        states, ``d + 1`` when ``f > 0`` or the plant is biproper); the first states
+        are those of the continuous plant's realisation.
+
+    Raises
+    ------
+    ValueError
+        A negative or non-finite `input_delay`, or one of the wrong shape.
 
     Examples
     --------
@@ -110,20 +135,147 @@ def discretize(plant: ct.LTI, sampling_time: float) -> ct.StateSpace:
     >>> Pd = ho.discretize(ct.tf([1], [1, 1]), 0.1)
     >>> Pd.dt
     0.1
+
+    A delay of 2.5 periods: the modified z-transform of ``1/(s + 1)``.
+
+    >>> Pd = ho.discretize(ct.tf([1], [1, 1]), 0.1, input_delay=0.25)
+    >>> Pd.nstates, round(float(Pd.dcgain()), 12)
+    (4, 1.0)
     """
     check_continuous_model(plant, "plant")
     t = check_sampling_time(sampling_time)
-    return _discrete_minus(*conditioned_realization(plant), t)
+    delays = check_input_delay(input_delay, plant.ninputs)
+    return _discrete_minus(*conditioned_realization(plant), t, delays)
 
 
-def _discrete_minus(a: NDArray, b: NDArray, c: NDArray, d: NDArray, t: float) -> ct.StateSpace:
-    """``P_d⁻`` of the continuous realisation ``(A, B, C, D)``, in its coordinates."""
-    ad, bd = zoh_matrices(a, b, t)
-    if not np.any(d):
-        return ct.ss(ad, bd, c, np.zeros_like(d), t)
+def check_input_delay(input_delay: object, m: int, name: str = "input_delay") -> NDArray:
+    """An input delay: a non-negative number, or one per input (shape (m,)).
+
+    Parameters
+    ----------
+    input_delay : float or array_like
+        The value given (s).
+    m : int
+        Number of plant inputs.
+    name : str, optional
+        Argument name, for the messages.
+
+    Returns
+    -------
+    ndarray, shape (m,)
+    """
+    if isinstance(input_delay, bool):
+        raise TypeError(f"`{name}` must be a non-negative number (s), got {input_delay!r}.")
+    try:
+        tau = np.asarray(input_delay, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(
+            f"`{name}` must be a non-negative number (s) or one per input, got {input_delay!r}."
+        ) from None
+    if tau.ndim == 0:
+        tau = np.full(m, float(tau))
+    if tau.shape != (m,):
+        raise ValueError(
+            f"`{name}` must be a scalar or have one delay per input, shape ({m},); "
+            f"got shape {tau.shape}."
+        )
+    if not np.all(np.isfinite(tau)) or np.any(tau < 0):
+        raise ValueError(f"`{name}` must be finite and >= 0 (s), got {input_delay!r}.")
+    return tau
+
+
+def split_delay(tau: float, t: float) -> tuple[int, float]:
+    """``τ = (d + f) T``: whole periods ``d`` and fraction ``0 <= f < 1``.
+
+    A ``τ/T`` within 1e-10 relative of an integer counts as that integer (so that
+    ``τ = 3 × 0.1`` is three periods, not 2.999...).
+
+    Parameters
+    ----------
+    tau : float
+        Delay (s), >= 0.
+    t : float
+        Sampling period (s).
+
+    Returns
+    -------
+    d : int
+    f : float
+    """
+    q = tau / t
+    r = round(q)
+    if abs(q - r) <= 1e-10 * max(1.0, q):
+        return int(r), 0.0
+    d = int(np.floor(q))
+    return d, float(q - d)
+
+
+def _discrete_minus(
+    a: NDArray, b: NDArray, c: NDArray, d: NDArray, t: float, delays: NDArray | None = None
+) -> ct.StateSpace:
+    """``P_d⁻`` of the continuous realisation ``(A, B, C, D)``, in its coordinates, with
+    the input delays `delays` (s, one per input; None: none)."""
+    if delays is None or not np.any(delays):
+        ad, bd = zoh_matrices(a, b, t)
+        if not np.any(d):
+            return ct.ss(ad, bd, c, np.zeros_like(d), t)
+        n, m = b.shape
+        p = c.shape[0]
+        A = np.block([[ad, np.zeros((n, m))], [np.zeros((m, n)), np.zeros((m, m))]])
+        B = np.vstack([bd, np.eye(m)])
+        C = np.hstack([c, d])
+        return ct.ss(A, B, C, np.zeros((p, m)), t)
+    return _delayed_discrete(a, b, c, d, t, delays)
+
+
+def _delayed_discrete(
+    a: NDArray, b: NDArray, c: NDArray, d: NDArray, t: float, delays: NDArray
+) -> ct.StateSpace:
+    """The modified z-transform of :func:`discretize` in state space (see its notes).
+
+    States: the plant's ``x``, then for each input ``j`` a shift register
+    ``w_{j,1..r_j}`` holding ``u_{j,k−1}, ..., u_{j,k−r_j}``.
+    """
     n, m = b.shape
     p = c.shape[0]
-    A = np.block([[ad, np.zeros((n, m))], [np.zeros((m, n)), np.zeros((m, m))]])
-    B = np.vstack([bd, np.eye(m)])
-    C = np.hstack([c, d])
+    phi = spla.expm(a * t) if n else np.zeros((0, 0))
+    parts = []  # per input: (d_j, Γ_a column or None, Γ_b column, register length)
+    for j in range(m):
+        dj, fj = split_delay(float(delays[j]), t)
+        bj = b[:, j : j + 1]
+        if fj > 0:
+            e1, gb = zoh_matrices(a, bj, (1 - fj) * t)
+            ga = e1 @ zoh_matrices(a, bj, fj * t)[1]
+        else:
+            gb, ga = zoh_matrices(a, bj, t)[1], None
+        uses_last = ga is not None or np.any(d[:, j])
+        parts.append((dj, ga, gb, dj + 1 if uses_last else dj))
+    sizes = [r for *_, r in parts]
+    offs = np.concatenate([[n], n + np.cumsum(sizes)]).astype(int)
+    ntot = int(offs[-1])
+    A = np.zeros((ntot, ntot))
+    B = np.zeros((ntot, m))
+    C = np.zeros((p, ntot))
+    A[:n, :n] = phi
+    C[:, :n] = c
+    for j, (dj, ga, gb, r) in enumerate(parts):
+        o = offs[j]
+
+        def slot(i: int, o: int = o) -> int:
+            """State index of ``u_{j,k−i}`` (i >= 1)."""
+            return o + i - 1
+
+        # u_{k−d}: the input itself (d = 0) or register d
+        if dj == 0:
+            B[:n, j] += gb[:, 0]
+        else:
+            A[:n, slot(dj)] += gb[:, 0]
+        if ga is not None:
+            A[:n, slot(dj + 1)] += ga[:, 0]
+        if np.any(d[:, j]):
+            C[:, slot(dj + 1)] += d[:, j]
+        if r:
+            B[slot(1), j] = 1.0
+            for i in range(2, r + 1):
+                A[slot(i), slot(i - 1)] = 1.0
     return ct.ss(A, B, C, np.zeros((p, m)), t)
