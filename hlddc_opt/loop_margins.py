@@ -737,20 +737,25 @@ def _siso(
     }
 
 
-def mu_upper_bound(m: NDArray) -> NDArray[np.float64]:
+def mu_upper_bound(m: NDArray, *, polish: float = 0.9) -> NDArray[np.float64]:
     """D-scaled upper bound of μ for a diagonal complex structure, ``inf_D σ̄(D M D⁻¹)``.
 
     Parameters
     ----------
     m : ndarray, shape (N, p, p)
         Matrices, one per frequency.
+    polish : float, optional
+        For p ≥ 3: the entries whose bound is at least `polish` times the largest
+        are polished by a Nelder–Mead search on ``log D`` (the peak is what a disk
+        margin needs); the others keep the coordinate-search bound.
 
     Returns
     -------
     ndarray, shape (N,)
         The bound: exact for p = 2 (closed form: the scaling that balances the
-        off-diagonal moduli minimises the Frobenius part of ``σ̄²``), by coordinate
-        search on ``log D`` (convex) for p ≥ 3.
+        off-diagonal moduli minimises the Frobenius part of ``σ̄²``); for p ≥ 3 from
+        the Perron scaling of ``|M|`` refined by coordinate search on ``log D``
+        (``σ̄(D M D⁻¹)`` is convex in ``log D``). Any D gives an upper bound of μ.
 
     Examples
     --------
@@ -775,21 +780,34 @@ def mu_upper_bound(m: NDArray) -> NDArray[np.float64]:
         x = d[:, :, None] * m / d[:, None, :]
         return np.linalg.svd(x, compute_uv=False)[:, 0]
 
-    logd = np.zeros(m.shape[:2])
-    best = sig(logd)
+    # start: the Perron scaling of |M| (d_i = sqrt(y_i/x_i), right and left Perron
+    # vectors by power iteration), exact for rank one; then golden sections on each
+    # log d_i in turn (σ̄(D M D⁻¹) is convex in log D) until they stop improving
+    a = np.abs(m) + 1e-300
+    x = np.ones(m.shape[:2])
+    y = np.ones(m.shape[:2])
+    for _ in range(200):
+        x = np.einsum("nij,nj->ni", a, x)
+        x /= np.max(x, axis=1, keepdims=True)
+        y = np.einsum("nji,nj->ni", a, y)
+        y /= np.max(y, axis=1, keepdims=True)
+    logd = 0.5 * np.log(y / x)
+    logd -= logd[:, -1:]
+    best = np.minimum(sig(logd), np.linalg.svd(m, compute_uv=False)[:, 0])
     g = (math.sqrt(5) - 1) / 2
-    for _ in range(6):  # sweeps of golden sections on each log d_i (d_p = 1)
+    for _ in range(6):
+        before = best.copy()
         for i in range(p - 1):
-            lo, hi = logd[:, i] - 6.0, logd[:, i] + 6.0
+            lo, hi = logd[:, i] - 3.0, logd[:, i] + 3.0
             x1, x2 = hi - g * (hi - lo), lo + g * (hi - lo)
 
-            def at(x: NDArray, i: int = i) -> NDArray:
+            def at(v: NDArray, i: int = i) -> NDArray:
                 ld = logd.copy()
-                ld[:, i] = x
+                ld[:, i] = v
                 return sig(ld)
 
             f1, f2 = at(x1), at(x2)
-            for _ in range(40):
+            for _ in range(48):
                 left = f1 < f2
                 hi = np.where(left, x2, hi)
                 lo = np.where(left, lo, x1)
@@ -802,7 +820,23 @@ def mu_upper_bound(m: NDArray) -> NDArray[np.float64]:
             better = fm < best
             logd[better, i] = xm[better]
             best = np.minimum(best, fm)
+        if np.all(before - best <= 1e-13 * before):
+            break
+    for k in np.flatnonzero(best >= polish * np.max(best)):
+        res = spo.minimize(
+            lambda v, k=k: _sig_one(m[k], v),
+            logd[k, :-1],
+            method="Nelder-Mead",
+            options={"xatol": 1e-10, "fatol": 1e-14 * best[k], "maxiter": 4000},
+        )
+        best[k] = min(best[k], float(res.fun))
     return best
+
+
+def _sig_one(m: NDArray, logd: NDArray) -> float:
+    """``σ̄(D M D⁻¹)`` with ``D = diag(e^{logd}, 1)``."""
+    d = np.exp(np.r_[logd, 0.0])
+    return float(np.linalg.svd(d[:, None] * m / d[None, :], compute_uv=False)[0])
 
 
 def _input_loop(kr: NDArray, pd: NDArray) -> NDArray:
@@ -855,8 +889,21 @@ def _loop_at_a_time(li: NDArray, j: int) -> NDArray:
 
 
 # ===================================================================== delay margin
+class _Curve:
+    """The polygon ``f(ω) = det(I + L_τ(e^{jωT}))`` of one delay, on a refined grid."""
+
+    __slots__ = ("f", "lp", "tau", "w")
+
+    def __init__(self, tau: float, w: NDArray, f: NDArray, lp: NDArray) -> None:
+        self.tau, self.w, self.f, self.lp = tau, w, f, lp
+
+
 class _DelayedLoop:
-    """Stability and distance to −1 of the loop with delays ``τ`` on the inputs `mask`."""
+    """The loop with delays ``τ`` on the inputs `mask`: its return-difference polygon,
+    refined where it passes close to 0, and the Nyquist count on it."""
+
+    #: most points a refinement adds, and its levels of bisection
+    BUDGET, LEVELS = 4000, 14
 
     def __init__(self, src: _Source, controller: ct.LTI, mask: NDArray) -> None:
         self.src, self.K, self.mask = src, controller, mask.astype(float)
@@ -865,47 +912,107 @@ class _DelayedLoop:
         self.kr = discrete_response(controller, self.omega)
         self.siso = src.shape == (1, 1)
 
-    def loop(self, tau: float) -> NDArray:
-        pd = self.src.delayed(tau * self.mask)
-        if self.siso:
-            return pd[0, 0] * self.kr[0, 0]
-        return _input_loop(self.kr, pd)
+    # ------------------------------------------------------------- evaluation
+    def _loop(self, pd: NDArray, kr: NDArray) -> NDArray:
+        return pd[0, 0] * kr[0, 0] if self.siso else _input_loop(kr, pd)
 
-    def return_differences(self, lp: NDArray) -> NDArray:
-        """``det(I + L)`` on the grid (SISO ``1 + L``): the curve the Nyquist count winds."""
+    def _f(self, lp: NDArray) -> NDArray:
         if self.siso:
             return 1 + lp
         return np.linalg.det(np.eye(lp.shape[0]) + np.moveaxis(lp, -1, 0))
 
-    def rate_floor(self, lp: NDArray) -> NDArray:
+    def at(self, tau: float, w: NDArray) -> tuple[NDArray, NDArray]:
+        """``(f, L)`` at the frequencies `w` (the exact delayed sum)."""
+        if w.size == 0:
+            shape = () if self.siso else self.kr.shape[:1] * 2
+            return np.zeros(0, complex), np.zeros((*shape, 0), complex)
+        lp = self._loop(self.src.at(w, tau * self.mask), discrete_response(self.K, w))
+        return self._f(lp), lp
+
+    def grid_curve(self, tau: float) -> _Curve:
+        lp = self._loop(self.src.delayed(tau * self.mask), self.kr)
+        return _Curve(tau, self.omega, self._f(lp), lp)
+
+    def on(self, tau: float, w: NDArray) -> _Curve:
+        """The curve at `tau` on the points `w` (the scan grid and extra points)."""
+        on_grid = np.isin(w, self.omega, assume_unique=True)
+        g = self.grid_curve(tau)
+        if on_grid.all():
+            return g
+        fx, lx = self.at(tau, w[~on_grid])
+        f = np.empty(w.size, complex)
+        lp = np.empty((*g.lp.shape[:-1], w.size), complex)
+        f[on_grid], lp[..., on_grid] = g.f, g.lp
+        f[~on_grid], lp[..., ~on_grid] = fx, lx
+        return _Curve(tau, w, f, lp)
+
+    def refine(self, c: _Curve) -> _Curve:
+        """Bisect the chords that pass close to 0 (chord longer than half its distance
+        from 0, or a phase turn above 45°) with exact values, level after level."""
+        w, f, lp = c.w, c.f, c.lp
+        added = 0
+        for _ in range(self.LEVELS):
+            d = np.abs(np.diff(f))
+            with np.errstate(invalid="ignore", divide="ignore"):
+                turn = np.abs(np.angle(f[1:] / f[:-1]))
+            need = ((d > 0.5 * _segment_distance(f)) | (turn > np.pi / 4)) & (
+                np.diff(w) > 1e-12 * w[1:]
+            )
+            idx = np.flatnonzero(need)
+            if not idx.size or added >= self.BUDGET:
+                break
+            idx = idx[: self.BUDGET - added]
+            mid = 0.5 * (w[idx] + w[idx + 1])
+            fm, lm = self.at(c.tau, mid)
+            order = np.argsort(np.r_[w, mid], kind="stable")
+            w = np.r_[w, mid][order]
+            f = np.r_[f, fm][order]
+            lp = np.concatenate([lp, lm], axis=-1)[..., order]
+            added += mid.size
+        return _Curve(c.tau, w, f, lp)
+
+    def curve(self, tau: float, extra: NDArray | None = None) -> _Curve:
+        """The refined curve at `tau` (from the scan grid and the points `extra`)."""
+        w = self.omega if extra is None else np.union1d(self.omega, extra)
+        return self.refine(self.on(tau, w))
+
+    # ---------------------------------------------------------------- verdicts
+    def rate_floor(self, c: _Curve) -> NDArray:
         """Band-limited rate of change of ``det(I + L_τ)`` in τ: the derivative of
         ``det(I + e^{−jωδ} L_τ)`` at ``δ = 0``, ``ω |det(I + L) tr((I + L)⁻¹ L)|``
         (SISO ``ω |L|``)."""
         if self.siso:
-            return self.omega * np.abs(lp)
-        x = np.moveaxis(lp, -1, 0)
-        rd = np.eye(lp.shape[0]) + x
+            return c.w * np.abs(c.lp)
+        x = np.moveaxis(c.lp, -1, 0)
+        rd = np.eye(x.shape[1]) + x
         tr = np.trace(np.linalg.solve(rd, x), axis1=1, axis2=2)
-        return self.omega * np.abs(np.linalg.det(rd) * tr)
+        return c.w * np.abs(np.linalg.det(rd) * tr)
 
-    def stable(self, tau: float) -> tuple[bool, NDArray]:
-        pd = self.src.delayed(tau * self.mask)
-        fd = FrequencyData(self.omega, pd, self.T)
-        chk = nyquist_check(
-            fd,
+    def check(self, c: _Curve, reasons: list | None = None):
+        """The Nyquist count (:func:`hlddc_opt.nyquist_check`) on the refined curve."""
+        pd = np.empty((*self.src.shape, c.w.size), complex)
+        on_grid = np.isin(c.w, self.omega, assume_unique=True)
+        pd[..., on_grid] = self.src.delayed(c.tau * self.mask)
+        if (~on_grid).any():
+            pd[..., ~on_grid] = self.src.at(c.w[~on_grid], c.tau * self.mask)
+        return nyquist_check(
+            FrequencyData(c.w, pd, self.T),
             self.K,
+            reasons=reasons,
             plant_unstable=self.src.unstable,
             plant_integrators=self.src.integrators,
         )
-        lp = pd[0, 0] * self.kr[0, 0] if self.siso else _input_loop(self.kr, pd)
-        return bool(chk.stable), lp
+
+    def stable(self, c: _Curve) -> bool:
+        return bool(self.check(c).stable)
+
+    def stable_at(self, tau: float, extra: NDArray | None = None) -> tuple[bool, _Curve]:
+        c = self.curve(tau, extra)
+        return self.stable(c), c
 
     def return_difference(self, w: float, tau: float) -> complex:
         """``det(I + L_τ(e^{jωT}))`` at one frequency, from the exact delayed sum."""
-        pd = self.src.at(np.array([w]), tau * self.mask)
-        kr = discrete_response(self.K, [w])
-        li = _input_loop(kr, pd)[..., 0]
-        return complex(np.linalg.det(np.eye(li.shape[0]) + li))
+        return complex(self.at(tau, np.array([w]))[0][0])
 
 
 def _segment_distance(f: NDArray) -> NDArray:
@@ -925,13 +1032,15 @@ def _segment_max(v: NDArray) -> NDArray:
 def _delay_margin(dl: _DelayedLoop, estimate: float, limit: float | None) -> dict:
     """The smallest delay at which the delayed loop's Nyquist count changes.
 
-    Guarded scan: a step from ``τ`` to ``τ'`` is accepted without a Nyquist count when
-    ``|L_τ' − L_τ| <= |1 + L_τ|/2`` at every grid frequency (no crossing of −1 in
-    between); the per-frequency step is half the distance over the rate of change
-    (observed, and at least the band-limited ``ω|L|``). Where the guard fails at the
-    smallest step the count decides; a change brackets the crossing for bisection,
-    and a root solve of ``det(I + L_τ(e^{jωT})) = 0`` in ``(ω, τ)`` on the exact delayed
-    sum gives the final value.
+    Guarded scan on the polygon of ``f = det(I + L_τ)`` (SISO ``1 + L_τ``), refined
+    with exact values wherever it passes close to 0 (:meth:`_DelayedLoop.refine`): a
+    step from ``τ`` to ``τ'`` is accepted without a count when no vertex moves by
+    more than half the distance of its chords from 0 (then no chord sweeps over 0:
+    the count cannot change); the step is half that distance over the rate of
+    change (observed, and at least the band-limited ``ω|L|``). Where the guard fails
+    at the smallest step the count decides; a change brackets the crossing for
+    bisection, and a root solve of ``f(ω, τ) = 0`` on the exact delayed sum gives the
+    final value and frequency.
     """
     t = dl.T
     out = {"delay_margin": math.nan, "delay_margin_frequency": math.nan, "reasons": []}
@@ -950,39 +1059,36 @@ def _delay_margin(dl: _DelayedLoop, estimate: float, limit: float | None) -> dic
     scale = min(estimate, limit) if np.isfinite(estimate) else t
     dmax = max(t, scale / 4)
     dmin = 1e-5 * max(scale, t)
-    w = dl.omega
-    tau = 0.0
-    f0 = dl.return_differences(dl.loop(0.0))
-    dist = _segment_distance(f0)
+    cur = dl.curve(0.0)
     h = 1e-4 * t
-    rate = np.maximum(
-        dl.rate_floor(dl.loop(0.0)), np.abs(dl.return_differences(dl.loop(h)) - f0) / h
-    )
+    rate = np.maximum(dl.rate_floor(cur), np.abs(dl.on(h, cur.w).f - cur.f) / h)
     bracket = None
-    while tau < limit * (1 - 1e-12):
+    while cur.tau < limit * (1 - 1e-12):
+        tau = cur.tau
+        dist = _segment_distance(cur.f)
         step = float(np.clip(0.5 * np.min(dist / _segment_max(rate)), dmin, dmax))
         nxt = min(tau + step, limit)
         jump = breaks[(breaks > tau * (1 + 1e-12)) & (breaks <= nxt)]
         if jump.size:
             nxt = max(float(jump[0] * (1 - 1e-9)), tau + 0.5 * dmin)
-        ln = dl.loop(nxt)
-        fn = dl.return_differences(ln)
-        moved = np.abs(fn - f0)
+        new = dl.on(nxt, cur.w)  # the same points: vertex by vertex
+        moved = np.abs(new.f - cur.f)
         dt = max(nxt - tau, 1e-300)
         if np.any(_segment_max(moved) > 0.5 * dist):
             if dt > 1.01 * dmin:  # too far for the guard: retry shorter
                 rate = np.maximum(rate, 2 * moved / dt)
                 continue
-            ok, ln = dl.stable(nxt)  # at the smallest step: the count decides
+            ok, _ = dl.stable_at(nxt, cur.w)  # at the smallest step: the count decides
             if not ok:
                 bracket = (tau, nxt)
                 break
-            fn = dl.return_differences(ln)
-        rate = np.maximum(np.maximum(moved / dt, 0.5 * rate), dl.rate_floor(ln))
-        tau, f0, dist = nxt, fn, _segment_distance(fn)
+        rate_new = np.maximum(np.maximum(moved / dt, 0.5 * rate), dl.rate_floor(new))
+        extra = cur.w[np.abs(cur.f) < 4 * np.median(np.abs(cur.f))]  # keep the close ones
+        cur = dl.curve(nxt, extra)
+        rate = np.maximum(np.interp(cur.w, new.w, rate_new), dl.rate_floor(cur))
         if jump.size:  # the feedthrough gains a sample at τ = dT: the count decides
             b = float(jump[0])
-            ok, ln = dl.stable(b)
+            ok, cur = dl.stable_at(b, cur.w)
             if not ok:
                 out["delay_margin"] = b
                 out["reasons"].append(
@@ -990,11 +1096,9 @@ def _delay_margin(dl: _DelayedLoop, estimate: float, limit: float | None) -> dic
                     "biproper plant's feedthrough path gains a sample (y(kT⁻) convention)"
                 )
                 return out
-            tau = b
-            f0 = dl.return_differences(ln)
-            dist = _segment_distance(f0)
+            rate = np.maximum(np.interp(cur.w, new.w, rate_new), dl.rate_floor(cur))
     if bracket is None:
-        ok, _ = dl.stable(tau)
+        ok, _ = dl.stable_at(cur.tau, cur.w)
         if ok:
             out["delay_margin"] = float(limit)
             out["reasons"].append(
@@ -1002,16 +1106,20 @@ def _delay_margin(dl: _DelayedLoop, estimate: float, limit: float | None) -> dic
                 "the delay margin is at least that"
             )
             return out
-        bracket = (0.0, tau)  # the guard missed a crossing: bisect from the start
+        bracket = (0.0, cur.tau)  # the guard missed a crossing: bisect from the start
     a, b = bracket
+    pts = cur.w
     while b - a > 1e-8 * b:
         c = 0.5 * (a + b)
-        if dl.stable(c)[0]:
+        ok, cc = dl.stable_at(c, pts)
+        if ok:
             a = c
         else:
             b = c
+            pts = cc.w
     out["delay_margin"] = a
-    w0 = float(w[int(np.argmin(np.abs(dl.return_differences(dl.loop(b)))))])
+    cb = dl.curve(b, pts)
+    w0 = float(cb.w[int(np.argmin(np.abs(cb.f)))])
     # the crossing itself: det(I + L_τ(ω)) = 0 in (ω, τ), on the exact delayed sum
     nyq = np.pi / t
 
@@ -1023,11 +1131,12 @@ def _delay_margin(dl: _DelayedLoop, estimate: float, limit: float | None) -> dic
         with np.errstate(all="ignore"):
             sol = spo.root(eq, [w0 / nyq, a / t], method="hybr", options={"xtol": 1e-13})
         w_star, tau_star = float(sol.x[0]) * nyq, float(sol.x[1]) * t
+        scale_f = max(float(np.median(np.abs(cb.f))), 1e-300)
         good = (
             sol.success
             and 0 < w_star <= nyq
             and abs(tau_star - a) <= max(1e-3 * a, 4 * (b - a))
-            and abs(complex(*eq(sol.x))) < 1e-9
+            and abs(complex(*eq(sol.x))) < 1e-10 * scale_f
         )
     except (ValueError, np.linalg.LinAlgError):
         good = False
@@ -1153,13 +1262,9 @@ def margins(
     w = src.omega
     pd = src.nominal()
     kr = discrete_response(controller, w)
-    chk = nyquist_check(
-        FrequencyData(w, pd, t),
-        controller,
-        reasons=list(src.reasons),
-        plant_unstable=src.unstable,
-        plant_integrators=src.integrators,
-    )
+    # the nominal count, on the polygon refined where it passes close to −1
+    nominal = _DelayedLoop(src, controller, np.ones(m))
+    chk = nominal.check(nominal.curve(0.0), reasons=list(src.reasons))
     reasons = list(chk.reasons)
     nyq = np.pi / t
     top = nyq if w[-1] >= nyq * (1 - 1e-5) else None

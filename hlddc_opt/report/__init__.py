@@ -17,6 +17,7 @@ Nothing here measures anything: the numbers come from
 
 from .figures import (
     design_colors,
+    margins_figure,
     plot_frequency_responses,
     plot_interpolation_errors,
     plot_singular_values,
@@ -32,6 +33,7 @@ __all__ = [
     "comparison_table",
     "data_summary",
     "design_colors",
+    "margins_figure",
     "markdown_table",
     "model_summary",
     "plot_frequency_responses",
