@@ -163,7 +163,8 @@ class Margins:
         (``φ_c`` the phase margin wrapped to ``[0°, 360°)``, in rad): exact only for
         a band-limited plant.
     delay_search_limit : float
-        The largest delay the scan examined (s); ``inf`` when none was needed.
+        The largest delay the scan examined (s); ``inf`` when no scan was needed
+        (discrete data), 0 for an unstable loop, NaN with ``delay=False``.
     phase_crossovers : tuple of (float, float)
         Every crossing of the negative real axis: ``(ω, g)``, ``L(e^{jωT}) = −1/g``.
     gain_crossovers : tuple of (float, float)
