@@ -80,7 +80,7 @@ def test_margins_agree_with_python_control(name, model_margins):
     T = float(K.dt)
     mg = model_margins[name]
     loop = _pd_minus_pc(P, T) * K
-    gms, pms, sms, wpcs, wgcs, _ = _stability_margins(loop, returnall=True)
+    gms, pms, _, wpcs, wgcs, _ = _stability_margins(loop, returnall=True)
     assert mg.stable
     # every crossing python-control finds is one of ours; it reports spurious ones
     # where |L| > 1e6 near ω = 0 with integrators (phase −180° ± 1e-3°; the exact
