@@ -79,6 +79,9 @@ Loop checks from data
 ``loop_plant``       P_d⁻ on the loop grid over (0, π/T)
 ``nyquist_check``    the discrete Nyquist criterion on a discrete plant
 ``LoopCheck``        the verdict, the winding, the modulus margin
+``margins``          gain, phase, modulus, disk and delay margins of the sampled loop
+``Margins``          those margins, their frequencies, the loop-at-a-time ones (MIMO)
+``loop_spectral_radius``    the exact closed loop of a model, with an input delay
 
 Analysis
 --------
@@ -178,6 +181,9 @@ _NAMES: dict[str, str] = {
     "loop_plant": "loop",
     "nyquist_check": "loop",
     "LoopCheck": "loop",
+    "margins": "loop_margins",
+    "Margins": "loop_margins",
+    "loop_spectral_radius": "loop_margins",
     # analysis
     "evaluate": "analysis.sampled",
     "Evaluation": "analysis.sampled",
@@ -280,6 +286,11 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
         loop_check,
         loop_plant,
         nyquist_check,
+    )
+    from .loop_margins import (  # noqa: F401
+        Margins,
+        loop_spectral_radius,
+        margins,
     )
     from .options import (  # noqa: F401
         RefineOptions,
