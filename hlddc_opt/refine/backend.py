@@ -1,26 +1,72 @@
 """What the SISO and MIMO backends of the refinement driver share.
 
 A backend (:class:`~.siso.SisoRefinement`, :class:`~.mimo.MimoRefinement`) holds one
-refinement's problem and does what depends on the controller's shape: the structure,
-the problem, the low-gain central, the iterations' state, the nonlinear model and the
-result's shape-specific fields. The rest of a backend's interface is written here once:
-building it from the plants of a design context, and running the convex iterations
-(:func:`.iterations.solve_iterations`) over its iterations' state.
+refinement's problem and does what depends on the controller's shape: the problem
+(structure, objective terms, loop plant), the low-gain central, the iterations' state
+class and the nonlinear model's module. The rest of a backend is written here once:
+building it from the plants of a design context, deciding the integrator, accepting a
+central candidate, running the convex iterations (:func:`.iterations.solve_iterations`)
+and IPOPT, and the result's shape-dependent fields.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+import importlib
+from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
 import control as ct
+import numpy as np
 
+from .._models import to_transfer_function
 from ..context import PlantContext
-from ..ideal import IntegralAction
+from ..ideal import IntegralAction, needs_integrator
 from ..options import RefineOptions
 from .iterations import ConvexOutcome, Iterations, solve_iterations
 
-__all__ = ["Backend"]
+__all__ = ["Backend", "use_integrator"]
+
+
+def use_integrator(
+    option: bool | str, action: IntegralAction | None, plant: PlantContext, channels: int
+) -> bool:
+    """Whether the structure fixes the integral action (``integrator`` resolved).
+
+    Parameters
+    ----------
+    option : bool or "auto"
+        The ``integrator`` option.
+    action : IntegralAction or None
+        The ideal controller's integrators (None without a reference and plant data).
+    plant : PlantContext
+        The plant (its target, when `action` is None: SISO data only).
+    channels : int
+        p: the MIMO structure fixes at most one integrator per channel.
+
+    Returns
+    -------
+    bool
+
+    Raises
+    ------
+    ValueError
+        ``"auto"`` for a MIMO refinement without a reference and plant data, or an ideal
+        controller with more integrators per channel than the MIMO structure holds.
+    """
+    if option != "auto":
+        return bool(option)
+    if action is None:
+        if channels > 1:
+            raise ValueError(
+                "a MIMO refinement with integrator='auto' needs `plant` and `reference`."
+            )
+        return needs_integrator(target=plant.target)
+    if channels > 1 and action.count > 1:
+        raise ValueError(
+            f"the ideal controller has {action.count} integrators per channel "
+            f"({action.reason}); the MIMO refinement fixes at most one: use method='loewner'."
+        )
+    return action.count > 0
 
 
 class Backend:
@@ -50,6 +96,9 @@ class Backend:
     integrator_note = ""
     condition_note = ""
     check_note = ""
+    #: the class of the convex iterations' state, and the module of the nonlinear model
+    iterations_class: type[Iterations] = Iterations
+    nonlinear_module = ""
 
     def __init__(
         self,
@@ -65,22 +114,29 @@ class Backend:
         if len(plants) != 1:
             raise NotImplementedError("a refinement for several plants is not available yet.")
         self.options, self.loop_on, self.method = options, loop_on, method
+        plant = plants[0]
+        self.channels = plant.target.shape[0]
         order = initial.nstates if order is None else order
-        self.problem = self.build(plants[0], int(order), reference, action)
+        integrator = use_integrator(options.integrator, action, plant, self.channels)
+        self.problem = self.build(plant, int(order), reference, integrator)
 
     def build(
-        self,
-        plant: PlantContext,
-        order: int,
-        reference: ct.LTI | None,
-        action: IntegralAction | None,
+        self, plant: PlantContext, order: int, reference: ct.LTI | None, integrator: bool
     ) -> Any:
         """The problem of one plant (the backend's)."""
         raise NotImplementedError
 
-    def iterations(self, initial: ct.LTI, opts: dict) -> Iterations:
-        """The convex iterations' state from `initial` (the backend's)."""
+    def low_gain(self) -> Callable[[], ct.LTI] | None:
+        """A low-gain central candidate, or None (the backend's)."""
         raise NotImplementedError
+
+    def accepts(self, k: ct.LTI | None) -> ct.LTI | None:
+        """A candidate central of the plant's shape (a p × p one as a state space), or
+        None when it is missing or of another shape."""
+        p = self.channels
+        if k is None or (k.noutputs, k.ninputs) != (p, p):
+            return None
+        return k if p == 1 or isinstance(k, ct.StateSpace) else ct.ss(k)
 
     def convex(
         self,
@@ -100,7 +156,7 @@ class Backend:
         centrals : iterable of (name, controller)
             Stabilising controllers, in order.
         initial : control.LTI
-            The starting controller.
+            The starting controller (the first basis and linearisation).
         best_initial : float
             Objective of `initial` when admissible (nothing worse is returned).
         max_iter, rtol : int, float
@@ -115,7 +171,7 @@ class Backend:
         ConvexOutcome
         """
         return solve_iterations(
-            self.iterations(initial, dict(solver_options or {})),
+            self.iterations_class(self.problem, initial, dict(solver_options or {})),
             centrals,
             self.problem.objective_of,
             best_initial=best_initial,
@@ -123,3 +179,45 @@ class Backend:
             rtol=rtol,
             modulus_margin=modulus_margin,
         )
+
+    def nonlinear(self, conv: ConvexOutcome, best: ct.LTI, extra: dict) -> Any:
+        """IPOPT from `best` on the backend's nonlinear model (CasADi, imported here).
+
+        Parameters
+        ----------
+        conv : ConvexOutcome
+            The convex result (its loop grid and modulus margin).
+        best : control.LTI
+            The start.
+        extra : dict
+            IPOPT options, before the user's.
+
+        Returns
+        -------
+        NonlinearOutcome
+        """
+        opts = self.options
+        model = importlib.import_module(self.nonlinear_module, __package__)
+        return model.solve_nonlinear(
+            self.problem,
+            best,
+            loop=self.loop_on,
+            loop_stride=conv.grids.loop_stride,
+            modulus_margin=conv.margin,
+            solver_options={**extra, **(opts.solver_options or {})},
+            parametrization=opts.parametrization,
+            hessian=opts.hessian,
+        )
+
+    def describe(self, sys: ct.StateSpace) -> dict:
+        """The result's shape-dependent fields: the controller (a transfer function for
+        SISO, the state space itself for MIMO), the structure, the weights on the target
+        grid (1 for MIMO), the interpolation error."""
+        problem = self.problem
+        siso = self.channels == 1
+        return {
+            "controller": to_transfer_function(sys) if siso else sys,
+            "structure": problem.structure.as_structure(),
+            "weights": problem.weights if siso else np.ones(problem.target.nfreq),
+            "error": problem.interpolation_error(sys),
+        }

@@ -41,8 +41,8 @@ import numpy as np
 import scipy.linalg as spla
 from numpy.typing import NDArray
 
-from .iterations import Iterations, Whitening, clarabel_solve
-from .problem import EPS_LOOP, EPS_POLE, ConditionGrids, Problem
+from .iterations import Iterations, Whitening, clarabel_solve, stack_real
+from .problem import EPS_LOOP, EPS_POLE, ConditionGrids, Problem, initial_poles
 from .structure import project_roots
 
 __all__ = ["PartialFractions", "SisoIterations"]
@@ -238,10 +238,6 @@ class _QP:
         return self.white.x_of(self.y.value), status, time.perf_counter() - t0
 
 
-def _stack(m: NDArray) -> NDArray:
-    return np.vstack([m.real, m.imag])
-
-
 def _rows(
     problem: Problem,
     lay: _Layout,
@@ -266,7 +262,7 @@ def _rows(
         alpha = t.weights / (1 + t.plant * prev_k)
         U = np.hstack([(alpha * (t.a + t.b * t.plant))[:, None] * H, (alpha * t.b)[:, None] * Phi])
         u0 = -alpha * t.b
-    A, b = _stack(U), np.concatenate([u0.real, u0.imag])
+    A, b = stack_real(U), np.concatenate([u0.real, u0.imag])
     # controller condition: Re σ(ζ) >= ε on |ζ| = ρ_c
     zeta = problem.pole_points(basis.poles, grids.cut_angles)
     Gp = np.zeros((zeta.size, lay.size))
@@ -309,16 +305,16 @@ class SisoIterations(Iterations):
     ----------
     problem : Problem
         The refinement problem.
-    poles0 : ndarray
-        ``n_D`` starting poles (the central polynomial), closed under conjugation.
     initial : control.LTI
-        The starting controller (for the model-matching linearisation).
+        The starting controller: its poles (:func:`~.problem.initial_poles`) start the
+        central polynomial, and the first linearisation is at it.
     opts : dict
         Clarabel options.
     """
 
-    def __init__(self, problem: Problem, poles0: NDArray, initial: ct.LTI, opts: dict) -> None:
+    def __init__(self, problem: Problem, initial: ct.LTI, opts: dict) -> None:
         super().__init__(problem, opts)
+        poles0 = initial_poles(initial, problem.structure, problem.stability_radius)
         self.lay = _Layout(problem)
         self.qp = self._new_qp()
         self.basis = PartialFractions(project_roots(poles0, problem.inside(5e-3)))
@@ -345,7 +341,7 @@ class SisoIterations(Iterations):
         # basis (σ = 1, h fitted to K_prev by least squares)
         H = lay.h_matrix(self.basis, problem.z)
         kk = np.concatenate([self.prev_k.real, self.prev_k.imag])
-        h_ref = np.linalg.lstsq(_stack(H), kk, rcond=None)[0]
+        h_ref = np.linalg.lstsq(stack_real(H), kk, rcond=None)[0]
         x_ref = np.concatenate([h_ref, np.zeros(lay.n)])
         self.qp.set(A / self.scale, b / self.scale, Gp, hp, loop, x_ref=x_ref)
         x, status, dt = self.qp.solve(self.opts)

@@ -41,6 +41,7 @@ __all__ = [
     "clarabel_solve",
     "first_solve",
     "run_iterations",
+    "stack_real",
 ]
 
 MAX_REPAIRS = 10
@@ -86,6 +87,21 @@ class ConvexOutcome:
     central: str = ""
     margin: float = 0.0
     grids: ConditionGrids = field(default_factory=ConditionGrids)
+
+
+def stack_real(m: NDArray) -> NDArray:
+    """Complex rows as real ones: ``[Re m; Im m]``.
+
+    Parameters
+    ----------
+    m : ndarray
+        Complex rows.
+
+    Returns
+    -------
+    ndarray
+    """
+    return np.vstack([m.real, m.imag])
 
 
 class Whitening:

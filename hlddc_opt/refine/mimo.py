@@ -12,35 +12,18 @@ nothing worse than an admissible start is returned are the driver's.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
 
 import control as ct
 import numpy as np
 
 from ..context import PlantContext
 from ..exceptions import RefinementError
-from ..ideal import IntegralAction
-from ..options import RefineOptions
 from .backend import Backend
 from .mimo_convex import MimoIterations
 from .mimo_problem import MimoProblem, MimoStructure, MimoTerms
 from .result import resolve_radius
-from .structure import Structure
 
 __all__ = ["MimoRefinement"]
-
-
-def _integrator(opts: RefineOptions, action: IntegralAction | None) -> bool:
-    if opts.integrator != "auto":
-        return bool(opts.integrator)
-    if action is None:
-        raise ValueError("a MIMO refinement with integrator='auto' needs `plant` and `reference`.")
-    if action.count > 1:
-        raise ValueError(
-            f"the ideal controller has {action.count} integrators per channel "
-            f"({action.reason}); the MIMO refinement fixes at most one: use method='loewner'."
-        )
-    return action.count == 1
 
 
 class MimoRefinement(Backend):
@@ -52,14 +35,15 @@ class MimoRefinement(Backend):
         "imposed >= {imposed:.3g})"
     )
 
-    def build(self, plant: PlantContext, order: int, reference, action) -> MimoProblem:
+    iterations_class = MimoIterations
+    nonlinear_module = ".mimo_nonlinear"
+
+    def build(self, plant: PlantContext, order: int, reference, integrator: bool) -> MimoProblem:
         """The MIMO problem: matrix-fraction structure, objective terms, loop plant."""
         options, loop_on = self.options, self.loop_on
         target = plant.target
         p = target.shape[0]
-        st = MimoStructure.from_order(
-            order, p, _integrator(options, action), bool(options.strictly_proper)
-        )
+        st = MimoStructure.from_order(order, p, integrator, bool(options.strictly_proper))
         if not isinstance(options.weight, str):
             raise ValueError(
                 "`weight` for a MIMO controller must be 'relative', 'uniform' or 'model_matching'."
@@ -86,13 +70,6 @@ class MimoRefinement(Backend):
             plant_unstable=plant.unstable_poles,
             plant_integrators=plant.integrators,
         )
-
-    def accepts(self, k: ct.LTI | None) -> ct.StateSpace | None:
-        """A candidate central of the plant's shape as a state space, or None."""
-        p = self.problem.structure.p
-        if k is None or (k.noutputs, k.ninputs) != (p, p):
-            return None
-        return k if isinstance(k, ct.StateSpace) else ct.ss(k)
 
     def low_gain(self) -> Callable[[], ct.LTI] | None:
         """``K = g P_0⁻¹ (z/(z − 1))^f``: integral (or static) control decoupled at low
@@ -122,34 +99,3 @@ class MimoRefinement(Backend):
             raise RefinementError("no small gain stabilises the loop (is the plant unstable?)")
 
         return build
-
-    def iterations(self, initial: ct.LTI, opts: dict) -> MimoIterations:
-        """The SK iterations in a state basis from the free part of `initial`."""
-        return MimoIterations(self.problem, initial, opts)
-
-    def nonlinear(self, conv: Any, best: ct.LTI, extra: dict) -> Any:
-        """IPOPT from `best` (:func:`.mimo_nonlinear.solve_mimo_nonlinear`)."""
-        from .mimo_nonlinear import solve_mimo_nonlinear  # CasADi, imported when used
-
-        return solve_mimo_nonlinear(
-            self.problem,
-            best,
-            loop=self.loop_on,
-            loop_stride=conv.grids.loop_stride,
-            modulus_margin=conv.margin,
-            solver_options={**extra, **(self.options.solver_options or {})},
-        )
-
-    def describe(self, sys: ct.StateSpace) -> dict:
-        """The backend's fields of the result: the controller (the state space itself),
-        the structure as the SISO one reads it, unit weights, the interpolation error."""
-        st = self.problem.structure
-        fixed = np.array([1.0, -1.0]) if st.integrator else np.array([1.0])
-        return {
-            "controller": sys,
-            "structure": Structure(
-                order=st.order, fixed=fixed, strictly_proper=st.strictly_proper
-            ),
-            "weights": np.ones(self.problem.target.nfreq),
-            "error": self.problem.interpolation_error(sys),
-        }

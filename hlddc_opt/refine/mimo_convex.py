@@ -25,7 +25,7 @@ import cvxpy as cp
 import numpy as np
 from numpy.typing import NDArray
 
-from .iterations import Iterations, Whitening, clarabel_solve
+from .iterations import Iterations, Whitening, clarabel_solve, stack_real
 from .mimo_problem import (
     MimoProblem,
     StateBasis,
@@ -71,14 +71,11 @@ class MimoIterations(Iterations):
     def __init__(self, problem: MimoProblem, initial: ct.LTI, opts: dict):
         super().__init__(problem, opts)
         self.st = problem.structure
-        self.basis = StateBasis.from_controller(initial, self.st, self._inside())
+        self.basis = StateBasis.from_controller(initial, self.st, problem.inside(5e-3))
         self.k_prev = problem.response(initial)
         self.x_ref = parameters_of(self.st, self.basis, initial, problem.terms.omega)
         zero = problem.terms.residual(np.zeros_like(self.k_prev))
         self.scale = float(np.sqrt(np.sum(np.abs(zero) ** 2))) or 1.0
-
-    def _inside(self) -> float:
-        return 1.0 - 1.005 * (1.0 - self.problem.rc)
 
     def _z(self) -> NDArray:
         return np.exp(1j * self.problem.terms.omega * self.problem.sampling_time)
@@ -92,7 +89,7 @@ class MimoIterations(Iterations):
         cols = np.concatenate([_cols(L, rows), _cols(Ls, self.basis.free(z) @ R)], axis=1)
         U = np.moveaxis(cols, 1, -1).reshape(-1, st.size)
         u0 = -(Ls @ R).reshape(-1)  # residual = U x − u0
-        return np.vstack([U.real, U.imag]), np.concatenate([u0.real, u0.imag])
+        return stack_real(U), np.concatenate([u0.real, u0.imag])
 
     def pole_blocks(self) -> tuple[NDArray, NDArray]:
         """``Herm Σ(ζ) ⪰ ε I`` on ``|ζ| = ρ_c``: ``Σ = I + Σ x_j Z_j``."""
@@ -153,7 +150,7 @@ class MimoIterations(Iterations):
     def relocate(self, k: ct.StateSpace, x: NDArray, roots: NDArray) -> None:
         """The basis moves to ``(A_f − B_f C_σ, B_f)``; the iterate has ``Σ = I`` there."""
         self.basis = StateBasis(
-            self.next_free(x), self.basis.B, self._inside(), self.st.integrator
+            self.next_free(x), self.basis.B, self.problem.inside(5e-3), self.st.integrator
         )
         self.k_prev = self.problem.response(k)
         self.x_ref = parameters_of(self.st, self.basis, k, self.problem.terms.omega)

@@ -26,7 +26,6 @@ the same a posteriori checks (in the driver).
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -37,46 +36,36 @@ from numpy.typing import NDArray
 
 from ..exceptions import MIMONotImplementedError
 from .mimo_problem import MimoProblem, split_integrators
-from .nonlinear import K_MARGIN, NonlinearOutcome, _ipopt_options, ipopt_status
+from .nonlinear import (
+    K_MARGIN,
+    NonlinearOutcome,
+    _ipopt_options,
+    cadd,
+    cconst,
+    cinv,
+    cmul,
+    cscale,
+    csub,
+    ipopt_status,
+    linear_at,
+    quadratic_at,
+    reflection,
+    run_ipopt,
+    section,
+)
 from .problem import EPS_LOOP
 
-__all__ = ["MAX_P", "solve_mimo_nonlinear"]
+__all__ = ["MAX_P", "solve_nonlinear"]
 
 #: largest p of the cofactor formulas (p! terms)
 MAX_P = 4
 
 
-# --------------------------------------------------------------- complex algebra
-def _mul(a, b):
-    return a[0] * b[0] - a[1] * b[1], a[0] * b[1] + a[1] * b[0]
-
-
-def _add(a, b):
-    return a[0] + b[0], a[1] + b[1]
-
-
-def _sub(a, b):
-    return a[0] - b[0], a[1] - b[1]
-
-
-def _scale(a, s):
-    return a[0] * s, a[1] * s
-
-
-def _const(values: NDArray):
-    values = np.asarray(values, dtype=complex)
-    return ca.DM(values.real), ca.DM(values.imag)
-
-
-def _inv(a):
-    m = a[0] * a[0] + a[1] * a[1]
-    return a[0] / m, -a[1] / m
-
-
+# --------------------------------------------------------------- complex matrices
 def _matconst(values: NDArray) -> list:
     """(N, p, p) -> nested list of pairs."""
     p = values.shape[1]
-    return [[_const(values[:, r, s]) for s in range(values.shape[2])] for r in range(p)]
+    return [[cconst(values[:, r, s]) for s in range(values.shape[2])] for r in range(p)]
 
 
 def _matmul(a: list, b: list) -> list:
@@ -84,9 +73,9 @@ def _matmul(a: list, b: list) -> list:
     for r in range(len(a)):
         row = []
         for s in range(len(b[0])):
-            acc = _mul(a[r][0], b[0][s])
+            acc = cmul(a[r][0], b[0][s])
             for k in range(1, len(b)):
-                acc = _add(acc, _mul(a[r][k], b[k][s]))
+                acc = cadd(acc, cmul(a[r][k], b[k][s]))
             row.append(acc)
         out.append(row)
     return out
@@ -102,8 +91,8 @@ def _det(a: list):
         return a[0][0]
     acc = None
     for j in range(len(a)):
-        term = _mul(a[0][j], _det(_minor(a, 0, j)))
-        acc = term if acc is None else (_add(acc, term) if j % 2 == 0 else _sub(acc, term))
+        term = cmul(a[0][j], _det(_minor(a, 0, j)))
+        acc = term if acc is None else (cadd(acc, term) if j % 2 == 0 else csub(acc, term))
     return acc
 
 
@@ -211,9 +200,7 @@ class _NLP:
                 r = float(np.clip(blk.a[0, 0], -lim * self.rho, lim * self.rho))
                 self.pole_vars.append(var(f"r{i}", (1, 1), r, -lim * self.rho, lim * self.rho))
             else:
-                a1, a2 = -blk.a[1, 1], -blk.a[1, 0]
-                k2 = a2 / self.rho**2
-                k1 = a1 / (self.rho * (1 + k2))
+                k1, k2 = reflection(-blk.a[1, 1], -blk.a[1, 0], self.rho)
                 self.pole_vars.append(
                     var(f"k{i}", (2, 1), np.clip([k1, k2], -lim, lim), -lim, lim)
                 )
@@ -236,8 +223,7 @@ class _NLP:
         v = self.pole_vars[i]
         if self.blocks[i].kind == "real":
             return v[0]
-        k1, k2 = v[0], v[1]
-        return self.rho * k1 * (1 + k2), self.rho**2 * k2
+        return section(v[0], v[1], self.rho)
 
     def _bmat(self, i: int) -> list:
         """``B_b`` as nested symbolic entries, the pivot column canonical."""
@@ -263,18 +249,17 @@ class _NLP:
         if self.d is not None:
             k = [[(ca.DM.ones(n) * self.d[r, s], ca.DM.zeros(n)) for s in range(p)]
                  for r in range(p)]  # fmt: skip
-        zc = _const(z)
+        zc = cconst(z)
         for i, blk in enumerate(self.blocks):
             bm, cv = self._bmat(i), self.c_vars[i]
             if blk.kind == "real":
-                g = [[_inv((zc[0] - self._section(i), zc[1]))]]
+                g = [[cinv(linear_at(zc, -self._section(i)))]]
             else:
                 a1, a2 = self._section(i)
-                z2 = _const(z**2)
-                det = _inv((z2[0] + a1 * zc[0] + a2, z2[1] + a1 * zc[1]))
+                det = cinv(quadratic_at(zc, cconst(z**2), a1, a2))
                 g = [
-                    [_mul(det, (zc[0] + a1, zc[1])), _scale(det, 1.0)],
-                    [_scale(det, -a2), _mul(det, zc)],
+                    [cmul(det, (zc[0] + a1, zc[1])), cscale(det, 1.0)],
+                    [cscale(det, -a2), cmul(det, zc)],
                 ]
             size = len(g)
             for r in range(p):
@@ -283,29 +268,28 @@ class _NLP:
                     for u in range(size):
                         for v in range(size):
                             coef = cv[r, u] * bm[v][s]
-                            acc = _add(acc, _scale(g[u][v], coef))
+                            acc = cadd(acc, cscale(g[u][v], coef))
                     k[r][s] = acc
         if self.ci is not None:
-            gi = _const(1.0 / (z - 1.0))
-            k = [[_add(k[r][s], _scale(gi, self.ci[r, s])) for s in range(p)] for r in range(p)]
+            gi = cconst(1.0 / (z - 1.0))
+            k = [[cadd(k[r][s], cscale(gi, self.ci[r, s])) for s in range(p)] for r in range(p)]
         return k
 
     def _sections(self, z: NDArray):
         """``det(zI − A_free) z^{−n_f}`` (symbolic) over the start's value (numeric)."""
-        zc = _const(z)
+        zc = cconst(z)
         out = (ca.DM.ones(z.size), ca.DM.zeros(z.size))
         start = np.ones(z.size, dtype=complex)
         for i, blk in enumerate(self.blocks):
             if blk.kind == "real":
-                fac = (zc[0] - self._section(i), zc[1])
+                fac = linear_at(zc, -self._section(i))
                 start *= z - blk.a[0, 0]
             else:
                 a1, a2 = self._section(i)
-                z2 = _const(z**2)
-                fac = (z2[0] + a1 * zc[0] + a2, z2[1] + a1 * zc[1])
+                fac = quadratic_at(zc, cconst(z**2), a1, a2)
                 start *= z**2 - blk.a[1, 1] * z - blk.a[1, 0]
-            out = _mul(out, fac)
-        return _mul(out, _const(1.0 / start))
+            out = cmul(out, fac)
+        return cmul(out, cconst(1.0 / start))
 
     # ---------------------------------------------------------- objective
     def _objective(self):
@@ -313,17 +297,17 @@ class _NLP:
         z = np.exp(1j * terms.omega * self.problem.sampling_time)
         k = self._k(z)
         if terms.kind == "interpolation":
-            diff = [[_sub(k[a][b], _const(terms.target[:, a, b])) for b in range(p)]
+            diff = [[csub(k[a][b], cconst(terms.target[:, a, b])) for b in range(p)]
                     for a in range(p)]  # fmt: skip
             res = _matmul(_matmul(_matconst(terms.left), diff), _matconst(terms.right))
         else:
             x = self._return_difference(_matconst(terms.plant), k, z.size)
             ak, bx = _matmul(_matconst(terms.a), k), _matmul(_matconst(terms.b), x)
-            num = [[_add(u, v) for u, v in zip(r1, r2, strict=True)]
+            num = [[cadd(u, v) for u, v in zip(r1, r2, strict=True)]
                    for r1, r2 in zip(ak, bx, strict=True)]  # fmt: skip
             num = _matmul(_matmul(_matconst(terms.left), num), _adj(x))
-            inv_d = _inv(_det(x))
-            res = [[_mul(e, inv_d) for e in row] for row in num]
+            inv_d = cinv(_det(x))
+            res = [[cmul(e, inv_d) for e in row] for row in num]
         total = 0
         for row in res:
             for e in row:
@@ -333,7 +317,7 @@ class _NLP:
     def _return_difference(self, pd: list, k: list, n: int) -> list:
         pk = _matmul(pd, k)
         one = (ca.DM.ones(n), ca.DM.zeros(n))
-        return [[_add(pk[a][b], one) if a == b else pk[a][b] for b in range(self.p)]
+        return [[cadd(pk[a][b], one) if a == b else pk[a][b] for b in range(self.p)]
                 for a in range(self.p)]  # fmt: skip
 
     def add_loop(self, omega: NDArray, pd: NDArray, margin: float) -> None:
@@ -343,7 +327,7 @@ class _NLP:
         xc = np.eye(p) + pd @ problem.response(self.start, omega)
         dc = np.linalg.det(xc)
         x = self._return_difference(_matconst(pd), self._k(z), z.size)
-        ratio = _mul(_mul(_det(x), _const(1.0 / dc)), self._sections(z))
+        ratio = cmul(cmul(_det(x), cconst(1.0 / dc)), self._sections(z))
         gs, lbg = [ratio[0]], [np.full(z.size, EPS_LOOP)]
         near = np.flatnonzero(np.linalg.svd(xc, compute_uv=False)[:, -1] < 2 * margin)
         if margin > 0 and near.size:
@@ -400,7 +384,7 @@ class _NLP:
         return ct.ss(a, b, c, d.reshape(p, p), self.problem.sampling_time)
 
 
-def solve_mimo_nonlinear(
+def solve_nonlinear(
     problem: MimoProblem,
     start: ct.StateSpace,
     *,
@@ -408,6 +392,8 @@ def solve_mimo_nonlinear(
     loop_stride: int = 4,
     modulus_margin: float = 0.0,
     solver_options: dict[str, Any] | None = None,
+    parametrization: str = "reflection",
+    hessian: str = "exact",
 ) -> NonlinearOutcome:
     """Minimise the exact MIMO objective from the convex result `start`.
 
@@ -425,6 +411,10 @@ def solve_mimo_nonlinear(
         Imposed ``σ_min(I + P_d K) >= m`` where the start is within 2× of it.
     solver_options : dict, optional
         IPOPT options.
+    parametrization, hessian : str, optional
+        The SISO model's choices (:func:`hlddc_opt.refine.nonlinear.solve_nonlinear`);
+        the MIMO model has one of each (modal blocks of reflection coefficients, the
+        exact Hessian), so that these are not read.
 
     Returns
     -------
@@ -444,13 +434,10 @@ def solve_mimo_nonlinear(
         nlp.add_loop(
             problem.loop_points(loop_stride), problem.loop_values(loop_stride), modulus_margin
         )
-    opts = _ipopt_options(solver_options)
-    solver = ca.nlpsol("hlddc_mimo", "ipopt", {"x": nlp.x, "f": nlp.objective, "g": nlp.g}, opts)
-    t0 = time.perf_counter()
-    sol = solver(x0=nlp.x0, lbx=nlp.lb, ubx=nlp.ub, lbg=nlp.lbg, ubg=np.inf)
-    dt = time.perf_counter() - t0
-    stats = solver.stats()
-    k = nlp.controller(np.asarray(sol["x"]).ravel())
+    zopt, stats, dt = run_ipopt(
+        "hlddc_mimo", nlp, nlp.x0, nlp.lb, nlp.ub, _ipopt_options(solver_options)
+    )
+    k = nlp.controller(zopt)
     return NonlinearOutcome(
         controller=k,
         objective=problem.objective_of(k),

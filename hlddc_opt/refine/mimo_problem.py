@@ -60,7 +60,8 @@ from numpy.typing import NDArray
 
 from .._models import discrete_response, ss_matrices
 from ..data import FrequencyData
-from .problem import MAX_CUTS, ProblemBase
+from .problem import ProblemBase
+from .structure import StructureBase
 
 __all__ = [
     "MIMO_OBJECTIVES",
@@ -76,8 +77,9 @@ MIMO_OBJECTIVES = ("interpolation", "model_matching")
 
 
 @dataclass(frozen=True)
-class MimoStructure:
-    """Degrees of ``K = N Σ⁻¹`` for ``p × p`` controllers.
+class MimoStructure(StructureBase):
+    """Degrees of ``K = N Σ⁻¹`` for ``p × p`` controllers
+    (:meth:`~hlddc_opt.refine.structure.StructureBase.from_order` builds one).
 
     Attributes
     ----------
@@ -97,11 +99,6 @@ class MimoStructure:
     strictly_proper: bool = False
 
     @property
-    def integrators(self) -> int:
-        """Poles fixed at ``z = 1``: one per channel with integral action."""
-        return self.p * int(self.integrator)
-
-    @property
     def order(self) -> int:
         """McMillan degree ``n_f + p f``."""
         return self.n_f + self.p * int(self.integrator)
@@ -115,25 +112,6 @@ class MimoStructure:
     def size(self) -> int:
         """Real parameters: ``D``, ``C_N`` (``p · n_rows``) and ``C_σ`` (``p · n_f``)."""
         return self.p * (self.n_rows + self.n_f)
-
-    @classmethod
-    def from_order(
-        cls, order: int, p: int, integrator: bool, strictly_proper: bool = False
-    ) -> MimoStructure:
-        """The structure of McMillan degree `order`.
-
-        Raises
-        ------
-        ValueError
-            `order` is smaller than the ``p`` integrators.
-        """
-        f = int(integrator)
-        if order < p * f or order < 1:
-            raise ValueError(
-                f"`order` = {order} leaves no room for the {p} integrators (one per channel) "
-                f"of a {p}x{p} controller; use order >= {max(p * f, 1)}."
-            )
-        return cls(p, int(order) - p * f, bool(integrator), bool(strictly_proper))
 
 
 def _input_normal(a: NDArray, b: NDArray) -> tuple[NDArray, NDArray]:
@@ -550,32 +528,14 @@ class MimoProblem(ProblemBase):
     plant_integrators: int = 0
     n_pole: int = 256
 
-    def response(self, controller: ct.LTI, omega: NDArray | None = None) -> NDArray:
-        """``K(e^{jωT})`` as (N, p, p) on the objective's grid (or at `omega`)."""
-        w = self.terms.omega if omega is None else omega
-        return _as_matrices(discrete_response(controller, w))
+    #: no constant part in the MIMO objectives
+    offset = 0.0
 
-    def objective_of(self, controller: ct.LTI) -> float:
-        """``J = Σ ‖R_i‖_F²`` of any controller, from its frequency response."""
-        return float(np.sum(np.abs(self.terms.residual(self.response(controller))) ** 2))
+    @property
+    def omega(self) -> NDArray:
+        """The objective's frequencies (rad/s)."""
+        return self.terms.omega
 
-    def pole_points(self, roots: NDArray, cut_angles: list | tuple = ()) -> NDArray:
-        """The controller condition's points (:meth:`ProblemBase.condition_points`) for the
-        basis roots of the upper half plane, at most :data:`MAX_CUTS` cutting planes."""
-        roots = np.atleast_1d(roots)
-        return self.condition_points(roots[roots.imag >= 0], list(cut_angles)[:MAX_CUTS])
-
-    def fits(self, controller: ct.LTI) -> bool:
-        """McMillan degree of the structure and one integrator per channel (if any)."""
-        sys = controller if isinstance(controller, ct.StateSpace) else ct.ss(controller)
-        st = self.structure
-        if sys.nstates != st.order:
-            return False
-        at_one = int(np.sum(np.abs(np.atleast_1d(ct.poles(sys)) - 1.0) <= 1e-9))
-        return at_one == (st.p if st.integrator else 0)
-
-    def interpolation_error(self, controller: ct.LTI) -> NDArray:
-        """``‖K_i − Ψ_i‖_F / ‖Ψ_i‖_F`` on the target grid."""
-        psi = _as_matrices(self.target.response)
-        k = self.response(controller, self.target.omega)
-        return np.linalg.norm(k - psi, axis=(1, 2)) / np.linalg.norm(psi, axis=(1, 2))
+    def residual_of(self, k: NDArray) -> NDArray:
+        """Residuals ``R_i`` (N, p, p) of controller values ``K_i`` (N, p, p)."""
+        return self.terms.residual(k)

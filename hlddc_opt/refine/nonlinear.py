@@ -33,6 +33,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .problem import EPS_LOOP, Problem
+from .structure import structure_parameters
 
 __all__ = ["ACCEPTED", "FAILED", "NonlinearOutcome", "ipopt_status", "solve_nonlinear"]
 
@@ -126,8 +127,7 @@ class _Denominator:
                 factors.append(np.poly([real[-1]]))
             for f in factors:
                 if f.size == 3:
-                    k2 = f[2] / radius**2
-                    p0 += [f[1] / (radius * (1 + k2)), k2]
+                    p0 += list(reflection(f[1], f[2], radius))
                     self.kinds.append("k2")
                 else:
                     p0.append(f[1] / radius)
@@ -159,7 +159,7 @@ class _Denominator:
         out, i, rho = [], 0, self.radius
         for kind in self.kinds:
             if kind == "k2":
-                out.append((rho * p[i] * (1 + p[i + 1]), rho**2 * p[i + 1]))
+                out.append(section(p[i], p[i + 1], rho))
                 i += 2
             elif kind == "k1":
                 out.append((rho * p[i],))
@@ -182,8 +182,63 @@ class _Denominator:
         return d
 
 
-def _cmul(ar, ai, br, bi):
-    return ar * br - ai * bi, ar * bi + ai * br
+# ------------------------------------------------- complex algebra on (re, im) pairs
+# CasADi has no complex type: both nonlinear programs (SISO here, MIMO in
+# :mod:`.mimo_nonlinear`) carry complex quantities as pairs of real expressions.
+def cmul(a, b):
+    """``a b`` of two (re, im) pairs."""
+    return a[0] * b[0] - a[1] * b[1], a[0] * b[1] + a[1] * b[0]
+
+
+def cadd(a, b):
+    """``a + b`` of two (re, im) pairs."""
+    return a[0] + b[0], a[1] + b[1]
+
+
+def csub(a, b):
+    """``a − b`` of two (re, im) pairs."""
+    return a[0] - b[0], a[1] - b[1]
+
+
+def cscale(a, s):
+    """``a s`` of a (re, im) pair and a real `s`."""
+    return a[0] * s, a[1] * s
+
+
+def cconst(values: NDArray):
+    """Complex values as a (re, im) pair of CasADi constants."""
+    values = np.asarray(values, dtype=complex)
+    return ca.DM(values.real), ca.DM(values.imag)
+
+
+def cinv(a):
+    """``1/a`` of a (re, im) pair."""
+    m = a[0] * a[0] + a[1] * a[1]
+    return a[0] / m, -a[1] / m
+
+
+# --------------------------------------------- second-order sections (both models)
+def section(k1, k2, rho: float) -> tuple:
+    """``(a1, a2)`` of ``z² + a1 z + a2`` from its reflection coefficients inside ``ρ``:
+    ``a1 = ρ k1 (1 + k2)``, ``a2 = ρ² k2``; stable inside ``ρ`` iff ``|k1|, |k2| < 1``."""
+    return rho * k1 * (1 + k2), rho**2 * k2
+
+
+def reflection(a1: float, a2: float, rho: float) -> tuple[float, float]:
+    """The reflection coefficients ``(k1, k2)`` of ``z² + a1 z + a2`` (:func:`section`'s
+    inverse)."""
+    k2 = a2 / rho**2
+    return a1 / (rho * (1 + k2)), k2
+
+
+def quadratic_at(zc: tuple, z2: tuple, a1, a2) -> tuple:
+    """``z² + a1 z + a2`` as a (re, im) pair, `zc` and `z2` the pairs of ``z`` and ``z²``."""
+    return z2[0] + a1 * zc[0] + a2, z2[1] + a1 * zc[1]
+
+
+def linear_at(zc: tuple, a) -> tuple:
+    """``z + a`` as a (re, im) pair."""
+    return zc[0] + a, zc[1]
 
 
 class _NLP:
@@ -228,15 +283,10 @@ class _NLP:
     def dvalue(self, z: NDArray) -> tuple:
         """Real and imaginary parts of ``D(z)``, the product of its factors."""
         re, im = ca.DM.ones(z.size), ca.DM.zeros(z.size)
-        c1, s1 = ca.DM(z.real), ca.DM(z.imag)
-        z2 = z**2
-        c2, s2 = ca.DM(z2.real), ca.DM(z2.imag)
+        zc, z2 = cconst(z), cconst(z**2)
         for cf in self.coefs:
-            if len(cf) == 2:
-                fr, fi = c2 + cf[0] * c1 + cf[1], s2 + cf[0] * s1
-            else:
-                fr, fi = c1 + cf[0], s1
-            re, im = _cmul(re, im, fr, fi)
+            fac = quadratic_at(zc, z2, *cf) if len(cf) == 2 else linear_at(zc, cf[0])
+            re, im = cmul((re, im), fac)
         return re, im
 
     def nvalue(self, vn: NDArray) -> tuple:
@@ -247,7 +297,7 @@ class _NLP:
         """Weighted residuals, scaled so that the objective is 1 at the start."""
         problem = self.problem
         dr, di = self.dvalue(problem.z)
-        gr, gi = _cmul(ca.DM(problem.Fz.real), ca.DM(problem.Fz.imag), dr, di)  # G = F D
+        gr, gi = cmul(cconst(problem.Fz), (dr, di))  # G = F D
         w = ca.DM(problem.weights)
         if self.varpro:
             # variable projection (Golub–Pereyra): for fixed D the error is linear in
@@ -264,17 +314,14 @@ class _NLP:
         nr, ni = self.nvalue(problem.VN)
         if problem.loop_terms is None:
             psi = problem.target.siso
-            pgr, pgi = _cmul(ca.DM(psi.real), ca.DM(psi.imag), gr, gi)
-            er, ei = nr - pgr, ni - pgi  # w (N − Ψ G)/G
+            er, ei = csub((nr, ni), cmul(cconst(psi), (gr, gi)))  # w (N − Ψ G)/G
             mod2 = gr * gr + gi * gi
         else:
             t = problem.loop_terms
             w = ca.DM(t.weights)
-            pnr, pni = _cmul(ca.DM(t.plant.real), ca.DM(t.plant.imag), nr, ni)
-            phr, phi_ = gr + pnr, gi + pni  # φ = G + P N
-            anr, ani = _cmul(ca.DM(t.a.real), ca.DM(t.a.imag), nr, ni)
-            bpr, bpi = _cmul(ca.DM(t.b.real), ca.DM(t.b.imag), phr, phi_)
-            er, ei = anr + bpr, ani + bpi  # w (a N + b φ)/φ
+            phr, phi_ = cadd((gr, gi), cmul(cconst(t.plant), (nr, ni)))  # φ = G + P N
+            an = cmul(cconst(t.a), (nr, ni))
+            er, ei = cadd(an, cmul(cconst(t.b), (phr, phi_)))  # w (a N + b φ)/φ
             mod2 = phr * phr + phi_ * phi_
         sq = ca.sqrt(mod2 * self.j0)
         return ca.vertcat(w * er / sq, w * ei / sq)  # objective ‖res‖², 1 at the start
@@ -289,9 +336,8 @@ class _NLP:
         q = zl ** (-st.order) / phi_c  # Re{q φ} >= ε with φ = F D + P N
         vnl, _, _, fl = st.vandermonde(zl)
         dlr, dli = self.dvalue(zl)
-        flr, fli = _cmul(ca.DM(fl.real), ca.DM(fl.imag), dlr, dli)
-        pnr_, pni_ = _cmul(ca.DM(pd.real), ca.DM(pd.imag), *self.nvalue(vnl))
-        phr_, phi2 = flr + pnr_, fli + pni_  # φ = F D + P N
+        flr, fli = cmul(cconst(fl), (dlr, dli))
+        phr_, phi2 = cadd((flr, fli), cmul(cconst(pd), self.nvalue(vnl)))  # φ = F D + P N
         qr, qi = ca.DM(q.real), ca.DM(q.imag)
         g = qr * phr_ - qi * phi2  # Re{q φ}
         lbg = np.full(zl.size, EPS_LOOP)
@@ -391,19 +437,46 @@ def _ipopt_options(solver_options: dict[str, Any] | None) -> dict[str, Any]:
     return opts
 
 
+def run_ipopt(
+    name: str, nlp: Any, x0: NDArray, lbx: NDArray, ubx: NDArray, options: dict[str, Any]
+) -> tuple[NDArray, dict, float]:
+    """Build IPOPT on a program (``nlp.x``, ``nlp.objective``, ``nlp.g >= nlp.lbg``) and
+    solve it from `x0` within the bounds: (solution, IPOPT's statistics, time in s).
+
+    Parameters
+    ----------
+    name : str
+        The solver's name.
+    nlp : object
+        The program: ``x``, ``objective``, ``g`` (CasADi) and ``lbg``.
+    x0, lbx, ubx : ndarray
+        Start and bounds.
+    options : dict
+        CasADi/IPOPT options (:func:`_ipopt_options`).
+
+    Returns
+    -------
+    tuple
+    """
+    solver = ca.nlpsol(name, "ipopt", {"x": nlp.x, "f": nlp.objective, "g": nlp.g}, options)
+    t0 = time.perf_counter()
+    sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=nlp.lbg, ubg=np.inf)
+    dt = time.perf_counter() - t0
+    return np.asarray(sol["x"]).ravel(), solver.stats(), dt
+
+
 def solve_nonlinear(
     problem: Problem,
-    x0: NDArray,
-    central: ct.LTI,
+    start: ct.LTI,
     *,
     loop: bool,
     loop_stride: int = 4,
-    parametrization: str = "reflection",
-    hessian: str = "exact",
     modulus_margin: float = 0.0,
     solver_options: dict[str, Any] | None = None,
+    parametrization: str = "reflection",
+    hessian: str = "exact",
 ) -> NonlinearOutcome:
-    """Minimise the exact objective from the feasible start `x0`.
+    """Minimise the exact objective from the feasible start `start` (the convex result).
 
     For the interpolation objective the numerator is eliminated by variable
     projection (the least-squares optimum for the current denominator, in closed
@@ -413,10 +486,9 @@ def solve_nonlinear(
     ----------
     problem : Problem
         The refinement problem.
-    x0 : ndarray
-        Feasible start (the convex solution), parameters of ``problem.structure``.
-    central : control.LTI
-        Central controller of the loop condition (the start itself).
+    start : control.LTI
+        Feasible start of ``problem.structure`` (the convex solution), also the
+        central controller of the loop condition.
     loop : bool
         Impose the loop condition.
     loop_stride : int, optional
@@ -437,12 +509,13 @@ def solve_nonlinear(
     """
     if hessian not in ("exact", "gauss-newton"):
         raise ValueError(f"`hessian` must be 'exact' or 'gauss-newton', got {hessian!r}.")
+    x0 = structure_parameters(start, problem.structure)
     _, d0 = problem.structure.split(x0)
     den = _Denominator(d0, problem.stability_radius, parametrization)
     nlp = _NLP(problem, x0, den)
     if loop and problem.loop_plant is not None:
         nlp.add_loop(
-            central,
+            start,
             problem.loop_points(loop_stride),
             problem.loop_values(loop_stride),
             modulus_margin,
@@ -450,16 +523,11 @@ def solve_nonlinear(
     opts = _ipopt_options(solver_options)
     if hessian == "gauss-newton":
         opts["hess_lag"] = nlp.gauss_newton_hessian()
-    solver = ca.nlpsol("hlddc_refine", "ipopt", {"x": nlp.x, "f": nlp.objective, "g": nlp.g}, opts)
     n_free = 0 if nlp.varpro else nlp.n_num
     lbx = np.concatenate([np.full(n_free, -np.inf), den.lb])
     ubx = np.concatenate([np.full(n_free, np.inf), den.ub])
-    start = den.p0 if nlp.varpro else np.concatenate([nlp.y0, den.p0])
-    t0 = time.perf_counter()
-    sol = solver(x0=start, lbx=lbx, ubx=ubx, lbg=nlp.lbg, ubg=np.inf)
-    dt = time.perf_counter() - t0
-    stats = solver.stats()
-    zopt = np.asarray(sol["x"]).ravel()
+    p0 = den.p0 if nlp.varpro else np.concatenate([nlp.y0, den.p0])
+    zopt, stats, dt = run_ipopt("hlddc_refine", nlp, p0, lbx, ubx, opts)
     xf = np.concatenate([nlp.numerator(zopt), den.polynomial(zopt[n_free:])[1:]])
     return NonlinearOutcome(
         controller=ct.ss(problem.controller(xf)),

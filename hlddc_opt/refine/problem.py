@@ -227,23 +227,29 @@ class ProblemBase:
         """``1 − (1 + fraction)(1 − ρ_c)``: a radius a little inside the condition circle."""
         return 1.0 - (1.0 + fraction) * (1.0 - self.rc)
 
-    def condition_points(
-        self, roots: NDArray, cut_angles: list | tuple, size: int | None = None
-    ) -> NDArray[np.complex128]:
+    def pole_points(self, roots: NDArray, cut_angles: list | tuple = ()) -> NDArray[np.complex128]:
         """Points on the upper half of ``|ζ| = ρ_c`` for the controller condition.
 
         The circle is a little inside ``ρ`` so that roots held on it by an active
         constraint cannot bulge beyond ``ρ`` between points. Besides a uniform grid of
-        ``n_pole`` points, 32 points cluster around the angle of each of `roots`,
+        ``n_pole`` points, 32 points cluster around the angle of each basis root,
         geometrically spaced from its distance to the circle (where ``σ`` has a pole
         close by, it turns fast), and the cutting-plane angles of
-        :meth:`ConditionGrids.add_cuts`; padded with ``ζ = ρ_c`` to `size` points when
-        given (a fixed-size program).
+        :meth:`ConditionGrids.add_cuts`. SISO: the first ``n_D`` roots (a conjugate
+        pair's angle twice), padded with ``ζ = ρ_c`` to :attr:`Problem.n_pole_rows`
+        points (the QP has a fixed size); MIMO: the roots of the upper half plane and at
+        most :data:`MAX_CUTS` cuts.
         """
+        roots = np.atleast_1d(roots)
+        siso = self.target.issiso
+        if siso:
+            roots = roots[: self.structure.n_d]
+        else:
+            roots, cut_angles = roots[roots.imag >= 0], list(cut_angles)[:MAX_CUTS]
         rc = self.rc
         theta = [np.linspace(0.0, np.pi, self.n_pole)]
         half = ADAPTIVE_PER_ROOT // 2
-        for r in np.atleast_1d(roots):
+        for r in roots:
             dist = max(rc - abs(r), 1e-6)
             # geometric offsets from a tenth of the distance out to ±0.2 rad: resolves
             # the fast turn next to the root and roots that slip out a little further
@@ -251,9 +257,35 @@ class ProblemBase:
             theta.append(np.clip(abs(np.angle(r)) + np.concatenate([-off, off]), 0, np.pi))
         theta.append(np.asarray(cut_angles, dtype=float))
         th = np.concatenate(theta)
-        if size is not None:
-            th = np.concatenate([th, np.zeros(size - th.size)])
+        if siso:
+            th = np.concatenate([th, np.zeros(self.n_pole_rows - th.size)])
         return rc * np.exp(1j * th)
+
+    def response(self, controller: ct.LTI, omega: NDArray | None = None) -> NDArray:
+        """``K(e^{jωT})`` on the objective's grid (or at `omega`), from a state space:
+        (N,) for SISO, (N, p, p) for MIMO."""
+        w = self.omega if omega is None else omega
+        r = discrete_response(controller, w)
+        return r[0, 0] if self.target.issiso else np.moveaxis(r, -1, 0)
+
+    def objective_of(self, controller: ct.LTI) -> float:
+        """``J`` of any controller (any structure), from its frequency response."""
+        r = self.residual_of(self.response(controller))
+        return float(np.sum(np.abs(r) ** 2)) + self.offset
+
+    def interpolation_error(self, controller: ct.LTI) -> NDArray:
+        """Relative interpolation error on the target grid: ``|K_i − Ψ_i|/|Ψ_i|``
+        (MIMO: Frobenius norms)."""
+        psi = self.target
+        k = self.response(controller, psi.omega)
+        if psi.issiso:
+            return np.abs(k - psi.siso) / np.abs(psi.siso)
+        ref = np.moveaxis(psi.response, -1, 0)
+        return np.linalg.norm(k - ref, axis=(1, 2)) / np.linalg.norm(ref, axis=(1, 2))
+
+    def fits(self, controller: ct.LTI) -> bool:
+        """The controller has the structure: order, integrators, properness."""
+        return fits_structure(controller, self.structure)
 
     def loop_points(self, stride: int) -> NDArray[np.float64] | None:
         """Frequencies (rad/s) of the loop condition: every `stride`-th of the dense grid."""
@@ -384,11 +416,6 @@ class Problem(ProblemBase):
             object.__setattr__(self, name, value)
 
     # ------------------------------------------------------------- objective
-    def response(self, controller: ct.LTI, omega: NDArray | None = None) -> NDArray:
-        """``K(e^{jωT})`` on the objective's grid (or at `omega`), from a state space."""
-        w = self.omega if omega is None else omega
-        return discrete_response(controller, w)[0, 0]
-
     def residual_of(self, k: NDArray) -> NDArray[np.complex128]:
         """Weighted residual from controller values ``K(z_i)`` on the objective's grid."""
         if self.loop_terms is None:
@@ -407,11 +434,6 @@ class Problem(ProblemBase):
         """Constant added to ``J`` (the tracking objective's: ``J`` is then the ISE)."""
         return 0.0 if self.loop_terms is None else self.loop_terms.offset
 
-    def objective_of(self, controller: ct.LTI) -> float:
-        """``J`` of any controller (any structure), from its frequency response."""
-        r = self.residual_of(self.response(controller))
-        return float(np.sum(np.abs(r) ** 2)) + self.offset
-
     def objective_value(self, x: NDArray) -> float:
         """``J`` for structure parameters ``x = [n; d]`` (monomial form)."""
         n = self.structure.n_num
@@ -423,18 +445,6 @@ class Problem(ProblemBase):
     def n_pole_rows(self) -> int:
         """Rows of the controller condition: uniform grid, 32 per free root, cuts."""
         return self.n_pole + ADAPTIVE_PER_ROOT * self.structure.n_d + MAX_CUTS
-
-    def pole_points(
-        self, central_roots: NDArray, cut_angles: list | tuple = ()
-    ) -> NDArray[np.complex128]:
-        """The controller condition's points (:meth:`ProblemBase.condition_points`) for
-        the central roots, padded to :attr:`n_pole_rows` (the QP has a fixed size)."""
-        roots = np.atleast_1d(central_roots)[: self.structure.n_d]
-        return self.condition_points(roots, cut_angles, self.n_pole_rows)
-
-    def fits(self, controller: ct.LTI) -> bool:
-        """The controller has the structure: order, integrator, properness."""
-        return fits_structure(controller, self.structure)
 
     def phi_tilde(self, controller: ct.LTI, omega: NDArray, pd: NDArray) -> NDArray:
         """``φ̃ = Π_j (1 − p_j/z) (1 + P_d K)`` of a controller, at `omega` (rad/s).

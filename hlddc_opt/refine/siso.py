@@ -11,39 +11,20 @@ the radius by construction (:mod:`.nonlinear`).
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
 
 import control as ct
 import numpy as np
 
-from .._models import to_transfer_function
 from ..context import PlantContext
 from ..exceptions import RefinementError
-from ..ideal import IntegralAction, needs_integrator
-from ..options import RefineOptions
 from ..tracking import TrackingObjective
 from .backend import Backend
 from .convex import SisoIterations
-from .problem import LoopTerms, Problem, initial_poles, resolve_weight
+from .problem import LoopTerms, Problem, resolve_weight
 from .result import resolve_radius
-from .structure import Structure, structure_parameters
+from .structure import Structure
 
 __all__ = ["SisoRefinement"]
-
-
-def _structure(
-    plant: PlantContext, order: int, opts: RefineOptions, action: IntegralAction | None
-) -> Structure:
-    """The controller structure: order, integrator (decided when "auto"), properness."""
-    integrator = opts.integrator
-    if integrator == "auto":
-        integrator = (
-            action.count > 0 if action is not None else needs_integrator(target=plant.target)
-        )
-    fixed = np.array([1.0, -1.0]) if integrator else np.array([1.0])
-    if order < fixed.size - 1 or order < 1:
-        raise ValueError(f"`order` = {order} leaves no room for the integrator.")
-    return Structure(order=int(order), fixed=fixed, strictly_proper=bool(opts.strictly_proper))
 
 
 def _tracking_terms(
@@ -71,10 +52,13 @@ class SisoRefinement(Backend):
     condition_note = "with the discrete plant from the data"
     check_note = "(winding number; modulus margin {margin:.3g}, imposed >= {imposed:.3g})"
 
-    def build(self, plant: PlantContext, order: int, reference, action) -> Problem:
+    iterations_class = SisoIterations
+    nonlinear_module = ".nonlinear"
+
+    def build(self, plant: PlantContext, order: int, reference, integrator: bool) -> Problem:
         """The SISO problem: structure, weights, loop terms, loop plant and counts."""
         options, loop_on = self.options, self.loop_on
-        st = _structure(plant, order, options, action)
+        st = Structure.from_order(order, 1, integrator, bool(options.strictly_proper))
         target = plant.target
         weights = resolve_weight(options.weight, target, plant.plant_grid, plant.reference_grid)
         pd, reasons = plant.loop if loop_on else (None, [])
@@ -96,10 +80,6 @@ class SisoRefinement(Backend):
             plant_unstable=plant.unstable_poles,
             plant_integrators=plant.integrators,
         )
-
-    def accepts(self, k: ct.LTI | None) -> ct.LTI | None:
-        """A candidate central as the loop check takes it, or None."""
-        return k
 
     def low_gain(self) -> Callable[[], ct.LTI] | None:
         """``K = g (z/(z − 1))^f``: the structure's fixed factor with a small gain.
@@ -137,39 +117,3 @@ class SisoRefinement(Backend):
             raise RefinementError("no small gain stabilises the loop (is the plant unstable?)")
 
         return build
-
-    def iterations(self, initial: ct.LTI, opts: dict) -> SisoIterations:
-        """The SK iterations in a partial-fraction basis on the poles of `initial`."""
-        problem = self.problem
-        poles0 = initial_poles(initial, problem.structure, problem.stability_radius)
-        return SisoIterations(problem, poles0, initial, opts)
-
-    def nonlinear(self, conv: Any, best: ct.LTI, extra: dict) -> Any:
-        """IPOPT from `best` (:func:`.nonlinear.solve_nonlinear`)."""
-        from .nonlinear import solve_nonlinear  # CasADi, imported when used
-
-        problem, opts = self.problem, self.options
-        return solve_nonlinear(
-            problem,
-            structure_parameters(best, problem.structure),
-            best,
-            loop=self.loop_on,
-            loop_stride=conv.grids.loop_stride,
-            parametrization=opts.parametrization,
-            hessian=opts.hessian,
-            modulus_margin=conv.margin,
-            solver_options={**extra, **(opts.solver_options or {})},
-        )
-
-    def describe(self, sys: ct.StateSpace) -> dict:
-        """The backend's fields of the result: transfer function, structure, weights,
-        interpolation error."""
-        problem = self.problem
-        target = problem.target
-        k_resp = problem.response(sys, target.omega)
-        return {
-            "controller": to_transfer_function(sys),
-            "structure": problem.structure,
-            "weights": problem.weights,
-            "error": np.abs(k_resp - target.siso) / np.abs(target.siso),
-        }

@@ -20,6 +20,7 @@ from .._models import discrete_response
 
 __all__ = [
     "Structure",
+    "StructureBase",
     "fits_structure",
     "free_poles",
     "project_roots",
@@ -27,8 +28,69 @@ __all__ = [
 ]
 
 
+class StructureBase:
+    """What the SISO :class:`Structure` and the MIMO structure share: the integrators the
+    structure fixes, its construction from an order, and the view of it a result keeps.
+
+    Uses the attributes ``p`` (1 for SISO), ``order``, ``integrator`` and
+    ``strictly_proper`` of the class it is mixed into.
+    """
+
+    @property
+    def integrators(self) -> int:
+        """Poles fixed at ``z = 1``: one per channel with integral action."""
+        return self.p * int(self.integrator)
+
+    @classmethod
+    def from_order(
+        cls, order: int, p: int = 1, integrator: bool = False, strictly_proper: bool = False
+    ) -> StructureBase:
+        """The structure of McMillan degree `order`.
+
+        Parameters
+        ----------
+        order : int
+            Total McMillan degree, integrators included.
+        p : int, optional
+            Inputs and outputs (1: ``K = N/(F D)``; more: a right matrix fraction).
+        integrator : bool, optional
+            One integrator per channel.
+        strictly_proper : bool, optional
+            No feedthrough.
+
+        Returns
+        -------
+        StructureBase
+
+        Raises
+        ------
+        ValueError
+            `order` is smaller than the integrators.
+        """
+        f = int(bool(integrator))
+        if order < p * f or order < 1:
+            if p == 1:
+                raise ValueError(f"`order` = {order} leaves no room for the integrator.")
+            raise ValueError(
+                f"`order` = {order} leaves no room for the {p} integrators (one per channel) "
+                f"of a {p}x{p} controller; use order >= {max(p * f, 1)}."
+            )
+        if "fixed" in cls.__dataclass_fields__:  # K = N/(F D)
+            fixed = np.array([1.0, -1.0]) if f else np.array([1.0])
+            return cls(order=int(order), fixed=fixed, strictly_proper=bool(strictly_proper))
+        return cls(p, int(order) - p * f, bool(integrator), bool(strictly_proper))
+
+    def as_structure(self) -> Structure:
+        """The structure as a :class:`Structure` (order, fixed factor, properness), the
+        form a :class:`~hlddc_opt.refine.RefinementResult` reports."""
+        if isinstance(self, Structure):
+            return self
+        fixed = np.array([1.0, -1.0]) if self.integrator else np.array([1.0])
+        return Structure(order=self.order, fixed=fixed, strictly_proper=self.strictly_proper)
+
+
 @dataclass(frozen=True)
-class Structure(PlainData):
+class Structure(StructureBase, PlainData):
     """Degrees and fixed factor of ``K = N/(F D)``.
 
     Attributes
@@ -40,6 +102,9 @@ class Structure(PlainData):
     strictly_proper : bool
         ``deg N <= order − 1``.
     """
+
+    #: a SISO structure: one channel
+    p = 1
 
     order: int
     fixed: NDArray
@@ -59,11 +124,6 @@ class Structure(PlainData):
     def integrator(self) -> bool:
         """Whether ``F`` contains ``z − 1``."""
         return self.fixed.size > 1 and abs(np.polyval(self.fixed, 1.0)) < 1e-12
-
-    @property
-    def integrators(self) -> int:
-        """Poles fixed at ``z = 1`` (0 or 1)."""
-        return int(self.integrator)
 
     def split(self, x: NDArray) -> tuple[NDArray, NDArray]:
         """Parameters -> (numerator of degree ``order``, monic ``D``)."""
@@ -171,14 +231,14 @@ def structure_parameters(controller: ct.LTI, structure: Structure) -> NDArray:
     return np.concatenate([num, d[1:]])
 
 
-def fits_structure(controller: ct.LTI, structure: Structure) -> bool:
-    """Whether a controller has the structure's order, fixed integrator and properness.
+def fits_structure(controller: ct.LTI, structure: StructureBase) -> bool:
+    """Whether a controller has the structure's order, fixed integrators and properness.
 
     Parameters
     ----------
     controller : control.LTI
-        Discrete controller.
-    structure : Structure
+        Discrete controller (SISO or p × p).
+    structure : Structure or MimoStructure
         The structure.
 
     Returns
@@ -188,8 +248,7 @@ def fits_structure(controller: ct.LTI, structure: Structure) -> bool:
     sys = controller if isinstance(controller, ct.StateSpace) else ct.ss(controller)
     if sys.nstates != structure.order:
         return False
-    poles = np.atleast_1d(ct.poles(sys))
-    has_int = poles.size > 0 and np.min(np.abs(poles - 1.0)) <= 1e-9
-    if has_int != structure.integrator:
+    at_one = int(np.sum(np.abs(np.atleast_1d(ct.poles(sys)) - 1.0) <= 1e-9))
+    if at_one != structure.integrators:
         return False
-    return not (structure.strictly_proper and abs(float(np.asarray(sys.D)[0, 0])) > 1e-12)
+    return not (structure.strictly_proper and np.max(np.abs(np.asarray(sys.D))) > 1e-12)
