@@ -19,15 +19,13 @@ PACKAGE = ROOT / "hlddc_opt"
 
 #: third-party modules allowed in one place only
 CONFINED = {
-    "cvxpy": {
-        "hlddc_opt.refine.convex",
-        "hlddc_opt.refine.mimo_convex",
-        "hlddc_opt.refine.iterations",
-    },
+    # the programs are given to Clarabel directly; cvxpy checks them in the tests
+    "cvxpy": set(),
+    "clarabel": {"hlddc_opt.refine.conic"},
     "casadi": {"hlddc_opt.refine.nonlinear", "hlddc_opt.refine.mimo_nonlinear"},
     "matplotlib": {"hlddc_opt.report.figures"},
 }
-HEAVY = ("control", "cvxpy", "casadi", "matplotlib")
+HEAVY = ("control", "cvxpy", "clarabel", "casadi", "matplotlib")
 
 
 def _module_name(path: Path) -> str:

@@ -32,16 +32,13 @@ verified initial controller.
 
 from __future__ import annotations
 
-import time
-from typing import Any
-
 import control as ct
-import cvxpy as cp
 import numpy as np
 import scipy.linalg as spla
 from numpy.typing import NDArray
 
-from .iterations import Iterations, Whitening, clarabel_solve, stack_real
+from .conic import ConicProgram
+from .iterations import Iterations, Whitening, stack_real
 from .problem import EPS_LOOP, EPS_POLE, ConditionGrids, Problem, initial_poles
 from .structure import project_roots
 
@@ -178,64 +175,33 @@ class _Layout:
         return ct.ss(AK, b[:, None], CK[None, :], [[delta]], dt)
 
 
-class _QP:
-    """The parametrised QP, compiled once.
+def _qp(
+    A: NDArray, b: NDArray, Gp: NDArray, hp: NDArray, loop: tuple | None, x_ref: NDArray
+) -> tuple[ConicProgram, Whitening]:
+    """The QP of one iteration in whitened coordinates (:class:`Whitening`), every
+    condition row normalised:
 
-    The least-squares objective ``‖A x − b‖²`` is whitened with the QR factors of
-    ``A``: in ``y = R x`` it reads ``‖y − Qᵀb‖²`` (plus a constant); the constraints
-    become ``(G R⁻¹) y >= h`` with normalised rows.
+        min ‖y − c‖²  s.t.  Gp y >= hp,
+        Re{Ĉ(σ + P h)} − m|σ| >= ε/|C|  (a second-order cone per loop point).
     """
-
-    def __init__(self, nx: int, n_pole: int, n_loop: int) -> None:
-        self.y = cp.Variable(nx)
-        self.c = cp.Parameter(nx)
-        self.Gp = cp.Parameter((n_pole, nx))
-        self.hp = cp.Parameter(n_pole)
-        cons = [self.Gp @ self.y >= self.hp]
-        self.has_loop = n_loop > 0
-        if self.has_loop:
-            # Re{Ĉ(σ + P h)} − m|σ| >= ε/|C|: a second-order cone per loop point
-            self.Gl = cp.Parameter((n_loop, nx))
-            self.hl = cp.Parameter(n_loop)
-            self.Sr = cp.Parameter((n_loop, nx))
-            self.sr = cp.Parameter(n_loop)
-            self.Si = cp.Parameter((n_loop, nx))
-            # m|σ| = |m σ|: the margin is folded into Sr, sr, Si (DPP: no parameter
-            # multiplies a parametrised expression)
-            sigma = cp.vstack([self.Sr @ self.y + self.sr, self.Si @ self.y])
-            cons.append(self.Gl @ self.y - cp.norm(sigma, 2, axis=0) >= self.hl)
-        self.prob = cp.Problem(cp.Minimize(cp.sum_squares(self.y - self.c)), cons)
-        self.white: Whitening | None = None
-
-    def set(self, A, b, Gp, hp, loop=None, x_ref=None) -> None:
-        """The program's data for one iteration, in whitened coordinates
-        (:class:`~hlddc_opt.refine.iterations.Whitening`), every row normalised."""
-        self.white = white = Whitening(A, b, x_ref)
-        self.c.value = white.c
-        Gy = white.to_y(Gp)
+    white = Whitening(A, b, x_ref)
+    prog = ConicProgram(A.shape[1])
+    prog.least_squares(white.c)
+    Gy = white.to_y(Gp)
+    nrm = np.linalg.norm(Gy, axis=1)
+    nrm[nrm == 0] = 1.0
+    prog.nonneg(Gy / nrm[:, None], hp / nrm, lazy=True)
+    if loop is not None:
+        Gl, hl, Sr, sr, Si, mk = loop
+        Gy = white.to_y(Gl)
         nrm = np.linalg.norm(Gy, axis=1)
         nrm[nrm == 0] = 1.0
-        self.Gp.value, self.hp.value = Gy / nrm[:, None], hp / nrm
-        if self.has_loop:
-            Gl, hl, Sr, sr, Si, mk = loop
-            Gy = white.to_y(Gl)
-            nrm = np.linalg.norm(Gy, axis=1)
-            nrm[nrm == 0] = 1.0
-            self.Gl.value, self.hl.value = Gy / nrm[:, None], hl / nrm
-            k = (mk / nrm)[:, None]
-            self.Sr.value = k * white.to_y(Sr)
-            self.sr.value = k[:, 0] * sr
-            self.Si.value = k * white.to_y(Si)
-
-    def solve(self, opts: dict[str, Any]) -> tuple[NDArray | None, str, float]:
-        t0 = time.perf_counter()
-        error = clarabel_solve(self.prob, opts)
-        if error is not None:
-            return None, error, time.perf_counter() - t0
-        status = self.prob.status
-        if status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
-            return None, status, time.perf_counter() - t0
-        return self.white.x_of(self.y.value), status, time.perf_counter() - t0
+        k = (mk / nrm)[:, None]
+        # (Gl y − hl, k (Sr y + sr), k Si y) in the cone of dimension 3, point by point
+        G = np.stack([Gy / nrm[:, None], k * white.to_y(Sr), k * white.to_y(Si)], axis=1)
+        h = np.stack([hl / nrm, -k[:, 0] * sr, np.zeros(sr.size)], axis=1)
+        prog.soc(G.reshape(-1, G.shape[-1]), h.ravel(), 3, lazy=True)
+    return prog, white
 
 
 def _rows(
@@ -316,20 +282,12 @@ class SisoIterations(Iterations):
         super().__init__(problem, opts)
         poles0 = initial_poles(initial, problem.structure, problem.stability_radius)
         self.lay = _Layout(problem)
-        self.qp = self._new_qp()
         self.basis = PartialFractions(project_roots(poles0, problem.inside(5e-3)))
         self.prev_k = problem.response(initial)
         # objective scale: that of the zero controller (the data's own size), not of
         # the initial one, which can fit the target to rounding error
         zero = problem.residual_of(np.zeros(problem.omega.size))
         self.scale = np.sqrt(np.sum(np.abs(zero) ** 2))
-
-    def _new_qp(self) -> _QP:
-        pts = self.problem.loop_points(self.grids.loop_stride)
-        return _QP(self.lay.size, self.problem.n_pole_rows, 0 if pts is None else pts.size)
-
-    def grid_changed(self) -> None:
-        self.qp = self._new_qp()
 
     def solve(self, central: ct.LTI) -> tuple[NDArray | None, str]:
         """One QP in the current basis with `central` as the loop central."""
@@ -343,10 +301,10 @@ class SisoIterations(Iterations):
         kk = np.concatenate([self.prev_k.real, self.prev_k.imag])
         h_ref = np.linalg.lstsq(stack_real(H), kk, rcond=None)[0]
         x_ref = np.concatenate([h_ref, np.zeros(lay.n)])
-        self.qp.set(A / self.scale, b / self.scale, Gp, hp, loop, x_ref=x_ref)
-        x, status, dt = self.qp.solve(self.opts)
-        self.solve_time += dt
-        return x, status
+        prog, white = _qp(A / self.scale, b / self.scale, Gp, hp, loop, x_ref)
+        sol = prog.solve(self.opts)
+        self.solve_time += sol.solve_time
+        return (None if sol.y is None else white.x_of(sol.y)), sol.status
 
     def controller(self, x: NDArray) -> ct.StateSpace:
         return self.lay.realize(self.basis, x, self.problem.sampling_time)

@@ -2,12 +2,11 @@
 
 Each convex route (:mod:`.convex` for SISO, :mod:`.mimo_convex` for square MIMO) writes
 the controller relative to its current poles, solves one convex program per iteration
-(cvxpy, Clarabel) and moves the basis to the iterate's poles. What does not depend on
-the parametrisation lives here, written once:
+(:class:`~.conic.ConicProgram`, Clarabel) and moves the basis to the iterate's poles.
+What does not depend on the parametrisation lives here, written once:
 
 * the program's conditioning: column scaling, a Tikhonov term and the QR factor of the
   least-squares objective (:class:`Whitening`);
-* Clarabel with its retries (:func:`clarabel_solve`);
 * the first solve from the first stabilising central for which the program is feasible,
   with the modulus margin it can carry (:func:`first_solve`);
 * the iterations themselves, with the exact verification of every iterate, the repair
@@ -18,13 +17,11 @@ the parametrisation lives here, written once:
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
 import control as ct
-import cvxpy as cp
 import numpy as np
 import scipy.linalg as spla
 from numpy.typing import NDArray
@@ -33,22 +30,18 @@ from ..exceptions import RefinementError
 from .problem import ConditionGrids
 
 __all__ = [
-    "CLARABEL_RETRIES",
     "MAX_REPAIRS",
     "ConvexOutcome",
     "Iterations",
     "Whitening",
-    "clarabel_solve",
     "first_solve",
     "run_iterations",
     "stack_real",
 ]
 
 MAX_REPAIRS = 10
-#: settings tried, in order, when Clarabel fails numerically with its defaults
-#: (measured: on the flexible transmission with 2 % noise, denoised, a first QP ended
-#: in InsufficientProgress with the defaults and solved with either of these)
-CLARABEL_RETRIES = ({"equilibrate_enable": False}, {"static_regularization_constant": 1e-6})
+#: improvements of the objective below this fraction of the zero controller's are noise
+NOISE = 1e-14
 
 
 @dataclass
@@ -147,36 +140,6 @@ class Whitening:
         return self.s * spla.solve_triangular(self.R, y)
 
 
-def clarabel_solve(prob: cp.Problem, opts: dict[str, Any]) -> str | None:
-    """Solve with Clarabel; on a solver failure, again with :data:`CLARABEL_RETRIES`
-    (unless the user gave solver options). Returns the failure, or None.
-
-    Parameters
-    ----------
-    prob : cvxpy.Problem
-        The program.
-    opts : dict
-        Clarabel options.
-
-    Returns
-    -------
-    str or None
-    """
-    tries = [opts] if opts else [{}, *CLARABEL_RETRIES]
-    error = None
-    for extra in tries:
-        try:
-            with warnings.catch_warnings():
-                # "solution may be inaccurate": the status says so, and every iterate
-                # is verified independently of the solver
-                warnings.simplefilter("ignore", UserWarning)
-                prob.solve(solver=cp.CLARABEL, **extra)
-            return None
-        except cp.error.SolverError as exc:
-            error = f"solver error: {exc}"
-    return error
-
-
 class Iterations:
     """The state of one run of the iterations: problem, options, condition grids, margin.
 
@@ -200,6 +163,9 @@ class Iterations:
         self.grids = ConditionGrids()
         self.margin = 0.0
         self.solve_time = 0.0
+        #: the objective's scale: the residual norm of the zero controller (set by the
+        #: route; 1 until then)
+        self.scale = 1.0
 
     def verify(self, x: NDArray) -> tuple[ct.StateSpace, bool, bool, NDArray]:
         """The iterate as a controller, and whether it passes the exact checks:
@@ -346,7 +312,9 @@ def run_iterations(
             continue
         j = objective_of(k)
         out.history.append(j)
-        if ok and j < out.objective:
+        # an improvement below the rounding level of the objective is none (an exact
+        # start, J ~ 1e-23, "improved" by rounding noise is the start)
+        if ok and j < out.objective - NOISE * it.scale**2:
             out.controller, out.objective = k, j
         if not ok:
             out.status = "stopped: an iterate failed the a posteriori check"

@@ -18,14 +18,12 @@ condition slipped between its points, and the best verified iterate is returned.
 
 from __future__ import annotations
 
-import time
-
 import control as ct
-import cvxpy as cp
 import numpy as np
 from numpy.typing import NDArray
 
-from .iterations import Iterations, Whitening, clarabel_solve, stack_real
+from .conic import ConicProgram, svec
+from .iterations import Iterations, Whitening, stack_real
 from .mimo_problem import (
     MimoProblem,
     StateBasis,
@@ -157,38 +155,24 @@ class MimoIterations(Iterations):
 
 
 def _solve_program(A, b, pole, loop, margin, x_ref, opts) -> tuple[NDArray | None, str, float]:
-    """Build and solve the program (constants, rebuilt per iteration: the MIMO programs
-    are small and few), in the whitened coordinates of
-    :class:`~hlddc_opt.refine.iterations.Whitening`."""
+    """Build and solve the program (rebuilt per iteration) in the whitened coordinates of
+    :class:`~hlddc_opt.refine.iterations.Whitening`, given to Clarabel directly
+    (:class:`~hlddc_opt.refine.conic.ConicProgram`): the parameters ``y``, then one
+    margin variable ``t`` per loop point when a modulus margin is imposed."""
     white = Whitening(A, b, x_ref)
-    to_y, c = white.to_y, white.c
-    y = cp.Variable(A.shape[1])
-    cons = _hermitian_psd(y, to_y, pole[0], pole[1], EPS_POLE)
+    ny = A.shape[1]
+    n_t = loop[0].shape[0] if loop is not None and margin > 0 else 0
+    prog = ConicProgram(ny + n_t)
+    prog.least_squares(white.c)
+    _hermitian_psd(prog, white.to_y, pole[0], pole[1], EPS_POLE)
     if loop is not None:
-        cons += _loop_constraints(y, to_y, loop, margin)
-    prob = cp.Problem(cp.Minimize(cp.sum_squares(y - c)), cons)
-    t0 = time.perf_counter()
-    error = clarabel_solve(prob, opts)
-    dt = time.perf_counter() - t0
-    if error is not None:
-        return None, error, dt
-    if prob.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
-        return None, prob.status, dt
-    return white.x_of(y.value), prob.status, dt
+        _loop_constraints(prog, white.to_y, loop, margin)
+    sol = prog.solve(opts)
+    x = None if sol.y is None else white.x_of(sol.y[:ny])
+    return x, sol.status, sol.solve_time
 
 
-def _hermitian_part(cols: NDArray, z0: NDArray, to_y) -> tuple[NDArray, NDArray]:
-    """``Herm(Z)`` of ``Z = Z_0 + Σ x_j Z_j`` in the whitened coordinates: (nl, p, p, ny)
-    complex coefficients and the (nl, p, p) constant."""
-    hc = (cols + np.conj(np.swapaxes(cols, -1, -2))) / 2  # (nl, nx, p, p)
-    h0 = (z0 + np.conj(np.swapaxes(z0, -1, -2))) / 2
-    nl, nx, p, _ = hc.shape
-    flat = np.moveaxis(hc, 1, -1).reshape(nl * p * p, nx)
-    hy = (to_y(flat.real) + 1j * to_y(flat.imag)).reshape(nl, p, p, -1)
-    return hy, h0
-
-
-def _affine(y, to_y, cols: NDArray, z0: NDArray):
+def _affine(to_y, cols: NDArray, z0: NDArray):
     """The affine map ``x -> Z_0 + Σ x_j Z_j`` in whitened coordinates, entrywise:
     ``(coef (nl, p, p, ny) complex, const (nl, p, p))``."""
     nl, nx, p, _ = cols.shape
@@ -196,61 +180,78 @@ def _affine(y, to_y, cols: NDArray, z0: NDArray):
     return (to_y(flat.real) + 1j * to_y(flat.imag)).reshape(nl, p, p, -1), z0
 
 
-def _hermitian_psd(y, to_y, cols: NDArray, z0: NDArray, eps: float, t=None) -> list:
+def _hermitian_psd(
+    prog: ConicProgram, to_y, cols: NDArray, z0: NDArray, eps: float, margin: bool = False
+) -> None:
     """``Herm(Z(x)) ⪰ (t + ε) I`` at every point, each block scaled to unit size.
 
     For p = 2 the 2 × 2 Hermitian cone is a Lorentz cone,
-    ``[[a, b], [b̄, d]] ⪰ 0 ⟺ ‖(2 Re b, 2 Im b, a − d)‖ <= a + d``: one vectorised
-    second-order-cone constraint for all points (cvxpy canonicalises one PSD
-    constraint per point in about 10 ms: 5 s per solve at 500 points). For p > 2, a
-    real ``2p × 2p`` semidefinite cone per point (the real embedding
-    ``[[Re, −Im], [Im, Re]]``; cvxpy's PSD constraint applies to the symmetric part).
-    `t` (a variable, in units of the unscaled blocks) is returned scaled by the caller's
-    factors through :func:`_scales`.
+    ``[[a, b], [b̄, d]] ⪰ 0 ⟺ ‖(2 Re b, 2 Im b, a − d)‖ <= a + d``: a second-order cone
+    of dimension 4 per point. For p > 2, a real ``2p × 2p`` semidefinite cone per point
+    (the real embedding ``[[Re, −Im], [Im, Re]]``, symmetric for a Hermitian block).
+    With `margin`, ``t`` is the point's margin variable (after the parameters in `prog`),
+    in units of the unscaled blocks (:func:`_scales`).
     """
-    hc, h0 = _affine(y, to_y, cols, z0)
+    hc, h0 = _affine(to_y, cols, z0)
     hc = (hc + np.conj(np.swapaxes(hc, 1, 2))) / 2
     h0 = (h0 + np.conj(np.swapaxes(h0, 1, 2))) / 2
-    nl, p = hc.shape[0], hc.shape[1]
+    nl, p, ny = hc.shape[0], hc.shape[1], hc.shape[-1]
     scale = _scales(hc)
     hc, h0 = hc * scale[:, None, None, None], h0 * scale[:, None, None]
-    shift = scale * eps if t is None else cp.multiply(scale, t) + scale * eps
+    # the shift (t + ε) I: its constant part, and its t column (one per point)
+    shift0 = scale * eps
+    tcol = np.zeros((nl, prog.n - ny))
+    if margin:
+        tcol[np.arange(nl), np.arange(nl)] = scale
     if p == 2:
-
-        def entry(i: int, j: int, part: str):
-            return getattr(hc[:, i, j, :], part) @ y + getattr(h0[:, i, j], part)
-
-        a, d = entry(0, 0, "real"), entry(1, 1, "real")
-        vec = cp.vstack([2 * entry(0, 1, "real"), 2 * entry(0, 1, "imag"), a - d])
-        return [cp.SOC(a + d - 2 * shift, vec, axis=0)]
+        a, d, c01 = hc[:, 0, 0, :].real, hc[:, 1, 1, :].real, hc[:, 0, 1, :]
+        a0, d0, b0 = h0[:, 0, 0].real, h0[:, 1, 1].real, h0[:, 0, 1]
+        none = np.zeros_like(tcol)
+        rows = [
+            np.hstack([a + d, -2 * tcol]),
+            np.hstack([2 * c01.real, none]),
+            np.hstack([2 * c01.imag, none]),
+            np.hstack([a - d, none]),
+        ]
+        consts = [a0 + d0 - 2 * shift0, 2 * b0.real, 2 * b0.imag, a0 - d0]
+        G = np.stack(rows, axis=1).reshape(-1, prog.n)
+        h = -np.stack(consts, axis=1).ravel()
+        prog.soc(G, h, 4, lazy=True)
+        return
     k = 2 * p
     emb_c = np.concatenate([np.concatenate([hc.real, -hc.imag], 2),
                             np.concatenate([hc.imag, hc.real], 2)], 1)  # fmt: skip
     emb_0 = np.concatenate([np.concatenate([h0.real, -h0.imag], 2),
                             np.concatenate([h0.imag, h0.real], 2)], 1)  # fmt: skip
-    cons = []
-    for i in range(nl):
-        blk = cp.reshape(emb_c[i].reshape(k * k, -1, order="F") @ y
-                         + emb_0[i].reshape(-1, order="F"), (k, k), order="F")  # fmt: skip
-        cons.append(blk - shift[i] * np.eye(k) >> 0)
-    return cons
+    r, c, sq = svec(k)
+    diag = (r == c).astype(float)
+    G = np.concatenate(
+        [emb_c[:, r, c, :] * sq[None, :, None], -diag[None, :, None] * tcol[:, None, :]], axis=2
+    )
+    h = -(emb_0[:, r, c] * sq[None, :] - diag[None, :] * shift0[:, None])
+    prog.psd(G.reshape(-1, prog.n), h.ravel(), k)
 
 
 def _scales(hc: NDArray) -> NDArray:
     return 1.0 / np.maximum(np.sqrt(np.sum(np.abs(hc) ** 2, axis=(1, 2, 3))), 1e-300)
 
 
-def _loop_constraints(y, to_y, loop, margin: float) -> list:
+def _loop_constraints(prog: ConicProgram, to_y, loop, margin: float) -> None:
     """``Herm(V ĉ (Σ + P_d N)) ⪰ (t + ε) I`` and ``t >= m (1 + ‖Σ − I‖_F)``."""
     cols, z0, delta = loop
     if margin <= 0:
-        return _hermitian_psd(y, to_y, cols, z0, EPS_LOOP)
+        _hermitian_psd(prog, to_y, cols, z0, EPS_LOOP)
+        return
     nl = cols.shape[0]
-    t = cp.Variable(nl)
-    cons = _hermitian_psd(y, to_y, cols, z0, EPS_LOOP, t)
-    dc, _ = _affine(y, to_y, delta, np.zeros(delta.shape[:1] + delta.shape[2:]))
+    _hermitian_psd(prog, to_y, cols, z0, EPS_LOOP, margin=True)
+    dc, _ = _affine(to_y, delta, np.zeros(delta.shape[:1] + delta.shape[2:]))
     flat = dc.reshape(nl, -1, dc.shape[-1])  # (nl, p², ny): Σ − I is linear in x
-    rows = [flat[:, q, :] for q in range(flat.shape[1])]
-    vec = cp.vstack([r.real @ y for r in rows] + [r.imag @ y for r in rows])
-    cons.append(cp.SOC(t / margin - 1.0, vec, axis=0))
-    return cons
+    ny, q = flat.shape[-1], flat.shape[1]
+    # (t/m − 1, Re(Σ − I), Im(Σ − I)) in a cone of dimension 1 + 2p², point by point
+    G = np.zeros((nl, 1 + 2 * q, prog.n))
+    G[np.arange(nl), 0, ny + np.arange(nl)] = 1.0 / margin
+    G[:, 1 : 1 + q, :ny] = flat.real
+    G[:, 1 + q :, :ny] = flat.imag
+    h = np.zeros((nl, 1 + 2 * q))
+    h[:, 0] = 1.0
+    prog.soc(G.reshape(-1, prog.n), h.ravel(), 1 + 2 * q)

@@ -48,14 +48,15 @@ ACCEPTED = (
     "Search_Direction_Becomes_Too_Small",
     "Stationary_Objective",
 )
-#: the iteration limit reached with the objective unchanged to this relative amount over
-#: the last :data:`STATIONARY_WINDOW` iterations is convergence in value, reported as
-#: ``"Stationary_Objective"`` (measured: the flexible transmission at order 8 reached
-#: its optimum to 7 digits by iteration 370 of 500, then moved by 1.7e-8 over the last
-#: 100 while the dual infeasibility of the variable-projection objective hovered at
-#: 1e-3, above every IPOPT tolerance)
-STATIONARY_RTOL = 1e-7
-STATIONARY_WINDOW = 100
+#: an objective unchanged to this relative amount over :data:`STATIONARY_WINDOW`
+#: iterations is convergence in value: IPOPT is stopped there (an iteration callback) and
+#: the status is ``"Stationary_Objective"`` (measured: the flexible transmission at order
+#: 8 reached its optimum to 8 digits by iteration 130 while the dual infeasibility of
+#: its objective hovered between 1e-6 and 1e-2, above every IPOPT tolerance; run on, the
+#: iterates of one start diverged at iteration 199 and the retry ended worse than the
+#: start)
+STATIONARY_RTOL = 1e-8
+STATIONARY_WINDOW = 30
 #: failures: an error
 FAILED = (
     "Infeasible_Problem_Detected",
@@ -381,6 +382,51 @@ class _NLP:
         return self.rinv @ zopt[: self.n_num]
 
 
+class _Stationary(ca.Callback):
+    """IPOPT's iteration callback: stop when the objective no longer moves
+    (:data:`STATIONARY_RTOL` over :data:`STATIONARY_WINDOW` iterations)."""
+
+    def __init__(self, nx: int, ng: int) -> None:
+        ca.Callback.__init__(self)
+        self.nx, self.ng = nx, ng
+        self.values: list[float] = []
+        self.stopped = False
+        self.construct("hlddc_stationary", {})
+
+    def get_n_in(self) -> int:
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_name_in(self, i: int) -> str:
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i: int) -> str:
+        return "ret"
+
+    def get_sparsity_in(self, i: int):
+        name = ca.nlpsol_out(i)
+        if name == "f":
+            return ca.Sparsity.scalar()
+        if name in ("x", "lam_x"):
+            return ca.Sparsity.dense(self.nx)
+        if name in ("g", "lam_g"):
+            return ca.Sparsity.dense(self.ng)
+        return ca.Sparsity(0, 0)
+
+    def eval(self, arg):
+        f = float(arg[ca.nlpsol_out().index("f")])
+        self.values.append(f)
+        tail = self.values[-STATIONARY_WINDOW:]
+        if len(self.values) > STATIONARY_WINDOW and (
+            max(tail) - min(tail) <= STATIONARY_RTOL * max(1.0, abs(f))
+        ):
+            self.stopped = True
+            return [1]
+        return [0]
+
+
 def ipopt_status(stats: dict) -> str:
     """IPOPT's return status, ``"Stationary_Objective"`` for an iteration limit reached
     with an objective that no longer moves (:data:`STATIONARY_RTOL`).
@@ -395,6 +441,8 @@ def ipopt_status(stats: dict) -> str:
     str
     """
     status = str(stats.get("return_status", "unknown"))
+    if stats.get("stationary"):
+        return "Stationary_Objective"
     obj = np.asarray(stats.get("iterations", {}).get("obj", []), dtype=float)
     if status == "Maximum_Iterations_Exceeded" and obj.size > STATIONARY_WINDOW:
         tail = obj[-STATIONARY_WINDOW:]
@@ -458,11 +506,13 @@ def run_ipopt(
     -------
     tuple
     """
+    stop = _Stationary(int(nlp.x.shape[0]), int(nlp.g.shape[0]))
+    options = {**options, "iteration_callback": stop}
     solver = ca.nlpsol(name, "ipopt", {"x": nlp.x, "f": nlp.objective, "g": nlp.g}, options)
     t0 = time.perf_counter()
     sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=nlp.lbg, ubg=np.inf)
     dt = time.perf_counter() - t0
-    return np.asarray(sol["x"]).ravel(), solver.stats(), dt
+    return np.asarray(sol["x"]).ravel(), {**solver.stats(), "stationary": stop.stopped}, dt
 
 
 def solve_nonlinear(

@@ -9,9 +9,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import hlddc_opt as ho
-from hlddc_opt.refine import convex as convex_mod
 from hlddc_opt.refine import fits_structure
 from hlddc_opt.refine import nonlinear as nonlinear_mod
+from hlddc_opt.refine.conic import ConicProgram, ConicSolution
 from hlddc_opt.refine.convex import PartialFractions
 from hlddc_opt.route import loewner_route
 
@@ -248,10 +248,10 @@ def test_no_stabilising_controller_is_an_error(dc, dc_measured):
 
 
 def test_failed_convex_solve_raises(dc, dc_measured, monkeypatch):
-    def fail(self, opts):
-        return None, "infeasible", 0.0
+    def fail(self, options=None):
+        return ConicSolution(None, "infeasible", 0.0)
 
-    monkeypatch.setattr(convex_mod._QP, "solve", fail)
+    monkeypatch.setattr(ConicProgram, "solve", fail)
     with pytest.raises(ho.RefinementError, match="infeasible"):
         ho.design(
             dc_measured, dc.reference, dc.sampling_time, order=2, method="convex", grid=dc.omega
