@@ -63,8 +63,19 @@ _NAMES: dict[str, str] = {
     "RefinementResult": "refine.shared",
     "needs_integrator": "ideal",
     "integral_action": "ideal",
-    "plant_integrators": "ideal",
-    "unstable_plant_poles": "ideal",
+    "PlantFacts": "plant",
+    "compare_declared": "plant",
+    "plant_facts": "plant",
+    "plant_integrators": "plant",
+    "plant_zeros_at_origin": "plant",
+    "rhp_plant_zeros": "plant",
+    "unstable_plant_poles": "plant",
+    "Condition": "conditions",
+    "InterpolationConditions": "conditions",
+    "admissible_reference": "conditions",
+    "check_interpolation_conditions": "conditions",
+    "interpolation_conditions": "conditions",
+    "InterpolationConditionError": "exceptions",
     "IntegralAction": "ideal",
     "discretize": "sampling",
     "holder": "sampling",
@@ -125,6 +136,13 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
         closed_loop,
         evaluate,
     )
+    from .conditions import (  # noqa: F401
+        Condition,
+        InterpolationConditions,
+        admissible_reference,
+        check_interpolation_conditions,
+        interpolation_conditions,
+    )
     from .data import (  # noqa: F401
         FrequencyData,
     )
@@ -132,6 +150,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
         AliasingWarning,
         DataFileError,
         DesignError,
+        InterpolationConditionError,
         LoopGuaranteeWarning,
         MIMONotImplementedError,
         ModelSpecError,
@@ -148,8 +167,6 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
         ideal_discrete,
         integral_action,
         needs_integrator,
-        plant_integrators,
-        unstable_plant_poles,
     )
     from .interpolation import (  # noqa: F401
         Loewner,
@@ -161,6 +178,15 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
         loop_check,
         loop_plant,
         nyquist_check,
+    )
+    from .plant import (  # noqa: F401
+        PlantFacts,
+        compare_declared,
+        plant_facts,
+        plant_integrators,
+        plant_zeros_at_origin,
+        rhp_plant_zeros,
+        unstable_plant_poles,
     )
     from .realization import (  # noqa: F401
         conditioned_realization,

@@ -352,7 +352,7 @@ class FrequencyData:
         """
         if not isinstance(model, ct.LTI):
             raise TypeError(f"`model` must be a python-control LTI object, got {type(model)}.")
-        if self.sampling_time is None and not ct.isctime(model, strict=True):
+        if self.sampling_time is None and not ct.isctime(model, strict=False):
             raise ValueError("`model` must be continuous-time to compare with continuous data.")
         if self.sampling_time is not None and (
             ct.isctime(model, strict=True)

@@ -37,7 +37,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from .data import FrequencyData
 from .exceptions import TargetWarning
-from .ideal import check_grid, plant_integrators
+from .ideal import check_grid
+from .plant import plant_integrators
 
 __all__ = ["MAX_GRID", "TRACKING_COVERAGE", "DesignChoices", "resolve"]
 

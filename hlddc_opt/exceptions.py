@@ -11,6 +11,7 @@ __all__ = [
     "AliasingWarning",
     "DataFileError",
     "DesignError",
+    "InterpolationConditionError",
     "LoopGuaranteeWarning",
     "MIMONotImplementedError",
     "ModelSpecError",
@@ -71,6 +72,13 @@ class UnstableLoopWarning(UserWarning):
 
 class DesignError(RuntimeError):
     """No design route gives a controller whose loop the data show stable."""
+
+
+class InterpolationConditionError(ValueError):
+    """The reference breaks an interpolation condition of the plant (a zero at s = 0 or
+    in the right half-plane where M does not vanish, integrators or unstable poles where
+    1 − M does not), so no internally stabilising controller matches it; the message
+    names the condition and proposes a reference that meets them."""
 
 
 class TrackingAccuracyWarning(UserWarning):

@@ -31,6 +31,13 @@ from numpy.typing import ArrayLike, NDArray
 from ._models import check_continuous_model, evaluate_model, is_static
 from .aliasing import sampled_plant
 from .data import FrequencyData, _check_omega, as_frequency_data, check_sampling_time
+from .plant import (
+    _integrators_of,
+    _low_frequency_slope,
+    _singular_value_slopes,
+    plant_integrators,
+    unstable_plant_poles,
+)
 from .realization import conditioned_realization
 from .sampling import discretize
 
@@ -272,107 +279,6 @@ def _zeros_at_origin(num: NDArray, den: NDArray, tol: float = 1e-9) -> int:
     return q
 
 
-def _low_frequency_slope(data: FrequencyData) -> float:
-    """Least-squares slope of ``log|P|`` against ``log ω`` over the lowest half-decade.
-
-    At least 5 points (and all of them if fewer), so that noise averages out."""
-    w = data.omega
-    mag = np.abs(data.siso)
-    k = max(int(np.sum(w <= w[0] * 10**0.5)), min(5, w.size))
-    if k < 2 or np.any(mag[:k] <= 0):
-        return 0.0
-    return float(np.polyfit(np.log(w[:k]), np.log(mag[:k]), 1)[0])
-
-
-def _low_frequency_points(w: NDArray) -> int:
-    """Points in the lowest half-decade of `w`, at least 5 (all of them if fewer)."""
-    return max(int(np.sum(w <= w[0] * 10**0.5)), min(5, w.size))
-
-
-def _singular_value_slopes(data: FrequencyData) -> NDArray[np.float64]:
-    """Least-squares slopes of ``log σ_i(P)`` against ``log ω`` over the lowest
-    half-decade (the points of :func:`_low_frequency_slope`), decreasing σ."""
-    w = data.omega
-    sv = np.linalg.svd(np.moveaxis(data.response, -1, 0), compute_uv=False)  # (N, min(p, m))
-    k = _low_frequency_points(w)
-    if k < 2 or np.any(sv[:k] <= 0):
-        return np.zeros(sv.shape[1])
-    return np.polyfit(np.log(w[:k]), np.log(sv[:k]), 1)[0]
-
-
-def _integrators_of(slope: float) -> int:
-    return max(0, round(-slope)) if slope < -0.5 else 0
-
-
-def plant_integrators(data: FrequencyData) -> int:
-    """The plant's integrators (poles at ``s = 0``), from the low-frequency slope of its data.
-
-    Parameters
-    ----------
-    data : FrequencyData
-        Continuous plant data, SISO or square, reaching low enough for the slope to
-        settle.
-
-    Returns
-    -------
-    int
-        ``round(−slope)`` of ``log|P|`` over the lowest half-decade when it is below
-        −0.5, else 0. For square MIMO data the slope is that of ``log|det P|``
-        (the sum of the singular values' slopes): the plant's poles at ``s = 0``
-        counted with multiplicity, as the generalised Nyquist criterion needs them
-        (``p ℓ`` for ``P = P̃/s^ℓ``).
-
-    Examples
-    --------
-    >>> import numpy as np, control as ct, hlddc_opt as ho
-    >>> w = np.logspace(-4, 2, 300)
-    >>> ho.plant_integrators(ho.FrequencyData.from_model(ct.tf([1], [1, 2, 1, 0]), w))
-    1
-    """
-    if not data.issiso:
-        check_square(data)
-        return _integrators_of(float(np.sum(_singular_value_slopes(data))))
-    slope = _low_frequency_slope(data)
-    return max(0, round(-slope)) if slope < -0.5 else 0
-
-
-def unstable_plant_poles(data: FrequencyData, fit: ct.LTI | None = None) -> NDArray[np.complex128]:
-    """Poles of a rational fit of the plant data in the open right half-plane.
-
-    The fit is :func:`hlddc_opt.adaptive.adaptive_fit` (order against the noise,
-    spurious pole–zero pairs removed); a pole counts when its real part exceeds
-    ``10⁻³ |p|`` and a tenth of the lowest data frequency (closer to the axis the data
-    cannot tell it from a marginal one).
-
-    Parameters
-    ----------
-    data : FrequencyData
-        Continuous SISO plant data (MIMO data are not fitted: the result is then empty,
-        and a MIMO plant's unstable poles must be declared, ``unstable_poles=``).
-    fit : control.LTI, optional
-        A rational fit of these data already made (the design's denoising fit), used
-        instead of fitting them again.
-
-    Returns
-    -------
-    ndarray
-        The unstable poles (rad/s); empty for a plant the data show stable.
-    """
-    from .adaptive import adaptive_fit  # layer 3 below; imported here to keep ideal light
-
-    data = as_frequency_data(data, "data", continuous=True)
-    if not data.issiso or data.nfreq < 8:
-        return np.zeros(0, dtype=complex)
-    if fit is None:
-        try:
-            fit = adaptive_fit(data).system
-        except (ValueError, np.linalg.LinAlgError):
-            return np.zeros(0, dtype=complex)
-    poles = np.atleast_1d(ct.poles(fit))
-    thresh = np.maximum(1e-3 * np.abs(poles), 0.1 * float(data.omega[0]))
-    return poles[poles.real > thresh]
-
-
 def integral_action(reference: ct.LTI, data: FrequencyData) -> IntegralAction:
     """The integrators of the ideal controller, from the reference and the plant data.
 
@@ -433,7 +339,7 @@ def integral_action(reference: ct.LTI, data: FrequencyData) -> IntegralAction:
     den = np.atleast_1d(np.asarray(tf.den[0][0], dtype=float))
     q = _zeros_at_origin(num, den)
     slope = _low_frequency_slope(data)
-    ell = max(0, round(-slope)) if slope < -0.5 else 0
+    ell = _integrators_of(slope)
     count = max(q - ell, 0)
     why = (
         f"1 − M has {q} zero(s) at s = 0"

@@ -78,8 +78,9 @@ from ._models import (
 from .aliasing import AliasingReport, HighFrequencyAsymptote, _ChannelValues, sampled_plant
 from .data import FrequencyData, as_frequency_data, check_sampling_time
 from .exceptions import AliasingWarning, MIMONotImplementedError, TrackingAccuracyWarning
-from .ideal import check_reference, plant_integrators
+from .ideal import check_reference
 from .loop import LoopCheck, loop_plant, nyquist_check
+from .plant import plant_integrators
 
 __all__ = [
     "TrackingAccuracyWarning",

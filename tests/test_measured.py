@@ -155,7 +155,10 @@ def test_undeclared_unstable_plant_warns():
     data = ho.FrequencyData.from_model(UNSTABLE, np.logspace(-2, 3, 400))
     poles = ho.unstable_plant_poles(data)
     assert_allclose(poles, [1.0], rtol=1e-6)
-    with pytest.warns(ho.UnstablePlantWarning, match="unstable_poles=1"):
+    with (
+        pytest.warns(ho.UnstablePlantWarning, match="unstable_poles=1"),
+        pytest.warns(ho.LoopGuaranteeWarning, match="nothing certifies"),  # count assumed 0
+    ):
         ho.design(data, ct.tf([1.0], [0.25, 1.0, 1.0]), 0.1, 3, "loewner", **EXACT)
 
 

@@ -2,7 +2,13 @@
 
 The loop follows the toolbox's sampling convention (:mod:`hlddc_opt.sampling`):
 the sampler reads ``y(kT⁻)``, and the discrete plant is ``P_d⁻``. The loop is
-stable iff the spectral radius of the discrete closed loop is < 1. Between the
+internally stable iff the spectral radius of the discrete closed loop, every state
+of the plant and of the controller kept, is < 1: its eigenvalues are the poles of all
+four closed-loop maps (r → y, r → u, d → y, d → u), so a controller pole cancelling a
+plant zero on or outside the circle (or the reverse) is seen. A closed-loop pole with
+``|z| >= 1 − CIRCLE_TOL`` is not stable: an exact cancellation on the circle is
+computed at rounding distance from it (``ρ = 1.000000000000`` for an integrator against
+the zero at ``s = 0`` of ``s/(s + 1)``, on either side of 1). Between the
 instants the plant is integrated exactly under the held input (matrix
 exponentials), and the integral square error against the reference's step
 response is computed exactly (Van Loan's formula), not by quadrature.
@@ -31,7 +37,11 @@ from .._models import check_continuous_model, check_discrete_model, dc_gain, ss_
 from ..realization import conditioned_realization
 from ..sampling import _discrete_minus
 
-__all__ = ["DiscreteLoop", "Evaluation", "closed_loop", "evaluate"]
+__all__ = ["CIRCLE_TOL", "DiscreteLoop", "Evaluation", "closed_loop", "evaluate"]
+
+#: closed-loop poles with ``|z| >= 1 − CIRCLE_TOL`` are not stable (on the circle to
+#: rounding: a double root there is computed within ~1e-8)
+CIRCLE_TOL = 1e-7
 
 Quadruple = tuple[NDArray, NDArray, NDArray, NDArray]
 
@@ -48,7 +58,8 @@ class Evaluation:
     Attributes
     ----------
     stable : bool
-        Spectral radius of the discrete closed loop < 1.
+        Internal stability: spectral radius of the discrete closed loop (all four maps)
+        ``< 1 − CIRCLE_TOL``.
     spectral_radius : float
         Largest modulus of the closed-loop eigenvalues (exact, from the model).
     ise : float
@@ -214,7 +225,7 @@ def evaluate(
     loop = closed_loop(_discrete_minus(*plant_q, T), controller)
     eig = loop.poles
     rho = float(np.max(np.abs(eig))) if eig.size else 0.0
-    stable = rho < 1.0
+    stable = rho < 1.0 - CIRCLE_TOL
     if stable:
         final = loop.c @ np.linalg.solve(np.eye(loop.a.shape[0]) - loop.a, loop.b)
     else:

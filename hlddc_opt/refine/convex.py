@@ -459,7 +459,7 @@ class _Iterations:
         ok_p, _, poles = problem.poles_ok(k)
         chk = problem.loop_ok(k) if ok_p else None
         # stable, and the margin held between the condition points too (5 % slack)
-        ok_l = chk is None or (chk.stable and chk.modulus_margin >= 0.95 * self.margin)
+        ok_l = chk is None or (chk.winding_stable and chk.modulus_margin >= 0.95 * self.margin)
         return k, ok_p, ok_p and ok_l, poles
 
     def repair(self, ok_poles: bool, poles: NDArray) -> str | None:

@@ -33,8 +33,9 @@ from ..exceptions import (
     RefinementError,
     RefinementWarning,
 )
-from ..ideal import needs_integrator, plant_integrators
+from ..ideal import needs_integrator
 from ..loop import LoopCheck
+from ..plant import plant_integrators
 from ..tracking import TrackingObjective
 from .options import RefineOptions
 from .problem import LoopTerms, Problem, initial_poles, resolve_weight
@@ -104,7 +105,7 @@ def _low_gain(problem: Problem) -> Callable[[], ct.LTI]:
             num[0] = g
             k = ct.tf(num, den, T)
             chk = problem.loop_ok(k)
-            if chk.stable:
+            if chk.winding_stable:
                 return k
             g /= 3.0
         raise RefinementError("no small gain stabilises the loop (is the plant unstable?)")
@@ -127,7 +128,7 @@ def _stabilising(
             failures.append((name, "not available"))
             continue
         chk = problem.loop_ok(k)
-        if chk.stable:
+        if chk.winding_stable:
             yield name, k
         else:
             failures.append((name, f"loop not stable on the data (winding {chk.winding})"))
@@ -227,7 +228,7 @@ def _run_nonlinear(setup: _Setup, conv: Any, best: ct.LTI, j_best: float) -> tup
     ok = problem.poles_ok(k_nl)[0]
     if ok and setup.loop_on:
         chk_nl = problem.loop_ok(k_nl)
-        ok = chk_nl.stable and chk_nl.modulus_margin >= 0.95 * conv.margin
+        ok = chk_nl.winding_stable and chk_nl.modulus_margin >= 0.95 * conv.margin
     j_nl = problem.objective_of(k_nl)
     if ok and j_nl < j_best:
         best, j_best = k_nl, j_nl
@@ -341,7 +342,7 @@ def _setup(
     # (it must also have the requested structure: order, integrator, properness)
     init_ok = fits_structure(initial, structure) and problem.poles_ok(initial)[0]
     if init_ok and loop_on:
-        init_ok = problem.loop_ok(initial).stable
+        init_ok = problem.loop_ok(initial).winding_stable
     return _Setup(problem, opts, loop_on, problem.objective_of(initial), init_ok)
 
 

@@ -21,7 +21,8 @@ import numpy as np
 
 from ..data import FrequencyData
 from ..exceptions import RefinementError, RefinementWarning
-from ..ideal import integral_action, plant_integrators
+from ..ideal import integral_action
+from ..plant import plant_integrators
 from .mimo_problem import MimoProblem, MimoStructure, MimoTerms
 from .options import RefineOptions
 from .shared import RefinementResult, loop_data, resolve_radius
@@ -64,7 +65,7 @@ def _low_gain(problem: MimoProblem) -> Callable[[], ct.LTI]:
                 k = ct.ss(np.eye(p), np.eye(p), g * p0inv, g * p0inv, T)
             else:
                 k = ct.ss(np.zeros((0, 0)), np.zeros((0, p)), np.zeros((p, 0)), g * p0inv, T)
-            if problem.loop_ok(k).stable:
+            if problem.loop_ok(k).winding_stable:
                 return k
             g /= 3.0
         raise RefinementError("no small gain stabilises the loop (is the plant unstable?)")
@@ -89,7 +90,7 @@ def _centrals(problem: MimoProblem, centrals: Sequence[Central]) -> tuple[list, 
             failures.append((name, "not available"))
             continue
         k = k if isinstance(k, ct.StateSpace) else ct.ss(k)
-        if problem.loop_ok(k).stable:
+        if problem.loop_ok(k).winding_stable:
             found.append((name, k))
         else:
             failures.append((name, "loop not stable on the data"))
@@ -110,7 +111,7 @@ def _admissible(problem: MimoProblem, k: ct.LTI) -> bool:
     at_one = int(np.sum(np.abs(np.atleast_1d(ct.poles(sys)) - 1.0) <= 1e-9))
     if at_one != (st.p if st.integrator else 0) or not problem.poles_ok(sys)[0]:
         return False
-    return problem.loop_plant is None or problem.loop_ok(sys).stable
+    return problem.loop_plant is None or problem.loop_ok(sys).winding_stable
 
 
 def _run_nonlinear(problem, conv, opts: RefineOptions, loop_on: bool):
@@ -142,7 +143,7 @@ def _run_nonlinear(problem, conv, opts: RefineOptions, loop_on: bool):
     ok = problem.poles_ok(nl.controller)[0]
     if ok and loop_on:
         chk = problem.loop_ok(nl.controller)
-        ok = chk.stable and chk.modulus_margin >= 0.95 * conv.margin
+        ok = chk.winding_stable and chk.modulus_margin >= 0.95 * conv.margin
     if ok and nl.objective < conv.objective:
         return nl.controller, nl.objective, nl.status, nl
     extra = "" if ok else " (IPOPT point failed the a posteriori check; convex result kept)"

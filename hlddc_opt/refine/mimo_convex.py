@@ -208,7 +208,7 @@ class _Iterations:
         roots = np.linalg.eigvals(af) if af.size else np.zeros(0, complex)
         ok_p = bool(np.all(np.abs(roots) <= self.problem.stability_radius * (1 + 1e-9)))
         chk = self.problem.loop_ok(k) if ok_p else None
-        ok_l = chk is None or (chk.stable and chk.modulus_margin >= 0.95 * self.margin)
+        ok_l = chk is None or (chk.winding_stable and chk.modulus_margin >= 0.95 * self.margin)
         return k, ok_p, ok_p and ok_l, roots
 
     def repair(self, ok_poles: bool, roots: NDArray) -> str | None:
