@@ -51,7 +51,7 @@ from ._models import check_continuous_model, evaluate_model
 from .data import FrequencyData, as_frequency_data, check_sampling_time
 from .exceptions import InterpolationConditionError, UnstablePlantWarning
 from .ideal import _zeros_at_origin
-from .plant import PlantFacts, compare_declared, plant_facts
+from .plant import PlantFacts, compare_declared, format_values, plant_facts
 from .sampling import discretize
 
 __all__ = [
@@ -237,10 +237,7 @@ def _explain(c: Condition, facts: PlantFacts) -> str:
 
 
 def _fmt(x: complex | None) -> str:
-    if x is None:
-        return "0"
-    x = complex(x)
-    return f"{x.real:.4g}" if abs(x.imag) <= 1e-9 * max(1.0, abs(x)) else f"{x:.4g}"
+    return "0" if x is None else format_values(np.array([x]))
 
 
 # ------------------------------------------------------------------ the reference

@@ -38,11 +38,12 @@ uses as its approximate loop condition.
 * **The contour below the data.** Between the indentation at ``z = 1`` and the lowest
   frequency of the discrete plant ``ω_min``, the plant is not measured. There the
   contour uses the plant's low-frequency asymptote, ``P_d(z) ≈ (z − 1)^{−n}(c₀ + c₁(z − 1))``
-  (real ``c``, ``n`` from the slope of the lowest points; each entry of a MIMO plant on
-  its own), fitted on the lowest points and stated as an extrapolation; its error is
-  estimated from a second fit on twice as many points. The controller is known
-  exactly there: the contour starts ``10⁻³`` below the nearest controller pole or zero
-  to ``z = 1`` (and below ``ω_min``), so that the indentation sees ``L ∝ (z − 1)^{−m}``.
+  (real ``c`` by least squares on the lowest half-decade, ``n`` the plant's integrators
+  less its zeros at ``s = 0``; each entry of a MIMO plant with its own slope), stated as
+  an extrapolation; its error is estimated by the next term of a three-term fit. The
+  controller is known exactly there: the contour starts ``10⁻³`` below the nearest
+  controller pole or zero to ``z = 1`` (and below ``ω_min``), so that the indentation
+  sees ``L ∝ (z − 1)^{−m}``.
   Measured: the delay plant ``e^{−5s}/(s + 1)`` (data from 0.01 rad/s, ``T = 0.5``) with a
   controller pair at ``|z| = 0.99895``, angle ``±5·10⁻⁵``: the count on the data band alone
   says stable at any density; with the band below the data it says unstable (true
@@ -400,8 +401,8 @@ def loop_check(
         Controller poles with ``||p| − 1| <= circle_tol`` are on the circle.
     plant_discrete : FrequencyData, optional
         The discrete plant on a grid covering ``(0, π/T)``, if already known
-        (then `data` gives only the counts; :func:`nyquist_check` takes the
-        discrete plant alone).
+        (then `data` gives only the counts, the ``std`` and the lowest frequency;
+        :func:`nyquist_check` takes the discrete plant alone).
     feedthrough : float, optional
         Known plant feedthrough ``P∞``.
     cross_check : bool, optional
@@ -433,7 +434,14 @@ def loop_check(
     }
     t = float(controller.dt)
     if plant_discrete is not None:
-        chk = nyquist_check(plant_discrete, controller, circle_tol=circle_tol, **counts)
+        pdd = as_frequency_data(plant_discrete, "plant_discrete", continuous=False)
+        err = None
+        if data.std is not None:
+            err = 3.0 * np.interp(np.log(pdd.omega), np.log(data.omega), data.std)
+        chk = nyquist_check(
+            pdd, controller, circle_tol=circle_tol, error=err,
+            marginal=marginal_distance(data.omega[0], t), **counts,
+        )  # fmt: skip
     else:
         pd, reasons, rel = loop_plant(
             data, t, n=n, aliasing=aliasing, feedthrough=feedthrough, full_output=True
@@ -517,43 +525,45 @@ def _winding(f: NDArray, at_one: int, at_minus_one: int) -> float:
 
 # ------------------------------------------------------------------ the contour
 class _LowAsymptote:
-    """Entry-wise ``P(z) ≈ (z − 1)^{−n}(c₀ + c₁(z − 1))`` from the lowest points of `pd`
-    (real ``c``, ``n`` from the log-log slope against ``|z − 1|``), and its estimated
-    relative error: the largest difference from the same fit on twice as many points
-    over the band below the data."""
+    """Entry-wise ``P(z) ≈ (z − 1)^{−n}(c₀ + c₁(z − 1))`` from the lowest half-decade of
+    `pd` (real ``c`` by least squares; ``n`` given, the plant's integrators less its zeros
+    at ``s = 0``, or for MIMO the entry's log-log slope against ``|z − 1|``), and its estimated
+    relative error at each point below the data: the next term, ``|c₂ u²/(c₀ + c₁ u)|``
+    (``u = z − 1``, ``c₂`` from a three-term fit on twice as many points), plus the fit's
+    own residual on its points."""
 
-    def __init__(self, pd: FrequencyData, t: float, k: int = 8) -> None:
+    def __init__(self, pd: FrequencyData, t: float, order: int | None = None) -> None:
         self.t = t
         w = pd.omega
-        k = min(k, w.size)
+        k = max(int(np.sum(w <= w[0] * 10**0.5)), min(8, w.size))  # the lowest half-decade
         u = np.exp(1j * w * t) - 1.0
         p, m = pd.shape
         self.n = np.zeros((p, m), dtype=int)
         self.c = np.zeros((p, m, 2))
-        self.error = 0.0
-        lo = np.exp(1j * np.geomspace(1e-3, 1.0, 8) * w[0] * t) - 1.0
+        self.c2 = np.zeros((p, m))
+        self.residual = 0.0
         for i in range(p):
             for j in range(m):
                 h = pd.response[i, j]
                 mag = np.abs(h[:k])
-                if np.any(mag <= 0) or k < 2:
+                if np.any(mag <= 0) or k < 3:
                     continue
-                slope = float(np.polyfit(np.log(np.abs(u[:k])), np.log(mag), 1)[0])
-                nij = round(-slope)
+                if order is None:  # the entry's own slope
+                    slope = float(np.polyfit(np.log(np.abs(u[:k])), np.log(mag), 1)[0])
+                    nij = round(-slope)
+                else:  # the plant's integrators less its zeros at s = 0 (SISO)
+                    nij = int(order)
                 self.n[i, j] = nij
-                self.c[i, j] = self._fit(h[:k], u[:k], nij)
+                self.c[i, j] = self._fit(h[:k], u[:k], nij, 2)
                 k2 = min(2 * k, w.size)
-                alt = self._fit(h[:k2], u[:k2], nij)
-                a = self._eval(self.c[i, j], lo, nij)
-                b = self._eval(alt, lo, nij)
-                fit_res = np.abs(self._eval(self.c[i, j], u[:k], nij) - h[:k]) / mag
-                diff = np.abs(a - b) / np.maximum(np.abs(a), np.finfo(float).tiny)
-                self.error = max(self.error, float(np.max(diff)), float(np.max(fit_res)))
+                self.c2[i, j] = self._fit(h[:k2], u[:k2], nij, 3)[2] if k2 >= 4 else 0.0
+                res = np.abs(self._eval(self.c[i, j], u[:k], nij) - h[:k]) / mag
+                self.residual = max(self.residual, float(np.max(res)))
 
     @staticmethod
-    def _fit(h: NDArray, u: NDArray, n: int) -> NDArray:
+    def _fit(h: NDArray, u: NDArray, n: int, terms: int) -> NDArray:
         g = h * u**n
-        basis = np.stack([np.ones_like(u), u], axis=1) / np.abs(g)[:, None]
+        basis = np.stack([u**q for q in range(terms)], axis=1) / np.abs(g)[:, None]
         rhs = g / np.abs(g)
         a = np.vstack([basis.real, basis.imag])
         b = np.concatenate([rhs.real, rhs.imag])
@@ -563,24 +573,35 @@ class _LowAsymptote:
     def _eval(c: NDArray, u: NDArray, n: int) -> NDArray:
         return (c[0] + c[1] * u) * u ** (-float(n))
 
-    def __call__(self, omega: NDArray) -> NDArray:
+    def __call__(self, omega: NDArray) -> tuple[NDArray, NDArray]:
+        """Values (p, m, N) and relative error estimates (N,) at `omega`."""
         u = np.exp(1j * omega * self.t) - 1.0
         p, m = self.n.shape
         out = np.empty((p, m, omega.size), dtype=complex)
+        err = np.full(omega.size, self.residual)
         for i in range(p):
             for j in range(m):
-                out[i, j] = self._eval(self.c[i, j], u, int(self.n[i, j]))
-        return out
+                c = self.c[i, j]
+                out[i, j] = self._eval(c, u, int(self.n[i, j]))
+                lead = np.maximum(np.abs(c[0] + c[1] * u), np.finfo(float).tiny)
+                err = np.maximum(err, self.residual + np.abs(self.c2[i, j] * u**2) / lead)
+        return out, err
+
+    def error_at(self, omega: float) -> float:
+        """The estimated relative error at `omega` (the largest below the data)."""
+        return float(self(np.array([omega]))[1][0])
 
 
 class _Contour:
     """The discrete plant on the contour: measured grid points, spline values between
     them, the low-frequency asymptote below them; and the error estimate of each."""
 
-    def __init__(self, pd: FrequencyData, t: float, error: NDArray | None) -> None:
+    def __init__(
+        self, pd: FrequencyData, t: float, error: NDArray | None, order: int | None = None
+    ) -> None:
         self.pd, self.t = pd, t
         self.w0 = float(pd.omega[0])
-        self.low = _LowAsymptote(pd, t)
+        self.low = _LowAsymptote(pd, t, order)
         self.error = None if error is None else np.asarray(error, dtype=float)
         self._splines = None
 
@@ -611,8 +632,7 @@ class _Contour:
                 for j in range(m):
                     out[i, j, mid] = sp[i][j](wm)
         if np.any(below):
-            out[..., below] = self.low(omega[below])
-            err[below] = self.low.error
+            out[..., below], err[below] = self.low(omega[below])
         if self.error is not None:
             e = np.interp(omega, pd.omega, self.error)
             err[~below] = e[~below]
@@ -792,7 +812,8 @@ def nyquist_check(
         cancellations.append(
             "a controller zero at z = 1 cancels a plant integrator: a closed-loop pole at z = 1"
         )
-    contour = _Contour(pd, T, error)
+    order = int(plant_integrators) - int(plant_zeros) if siso else None
+    contour = _Contour(pd, T, error, order)
     if siso:
         for p in poles[on_circle & (np.abs(poles - 1.0) > circle_tol)]:
             if p.imag >= 0 and _vanishes(contour, float(np.angle(p)), T):
@@ -895,7 +916,7 @@ def nyquist_check(
         plant_zeros_at_origin=int(plant_zeros),
         cancellations=cancellations,
         extrapolated_below=float(w[0]) if extrapolated else None,
-        asymptote_error=float(contour.low.error) if extrapolated else 0.0,
+        asymptote_error=contour.low.error_at(w[0]) if extrapolated else 0.0,
         robust_margin=robust,
         contour_points=int(grid.size),
         marginal_distance=delta,
@@ -963,6 +984,19 @@ def _return_difference(pd: FrequencyData, controller: ct.LTI) -> tuple[NDArray, 
     rd = np.eye(loop.shape[0]) + np.moveaxis(loop, -1, 0)  # (N, p, p)
     margin = float(np.min(np.linalg.svd(rd, compute_uv=False)[:, -1]))
     return loop, np.linalg.det(rd), margin
+
+
+def _plant_of(refined: object, controller: ct.LTI) -> FrequencyData | None:
+    """The discrete plant of the refinement's own check, ``P_d⁻ = L K⁻¹`` on its grid
+    (the same aliasing sum, not computed twice); None without one."""
+    if not isinstance(refined, LoopCheck) or refined.omega is None or refined.loop is None:
+        return None
+    k = discrete_response(controller, refined.omega)
+    if k.shape[0] == 1:
+        return FrequencyData(refined.omega, refined.loop / k[0, 0], float(controller.dt))
+    kinv = np.linalg.inv(np.moveaxis(k, -1, 0))
+    pd = np.moveaxis(np.einsum("nij,njk->nik", np.moveaxis(refined.loop, -1, 0), kinv), 0, -1)
+    return FrequencyData(refined.omega, pd, float(controller.dt))
 
 
 def design_loop_check(
@@ -1033,9 +1067,10 @@ def design_loop_check(
         if msg:
             warnings.warn(msg, UnstablePlantWarning, stacklevel=3)
     try:
+        pd = _plant_of(refined, controller)
         chk = loop_check(
             data, controller, feedthrough=feedthrough, cross_check=facts is not None,
-            facts=facts,
+            facts=facts, plant_discrete=pd,
         )  # fmt: skip
     except ValueError:
         return None

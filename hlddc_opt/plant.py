@@ -17,11 +17,12 @@ problem), the fit of 2000 points none, the fit of another 1000 points a pair at
 ``2.74 ± 1e-4j``. A pole (or a zero) of a fit is reported only when it is
 **validated** (the rule, documented choice):
 
-1. *Acceptable fits.* Three fits are made, of the data (at most 2000 points) and of
-   their even- and odd-indexed points, and each is scored on all the points
-   (``χ``: RMS relative error, divided by the data's ``std`` shape when given). A fit is
-   acceptable when ``χ <= max(ACCEPT, 3 σ)``, ``σ`` the larger of the data's stated
-   ``std`` (RMS) and a fit-free noise estimate (second differences against log ω). The
+1. *Acceptable fits.* Fits are made of the data (at most 2000 points), then of their
+   even- and odd-indexed points, until two are acceptable; each is scored on all the
+   points (``χ``: RMS relative error, divided by the data's ``std`` shape when given). A
+   fit is acceptable when ``χ <= min(max(ACCEPT, 3 σ), MAX_ACCEPT)``, ``σ`` the larger of
+   the data's stated ``std`` (RMS) and a fit-free noise estimate (second differences
+   against log ω): data noisier than ``MAX_ACCEPT/3`` support no conclusion. The
    best acceptable fit is the *primary*; without any, nothing is concluded
    (:attr:`PlantFacts.determined` is False).
 2. *A second fit on other points.* A candidate (a pole of the primary with
@@ -45,6 +46,7 @@ fitted: their unstable poles must be declared (``unstable_poles=``).
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 import control as ct
@@ -57,6 +59,7 @@ from .data import FrequencyData, as_frequency_data
 __all__ = [
     "PlantFacts",
     "compare_declared",
+    "format_values",
     "plant_facts",
     "plant_integrators",
     "plant_zeros_at_origin",
@@ -66,6 +69,8 @@ __all__ = [
 
 #: an acceptable fit has an RMS relative error below this (or 3× the noise level)
 ACCEPT = 0.05
+#: ... but never above this: data noisier than that support no conclusion
+MAX_ACCEPT = 0.3
 #: a candidate must reappear in another fit within this relative distance
 CONFIRM = 0.2
 #: a candidate is significant when no stable fit comes within this factor of the level
@@ -210,26 +215,25 @@ def _chi(model: ct.LTI, data: FrequencyData, shape: NDArray) -> float:
     return float(np.sqrt(np.mean(rel**2)))
 
 
-def _fits(data: FrequencyData, given: ct.LTI | None) -> list[tuple[str, ct.LTI]]:
-    """The three fits of rule 1 (the `given` one in place of the fit of all points)."""
+def _fits(data: FrequencyData, given: ct.LTI | None) -> Iterator[tuple[str, ct.LTI]]:
+    """The fits of rule 1, one at a time (the `given` one in place of the fit of all
+    points): the caller stops when it has two acceptable ones."""
     from .adaptive import adaptive_fit  # layer 3; imported here to keep this module light
 
     n = data.nfreq
-    out = []
     subsets = [("all points", None), ("even points", np.arange(0, n, 2))]
     subsets.append(("odd points", np.arange(1, n, 2)))
     for name, idx in subsets:
         if idx is None and given is not None:
-            out.append(("given fit", given))
+            yield "given fit", given
             continue
         sub = data if idx is None else data.select(idx)
         if sub.nfreq < 8:
             continue
         try:
-            out.append((name, adaptive_fit(sub).system))
+            yield name, adaptive_fit(sub).system
         except (ValueError, np.linalg.LinAlgError):
             continue
-    return out
 
 
 def _candidates(values: NDArray, omega_min: float) -> NDArray[np.complex128]:
@@ -427,7 +431,7 @@ def plant_facts(data: FrequencyData, fit: ct.LTI | None = None) -> PlantFacts:
     sigma = _noise_estimate(thin.siso, thin.omega)
     if thin.std is not None:
         sigma = max(sigma, float(np.sqrt(np.mean(thin.std**2))))
-    accept = max(ACCEPT, 3 * sigma)
+    accept = min(max(ACCEPT, 3 * sigma), MAX_ACCEPT)
     scored = []
     for name, model in _fits(thin, fit):
         try:
@@ -436,6 +440,8 @@ def plant_facts(data: FrequencyData, fit: ct.LTI | None = None) -> PlantFacts:
             continue
         if np.isfinite(chi):
             scored.append((chi, name, model))
+        if sum(s[0] <= accept for s in scored) >= 2:
+            break
     scored.sort(key=lambda t: t[0])
     good = [s for s in scored if s[0] <= accept]
     if not good:
@@ -551,6 +557,17 @@ def rhp_plant_zeros(data: FrequencyData, fit: ct.LTI | None = None) -> NDArray[n
     return plant_facts(data, fit).rhp_zeros
 
 
+def format_values(values: NDArray) -> str:
+    """Poles or zeros for a message: ``1, 0.2 ± 2j`` (4 significant digits)."""
+    parts = []
+    for v in np.atleast_1d(np.asarray(values, dtype=complex)):
+        if abs(v.imag) <= 1e-9 * max(1.0, abs(v)):
+            parts.append(f"{v.real:.4g}")
+        elif v.imag > 0:
+            parts.append(f"{v.real:.4g} ± {v.imag:.4g}j")
+    return ", ".join(parts)
+
+
 def compare_declared(data: FrequencyData, facts: PlantFacts | None = None) -> str | None:
     """The declared number of unstable poles against the data's estimate.
 
@@ -581,7 +598,7 @@ def compare_declared(data: FrequencyData, facts: PlantFacts | None = None) -> st
     declared = data.unstable_poles
     if est is None or (declared or 0) == est:
         return None
-    where = f" at {np.round(facts.unstable_poles, 4).tolist()} rad/s" if est else ""
+    where = f" at {format_values(facts.unstable_poles)} rad/s" if est else ""
     if declared is None:
         return (
             f"a validated rational fit of the plant data shows {est} unstable pole(s){where}, "

@@ -495,7 +495,8 @@ class TrackingPrediction:
     coverage, n_base : float, int
         Highest data frequency over the Nyquist frequency; base points used.
     stable, integrator : bool
-        The loop check's verdict; integral action in the loop (a controller pole at
+        The loop check's verdict (None: not certified, the ISE is then computed but
+        conditional on a stable loop); integral action in the loop (a controller pole at
         ``z = 1`` or a plant integrator).
     loop : LoopCheck
         The discrete Nyquist check on the same data.
@@ -516,7 +517,7 @@ class TrackingPrediction:
     low_frequency: float
     coverage: float
     n_base: int
-    stable: bool
+    stable: bool | None
     integrator: bool
     loop: LoopCheck = field(repr=False)
     errors: dict = field(default_factory=dict)
@@ -664,8 +665,8 @@ def tracking_ise(
     poles = np.atleast_1d(ct.poles(controller))
     integ = obj.plant_integrators > 0 or bool(np.any(np.abs(poles - 1.0) <= integrator_tol))
     reasons = list(obj.reasons)
-    if not chk.stable:
-        reasons.append(f"the loop check finds the loop unstable (winding {chk.winding})")
+    if chk.stable is not True:
+        reasons.append(f"the loop check finds the loop {chk.verdict} (winding {chk.winding})")
     if not integ:
         reasons.append(
             f"no integral action (no controller pole within {integrator_tol:g} of z = 1, "
@@ -679,7 +680,7 @@ def tracking_ise(
         )
     common = {"coverage": obj.coverage, "stable": chk.stable, "integrator": integ, "loop": chk}
     common.update(lower_bound=obj.lower_bound, reasons=reasons, n_base=obj.n_base)
-    if not (chk.stable and integ):
+    if chk.stable is False or not integ:
         return TrackingPrediction(math.inf, math.nan, math.nan, math.nan, **common)
     obj, value, quad = _converged(data, reference, controller, obj, n_base is None, rtol)
     if n_base is None and quad > rtol * value:

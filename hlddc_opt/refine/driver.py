@@ -329,7 +329,9 @@ def _setup(
         structure=structure,
         weights=weights,
         objective=opts.objective,
-        stability_radius=resolve_radius(opts.stability_radius, reference, target.sampling_time),
+        stability_radius=resolve_radius(
+            opts.stability_radius, reference, target.sampling_time, plant
+        ),
         plant_grid=plant_grid,
         reference_grid=reference_grid,
         loop_plant=pd,

@@ -207,7 +207,9 @@ def _problem(
         structure=st,
         terms=terms,
         target=target,
-        stability_radius=resolve_radius(opts.stability_radius, reference, target.sampling_time),
+        stability_radius=resolve_radius(
+            opts.stability_radius, reference, target.sampling_time, plant
+        ),
         loop_plant=pd,
         loop_exact=loop_exact,
         loop_reasons=reasons,

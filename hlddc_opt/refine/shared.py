@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 
 from ..data import FrequencyData, as_frequency_data
 from ..exceptions import LoopGuaranteeWarning
-from ..loop import LoopCheck, loop_plant
+from ..loop import DATA_DECAY, LoopCheck, loop_plant
 from .options import RefineOptions
 from .structure import Structure
 
@@ -117,17 +117,32 @@ class RefinementResult:
 DECAY_FRACTION = 0.02
 
 
-def resolve_radius(radius: float | str, reference: ct.LTI | None, sampling_time: float) -> float:
-    """``stability_radius``, ``"auto"`` resolved: ``e^{−σT}``, ``σ = 0.02 min|p(M)|``.
+def resolve_radius(
+    radius: float | str,
+    reference: ct.LTI | None,
+    sampling_time: float,
+    plant: FrequencyData | None = None,
+) -> float:
+    """``stability_radius``, ``"auto"`` resolved: ``e^{−σT}``, ``σ = 0.02 min|p(M)|``,
+    and no closer to the circle than ``1 − c ω_min T`` (``ω_min`` the plant data's
+    lowest frequency, ``c`` = :data:`hlddc_opt.loop.DATA_DECAY`).
+
+    A controller pole closer to the circle decays slower than the data's lowest
+    frequency: its dynamics lie below the data, where the loop check can only
+    extrapolate (measured: the delay plant ``e^{−5s}/(s + 1)`` with data from
+    0.01 rad/s, ``T = 0.5``, ``M = 1/(10s + 1)²``: the radius 0.999 let a pole pair sit at
+    ``|z| = 0.99895`` and the true loop had ``ρ = 1.0010``; the bound here is 0.995).
 
     Parameters
     ----------
     radius : float or "auto"
-        The option.
+        The option (a number is taken as given).
     reference : control.LTI or None
         The reference model (its slowest pole sets σ).
     sampling_time : float
         T (s).
+    plant : FrequencyData, optional
+        The continuous plant data (their lowest frequency bounds the radius).
 
     Returns
     -------
@@ -137,9 +152,13 @@ def resolve_radius(radius: float | str, reference: ct.LTI | None, sampling_time:
         return float(radius)
     poles = np.atleast_1d(ct.poles(reference)) if reference is not None else np.zeros(0)
     if poles.size == 0:
-        return 0.98
-    sigma = DECAY_FRACTION * float(np.min(np.abs(poles)))
-    return float(np.clip(np.exp(-sigma * sampling_time), 0.5, 1.0 - 1e-7))
+        r = 0.98
+    else:
+        sigma = DECAY_FRACTION * float(np.min(np.abs(poles)))
+        r = float(np.clip(np.exp(-sigma * sampling_time), 0.5, 1.0 - 1e-7))
+    if plant is not None:
+        r = min(r, max(0.5, 1.0 - DATA_DECAY * float(plant.omega[0]) * sampling_time))
+    return r
 
 
 def loop_data(
