@@ -311,6 +311,8 @@ def _random_plant(rng: np.random.Generator) -> dict:
     fastest_unstable = max([abs(x) for x in poles if np.real(x) > 0], default=0.0)
     t = 10 ** rng.uniform(-2, 0)
     bw = max(3 * fastest_unstable, 10 ** rng.uniform(-0.5, 0.5))
+    slowest_rhp_zero = min([abs(x) for x in zeros if np.real(x) > 0], default=np.inf)
+    bw = max(min(bw, 0.5 * slowest_rhp_zero), 2 * fastest_unstable)  # both, if they allow
     t = min(t, 0.3 / bw)  # bandwidth at most ~0.1 Nyquist
     return {
         "plant": p,

@@ -10,7 +10,11 @@ near ``−ℓ`` is ``ℓ`` integrators, near ``+m`` is ``m`` zeros at ``s = 0``.
 structure read from the data's asymptote, not from a fit.
 
 **Unstable poles and right-half-plane zeros** come from rational fits
-(:func:`hlddc_opt.adaptive.adaptive_fit`), and a fit alone is not evidence: on exact
+(:func:`hlddc_opt.adaptive.adaptive_fit`) of ``P(jω) Π_i jω/(jω + c_i)`` over
+``ℓ − m`` corners near the top of the data (the poles and zeros at ``s = 0`` known from
+the slope taken out, ``c_i = 3^{−i} ω_max/10``, so that the fit is of a smooth, proper
+function; inverted for zeros at ``s = 0``) and of the data themselves, and a fit alone is
+not evidence: on exact
 data of ``1/(s + 1)³`` the fit of 1000 log-spaced points has a relative error of 380 %
 and an "unstable pole" at 1.077 (a triple pole is an ill-conditioned interpolation
 problem), the fit of 2000 points none, the fit of another 1000 points a pair at
@@ -215,25 +219,29 @@ def _chi(model: ct.LTI, data: FrequencyData, shape: NDArray) -> float:
     return float(np.sqrt(np.mean(rel**2)))
 
 
-def _fits(data: FrequencyData, given: ct.LTI | None) -> Iterator[tuple[str, ct.LTI]]:
-    """The fits of rule 1, one at a time (the `given` one in place of the fit of all
-    points): the caller stops when it has two acceptable ones."""
+def _fits(
+    reps: list[tuple[str, FrequencyData, int]], given: ct.LTI | None
+) -> Iterator[tuple[str, ct.LTI, FrequencyData, int]]:
+    """The fits of rule 1, one at a time: of all the points, then the even and the odd
+    ones, each in every representation of `reps` (``(label, data, k)``: the data times
+    ``Π s/(s + c_i)`` over ``k`` corners); the `given` fit in place of the first fit of
+    the plain data. The caller stops when it has two acceptable ones."""
     from .adaptive import adaptive_fit  # layer 3; imported here to keep this module light
 
-    n = data.nfreq
-    subsets = [("all points", None), ("even points", np.arange(0, n, 2))]
-    subsets.append(("odd points", np.arange(1, n, 2)))
-    for name, idx in subsets:
-        if idx is None and given is not None:
-            yield "given fit", given
-            continue
-        sub = data if idx is None else data.select(idx)
-        if sub.nfreq < 8:
-            continue
-        try:
-            yield name, adaptive_fit(sub).system
-        except (ValueError, np.linalg.LinAlgError):
-            continue
+    n = reps[0][1].nfreq
+    for part, idx in (("all", None), ("even", np.arange(0, n, 2)), ("odd", np.arange(1, n, 2))):
+        for label, data, k in reps:
+            name = f"{part} points{label}"
+            if idx is None and k == 0 and given is not None:
+                yield "given fit", given, data, k
+                continue
+            sub = data if idx is None else data.select(idx)
+            if sub.nfreq < 8:
+                continue
+            try:
+                yield name, adaptive_fit(sub).system, data, k
+            except (ValueError, np.linalg.LinAlgError):
+                continue
 
 
 def _candidates(values: NDArray, omega_min: float) -> NDArray[np.complex128]:
@@ -282,6 +290,22 @@ def _stable_chi(model: ct.LTI, data: FrequencyData, shape: NDArray, group: NDArr
         if not np.all(np.isfinite(current)):
             break
     return float(best.chi)
+
+
+def _reflected(model: ct.LTI, data: FrequencyData, shape: NDArray, drop: NDArray) -> ct.StateSpace:
+    """`model` with the poles `drop` reflected into the left half-plane and the residues
+    refitted on every point (weights ``1/(|h| s)``)."""
+    from .vectfit import fit_residues
+
+    scale = float(data.omega[-1])
+    h = data.siso
+    wt = 1.0 / (np.maximum(np.abs(h), np.finfo(float).tiny) * shape)
+    poles = np.atleast_1d(ct.poles(model)).astype(complex)
+    hit = np.array([np.min(np.abs(p - drop)) <= 1e-9 * max(1.0, abs(p)) for p in poles])
+    fit = fit_residues(
+        1j * data.omega / scale, h, wt, np.where(hit, _reflect(poles), poles) / scale
+    )
+    return ct.ss(fit.a * scale, fit.b * scale, fit.c, fit.d)
 
 
 def _zero_effect(z: complex, omega: NDArray, shape: NDArray) -> float:
@@ -335,7 +359,8 @@ class PlantFacts:
     reason : str
         Which fit was used, or why none was.
     fit : control.StateSpace or None
-        The primary fit.
+        The primary fit (of the whole plant: the integrators and zeros at ``s = 0`` put
+        back).
     fit_error : float
         Its ``χ`` on all the points (NaN without a fit).
     noise_level : float
@@ -427,19 +452,26 @@ def plant_facts(data: FrequencyData, fit: ct.LTI | None = None) -> PlantFacts:
             reason=why, fit=None, fit_error=float("nan"), noise_level=float("nan"),
         )  # fmt: skip
     thin = data.thin(MAX_POINTS)
+    k_origin = base["integrators"] - base["zeros_at_origin"]
+    corner = 0.1 * float(thin.omega[-1])
+    reps = [("", thin, 0)]
+    if k_origin:  # also P Π s/(s + c_i): the poles or zeros at s = 0 out, properness kept
+        factor = _corner_factor(1j * thin.omega, k_origin, corner)
+        label = f" of P·(s/(s + c))^{k_origin}"
+        reps.insert(0, (label, thin.with_response(thin.siso * factor, std=thin.std), k_origin))
     shape = np.ones(thin.nfreq) if thin.std is None else thin.std / np.sqrt(np.mean(thin.std**2))
     sigma = _noise_estimate(thin.siso, thin.omega)
     if thin.std is not None:
         sigma = max(sigma, float(np.sqrt(np.mean(thin.std**2))))
     accept = min(max(ACCEPT, 3 * sigma), MAX_ACCEPT)
     scored = []
-    for name, model in _fits(thin, fit):
+    for name, model, rep, k in _fits(reps, fit):
         try:
-            chi = _chi(model, thin, shape)
+            chi = _chi(model, rep, shape)
         except ValueError:
             continue
         if np.isfinite(chi):
-            scored.append((chi, name, model))
+            scored.append((chi, name, model, rep, k))
         if sum(s[0] <= accept for s in scored) >= 2:
             break
     scored.sort(key=lambda t: t[0])
@@ -453,27 +485,31 @@ def plant_facts(data: FrequencyData, fit: ct.LTI | None = None) -> PlantFacts:
             f"error {best}): the unstable poles and RHP zeros are not known from the data",
             fit=None, fit_error=float("nan"), noise_level=sigma,
         )  # fmt: skip
-    chi, name, model = good[0]
+    chi, name, model, thin, k_origin = good[0]
     w_min, w_max = float(thin.omega[0]), float(thin.omega[-1])
-    other_poles = [_candidates(ct.poles(m), w_min) for _, _, m in good[1:]]
-    other_zeros = [_candidates(ct.zeros(m), w_min) for _, _, m in good[1:]]
+    other_poles = [_candidates(ct.poles(g[2]), w_min) for g in good[1:]]
+    other_zeros = [_candidates(ct.zeros(g[2]), w_min) for g in good[1:]]
     level = max(chi, sigma)
     rejected: list[tuple[complex, str]] = []
-    poles, pole_spread = [], []
+    poles, pole_spread, dropped = [], [], []
     for group in _pairs(_candidates(ct.poles(model), w_min)):
         p = group[0]
         spread = _spread(p, other_poles)
         if spread > CONFIRM * abs(p):
             rejected.append((p, "not found by a second fit on other points"))
+            dropped.extend(group)
             continue
         chi_s = _stable_chi(model, thin, shape, group)
         if chi_s <= SIGNIFICANCE * level:
             rejected.append(
                 (p, f"a stable fit of the same order reproduces the data (RMS {chi_s:.2g})")
             )
+            dropped.extend(group)
             continue
         poles.extend(group)
         pole_spread.extend([spread] * group.size)
+    if dropped:  # the model of the facts: the rejected poles reflected, residues refitted
+        model = _reflected(model, thin, shape, np.array(dropped))
     zeros, zero_spread = [], []
     for group in _pairs(_candidates(ct.zeros(model), w_min)):
         z = group[0]
@@ -495,8 +531,33 @@ def plant_facts(data: FrequencyData, fit: ct.LTI | None = None) -> PlantFacts:
         **base, unstable_poles=np.array(poles, dtype=complex),
         rhp_zeros=np.array(zeros, dtype=complex), pole_spread=np.array(pole_spread),
         zero_spread=np.array(zero_spread), rejected=rejected, determined=True,
-        reason=reason, fit=ct.ss(model), fit_error=chi, noise_level=sigma,
+        reason=reason, fit=_with_origin(model, k_origin, corner), fit_error=chi,
+        noise_level=sigma,
     )  # fmt: skip
+
+
+def _corners(k: int, corner: float) -> NDArray:
+    """Distinct corners ``c_i = ω_c 3^{−i}`` (a multiple pole is a hard fit)."""
+    return corner * 3.0 ** -np.arange(abs(k))
+
+
+def _corner_factor(s: NDArray, k: int, corner: float) -> NDArray:
+    """``Π s/(s + c_i)`` over ``|k|`` corners, inverted for ``k < 0``."""
+    f = np.ones_like(s)
+    for c in _corners(k, corner):
+        f = f * s / (s + c)
+    return f if k > 0 else 1.0 / f
+
+
+def _with_origin(model: ct.LTI, k: int, corner: float) -> ct.StateSpace:
+    """The fit of ``P Π s/(s + c_i)`` back to one of ``P``: times ``Π (s + c_i)/s``
+    (``k`` integrators put back, or ``−k`` zeros at ``s = 0``; proper either way)."""
+    sys = ct.ss(model)
+    if k == 0:
+        return sys
+    num, den = np.poly(-_corners(k, corner)), np.r_[1.0, np.zeros(abs(k))]
+    factor = ct.tf(num, den) if k > 0 else ct.tf(den, num)
+    return sys * ct.ss(factor)
 
 
 def unstable_plant_poles(data: FrequencyData, fit: ct.LTI | None = None) -> NDArray[np.complex128]:
