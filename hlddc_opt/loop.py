@@ -690,6 +690,8 @@ def _vanishes(contour: _Contour, theta: float, t: float) -> bool:
     if w_p < pd.omega[0] or w_p > nyq * (1 + 1e-9):
         return False
     if w_p >= pd.omega[-1]:  # at the top of the band (z = −1): the last points
+        if pd.omega[-1] < 0.99 * nyq:
+            return False  # the data stop short of it: nothing is known there
         dist = nyq - pd.omega[-8:]
         h = pd.siso[-8:]
     else:
@@ -828,7 +830,9 @@ def nyquist_check(
     theta_lo = 1e-3 * min([w[0] * T, *near_one])
     low_from = max(theta_lo / T, 1e-12 * nyq)
     grid = _contour_grid(pd, T, features, low_from)
-    _, f, size, err = _loop_values(contour, controller, grid, siso)
+    loop0, f, size, err = _loop_values(contour, controller, grid, siso)
+    at_data = np.searchsorted(grid, w)  # the data grid is part of the contour
+    loop_out = loop0[..., at_data]
     added = 0
     for _ in range(MAX_BISECTIONS):
         step = np.abs(np.angle(f[1:] / f[:-1]))
@@ -862,9 +866,9 @@ def nyquist_check(
     in_band = grid >= w[0] * (1 - 1e-12)
     if siso:
         margin = float(np.min(np.abs(f[in_band])))
-        loop_out = pd.siso * discrete_response(controller, w)[0, 0]
     else:
-        loop_out, _, margin = _return_difference(pd, controller)
+        rd = np.eye(loop_out.shape[0]) + np.moveaxis(loop_out, -1, 0)
+        margin = float(np.min(np.linalg.svd(rd, compute_uv=False)[:, -1]))
     winding_stable = bool(winding == p_out + int(plant_unstable))
     marginal_notes = _marginal_poles(contour, controller, siso, grid, f, size, err, delta)
     if plant_integrators:
@@ -934,17 +938,17 @@ def _marginal_poles(
     delta: float,
 ) -> list[str]:
     """Closed-loop poles within `delta` of the circle, from the local minima of ``|f|``
-    on the data band: a Newton step ``z − f/f'`` (``f' = (df/dθ)/(jz)``) from the
-    minimum, confirmed on a stencil of the step's own size ``d``: ``arg f`` must turn by
-    more than ``π/4`` between ``θ ± d`` (a zero of ``f`` at distance ``d`` turns it by
-    about ``π/2``; noise does not), and the step from that stencil must land within
-    `delta` of the circle too. Minima where ``|f| <= ε|L|`` are left to the robustness
+    on the contour (the band below the data included): a Newton step ``z − f/f'``
+    (``f' = (df/dθ)/(jz)``) from the minimum, confirmed on a stencil of the step's own
+    size ``d``: ``arg f`` must turn by more than ``π/4`` between ``θ ± d`` (a zero of
+    ``f`` at distance ``d`` turns it by about ``π/2``; noise does not), and the step from
+    that stencil must land within `delta` of the circle too. Minima where ``|f| <= ε|L|`` are left to the robustness
     test."""
     t = contour.t
     mag = np.abs(f)
-    lo, top = contour.w0, float(contour.pd.omega[-1])
+    lo, top = float(grid[0]), float(contour.pd.omega[-1])
     inner = (mag[1:-1] <= mag[:-2]) & (mag[1:-1] <= mag[2:])
-    inner &= (grid[1:-1] >= lo) & (mag[1:-1] > (err * size)[1:-1])
+    inner &= mag[1:-1] > (err * size)[1:-1]
     cands = []
     for i in np.flatnonzero(inner) + 1:
         theta = grid[[i - 1, i + 1]] * t
@@ -954,16 +958,8 @@ def _marginal_poles(
     out = []
     for d, i in sorted(cands)[:50]:
         z = np.exp(1j * grid[i] * t)
-        if (
-            d >= 0.1
-            or abs(
-                abs(
-                    z - f[i] * 1j * z / ((f[i + 1] - f[i - 1]) / ((grid[i + 1] - grid[i - 1]) * t))
-                )
-                - 1.0
-            )
-            >= delta
-        ):
+        dfd = (f[i + 1] - f[i - 1]) / ((grid[i + 1] - grid[i - 1]) * t)
+        if d >= 0.1 or abs(abs(z - f[i] * 1j * z / dfd) - 1.0) >= delta:
             continue
         pts = grid[i] + np.array([-d, d]) / t
         if pts[0] <= lo or pts[1] >= top:
@@ -975,15 +971,6 @@ def _marginal_poles(
         if abs(abs(est) - 1.0) < delta:
             out.append(f"a closed-loop pole near z = {est:.6g} (|z| = {abs(est):.6f})")
     return out
-
-
-def _return_difference(pd: FrequencyData, controller: ct.LTI) -> tuple[NDArray, NDArray, float]:
-    """MIMO: ``L = P_d⁻ K`` (p, p, N), ``det(I + L)`` (N,) and ``min σ_min(I + L)``."""
-    k = discrete_response(controller, pd.omega)
-    loop = np.einsum("ijn,jkn->ikn", pd.response, k)
-    rd = np.eye(loop.shape[0]) + np.moveaxis(loop, -1, 0)  # (N, p, p)
-    margin = float(np.min(np.linalg.svd(rd, compute_uv=False)[:, -1]))
-    return loop, np.linalg.det(rd), margin
 
 
 def _plant_of(refined: object, controller: ct.LTI) -> FrequencyData | None:

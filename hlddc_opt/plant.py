@@ -619,7 +619,23 @@ def rhp_plant_zeros(data: FrequencyData, fit: ct.LTI | None = None) -> NDArray[n
 
 
 def format_values(values: NDArray) -> str:
-    """Poles or zeros for a message: ``1, 0.2 ± 2j`` (4 significant digits)."""
+    """Poles or zeros for a message: ``1, 0.2 ± 2j`` (4 significant digits).
+
+    Parameters
+    ----------
+    values : ndarray
+        Real values and conjugate pairs (a pair is written once).
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> from hlddc_opt.plant import format_values
+    >>> format_values([1.0, 0.2 + 2j, 0.2 - 2j])
+    '1, 0.2 ± 2j'
+    """
     parts = []
     for v in np.atleast_1d(np.asarray(values, dtype=complex)):
         if abs(v.imag) <= 1e-9 * max(1.0, abs(v)):
