@@ -942,8 +942,8 @@ def _marginal_poles(
     (``f' = (df/dθ)/(jz)``) from the minimum, confirmed on a stencil of the step's own
     size ``d``: ``arg f`` must turn by more than ``π/4`` between ``θ ± d`` (a zero of
     ``f`` at distance ``d`` turns it by about ``π/2``; noise does not), and the step from
-    that stencil must land within `delta` of the circle too. Minima where ``|f| <= ε|L|`` are left to the robustness
-    test."""
+    that stencil must land within `delta` of the circle too. Minima where
+    ``|f| <= ε|L|`` are left to the robustness test."""
     t = contour.t
     mag = np.abs(f)
     lo, top = float(grid[0]), float(contour.pd.omega[-1])
