@@ -333,12 +333,13 @@ def sampled_plant_zeros(facts: PlantFacts, sampling_time: float) -> NDArray[np.c
     -------
     ndarray
         The zeros, ``|ζ| >= 1 − 10⁻⁹``, those at ``z = 1`` (the plant's zeros at
-        ``s = 0``) left out.
+        ``s = 0``) and beyond ``10⁸`` (numerically at infinity: a vanishing leading
+        coefficient) left out.
     """
     if facts.fit is None:
         return np.zeros(0, dtype=complex)
     zd = np.atleast_1d(ct.zeros(discretize(facts.fit, sampling_time))).astype(complex)
-    zd = zd[np.isfinite(zd)]
+    zd = zd[np.isfinite(zd) & (np.abs(zd) < 1e8)]  # beyond: a vanishing coefficient
     keep = (np.abs(zd) >= 1 - 1e-9) & (np.abs(zd - 1) > 1e-6)
     return zd[keep]
 

@@ -980,8 +980,13 @@ def _plant_of(refined: object, controller: ct.LTI) -> FrequencyData | None:
         return None
     k = discrete_response(controller, refined.omega)
     if k.shape[0] == 1:
+        if np.any(k[0, 0] == 0):
+            return None
         return FrequencyData(refined.omega, refined.loop / k[0, 0], float(controller.dt))
-    kinv = np.linalg.inv(np.moveaxis(k, -1, 0))
+    try:
+        kinv = np.linalg.inv(np.moveaxis(k, -1, 0))
+    except np.linalg.LinAlgError:  # a singular controller somewhere: sum the aliases again
+        return None
     pd = np.moveaxis(np.einsum("nij,njk->nik", np.moveaxis(refined.loop, -1, 0), kinv), 0, -1)
     return FrequencyData(refined.omega, pd, float(controller.dt))
 

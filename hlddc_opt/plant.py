@@ -550,14 +550,35 @@ def _corner_factor(s: NDArray, k: int, corner: float) -> NDArray:
 
 
 def _with_origin(model: ct.LTI, k: int, corner: float) -> ct.StateSpace:
-    """The fit of ``P Π s/(s + c_i)`` back to one of ``P``: times ``Π (s + c_i)/s``
-    (``k`` integrators put back, or ``−k`` zeros at ``s = 0``; proper either way)."""
+    """The fit of ``P Π s/(s + c_i)`` back to one of ``P``: the factor cancelled the
+    plant's ``k`` integrators and put poles at the corners ``−c_i``, so its poles nearest
+    them are removed and ``k`` exact integrators put in (for ``k < 0``, the zeros nearest
+    the corners removed and exact zeros at ``s = 0`` put in), the gain kept at
+    ``s = j c_0``. Falls back to the product with ``Π (s + c_i)/s`` when the fit has no
+    pole (zero) within 10 % of a corner."""
     sys = ct.ss(model)
     if k == 0:
         return sys
-    num, den = np.poly(-_corners(k, corner)), np.r_[1.0, np.zeros(abs(k))]
-    factor = ct.tf(num, den) if k > 0 else ct.tf(den, num)
-    return sys * ct.ss(factor)
+    corners = _corners(k, corner)
+    num, den = np.poly(-corners), np.r_[1.0, np.zeros(abs(k))]
+    product = sys * ct.ss(ct.tf(num, den) if k > 0 else ct.tf(den, num))
+    zeros = list(np.atleast_1d(ct.zeros(sys)).astype(complex))
+    poles = list(np.atleast_1d(ct.poles(sys)).astype(complex))
+    at_corner = poles if k > 0 else zeros
+    for c in corners:
+        if not at_corner:
+            return product
+        j = int(np.argmin(np.abs(np.array(at_corner) + c)))
+        if abs(at_corner[j] + c) > 0.1 * c:
+            return product
+        at_corner.pop(j)
+    (poles if k > 0 else zeros).extend([0.0] * abs(k))
+    s0 = 1j * corners[0]
+    shape = np.prod([s0 - z for z in zeros]) / np.prod([s0 - p for p in poles])
+    gain = complex(np.asarray(product(s0))) / shape
+    if abs(gain.imag) > 1e-6 * abs(gain):
+        return product
+    return ct.ss(ct.zpk(np.array(zeros), np.array(poles), float(gain.real)))
 
 
 def unstable_plant_poles(data: FrequencyData, fit: ct.LTI | None = None) -> NDArray[np.complex128]:
