@@ -59,6 +59,7 @@ from numpy.typing import NDArray
 
 from ._json import jsonable
 from .data import FrequencyData, as_frequency_data
+from .realization import conditioned_realization
 
 __all__ = [
     "PlantFacts",
@@ -573,12 +574,14 @@ def _with_origin(model: ct.LTI, k: int, corner: float) -> ct.StateSpace:
             return product
         at_corner.pop(j)
     (poles if k > 0 else zeros).extend([0.0] * abs(k))
+    zeros = [z for z in zeros if abs(z) < 1e4 * corner]  # beyond: numerically at infinity
     s0 = 1j * corners[0]
     shape = np.prod([s0 - z for z in zeros]) / np.prod([s0 - p for p in poles])
     gain = complex(np.asarray(product(s0))) / shape
     if abs(gain.imag) > 1e-6 * abs(gain):
         return product
-    return ct.ss(ct.zpk(np.array(zeros), np.array(poles), float(gain.real)))
+    num = float(gain.real) * np.real(np.poly(zeros)) if zeros else np.array([gain.real])
+    return ct.ss(*conditioned_realization(ct.tf(num, np.real(np.poly(poles)))))
 
 
 def unstable_plant_poles(data: FrequencyData, fit: ct.LTI | None = None) -> NDArray[np.complex128]:
