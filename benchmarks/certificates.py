@@ -146,6 +146,21 @@ def issue_cases() -> list[dict]:
                 err,
             )
         )
+    # main's design of it: a pair at |z| = 0.99895, angle ±5e-5, below the data
+    k_main = ct.tf(
+        [0.1072, -0.4033, 0.568, -0.3548, 0.08293],
+        np.real(np.poly([1.0, 0.99895 * np.exp(5e-5j), 0.99895 * np.exp(-5e-5j), 0.95327])),
+        0.5,
+    )
+    chk = ho.loop_check(delay, k_main)
+    rows.append(
+        _row(
+            "e^(-5s)/(s+1): main's order-4 controller (pair at 0.99895), loop_check",
+            chk.stable,
+            exact_radius(lag, k_main, delay_steps=10),
+            f"winding {chk.winding}, contour below the data from {chk.extrapolated_below} rad/s",
+        )
+    )
     # the DC motor with data below Nyquist
     dc = ho.examples.dc_motor()
     t = dc.sampling_time
