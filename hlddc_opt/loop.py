@@ -999,6 +999,7 @@ def design_loop_check(
     feedthrough: ArrayLike | None = None,
     plant_fit: ct.LTI | None = None,
     warn_approximate: bool = False,
+    facts: PlantFacts | None = None,
 ) -> LoopCheck | None:
     """The data-based certificate of a design's loop (:func:`hlddc_opt.design`'s last step).
 
@@ -1030,6 +1031,10 @@ def design_loop_check(
         about it (:class:`~hlddc_opt.LoopGuaranteeWarning`). Default False; every other
         reason for None (marginal, unresolved, not robust, a fit that disagrees,
         undeclared unstable poles) always warns.
+    facts : PlantFacts, optional
+        :func:`hlddc_opt.plant_facts` of `data`, if already made (e.g. by
+        :func:`hlddc_opt.check_interpolation_conditions` at the start of the design);
+        then `plant_fit` is not used.
 
     Returns
     -------
@@ -1052,9 +1057,8 @@ def design_loop_check(
         A validated rational fit of the data shows unstable poles that were not declared,
         or a number other than the declared one (:func:`hlddc_opt.compare_declared`).
     """
-    facts = None
     if data.issiso:
-        facts = plant_facts(data, plant_fit)
+        facts = plant_facts(data, plant_fit) if facts is None else facts
         msg = compare_declared(data, facts)
         if msg:
             warnings.warn(msg, UnstablePlantWarning, stacklevel=3)
