@@ -63,14 +63,24 @@ Loewner fits, projection, reduction
 ``ReductionResult``            the reduced model and its error bound
 ``conditioned_realization``    a well-conditioned state space of a model
 
-Plant facts
------------
+Plant facts and references
+--------------------------
 
-``plant_integrators``       the plant's integrators, from the low-frequency slope
-``unstable_plant_poles``    unstable poles a rational fit of the data shows
-``integral_action``         the integrators of the ideal controller, and why
-``IntegralAction``          their count and the reason
-``needs_integrator``        whether the ideal controller has one
+``plant_facts``              what the data say of the plant: integrators, zeros, validated poles
+``PlantFacts``               those facts
+``plant_integrators``        the plant's integrators, from the low-frequency slope
+``plant_zeros_at_origin``    the plant's zeros at s = 0
+``unstable_plant_poles``     validated unstable poles of the data
+``rhp_plant_zeros``          validated right-half-plane zeros of the data
+``compare_declared``         the declared unstable poles against the data's
+``integral_action``          the integrators of the ideal controller, and why
+``IntegralAction``           their count and the reason
+``needs_integrator``         whether the ideal controller has one
+``interpolation_conditions``        the conditions the plant puts on a reference
+``check_interpolation_conditions``  the same, raising when one is violated
+``InterpolationConditions``  the report, with a proposed reference
+``Condition``                one condition
+``admissible_reference``     a reference of a bandwidth that meets the conditions
 
 Loop checks from data
 ---------------------
@@ -104,6 +114,7 @@ Studies
 Exceptions and warnings
 -----------------------
 
+``InterpolationConditionError``    a reference violates the plant's interpolation conditions
 ``DesignError``                no route gives a controller the data show stable
 ``RefinementError``            a refinement solve failed or is infeasible
 ``DataFileError``              a frequency-data file cannot be read
@@ -171,8 +182,18 @@ _NAMES: dict[str, str] = {
     "ReductionResult": "reduction",
     "conditioned_realization": "realization",
     # plant facts
-    "plant_integrators": "ideal",
-    "unstable_plant_poles": "ideal",
+    "plant_integrators": "plant",
+    "unstable_plant_poles": "plant",
+    "plant_facts": "plant",
+    "PlantFacts": "plant",
+    "plant_zeros_at_origin": "plant",
+    "rhp_plant_zeros": "plant",
+    "compare_declared": "plant",
+    "interpolation_conditions": "conditions",
+    "check_interpolation_conditions": "conditions",
+    "InterpolationConditions": "conditions",
+    "Condition": "conditions",
+    "admissible_reference": "conditions",
     "integral_action": "ideal",
     "IntegralAction": "ideal",
     "needs_integrator": "ideal",
@@ -197,6 +218,7 @@ _NAMES: dict[str, str] = {
     "sampling_sweep": "studies.sweep",
     "SweepResult": "studies.sweep",
     # exceptions and warnings
+    "InterpolationConditionError": "exceptions",
     "DesignError": "exceptions",
     "RefinementError": "exceptions",
     "DataFileError": "exceptions",
@@ -249,6 +271,13 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
         closed_loop,
         evaluate,
     )
+    from .conditions import (  # noqa: F401
+        Condition,
+        InterpolationConditions,
+        admissible_reference,
+        check_interpolation_conditions,
+        interpolation_conditions,
+    )
     from .data import (  # noqa: F401
         FrequencyData,
         target_grid,
@@ -257,6 +286,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
         AliasingWarning,
         DataFileError,
         DesignError,
+        InterpolationConditionError,
         LoopGuaranteeWarning,
         MIMONotImplementedError,
         ModelSpecError,
@@ -273,8 +303,6 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
         ideal_discrete,
         integral_action,
         needs_integrator,
-        plant_integrators,
-        unstable_plant_poles,
     )
     from .interpolation import (  # noqa: F401
         Loewner,
@@ -294,6 +322,15 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
     )
     from .options import (  # noqa: F401
         RefineOptions,
+    )
+    from .plant import (  # noqa: F401
+        PlantFacts,
+        compare_declared,
+        plant_facts,
+        plant_integrators,
+        plant_zeros_at_origin,
+        rhp_plant_zeros,
+        unstable_plant_poles,
     )
     from .realization import (  # noqa: F401
         conditioned_realization,

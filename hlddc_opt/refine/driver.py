@@ -79,7 +79,7 @@ def _stabilising(
             failures.append((name, "not available"))
             continue
         chk = setup.problem.loop_ok(k)
-        if chk.stable:
+        if chk.winding_stable:
             yield name, k
         else:
             failures.append((name, f"loop not stable on the data (winding {chk.winding})"))
@@ -157,7 +157,7 @@ def _run_nonlinear(setup: Any, conv: Any, best: ct.LTI, j_best: float) -> tuple:
     ok = problem.poles_ok(k_nl)[0]
     if ok and setup.loop_on:
         chk_nl = problem.loop_ok(k_nl)
-        ok = chk_nl.stable and chk_nl.modulus_margin >= 0.95 * conv.margin
+        ok = chk_nl.winding_stable and chk_nl.modulus_margin >= 0.95 * conv.margin
     j_nl = problem.objective_of(k_nl)
     if ok and j_nl < j_best:
         best, j_best = k_nl, j_nl

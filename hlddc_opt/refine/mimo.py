@@ -62,7 +62,7 @@ class MimoRefinement(Backend):
             terms=terms,
             target=target,
             stability_radius=resolve_radius(
-                options.stability_radius, reference, target.sampling_time
+                options.stability_radius, reference, target.sampling_time, plant.data
             ),
             loop_plant=pd,
             loop_exact=loop_on and not reasons,
@@ -93,7 +93,7 @@ class MimoRefinement(Backend):
                     k = ct.ss(np.eye(p), np.eye(p), g * p0inv, g * p0inv, T)
                 else:
                     k = ct.ss(np.zeros((0, 0)), np.zeros((0, p)), np.zeros((p, 0)), g * p0inv, T)
-                if problem.loop_ok(k).stable:
+                if problem.loop_ok(k).winding_stable:
                     return k
                 g /= 3.0
             raise RefinementError("no small gain stabilises the loop (is the plant unstable?)")

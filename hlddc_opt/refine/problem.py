@@ -337,7 +337,7 @@ class ProblemBase:
         and integrators, its free poles inside the radius, its loop stable on the data."""
         if not self.fits(controller) or not self.poles_ok(controller)[0]:
             return False
-        return self.loop_plant is None or bool(self.loop_ok(controller).stable)
+        return self.loop_plant is None or bool(self.loop_ok(controller).winding_stable)
 
 
 @dataclass(frozen=True, eq=False)

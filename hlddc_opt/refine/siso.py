@@ -69,7 +69,7 @@ class SisoRefinement(Backend):
             weights=weights,
             objective=options.objective,
             stability_radius=resolve_radius(
-                options.stability_radius, reference, target.sampling_time
+                options.stability_radius, reference, target.sampling_time, plant.data
             ),
             plant_grid=plant.plant_grid,
             reference_grid=plant.reference_grid,
@@ -111,7 +111,7 @@ class SisoRefinement(Backend):
             for _ in range(8):
                 num[0] = g
                 k = ct.tf(num, den, T)
-                if problem.loop_ok(k).stable:
+                if problem.loop_ok(k).winding_stable:
                     return k
                 g /= 3.0
             raise RefinementError("no small gain stabilises the loop (is the plant unstable?)")
