@@ -86,4 +86,9 @@ REFINE = {
     "parametrization": "reflection",
     "hessian": "exact",
     "modulus_margin": MODULUS_MARGIN,
+    "aggregate": "worst",
+    "sensitivity_weight": None,
+    "control_weight": None,
+    "complementary_weight": None,
+    "delay_margin": None,
 }

@@ -79,8 +79,25 @@ class RefineOptions:
     modulus_margin : float
         Robustness of the loop, ``min |1 + P_d K| >= m`` on the loop grid (``1/m``
         bounds the peak sensitivity; 0.5 is the classical 6 dB). The refinement
-        imposes ``min(m, 0.99 × the margin of the stabilising central controller)``;
-        0 disables it [0.5].
+        imposes ``min(m, 0.99 × the margin of the stabilising central controller)``
+        when the margin is the default; a margin asked for is imposed as asked, or
+        the refinement raises; 0 disables it [0.5].
+    aggregate : {"worst", "mean"}
+        With several plants (``design([d1, d2, ...])``): minimise the worst plant's
+        objective (an epigraph variable) or their mean ["worst"].
+    sensitivity_weight : control.LTI, callable or array, optional
+        ``W1``: the hard bound ``|W1 S| <= 1`` on every plant's loop up to Nyquist
+        (``S = 1/(1 + P_d K)``). An LTI (continuous: ``W1(jω)``; discrete, dt = T:
+        ``W1(e^{jωT})``), a callable of ω (rad/s), or an array on the loop grid
+        (:func:`hlddc_opt.loop.loop_grid` of ``loop_grid_size`` points) [None].
+    control_weight : control.LTI, callable or array, optional
+        ``W2``: ``|W2 K S| <= 1``, the control effort [None].
+    complementary_weight : control.LTI, callable or array, optional
+        ``W3``: ``|W3 T| <= 1`` (``T = P_d K/(1 + P_d K)``: robustness to a
+        multiplicative uncertainty of size ``1/|W3|``) [None].
+    delay_margin : float, optional
+        The loop stays stable with an extra input delay up to this many seconds (an
+        uncertainty on ``T``, from the delayed aliasing sum of the data) [None].
 
     Raises
     ------
@@ -101,6 +118,11 @@ class RefineOptions:
     parametrization: Literal["reflection", "polar"] | None = None
     hessian: Literal["exact", "gauss-newton"] | None = None
     modulus_margin: float | None = None
+    aggregate: Literal["worst", "mean"] | None = None
+    sensitivity_weight: Any = field(default=None, compare=False)
+    control_weight: Any = field(default=None, compare=False)
+    complementary_weight: Any = field(default=None, compare=False)
+    delay_margin: float | None = None
 
     def __post_init__(self) -> None:
         given = {f: getattr(self, f) for f in self.names() if getattr(self, f) is not None}
@@ -174,6 +196,10 @@ class RefineOptions:
         out = {f: getattr(self, f) for f in self.names() if f != "solver_options"}
         if self.weight is not None and not isinstance(self.weight, str):
             out["weight"] = "array"
+        for name in ("sensitivity_weight", "control_weight", "complementary_weight"):
+            w = out[name]
+            if w is not None:
+                out[name] = repr(w) if not isinstance(w, np.ndarray) else "array"
         return out
 
 
@@ -215,6 +241,18 @@ def _check(given: dict[str, Any]) -> None:
         _choice("parametrization", given["parametrization"], ("reflection", "polar"))
     if "hessian" in given:
         _choice("hessian", given["hessian"], ("exact", "gauss-newton"))
+    if "aggregate" in given:
+        _choice("aggregate", given["aggregate"], ("worst", "mean"))
+    for name in ("sensitivity_weight", "control_weight", "complementary_weight"):
+        w = given.get(name)
+        if w is not None and not (callable(w) or np.ndim(w) == 1):
+            raise TypeError(
+                f"`{name}` must be a python-control LTI, a callable of omega or an array "
+                f"on the loop grid, got {type(w).__name__}."
+            )
+    tau = given.get("delay_margin")
+    if tau is not None and not (_is_real(tau) and tau > 0):
+        raise ValueError(f"`delay_margin` must be a positive number of seconds, got {tau!r}.")
     so = given.get("solver_options")
     if so is not None and not isinstance(so, dict):
         raise TypeError(f"`solver_options` must be a dict or None, got {type(so)}.")

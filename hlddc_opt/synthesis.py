@@ -48,14 +48,15 @@ from .exceptions import (
 from .ideal import IntegralAction, ideal_continuous, integral_action
 from .interpolation import DEFAULT_TOL, Loewner
 from .loop import LoopCheck, design_loop_check
+from .loop_margins import Margins, margins
 from .options import RefineOptions
 from .refine.driver import refine_plants
 from .refine.result import RefinementResult
 from .route import Interpolation, LoewnerRoute, loewner_route
 from .tracking import TrackingPrediction, tracking_ise
 
-__all__ = ["METHODS", "DesignResult", "design", "design_from_context", "design_lddc",
-           "tustin_baseline"]  # fmt: skip
+__all__ = ["METHODS", "DesignResult", "PlantResult", "design", "design_from_context",
+           "design_lddc", "tustin_baseline"]  # fmt: skip
 
 Method = Literal["loewner", "convex", "nonlinear"]
 
@@ -196,6 +197,73 @@ def tustin_baseline(
 
 
 @dataclass(frozen=True, eq=False)
+class PlantResult:
+    """One plant of a design (one data set): its loop checked on its data, its target
+    error, and, computed when asked for, its margins and its tracking ISE.
+
+    Attributes
+    ----------
+    data : FrequencyData
+        The plant data as given (measured).
+    loop_check : LoopCheck or None
+        The loop checked on them (:func:`hlddc_opt.loop_check`'s certificate).
+    error : ndarray
+        Relative interpolation error on this plant's target grid.
+    denoise : DenoiseReport or None
+        Whether the design used the data's fit.
+    controller : control.LTI
+        The design's controller.
+    reference : control.LTI
+        The reference model.
+    feedthrough : array_like or None
+        The plant's known ``P∞``.
+    margins : Margins
+        (property) Gain, phase, modulus and delay margins of the loop on these data
+        (:func:`hlddc_opt.margins`; computed once, when first asked for).
+    tracking : TrackingPrediction or None
+        (property) The step-tracking ISE predicted from these data.
+    """
+
+    data: FrequencyData = field(repr=False)
+    loop_check: LoopCheck | None = field(repr=False)
+    error: NDArray = field(repr=False)
+    denoise: DenoiseReport | None = field(default=None, repr=False)
+    controller: ct.LTI = field(default=None, repr=False)
+    reference: ct.LTI = field(default=None, repr=False)
+    feedthrough: Any = field(default=None, repr=False)
+
+    @cached_property
+    def margins(self) -> Margins:
+        """The loop's margins on these data (:func:`hlddc_opt.margins`)."""
+        return margins(self.data, self.controller, feedthrough=self.feedthrough)
+
+    @cached_property
+    def tracking(self) -> TrackingPrediction | None:
+        """The step-tracking ISE predicted from these data (None when they cannot give
+        it: data below Nyquist, ``M(0) != 1``, MIMO)."""
+        try:
+            return tracking_ise(self.data, self.reference, self.controller)
+        except (ValueError, MIMONotImplementedError):
+            return None
+
+    def to_dict(self) -> dict:
+        """The plant's loop, error, margins and tracking ISE as plain data."""
+        tr = self.tracking
+        return jsonable(
+            {
+                "loop_check": None if self.loop_check is None else self.loop_check.to_dict(),
+                "interpolation_error": {
+                    "max": float(np.max(self.error)),
+                    "median": float(np.median(self.error)),
+                },
+                "denoise": None if self.denoise is None else self.denoise.to_dict(),
+                "margins": self.margins.to_dict(),
+                "tracking_ise": None if tr is None else tr.ise,
+            }
+        )
+
+
+@dataclass(frozen=True, eq=False)
 class DesignResult:
     """A discrete controller and how it was obtained.
 
@@ -246,9 +314,12 @@ class DesignResult:
     loop_check : LoopCheck or None
         The loop checked from the data (discrete Nyquist criterion, the plant's
         declared unstable poles and its integrators counted); None when the data
-        cannot give one.
+        cannot give one. With several data sets, the worst plant's.
     design_time : float
         Wall-clock time of the design (s).
+    plants : tuple of PlantResult
+        Per data set: its loop check, its target error, its margins and tracking ISE
+        (one for a single data set).
     """
 
     controller: ct.TransferFunction | ct.StateSpace = field(repr=False)
@@ -271,6 +342,7 @@ class DesignResult:
     plant_data: FrequencyData | None = field(default=None, repr=False)
     reference: ct.LTI | None = field(default=None, repr=False)
     denoise: DenoiseReport | None = field(default=None, repr=False)
+    plants: tuple = field(default=(), repr=False)
 
     @cached_property
     def tracking(self) -> TrackingPrediction | None:
@@ -377,10 +449,32 @@ def _tustin(ctx: DesignContext) -> ct.TransferFunction | ct.StateSpace:
     return _as_controller(ct.c2d(kc, ctx.sampling_time, "tustin"))
 
 
-def _refine(ctx: DesignContext, route: LoewnerRoute, start: ct.LTI) -> RefinementResult:
+def _start(ctx: DesignContext, routes: list[LoewnerRoute]) -> tuple[LoewnerRoute, list]:
+    """The Loewner design to start from, and the other plants' as central candidates.
+
+    One data set: its own. Several: the Loewner design of each data set's target is made,
+    and the start is the one with the smallest worst-plant median interpolation error
+    over every plant's target (the others are central candidates, after it).
+    """
+    if len(routes) == 1:
+        return routes[0], []
+
+    def worst(r: LoewnerRoute) -> float:
+        return max(float(np.median(p.target.relative_error(r.system))) for p in ctx.plants)
+
+    scores = [worst(r) for r in routes]
+    best = int(np.argmin(scores))
+    others = [(f"loewner (data set {i + 1})", r.system) for i, r in enumerate(routes)
+              if i != best]  # fmt: skip
+    return routes[best], others
+
+
+def _refine(
+    ctx: DesignContext, route: LoewnerRoute, start: ct.LTI, others: list | None = None
+) -> RefinementResult:
     """The refinement of the Loewner start (or the user's) for the context's plants."""
     sys = route.system
-    centrals = [("loewner", sys), ("tustin", lambda: _tustin(ctx))]
+    centrals = [("loewner", sys), *(others or []), ("tustin", lambda: _tustin(ctx))]
     if ctx.initial is not None:
         centrals.append(("initial", ctx.initial))
     return refine_plants(
@@ -420,19 +514,37 @@ def _options(ctx: DesignContext) -> dict:
     return out
 
 
-def _final_check(ctx: DesignContext, system: ct.StateSpace, refinement) -> LoopCheck | None:
-    """The loop checked on the data as measured (the refinement's own check when it ran
-    on them)."""
-    plant = ctx.nominal
-    if refinement is None:
-        refined = False
-    elif plant.denoised or refinement.loop_check is None:
-        refined = None
-    else:
-        refined = refinement.loop_check
-    return design_loop_check(
-        plant.measured, system, ctx.method, refined, ctx.feedthrough, plant_fit=plant.fit
-    )
+def _final_checks(
+    ctx: DesignContext, system: ct.StateSpace, refinement: RefinementResult | None
+) -> list[LoopCheck | None]:
+    """Every plant's loop checked on its data as measured (with the refinement's own
+    grid when it ran on them)."""
+    out = []
+    for i, plant in enumerate(ctx.plants):
+        if refinement is None:
+            refined = False
+        elif plant.denoised or not refinement.loop_checks:
+            refined = None
+        else:
+            refined = refinement.loop_checks[i]
+        out.append(
+            design_loop_check(
+                plant.measured, system, ctx.method, refined, ctx.feedthrough, plant_fit=plant.fit
+            )
+        )
+    return out
+
+
+def _worst_check(checks: list[LoopCheck | None]) -> LoopCheck | None:
+    """The check to report for several plants: the first not stable, else the first
+    undecided, else the one with the smallest modulus margin."""
+    if len(checks) == 1 or any(c is None for c in checks):
+        return checks[0] if len(checks) == 1 else next((c for c in checks if c is None), None)
+    for verdict in (False, None):
+        for c in checks:
+            if c.stable is verdict:
+                return c
+    return min(checks, key=lambda c: c.modulus_margin)
 
 
 def _result(
@@ -443,7 +555,7 @@ def _result(
 ) -> DesignResult:
     sys = route.system if refinement is None else refinement.system
     system = sys if isinstance(sys, ct.StateSpace) else ct.ss(sys)
-    chk = _final_check(ctx, system, refinement)
+    checks = _final_checks(ctx, system, refinement)
     controller = _as_controller(sys)
     if isinstance(controller, ct.TransferFunction) and (
         drift := transfer_form_drift(controller, system)
@@ -466,11 +578,23 @@ def _result(
         aliasing=plant.aliasing,
         options=_options(ctx),
         data_usage=ctx.choices.usage[0],
-        loop_check=chk,
+        loop_check=_worst_check(checks),
         design_time=time.perf_counter() - ctx.started,
         plant_data=plant.measured,
         reference=ctx.reference,
         denoise=plant.denoise,
+        plants=tuple(
+            PlantResult(
+                data=p.measured,
+                loop_check=c,
+                error=p.target.relative_error(sys),
+                denoise=p.denoise,
+                controller=controller,
+                reference=ctx.reference,
+                feedthrough=ctx.feedthrough,
+            )
+            for p, c in zip(ctx.plants, checks, strict=True)
+        ),
     )
 
 
@@ -491,21 +615,24 @@ def design_from_context(ctx: DesignContext) -> DesignResult:
     -------
     DesignResult
     """
-    plant = ctx.nominal
     action = ctx.integral_action
-    route = loewner_route(
-        plant.target,
-        ctx.order,
-        tol=ctx.tol,
-        integrators=action.count,
-        integrators_reason=action.reason,
-        interpolation=ctx.interpolation,
-    )
+    routes = [
+        loewner_route(
+            p.target,
+            ctx.order,
+            tol=ctx.tol,
+            integrators=action.count,
+            integrators_reason=action.reason,
+            interpolation=ctx.interpolation,
+        )
+        for p in ctx.plants
+    ]
+    route, others = _start(ctx, routes)
     start = _as_controller(route.system if ctx.initial is None else ctx.initial)
     if ctx.method == "loewner":
         return _result(ctx, route, start, None)
     try:
-        refinement = _refine(ctx, route, start)
+        refinement = _refine(ctx, route, start, others)
     except RefinementError as exc:
         if not any(p.denoised for p in ctx.plants) or ctx.denoise_mode is True:
             raise

@@ -20,9 +20,12 @@ import numpy as np
 
 from .._models import to_transfer_function
 from ..context import PlantContext
+from ..exceptions import MIMONotImplementedError
 from ..ideal import IntegralAction, needs_integrator
 from ..options import RefineOptions
 from .iterations import ConvexOutcome, Iterations, solve_iterations
+from .problem import PlantSet
+from .result import resolve_radius
 
 __all__ = ["Backend", "use_integrator"]
 
@@ -75,7 +78,8 @@ class Backend:
     Parameters
     ----------
     plants : sequence of PlantContext
-        The plants of the design context (one, for now).
+        The plants of the design context (several: SISO only, one problem per plant in a
+        :class:`~.problem.PlantSet`).
     initial : control.LTI
         The starting controller.
     order : int or None
@@ -111,17 +115,30 @@ class Backend:
         loop_on: bool,
         method: str,
     ) -> None:
-        if len(plants) != 1:
-            raise NotImplementedError("a refinement for several plants is not available yet.")
         self.options, self.loop_on, self.method = options, loop_on, method
         plant = plants[0]
         self.channels = plant.target.shape[0]
+        if len(plants) > 1 and self.channels > 1:
+            raise MIMONotImplementedError(
+                "a refinement for several MIMO plants is not available: give one data set "
+                "(several SISO data sets are refined together)."
+            )
         order = initial.nstates if order is None else order
         integrator = use_integrator(options.integrator, action, plant, self.channels)
-        self.problem = self.build(plant, int(order), reference, integrator)
+        t = plant.sampling_time
+        radius = min(
+            resolve_radius(options.stability_radius, reference, t, p.data) for p in plants
+        )
+        parts = [self.build(p, int(order), reference, integrator, radius) for p in plants]
+        self.problem = parts[0] if len(parts) == 1 else PlantSet(tuple(parts), options.aggregate)
 
     def build(
-        self, plant: PlantContext, order: int, reference: ct.LTI | None, integrator: bool
+        self,
+        plant: PlantContext,
+        order: int,
+        reference: ct.LTI | None,
+        integrator: bool,
+        radius: float,
     ) -> Any:
         """The problem of one plant (the backend's)."""
         raise NotImplementedError

@@ -158,8 +158,8 @@ class ConicProgram:
         self.q = np.zeros(self.n)
         self._blocks: list[_Block] = []
 
-    def least_squares(self, c: NDArray, start: int = 0) -> None:
-        """Add ``‖y[start : start + len(c)] − c‖²`` to the objective.
+    def least_squares(self, c: NDArray, start: int = 0, weight: float = 1.0) -> None:
+        """Add ``weight ‖y[start : start + len(c)] − c‖²`` to the objective.
 
         Parameters
         ----------
@@ -167,11 +167,13 @@ class ConicProgram:
             The target of those variables.
         start : int, optional
             Index of the first variable.
+        weight : float, optional
+            Its weight.
         """
         c = np.asarray(c, dtype=float)
         idx = slice(start, start + c.size)
-        self.p_diag[idx] += 2.0
-        self.q[idx] += -2.0 * c
+        self.p_diag[idx] += 2.0 * weight
+        self.q[idx] += -2.0 * weight * c
 
     def linear(self, q: NDArray) -> None:
         """Add ``qᵀ y`` to the objective."""

@@ -32,6 +32,8 @@ verified initial controller.
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 import control as ct
 import numpy as np
 import scipy.linalg as spla
@@ -39,12 +41,15 @@ from numpy.typing import NDArray
 
 from .conic import ConicProgram
 from .iterations import Iterations, Whitening, stack_real
-from .problem import EPS_LOOP, EPS_POLE, ConditionGrids, Problem, initial_poles
+from .problem import EPS_LOOP, EPS_POLE, ConditionGrids, PlantSet, Problem, initial_poles
 from .structure import project_roots
 
 __all__ = ["PartialFractions", "SisoIterations"]
 
 SEPARATION = 1e-3  # of the basis poles
+#: weight of the mean objective under the worst-case epigraph (a tilt that keeps the
+#: minimiser unique; the worst case itself moves by about this fraction)
+WORST_TILT = 1e-4
 
 
 def _separate(real: list[float]) -> list[float]:
@@ -175,45 +180,77 @@ class _Layout:
         return ct.ss(AK, b[:, None], CK[None, :], [[delta]], dt)
 
 
+@dataclass
+class _LoopRows:
+    """One plant's loop condition at its points: ``Re{Ĉ(σ + P h)} = G x + g0`` must exceed
+    ``ε/|C|`` and each weighted norm ``w |X x + x0|`` (a second-order cone per point and
+    norm: the margin on ``σ``, the bounds on ``σ``, ``h`` and ``P h``)."""
+
+    G: NDArray
+    h: NDArray
+    norms: list = field(default_factory=list)  # (w, Xr, xr0, Xi, xi0)
+
+
 def _qp(
-    A: NDArray, b: NDArray, Gp: NDArray, hp: NDArray, loop: tuple | None, x_ref: NDArray
+    objective: list[tuple[NDArray, NDArray]],
+    Gp: NDArray,
+    hp: NDArray,
+    loops: list[_LoopRows],
+    x_ref: NDArray,
+    worst: bool,
 ) -> tuple[ConicProgram, Whitening]:
     """The QP of one iteration in whitened coordinates (:class:`Whitening`), every
     condition row normalised:
 
         min ‖y − c‖²  s.t.  Gp y >= hp,
-        Re{Ĉ(σ + P h)} − m|σ| >= ε/|C|  (a second-order cone per loop point).
+        Re{Ĉ(σ + P h)} − ε/|C| >= w|X|  (a second-order cone per loop point and norm).
+
+    The objective is the stacked least squares of the plants' rows (their mean, or the
+    one plant's); `worst`: the epigraph ``min t² + λ‖y − c‖²`` with ``‖r_ℓ(y)‖ <= t`` for
+    every plant (``λ`` = :data:`WORST_TILT`, which keeps the minimiser unique).
     """
+    A = np.vstack([a for a, _ in objective])
+    b = np.concatenate([c for _, c in objective])
     white = Whitening(A, b, x_ref)
-    prog = ConicProgram(A.shape[1])
-    prog.least_squares(white.c)
+    nx = A.shape[1]
+    if not worst:
+        prog = ConicProgram(nx)
+        prog.least_squares(white.c)
+    else:
+        prog = ConicProgram(nx + 1)  # y, then t
+        prog.least_squares(white.c, weight=WORST_TILT)
+        prog.least_squares(np.zeros(1), start=nx)
+        for a, c in objective:
+            G = np.zeros((1 + a.shape[0], nx + 1))
+            G[0, nx] = 1.0
+            G[1:, :nx] = white.to_y(a)
+            prog.soc(G, np.concatenate([[0.0], c]), 1 + a.shape[0])
+    pad = prog.n - nx
+
+    def padded(G: NDArray) -> NDArray:
+        return np.hstack([G, np.zeros((G.shape[0], pad))]) if pad else G
+
     Gy = white.to_y(Gp)
     nrm = np.linalg.norm(Gy, axis=1)
     nrm[nrm == 0] = 1.0
-    prog.nonneg(Gy / nrm[:, None], hp / nrm, lazy=True)
-    if loop is not None:
-        Gl, hl, Sr, sr, Si, mk = loop
-        Gy = white.to_y(Gl)
+    prog.nonneg(padded(Gy / nrm[:, None]), hp / nrm, lazy=True)
+    for loop in loops:
+        Gy = white.to_y(loop.G)
         nrm = np.linalg.norm(Gy, axis=1)
         nrm[nrm == 0] = 1.0
-        k = (mk / nrm)[:, None]
-        # (Gl y − hl, k (Sr y + sr), k Si y) in the cone of dimension 3, point by point
-        G = np.stack([Gy / nrm[:, None], k * white.to_y(Sr), k * white.to_y(Si)], axis=1)
-        h = np.stack([hl / nrm, -k[:, 0] * sr, np.zeros(sr.size)], axis=1)
-        prog.soc(G.reshape(-1, G.shape[-1]), h.ravel(), 3, lazy=True)
+        for w, Xr, xr0, Xi, xi0 in loop.norms:
+            k = (w / nrm)[:, None]
+            # (G y − h, k (Xr y + xr0), k (Xi y + xi0)) in the cone of dimension 3
+            G = np.stack([Gy / nrm[:, None], k * white.to_y(Xr), k * white.to_y(Xi)], axis=1)
+            h = np.stack([loop.h / nrm, -k[:, 0] * xr0, -k[:, 0] * xi0], axis=1)
+            prog.soc(padded(G.reshape(-1, nx)), h.ravel(), 3, lazy=True)
     return prog, white
 
 
-def _rows(
-    problem: Problem,
-    lay: _Layout,
-    basis: PartialFractions,
-    central: ct.LTI,
-    prev_k: NDArray,
-    margin: float,
-    grids: ConditionGrids,
-):
-    """Objective and constraint matrices for the current basis and centrals."""
+def _objective_rows(
+    problem: Problem, lay: _Layout, basis: PartialFractions, prev_k: NDArray
+) -> tuple[NDArray, NDArray]:
+    """``‖A x − b‖²`` of one plant's objective, linearised at the previous controller."""
     z = problem.z
     H = lay.h_matrix(basis, z)
     Phi = basis.values(z)
@@ -228,40 +265,63 @@ def _rows(
         alpha = t.weights / (1 + t.plant * prev_k)
         U = np.hstack([(alpha * (t.a + t.b * t.plant))[:, None] * H, (alpha * t.b)[:, None] * Phi])
         u0 = -alpha * t.b
-    A, b = stack_real(U), np.concatenate([u0.real, u0.imag])
-    # controller condition: Re σ(ζ) >= ε on |ζ| = ρ_c
+    return stack_real(U), np.concatenate([u0.real, u0.imag])
+
+
+def _pole_rows(
+    problem: Problem, lay: _Layout, basis: PartialFractions, grids: ConditionGrids
+) -> tuple[NDArray, NDArray]:
+    """The controller condition ``Re σ(ζ) >= ε`` on ``|ζ| = ρ_c``."""
     zeta = problem.pole_points(basis.poles, grids.cut_angles)
     Gp = np.zeros((zeta.size, lay.size))
     Gp[:, lay.n_h :] = basis.values(zeta).real
-    hp = np.full(zeta.size, EPS_POLE - 1.0)
-    loop = None
-    if problem.loop_plant is not None:
-        # loop condition: Re{C (σ + P h)} >= ε with C = Π(1 − c_k/z)(1 − 1/z)^f / φ̃_c,
-        # and the modulus margin |1 + K P| = |σ + P h|/|σ| >= m through its convex inner
-        # approximation Re{Ĉ (σ + P h)} >= m |σ| (Ĉ = C/|C|, Cauchy–Schwarz)
-        wl = problem.loop_points(grids.loop_stride)
-        zl = np.exp(1j * wl * problem.sampling_time)
-        pd = problem.loop_values(grids.loop_stride)
-        C = np.ones(zl.size, dtype=complex)
-        for c in basis.poles:
-            C *= 1 - c / zl
-        if lay.integrator:
-            C *= 1 - 1 / zl
-        C = C / problem.phi_tilde(central, wl, pd)
-        Ch = C / np.abs(C)
-        Hl = lay.h_matrix(basis, zl)
-        Phil = basis.values(zl)
-        M = np.hstack([(Ch * pd)[:, None] * Hl, Ch[:, None] * Phil])
-        Sg = np.hstack([np.zeros((zl.size, lay.n_h)), Phil])  # σ − 1
-        loop = (
-            M.real,
-            EPS_LOOP / np.abs(C) - Ch.real,
-            Sg.real,
-            np.ones(zl.size),
-            Sg.imag,
-            np.full(zl.size, margin),
-        )
-    return A, b, Gp, hp, loop
+    return Gp, np.full(zeta.size, EPS_POLE - 1.0)
+
+
+def _loop_rows(
+    problem: Problem,
+    lay: _Layout,
+    basis: PartialFractions,
+    central: ct.LTI,
+    margin: float,
+    stride: int,
+) -> _LoopRows:
+    """One plant's loop condition and bounds at every `stride`-th point of its loop grid.
+
+    Loop condition: ``Re{C (σ + P h)} >= ε`` with ``C = Π(1 − c_k/z)(1 − 1/z)^f / φ̃_c``,
+    and the modulus margin ``|1 + K P| = |σ + P h|/|σ| >= m`` through its convex inner
+    approximation ``Re{Ĉ (σ + P h)} >= m |σ|`` (``Ĉ = C/|C|``, Cauchy–Schwarz); the
+    bounds of :class:`~.problem.LoopBounds` the same way.
+    """
+    wl = problem.loop_points(stride)
+    zl = np.exp(1j * wl * problem.sampling_time)
+    pd = problem.loop_values(stride)
+    C = np.ones(zl.size, dtype=complex)
+    for c in basis.poles:
+        C *= 1 - c / zl
+    if lay.integrator:
+        C *= 1 - 1 / zl
+    C = C / problem.phi_tilde(central, wl, pd)
+    Ch = C / np.abs(C)
+    Hl = lay.h_matrix(basis, zl)
+    Phil = basis.values(zl)
+    M = np.hstack([(Ch * pd)[:, None] * Hl, Ch[:, None] * Phil])
+    Sg = np.hstack([np.zeros((zl.size, lay.n_h)), Phil])  # σ − 1
+    rows = _LoopRows(M.real, EPS_LOOP / np.abs(C) - Ch.real)
+    n = zl.size
+    bounds = problem.bounds
+    w_sigma = np.full(n, margin)
+    if bounds is not None and bounds.sensitivity is not None:
+        w_sigma = np.maximum(w_sigma, bounds.sensitivity[::stride])
+    rows.norms.append((w_sigma, Sg.real, np.ones(n), Sg.imag, np.zeros(n)))
+    if bounds is not None and bounds.control is not None:
+        Hx = np.hstack([Hl, np.zeros((n, lay.n))])  # h
+        rows.norms.append((bounds.control[::stride], Hx.real, np.zeros(n), Hx.imag, np.zeros(n)))
+    if bounds is not None and bounds.complementary is not None:
+        Px = np.hstack([pd[:, None] * Hl, np.zeros((n, lay.n))])  # P h
+        w = bounds.complementary[::stride]
+        rows.norms.append((w, Px.real, np.zeros(n), Px.imag, np.zeros(n)))
+    return rows
 
 
 class SisoIterations(Iterations):
@@ -278,33 +338,45 @@ class SisoIterations(Iterations):
         Clarabel options.
     """
 
-    def __init__(self, problem: Problem, initial: ct.LTI, opts: dict) -> None:
+    def __init__(self, problem: Problem | PlantSet, initial: ct.LTI, opts: dict) -> None:
         super().__init__(problem, opts)
+        self.parts = getattr(problem, "parts", (problem,))
+        self.worst = len(self.parts) > 1 and problem.aggregate == "worst"
         poles0 = initial_poles(initial, problem.structure, problem.stability_radius)
         self.lay = _Layout(problem)
         self.basis = PartialFractions(project_roots(poles0, problem.inside(5e-3)))
-        self.prev_k = problem.response(initial)
+        self.prev_k = [p.response(initial) for p in self.parts]
         # objective scale: that of the zero controller (the data's own size), not of
         # the initial one, which can fit the target to rounding error
-        zero = problem.residual_of(np.zeros(problem.omega.size))
-        self.scale = np.sqrt(np.sum(np.abs(zero) ** 2))
+        zero = [np.sum(np.abs(p.residual_of(np.zeros(p.omega.size))) ** 2) for p in self.parts]
+        self.scale = np.sqrt(np.mean(zero)) if len(zero) > 1 else np.sqrt(zero[0])
 
     def solve(self, central: ct.LTI) -> tuple[NDArray | None, str]:
         """One QP in the current basis with `central` as the loop central."""
-        problem, lay = self.problem, self.lay
-        A, b, Gp, hp, loop = _rows(
-            problem, lay, self.basis, central, self.prev_k, self.margin, self.grids
-        )
+        problem, lay, parts = self.problem, self.lay, self.parts
+        weight = self.scale * (np.sqrt(len(parts)) if not self.worst else 1.0)
+        objective = []
+        for part, k_prev in zip(parts, self.prev_k, strict=True):
+            A, b = _objective_rows(part, lay, self.basis, k_prev)
+            objective.append((A / weight, b / weight))
+        Gp, hp = _pole_rows(problem, lay, self.basis, self.grids)
+        loops = []
+        if problem.loop_plant is not None:
+            stride = self.grids.loop_stride
+            loops = [_loop_rows(p, lay, self.basis, central, self.margin, stride) for p in parts]
         # reference point of the regularisation: the previous controller in this
         # basis (σ = 1, h fitted to K_prev by least squares)
-        H = lay.h_matrix(self.basis, problem.z)
-        kk = np.concatenate([self.prev_k.real, self.prev_k.imag])
+        H = np.vstack([lay.h_matrix(self.basis, p.z) for p in parts])
+        k_prev = np.concatenate(self.prev_k)
+        kk = np.concatenate([k_prev.real, k_prev.imag])
         h_ref = np.linalg.lstsq(stack_real(H), kk, rcond=None)[0]
         x_ref = np.concatenate([h_ref, np.zeros(lay.n)])
-        prog, white = _qp(A / self.scale, b / self.scale, Gp, hp, loop, x_ref)
+        prog, white = _qp(objective, Gp, hp, loops, x_ref, self.worst)
         sol = prog.solve(self.opts)
         self.solve_time += sol.solve_time
-        return (None if sol.y is None else white.x_of(sol.y)), sol.status
+        if sol.y is None:
+            return None, sol.status
+        return white.x_of(sol.y[: lay.size]), sol.status
 
     def controller(self, x: NDArray) -> ct.StateSpace:
         return self.lay.realize(self.basis, x, self.problem.sampling_time)
@@ -315,4 +387,4 @@ class SisoIterations(Iterations):
     def relocate(self, k: ct.StateSpace, x: NDArray, roots: NDArray) -> None:
         """The next basis is built on the zeros of σ; the iterate becomes the central."""
         self.basis = PartialFractions(project_roots(roots, self.problem.inside(5e-3)))
-        self.prev_k = self.problem.response(k)
+        self.prev_k = [p.response(k) for p in self.parts]

@@ -302,6 +302,13 @@ def refine_plants(
         status += " (initial controller kept)"
     sys = best if isinstance(best, ct.StateSpace) else ct.ss(best)
     chk = problem.loop_ok(sys) if loop_on else None
+    parts = getattr(problem, "parts", (problem,))
+    checks = tuple(p.loop_ok(sys) for p in parts) if len(parts) > 1 else (chk,)
+    worst = problem.worst_bound(sys)
+    bound = None
+    if worst is not None:
+        i, b = worst
+        bound = {"plant": i, "bound": b.name, "what": b.what, "omega": b.omega, "value": b.value}
     return RefinementResult(
         system=sys,
         method=method,
@@ -320,6 +327,9 @@ def refine_plants(
         loop_check=chk,
         central=conv.central,
         central_failures=central_failures,
+        loop_checks=checks if loop_on else (),
+        objectives=tuple(p.objective_of(sys) for p in parts),
+        bound=bound,
         **setup.describe(sys),
     )
 

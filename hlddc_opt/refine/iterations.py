@@ -42,6 +42,9 @@ __all__ = [
 MAX_REPAIRS = 10
 #: improvements of the objective below this fraction of the zero controller's are noise
 NOISE = 1e-14
+#: a hard bound holds on the whole loop grid when ``|W X| <= BOUND_TOL`` (1 %: the cones
+#: hold at the condition points, the grid between them is checked)
+BOUND_TOL = 1.01
 
 
 @dataclass
@@ -174,8 +177,12 @@ class Iterations:
         roots = self.free_roots(k, x)
         ok_p = bool(np.all(np.abs(roots) <= self.problem.stability_radius * (1 + 1e-9)))
         chk = self.problem.loop_ok(k) if ok_p else None
-        # stable, and the margin held between the condition points too (5 % slack)
+        # stable, and the margin held between the condition points too (5 % slack), and
+        # the hard bounds on the whole loop grid (1 %)
         ok_l = chk is None or (chk.winding_stable and chk.modulus_margin >= 0.95 * self.margin)
+        if ok_p and ok_l:
+            worst = self.problem.worst_bound(k)
+            ok_l = worst is None or worst[1].value <= BOUND_TOL
         return k, ok_p, ok_p and ok_l, roots
 
     def repair(self, ok_poles: bool, roots: NDArray) -> str | None:

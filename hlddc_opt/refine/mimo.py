@@ -21,7 +21,6 @@ from ..exceptions import RefinementError
 from .backend import Backend
 from .mimo_convex import MimoIterations
 from .mimo_problem import MimoProblem, MimoStructure, MimoTerms
-from .result import resolve_radius
 
 __all__ = ["MimoRefinement"]
 
@@ -38,7 +37,9 @@ class MimoRefinement(Backend):
     iterations_class = MimoIterations
     nonlinear_module = ".mimo_nonlinear"
 
-    def build(self, plant: PlantContext, order: int, reference, integrator: bool) -> MimoProblem:
+    def build(
+        self, plant: PlantContext, order: int, reference, integrator: bool, radius
+    ) -> MimoProblem:
         """The MIMO problem: matrix-fraction structure, objective terms, loop plant."""
         options, loop_on = self.options, self.loop_on
         target = plant.target
@@ -61,9 +62,7 @@ class MimoRefinement(Backend):
             structure=st,
             terms=terms,
             target=target,
-            stability_radius=resolve_radius(
-                options.stability_radius, reference, target.sampling_time, plant.data
-            ),
+            stability_radius=radius,
             loop_plant=pd,
             loop_exact=loop_on and not reasons,
             loop_reasons=list(reasons),

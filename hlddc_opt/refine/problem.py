@@ -43,10 +43,15 @@ from ..loop import LoopCheck, nyquist_check
 from .structure import Structure, fits_structure, free_poles, project_roots
 
 __all__ = [
+    "BOUNDS",
+    "BoundCheck",
     "ConditionGrids",
+    "LoopBounds",
     "LoopTerms",
+    "PlantSet",
     "Problem",
     "ProblemBase",
+    "check_bounds",
     "initial_poles",
     "resolve_weight",
 ]
@@ -198,6 +203,42 @@ class ConditionGrids:
         return added
 
 
+@dataclass(frozen=True, eq=False)
+class LoopBounds:
+    """Weights of the hard bounds on one plant's loop, on its dense loop grid.
+
+    The bounds ``|W1 S| <= 1``, ``|W2 K S| <= 1`` and ``|W3 T| <= 1`` (``S = σ/(σ + P h)``,
+    ``K S = h/(σ + P h)``, ``T = P h/(σ + P h)`` in the convex parametrisation) hold when
+    ``Re{Ĉ(σ + P h)} >= |W1||σ|``, ``|W2||h|`` and ``|W3||P h|`` (``Ĉ`` the unit phase of
+    the central's loop: ``Re{Ĉ v} <= |v|``): second-order cones at every loop point,
+    sufficient, exact at the central, verified a posteriori.
+
+    Attributes
+    ----------
+    sensitivity, control, complementary : ndarray or None
+        ``|W1|``, ``|W2|``, ``|W3|`` on the loop grid (None: no bound). A delay margin
+        enters `complementary` (:func:`hlddc_opt.refine.bounds.delay_weight`).
+    names : dict
+        What each weight bounds, in words (for the messages).
+    """
+
+    sensitivity: NDArray | None = None
+    control: NDArray | None = None
+    complementary: NDArray | None = None
+    names: dict = field(default_factory=dict)
+
+    def __bool__(self) -> bool:
+        return any(w is not None for w in (self.sensitivity, self.control, self.complementary))
+
+
+#: the bounds, their option names and what they bound
+BOUNDS = (
+    ("sensitivity", "sensitivity_weight", "|W1 S|"),
+    ("control", "control_weight", "|W2 K S|"),
+    ("complementary", "complementary_weight", "|W3 T|"),
+)
+
+
 class ProblemBase:
     """What the SISO :class:`Problem` and the MIMO problem share: the condition circles
     and grids, the exact checks of a refined controller (its free poles against the
@@ -332,6 +373,17 @@ class ProblemBase:
             plant_integrators=self.plant_integrators,
         )
 
+    def worst_bound(self, controller: ct.LTI):
+        """The largest weighted map ``|W X|`` of the hard bounds over every plant's whole
+        loop grid (:func:`check_bounds`), with the plant's index; None without bounds."""
+        worst = None
+        for i, part in enumerate(getattr(self, "parts", (self,))):
+            if getattr(part, "bounds", None):
+                chk = check_bounds(part, controller)
+                if chk is not None and (worst is None or chk.value > worst[1].value):
+                    worst = (i, chk)
+        return worst
+
     def admissible(self, controller: ct.LTI) -> bool:
         """Whether `controller` is one the refinement may return: the structure's order
         and integrators, its free poles inside the radius, its loop stable on the data."""
@@ -373,6 +425,8 @@ class Problem(ProblemBase):
     loop_terms : LoopTerms, optional
         The loop objective (``"model_matching"``, ``"tracking"``); the model-matching
         one is built from `plant_grid`, `reference_grid` and `weights` when omitted.
+    bounds : LoopBounds, optional
+        Hard bounds on the loop (weights on the loop grid).
     """
 
     target: FrequencyData
@@ -389,6 +443,7 @@ class Problem(ProblemBase):
     plant_integrators: int = 0
     n_pole: int = 256
     loop_terms: LoopTerms | None = None
+    bounds: LoopBounds | None = None
     # derived: the objective's grid and its evaluation matrices
     omega: NDArray = field(init=False, repr=False)
     z: NDArray = field(init=False, repr=False)
@@ -464,6 +519,119 @@ class Problem(ProblemBase):
         """``K = N/(F D)`` from structure parameters (monomial form), dt = T."""
         num, d = self.structure.split(x)
         return ct.tf(num, self.structure.denominator(d), self.sampling_time)
+
+
+@dataclass(frozen=True)
+class BoundCheck:
+    """The worst bound of a controller on one plant's loop grid.
+
+    Attributes
+    ----------
+    name : str
+        The bound (``"sensitivity"``, ``"control"``, ``"complementary"``).
+    what : str
+        In words.
+    omega : float
+        Where it is worst (rad/s).
+    value : float
+        ``|W X|`` there (1 is the bound).
+    """
+
+    name: str
+    what: str
+    omega: float
+    value: float
+
+
+def check_bounds(problem: Problem, controller: ct.LTI) -> BoundCheck | None:
+    """The largest ``|W X|`` of a controller on a plant's whole loop grid.
+
+    Parameters
+    ----------
+    problem : Problem
+        One plant's refinement problem (its ``bounds`` and ``loop_plant``).
+    controller : control.LTI
+        Discrete SISO controller.
+
+    Returns
+    -------
+    BoundCheck or None
+        None without bounds.
+    """
+    bounds, pd = problem.bounds, problem.loop_plant
+    if not bounds or pd is None:
+        return None
+    k = discrete_response(controller, pd.omega)[0, 0]
+    p = pd.siso
+    s = 1.0 / (1.0 + p * k)
+    maps = {"sensitivity": s, "control": k * s, "complementary": p * k * s}
+    worst = None
+    for key, _, _ in BOUNDS:
+        w = getattr(bounds, key)
+        if w is None:
+            continue
+        v = np.abs(w * maps[key])
+        i = int(np.argmax(v))
+        if worst is None or v[i] > worst.value:
+            worst = BoundCheck(key, bounds.names.get(key, key), float(pd.omega[i]), float(v[i]))
+    return worst
+
+
+@dataclass(frozen=True, eq=False)
+class PlantSet(ProblemBase):
+    """One refinement over several plants: a :class:`Problem` per plant (one structure,
+    one radius), the objective aggregated over them, every loop condition and check on
+    every plant.
+
+    Attributes the plants share (the structure, the radius, the sampling period, the
+    condition circles) are read from the first plant's problem.
+
+    Parameters
+    ----------
+    parts : tuple of Problem
+        The plants' problems.
+    aggregate : {"worst", "mean"}
+        ``J = max_ℓ J_ℓ`` (the default of a robust design) or ``J = mean_ℓ J_ℓ``.
+    """
+
+    parts: tuple
+    aggregate: str = "worst"
+
+    def __getattr__(self, name: str):
+        if name.startswith("__") or name in ("parts", "aggregate"):
+            raise AttributeError(name)
+        return getattr(self.parts[0], name)
+
+    def objectives(self, controller: ct.LTI) -> list[float]:
+        """``J_ℓ`` of every plant."""
+        return [p.objective_of(controller) for p in self.parts]
+
+    def objective_of(self, controller: ct.LTI) -> float:
+        """``J`` aggregated over the plants."""
+        js = self.objectives(controller)
+        return float(max(js)) if self.aggregate == "worst" else float(np.mean(js))
+
+    def objective_value(self, x: NDArray) -> float:
+        """``J`` aggregated over the plants, from structure parameters."""
+        js = [p.objective_value(x) for p in self.parts]
+        return float(max(js)) if self.aggregate == "worst" else float(np.mean(js))
+
+    def loop_checks(self, controller: ct.LTI) -> list[LoopCheck | None]:
+        """The loop check on every plant."""
+        return [p.loop_ok(controller) for p in self.parts]
+
+    def loop_ok(self, controller: ct.LTI) -> LoopCheck | None:
+        """The worst plant's loop check: the first whose count fails, else the one with
+        the smallest modulus margin; None without loop data."""
+        checks = self.loop_checks(controller)
+        if any(c is None for c in checks):
+            return None
+        bad = [c for c in checks if not c.winding_stable]
+        return bad[0] if bad else min(checks, key=lambda c: c.modulus_margin)
+
+    def margin_of(self, controller: ct.LTI, stride: int) -> float:
+        """The smallest margin over the plants."""
+        return min(p.margin_of(controller, stride) for p in self.parts)
 
 
 def initial_poles(controller: ct.LTI, structure: Structure, radius: float) -> NDArray:

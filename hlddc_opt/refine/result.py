@@ -60,6 +60,13 @@ class RefinementResult:
         Which stabilising controller served as the first loop central.
     central_failures : list of (str, str)
         The candidates passed over before it, and why.
+    loop_checks : tuple of LoopCheck
+        The loop check on each plant (one for a single data set: `loop_check` itself).
+    objectives : tuple of float
+        ``J`` on each plant (`final_objective` aggregates them).
+    bound : dict or None
+        The worst hard bound of the result (plant, bound, frequency, value), None
+        without bounds.
     """
 
     system: ct.StateSpace = field(repr=False)
@@ -83,6 +90,9 @@ class RefinementResult:
     loop_check: LoopCheck | None = field(repr=False)
     central: str
     central_failures: list = field(default_factory=list, repr=False)
+    loop_checks: tuple = field(default=(), repr=False)
+    objectives: tuple = field(default=(), repr=False)
+    bound: dict | None = field(default=None, repr=False)
 
     @property
     def improvement(self) -> float:
@@ -109,6 +119,8 @@ class RefinementResult:
                 "guarantees": dict(self.guarantees),
                 "central": self.central,
                 "central_failures": [list(f) for f in self.central_failures],
+                "objectives": list(self.objectives),
+                "bound": self.bound,
             }
         )
 

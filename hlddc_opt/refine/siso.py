@@ -19,9 +19,9 @@ from ..context import PlantContext
 from ..exceptions import RefinementError
 from ..tracking import TrackingObjective
 from .backend import Backend
+from .bounds import loop_bounds
 from .convex import SisoIterations
 from .problem import LoopTerms, Problem, resolve_weight
-from .result import resolve_radius
 from .structure import Structure
 
 __all__ = ["SisoRefinement"]
@@ -55,22 +55,23 @@ class SisoRefinement(Backend):
     iterations_class = SisoIterations
     nonlinear_module = ".nonlinear"
 
-    def build(self, plant: PlantContext, order: int, reference, integrator: bool) -> Problem:
+    def build(
+        self, plant: PlantContext, order: int, reference, integrator: bool, radius
+    ) -> Problem:
         """The SISO problem: structure, weights, loop terms, loop plant and counts."""
         options, loop_on = self.options, self.loop_on
         st = Structure.from_order(order, 1, integrator, bool(options.strictly_proper))
         target = plant.target
         weights = resolve_weight(options.weight, target, plant.plant_grid, plant.reference_grid)
         pd, reasons = plant.loop if loop_on else (None, [])
+        bounds = loop_bounds(plant, options, pd.omega) if loop_on else None
         terms = _tracking_terms(plant, reference, st) if options.objective == "tracking" else None
         return Problem(
             target=target,
             structure=st,
             weights=weights,
             objective=options.objective,
-            stability_radius=resolve_radius(
-                options.stability_radius, reference, target.sampling_time, plant.data
-            ),
+            stability_radius=radius,
             plant_grid=plant.plant_grid,
             reference_grid=plant.reference_grid,
             loop_plant=pd,
@@ -79,6 +80,7 @@ class SisoRefinement(Backend):
             loop_terms=terms,
             plant_unstable=plant.unstable_poles,
             plant_integrators=plant.integrators,
+            bounds=bounds,
         )
 
     def low_gain(self) -> Callable[[], ct.LTI] | None:
