@@ -32,7 +32,8 @@ default:
   slowest mode (``stability_radius="auto"``);
 * the loop checked and constrained on :data:`LOOP_GRID` frequencies over ``(0, π/T)``
   (the design's check and :func:`hlddc_opt.loop_check` use the same grid), with a
-  modulus margin of :data:`MODULUS_MARGIN`.
+  modulus margin of :data:`MODULUS_MARGIN` where the central controller carries it
+  (``modulus_margin="auto"``; a number the user gives is a hard bound).
 
 This module imports nothing: every layer may read it.
 """
@@ -65,8 +66,8 @@ TRACKING_COVERAGE = 3.0
 DECAY_FRACTION = 0.02
 #: the smallest radius ``"auto"`` gives (very slow sampling)
 LOWER_RADIUS = 0.5
-#: ``min |1 + P_d K|`` imposed by the refinement (``1/m`` bounds the peak sensitivity;
-#: 0.5 is the classical 6 dB)
+#: ``min |1 + P_d K|`` imposed by the refinement with ``modulus_margin="auto"`` (``1/m``
+#: bounds the peak sensitivity; 0.5 is the classical 6 dB)
 MODULUS_MARGIN = 0.5
 
 #: the refinement options' defaults (:class:`hlddc_opt.refine.RefineOptions`); the
@@ -85,7 +86,7 @@ REFINE = {
     "loop_grid_size": LOOP_GRID,
     "parametrization": "reflection",
     "hessian": "exact",
-    "modulus_margin": MODULUS_MARGIN,
+    "modulus_margin": "auto",
     "aggregate": "worst",
     "sensitivity_weight": None,
     "control_weight": None,

@@ -76,20 +76,22 @@ class RefineOptions:
         sections, or radius/angle of its roots ["reflection"].
     hessian : {"exact", "gauss-newton"}
         Objective Hessian given to IPOPT by the nonlinear method ["exact"].
-    modulus_margin : float
+    modulus_margin : float or "auto"
         Robustness of the loop, ``min |1 + P_d K| >= m`` on the loop grid (``1/m``
-        bounds the peak sensitivity; 0.5 is the classical 6 dB). The refinement
-        imposes ``min(m, 0.99 × the margin of the stabilising central controller)``
-        when the margin is the default; a margin asked for is imposed as asked, or
-        the refinement raises; 0 disables it [0.5].
+        bounds the peak sensitivity; 0.5 is the classical 6 dB). ``"auto"``: ``m`` =
+        :data:`hlddc_opt.defaults.MODULUS_MARGIN` where the stabilising central
+        controller carries it (``min(m, 0.99 × its margin)``); a number is a hard bound,
+        imposed as asked on every plant (met within 1 % on the whole loop grid) or the
+        refinement raises; 0 disables it ["auto"].
     aggregate : {"worst", "mean"}
         With several plants (``design([d1, d2, ...])``): minimise the worst plant's
         objective (an epigraph variable) or their mean ["worst"].
-    sensitivity_weight : control.LTI, callable or array, optional
+    sensitivity_weight : float, control.LTI, callable or array, optional
         ``W1``: the hard bound ``|W1 S| <= 1`` on every plant's loop up to Nyquist
-        (``S = 1/(1 + P_d K)``). An LTI (continuous: ``W1(jω)``; discrete, dt = T:
-        ``W1(e^{jωT})``), a callable of ω (rad/s), or an array on the loop grid
-        (:func:`hlddc_opt.loop.loop_grid` of ``loop_grid_size`` points) [None].
+        (``S = 1/(1 + P_d K)``). A number (a constant weight), an LTI (continuous:
+        ``W1(jω)``; discrete, dt = T: ``W1(e^{jωT})``), a callable of ω (rad/s), or an
+        array on the loop grid (:func:`hlddc_opt.loop.loop_grid` of ``loop_grid_size``
+        points) [None].
     control_weight : control.LTI, callable or array, optional
         ``W2``: ``|W2 K S| <= 1``, the control effort [None].
     complementary_weight : control.LTI, callable or array, optional
@@ -117,7 +119,7 @@ class RefineOptions:
     loop_grid_size: int | None = None
     parametrization: Literal["reflection", "polar"] | None = None
     hessian: Literal["exact", "gauss-newton"] | None = None
-    modulus_margin: float | None = None
+    modulus_margin: float | Literal["auto"] | None = None
     aggregate: Literal["worst", "mean"] | None = None
     sensitivity_weight: Any = field(default=None, compare=False)
     control_weight: Any = field(default=None, compare=False)
@@ -234,9 +236,9 @@ def _check(given: dict[str, Any]) -> None:
             raise ValueError(f"`{name}` must be a positive integer, got {v!r}.")
     if "rtol" in given and not (_is_real(given["rtol"]) and 0 < given["rtol"] < 1):
         raise ValueError(f"`rtol` must be in (0, 1), got {given['rtol']!r}.")
-    m = given.get("modulus_margin", 0.0)
-    if not (_is_real(m) and 0 <= m < 1):
-        raise ValueError(f"`modulus_margin` must be in [0, 1), got {m!r}.")
+    m = given.get("modulus_margin", "auto")
+    if not (isinstance(m, str) and m == "auto") and not (_is_real(m) and 0 <= m < 1):
+        raise ValueError(f"`modulus_margin` must be 'auto' or in [0, 1), got {m!r}.")
     if "parametrization" in given:
         _choice("parametrization", given["parametrization"], ("reflection", "polar"))
     if "hessian" in given:
@@ -245,10 +247,13 @@ def _check(given: dict[str, Any]) -> None:
         _choice("aggregate", given["aggregate"], ("worst", "mean"))
     for name in ("sensitivity_weight", "control_weight", "complementary_weight"):
         w = given.get(name)
-        if w is not None and not (callable(w) or np.ndim(w) == 1):
+        number = np.ndim(w) == 0 and _is_real(w) and w >= 0
+        if w is not None and not (
+            callable(w) or number or (np.ndim(w) == 1 and not isinstance(w, str))
+        ):
             raise TypeError(
-                f"`{name}` must be a python-control LTI, a callable of omega or an array "
-                f"on the loop grid, got {type(w).__name__}."
+                f"`{name}` must be a nonnegative number, a python-control LTI, a callable of "
+                f"omega or an array on the loop grid, got {w!r}."
             )
     tau = given.get("delay_margin")
     if tau is not None and not (_is_real(tau) and tau > 0):

@@ -22,7 +22,11 @@ CONFINED = {
     # the programs are given to Clarabel directly; cvxpy checks them in the tests
     "cvxpy": set(),
     "clarabel": {"hlddc_opt.refine.conic"},
-    "casadi": {"hlddc_opt.refine.nonlinear", "hlddc_opt.refine.mimo_nonlinear"},
+    "casadi": {
+        "hlddc_opt.refine.ipopt",
+        "hlddc_opt.refine.nonlinear",
+        "hlddc_opt.refine.mimo_nonlinear",
+    },
     "matplotlib": {"hlddc_opt.report.figures"},
 }
 HEAVY = ("control", "cvxpy", "clarabel", "casadi", "matplotlib")

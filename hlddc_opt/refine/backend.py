@@ -23,6 +23,7 @@ from ..context import PlantContext
 from ..exceptions import MIMONotImplementedError
 from ..ideal import IntegralAction, needs_integrator
 from ..options import RefineOptions
+from .bounds import check_integral_limits
 from .iterations import ConvexOutcome, Iterations, solve_iterations
 from .problem import PlantSet
 from .result import resolve_radius
@@ -130,6 +131,14 @@ class Backend:
             resolve_radius(options.stability_radius, reference, t, p.data) for p in plants
         )
         parts = [self.build(p, int(order), reference, integrator, radius) for p in plants]
+        for i, (part, p) in enumerate(zip(parts, plants, strict=True)):
+            check_integral_limits(
+                getattr(part, "bounds", None),
+                part.loop_plant,
+                loop_integral=integrator or p.integrators > 0,
+                controller_integral=integrator and p.integrators == 0,
+                plant=i,
+            )
         self.problem = parts[0] if len(parts) == 1 else PlantSet(tuple(parts), options.aggregate)
 
     def build(
@@ -164,6 +173,7 @@ class Backend:
         max_iter: int,
         rtol: float,
         modulus_margin: float,
+        hard_margin: bool = False,
         solver_options: dict | None,
     ) -> ConvexOutcome:
         """The convex iterations from the first stabilising central that is feasible.
@@ -180,6 +190,9 @@ class Backend:
             Stopping rules (:func:`.iterations.run_iterations`).
         modulus_margin : float
             Target of ``min σ_min(I + P_d K)``.
+        hard_margin : bool, optional
+            `modulus_margin` is the user's: imposed as asked, not lowered to the
+            central's.
         solver_options : dict or None
             Clarabel options.
 
@@ -195,6 +208,7 @@ class Backend:
             max_iter=max_iter,
             rtol=rtol,
             modulus_margin=modulus_margin,
+            hard_margin=hard_margin,
         )
 
     def nonlinear(self, conv: ConvexOutcome, best: ct.LTI, extra: dict) -> Any:

@@ -28,12 +28,19 @@ from numpy.typing import NDArray
 
 from .._models import discrete_response, evaluate_model
 from ..context import PlantContext
-from ..exceptions import AliasingWarning
+from ..exceptions import AliasingWarning, RefinementError
 from ..loop_margins import _DataSource
 from ..options import RefineOptions
-from .problem import BOUNDS, LoopBounds
+from .problem import BOUND_TOL, BOUNDS, LoopBounds
 
-__all__ = ["BOUNDS", "DELAY_SAMPLES", "delay_weight", "loop_bounds", "weight_values"]
+__all__ = [
+    "BOUNDS",
+    "DELAY_SAMPLES",
+    "check_integral_limits",
+    "delay_weight",
+    "loop_bounds",
+    "weight_values",
+]
 
 #: delays sampled in (0, τ] for the delay-margin weight
 DELAY_SAMPLES = 8
@@ -44,9 +51,9 @@ def weight_values(weight: Any, omega: NDArray, sampling_time: float, name: str) 
 
     Parameters
     ----------
-    weight : control.LTI, callable or array
-        A continuous LTI (``W(jω)``), a discrete one (dt = T, ``W(e^{jωT})``), a
-        callable of ω, or its values on `omega`.
+    weight : float, control.LTI, callable or array
+        A constant, a continuous LTI (``W(jω)``), a discrete one (dt = T,
+        ``W(e^{jωT})``), a callable of ω, or its values on `omega`.
     omega : ndarray
         Frequencies (rad/s).
     sampling_time : float
@@ -72,6 +79,8 @@ def weight_values(weight: Any, omega: NDArray, sampling_time: float, name: str) 
             vals = discrete_response(weight, omega)[0, 0]
         else:
             vals = evaluate_model(weight, 1j * np.asarray(omega))[0, 0]
+    elif np.ndim(weight) == 0:
+        vals = np.full(np.shape(omega), complex(weight))
     elif callable(weight):
         vals = np.asarray(weight(np.asarray(omega)), dtype=complex)
     else:
@@ -154,3 +163,56 @@ def loop_bounds(plant: PlantContext, options: RefineOptions, omega: NDArray) -> 
     if not values:
         return None
     return LoopBounds(names=names, **values)
+
+
+def check_integral_limits(
+    bounds: LoopBounds | None,
+    pd: Any,
+    *,
+    loop_integral: bool,
+    controller_integral: bool,
+    plant: int,
+) -> None:
+    """Refuse bounds that no loop with integral action meets at low frequency.
+
+    With an integrator in the loop ``S → 0`` and ``T → 1`` as ``ω → 0``, and, when the
+    integrator is the controller's (the plant has none), ``K S → 1/P_d(1)``: so
+    ``|W3 T| <= 1`` needs ``|W3| <= 1`` and ``|W2 K S| <= 1`` needs ``|W2| <= |P_d|`` at
+    the lowest loop frequency, whatever the controller.
+
+    Parameters
+    ----------
+    bounds : LoopBounds or None
+        The plant's bounds on its loop grid.
+    pd : FrequencyData or None
+        The plant's loop data (its lowest frequency is the limit's).
+    loop_integral : bool
+        The loop has an integrator (``T → 1``).
+    controller_integral : bool
+        The integrator is the controller's and the plant has none (``K S → 1/P_d``).
+    plant : int
+        The plant's index (for the message).
+
+    Raises
+    ------
+    RefinementError
+        A bound that the limit violates, named with the values.
+    """
+    if not bounds or pd is None or not loop_integral:
+        return
+    w0 = float(pd.omega[0])
+    if bounds.complementary is not None and bounds.complementary[0] > BOUND_TOL:
+        raise RefinementError(
+            f"the bound {bounds.names['complementary']} <= 1 cannot hold on plant {plant}: "
+            f"with integral action T -> 1 at low frequency, and |W3| = "
+            f"{bounds.complementary[0]:.4g} > 1 at {w0:.4g} rad/s."
+        )
+    if controller_integral and bounds.control is not None:
+        limit = bounds.control[0] / abs(pd.siso[0])
+        if limit > BOUND_TOL:
+            raise RefinementError(
+                f"the bound {bounds.names['control']} <= 1 (`control_weight`) cannot hold on "
+                f"plant {plant}: with the controller's integrator K S -> 1/P_d at low "
+                f"frequency, |W2/P_d| = {limit:.4g} > 1 at {w0:.4g} rad/s (|1/P_d| = "
+                f"{1 / abs(pd.siso[0]):.4g}); lower the weight there or drop the integrator."
+            )

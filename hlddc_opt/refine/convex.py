@@ -198,6 +198,7 @@ def _qp(
     loops: list[_LoopRows],
     x_ref: NDArray,
     worst: bool,
+    relax: bool = False,
 ) -> tuple[ConicProgram, Whitening]:
     """The QP of one iteration in whitened coordinates (:class:`Whitening`), every
     condition row normalised:
@@ -208,12 +209,22 @@ def _qp(
     The objective is the stacked least squares of the plants' rows (their mean, or the
     one plant's); `worst`: the epigraph ``min t² + λ‖y − c‖²`` with ``‖r_ℓ(y)‖ <= t`` for
     every plant (``λ`` = :data:`WORST_TILT`, which keeps the minimiser unique).
+
+    `relax`: the feasibility phase of hard bounds (:func:`.iterations.find_feasible`):
+    ``min s + λ‖y − c‖²`` with the cones relaxed by ``s >= 0`` (in the normalised rows)
+    and the plain loop condition ``Re{Ĉ(σ + P h)} >= ε/|C|`` kept, so that every
+    solution still stabilises the loop and ``s = 0`` meets the bounds.
     """
     A = np.vstack([a for a, _ in objective])
     b = np.concatenate([c for _, c in objective])
     white = Whitening(A, b, x_ref)
     nx = A.shape[1]
-    if not worst:
+    if relax:
+        prog = ConicProgram(nx + 1)  # y, then s
+        prog.least_squares(white.c, weight=WORST_TILT)
+        prog.linear(np.concatenate([np.zeros(nx), [1.0]]))
+        prog.nonneg(np.eye(1, nx + 1, nx), np.zeros(1))
+    elif not worst:
         prog = ConicProgram(nx)
         prog.least_squares(white.c)
     else:
@@ -227,8 +238,12 @@ def _qp(
             prog.soc(G, np.concatenate([[0.0], c]), 1 + a.shape[0])
     pad = prog.n - nx
 
-    def padded(G: NDArray) -> NDArray:
-        return np.hstack([G, np.zeros((G.shape[0], pad))]) if pad else G
+    def padded(G: NDArray, slack: float = 0.0) -> NDArray:
+        if not pad:
+            return G
+        extra = np.zeros((G.shape[0], pad))
+        extra[:, -1] = slack
+        return np.hstack([G, extra])
 
     Gy = white.to_y(Gp)
     nrm = np.linalg.norm(Gy, axis=1)
@@ -238,12 +253,15 @@ def _qp(
         Gy = white.to_y(loop.G)
         nrm = np.linalg.norm(Gy, axis=1)
         nrm[nrm == 0] = 1.0
+        if relax:
+            prog.nonneg(padded(Gy / nrm[:, None]), loop.h / nrm, lazy=True)
         for w, Xr, xr0, Xi, xi0 in loop.norms:
             k = (w / nrm)[:, None]
-            # (G y − h, k (Xr y + xr0), k (Xi y + xi0)) in the cone of dimension 3
-            G = np.stack([Gy / nrm[:, None], k * white.to_y(Xr), k * white.to_y(Xi)], axis=1)
+            # (G y − h (+ s), k (Xr y + xr0), k (Xi y + xi0)) in the cone of dimension 3
+            first = padded(Gy / nrm[:, None], 1.0 if relax else 0.0)
+            G = np.stack([first, padded(k * white.to_y(Xr)), padded(k * white.to_y(Xi))], axis=1)
             h = np.stack([loop.h / nrm, -k[:, 0] * xr0, -k[:, 0] * xi0], axis=1)
-            prog.soc(padded(G.reshape(-1, nx)), h.ravel(), 3, lazy=True)
+            prog.soc(G.reshape(-1, prog.n), h.ravel(), 3, lazy=True)
     return prog, white
 
 
@@ -338,6 +356,8 @@ class SisoIterations(Iterations):
         Clarabel options.
     """
 
+    can_relax = True
+
     def __init__(self, problem: Problem | PlantSet, initial: ct.LTI, opts: dict) -> None:
         super().__init__(problem, opts)
         self.parts = getattr(problem, "parts", (problem,))
@@ -351,8 +371,9 @@ class SisoIterations(Iterations):
         zero = [np.sum(np.abs(p.residual_of(np.zeros(p.omega.size))) ** 2) for p in self.parts]
         self.scale = np.sqrt(np.mean(zero)) if len(zero) > 1 else np.sqrt(zero[0])
 
-    def solve(self, central: ct.LTI) -> tuple[NDArray | None, str]:
-        """One QP in the current basis with `central` as the loop central."""
+    def solve(self, central: ct.LTI, relax: bool = False) -> tuple[NDArray | None, str]:
+        """One QP in the current basis with `central` as the loop central; `relax`: the
+        feasibility phase (:func:`_qp`), its slack in :attr:`slack`."""
         problem, lay, parts = self.problem, self.lay, self.parts
         weight = self.scale * (np.sqrt(len(parts)) if not self.worst else 1.0)
         objective = []
@@ -371,11 +392,12 @@ class SisoIterations(Iterations):
         kk = np.concatenate([k_prev.real, k_prev.imag])
         h_ref = np.linalg.lstsq(stack_real(H), kk, rcond=None)[0]
         x_ref = np.concatenate([h_ref, np.zeros(lay.n)])
-        prog, white = _qp(objective, Gp, hp, loops, x_ref, self.worst)
+        prog, white = _qp(objective, Gp, hp, loops, x_ref, self.worst and not relax, relax)
         sol = prog.solve(self.opts)
         self.solve_time += sol.solve_time
         if sol.y is None:
             return None, sol.status
+        self.slack = float(sol.y[-1]) if relax else 0.0
         return white.x_of(sol.y[: lay.size]), sol.status
 
     def controller(self, x: NDArray) -> ct.StateSpace:

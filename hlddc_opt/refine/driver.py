@@ -35,10 +35,12 @@ from numpy.typing import ArrayLike
 
 from ..context import PlantContext
 from ..data import FrequencyData, as_frequency_data
+from ..defaults import MODULUS_MARGIN
 from ..exceptions import LoopGuaranteeWarning, RefinementError, RefinementWarning, warn
 from ..ideal import IntegralAction, integral_action
 from ..loop import LoopCheck
 from ..options import RefineOptions
+from .problem import BOUND_TOL
 from .result import RefinementResult
 
 __all__ = ["RefinementResult", "refine", "refine_plants"]
@@ -157,7 +159,9 @@ def _run_nonlinear(setup: Any, conv: Any, best: ct.LTI, j_best: float) -> tuple:
     ok = problem.poles_ok(k_nl)[0]
     if ok and setup.loop_on:
         chk_nl = problem.loop_ok(k_nl)
-        ok = chk_nl.winding_stable and chk_nl.modulus_margin >= 0.95 * conv.margin
+        ok = chk_nl.winding_stable and chk_nl.modulus_margin >= conv.margin_floor
+        worst = problem.worst_bound(k_nl) if ok else None
+        ok = ok and (worst is None or worst[1].value <= BOUND_TOL)
     j_nl = problem.objective_of(k_nl)
     if ok and j_nl < j_best:
         best, j_best = k_nl, j_nl
@@ -202,6 +206,40 @@ def _guarantees(setup: Any, sys: ct.StateSpace, chk: LoopCheck | None, conv: Any
     return out
 
 
+def _margin_met(problem: Any, k: ct.LTI, opts: RefineOptions, loop_on: bool) -> bool:
+    """The user's modulus margin holds for `k` on every plant (True without one)."""
+    m, hard = _margin(opts)
+    if not (hard and loop_on):
+        return True
+    parts = getattr(problem, "parts", (problem,))
+    return all(p.loop_ok(k).modulus_margin >= m / BOUND_TOL for p in parts)
+
+
+def _hard_bounds_met(
+    problem: Any, sys: ct.StateSpace, checks: Sequence[LoopCheck | None], opts: RefineOptions
+) -> dict | None:
+    """The result's worst hard bound (plain data, None without bounds); raises when a
+    bound or the user's margin does not hold on some plant's whole loop grid."""
+    worst = problem.worst_bound(sys)
+    bound = None
+    if worst is not None:
+        i, b = worst
+        bound = {"plant": i, "bound": b.name, "what": b.what, "omega": b.omega, "value": b.value}
+        if b.value > BOUND_TOL:
+            raise RefinementError(
+                f"the refined controller does not meet the hard bound {b.what} <= 1 on "
+                f"plant {i}: {b.value:.4g} at {b.omega:.4g} rad/s."
+            )
+    m, hard = _margin(opts)
+    for i, chk in enumerate(checks):
+        if hard and chk is not None and chk.modulus_margin < m / BOUND_TOL:
+            raise RefinementError(
+                f"the refined controller does not meet modulus_margin={m:g} on plant {i}: "
+                f"min |1 + P_d K| = {chk.modulus_margin:.4g} on the loop grid."
+            )
+    return bound
+
+
 def _backend(plants: Sequence[PlantContext]) -> type:
     if plants[0].target.issiso:
         from .siso import SisoRefinement
@@ -210,6 +248,13 @@ def _backend(plants: Sequence[PlantContext]) -> type:
     from .mimo import MimoRefinement
 
     return MimoRefinement
+
+
+def _margin(opts: RefineOptions) -> tuple[float, bool]:
+    """The modulus margin to impose, and whether it is the user's (a hard bound)."""
+    if isinstance(opts.modulus_margin, str):  # "auto"
+        return MODULUS_MARGIN, False
+    return float(opts.modulus_margin), float(opts.modulus_margin) > 0
 
 
 def _convex(setup: Any, initial: ct.LTI, centrals: Sequence[Central], init_ok: bool, j0: float):
@@ -224,7 +269,8 @@ def _convex(setup: Any, initial: ct.LTI, centrals: Sequence[Central], init_ok: b
         best_initial=j0 if init_ok else np.inf,
         max_iter=opts.max_iter,
         rtol=opts.rtol,
-        modulus_margin=float(opts.modulus_margin) if setup.loop_on else 0.0,
+        modulus_margin=_margin(opts)[0] if setup.loop_on else 0.0,
+        hard_margin=_margin(opts)[1],
         solver_options=opts.solver_options if setup.method == "convex" else None,
     )
     return conv, failures
@@ -281,7 +327,7 @@ def refine_plants(
     loop_on = _loop_on(plants, opts)
     setup = _backend(plants)(plants, initial, order, reference, action, opts, loop_on, method)
     problem = setup.problem
-    init_ok = problem.admissible(initial)
+    init_ok = problem.admissible(initial) and _margin_met(problem, initial, opts, loop_on)
     j_init = problem.objective_of(initial)
     conv, central_failures = _convex(setup, initial, centrals, init_ok, j_init)
     history, iterations, solve_time = list(conv.history), conv.iterations, conv.solve_time
@@ -304,11 +350,7 @@ def refine_plants(
     chk = problem.loop_ok(sys) if loop_on else None
     parts = getattr(problem, "parts", (problem,))
     checks = tuple(p.loop_ok(sys) for p in parts) if len(parts) > 1 else (chk,)
-    worst = problem.worst_bound(sys)
-    bound = None
-    if worst is not None:
-        i, b = worst
-        bound = {"plant": i, "bound": b.name, "what": b.what, "omega": b.omega, "value": b.value}
+    bound = _hard_bounds_met(problem, sys, checks if loop_on else (), opts)
     return RefinementResult(
         system=sys,
         method=method,

@@ -27,7 +27,7 @@ import scipy.linalg as spla
 from numpy.typing import NDArray
 
 from ..exceptions import RefinementError
-from .problem import ConditionGrids
+from .problem import BOUND_TOL, ConditionGrids
 
 __all__ = [
     "MAX_REPAIRS",
@@ -42,9 +42,10 @@ __all__ = [
 MAX_REPAIRS = 10
 #: improvements of the objective below this fraction of the zero controller's are noise
 NOISE = 1e-14
-#: a hard bound holds on the whole loop grid when ``|W X| <= BOUND_TOL`` (1 %: the cones
-#: hold at the condition points, the grid between them is checked)
-BOUND_TOL = 1.01
+#: the feasibility phase: at most this many relaxed programs, stopped when the slack
+#: fell by less than this fraction over three of them
+FEASIBLE_MAX = 30
+FEASIBLE_RTOL = 0.05
 
 
 @dataclass
@@ -69,6 +70,9 @@ class ConvexOutcome:
         Name of the first loop central for which the program was feasible.
     margin : float
         The modulus margin imposed.
+    margin_floor : float
+        The smallest margin on the whole loop grid an accepted point may have
+        (:attr:`Iterations.margin_floor`).
     grids : ConditionGrids
         The condition grids as the iterations left them (the nonlinear method and
         the guarantees use the same loop points).
@@ -82,6 +86,7 @@ class ConvexOutcome:
     solve_time: float = 0.0
     central: str = ""
     margin: float = 0.0
+    margin_floor: float = 0.0
     grids: ConditionGrids = field(default_factory=ConditionGrids)
 
 
@@ -160,11 +165,19 @@ class Iterations:
         Clarabel options.
     """
 
+    #: the backend has a relaxed program (:func:`find_feasible`)
+    can_relax = False
+
     def __init__(self, problem: Any, opts: dict) -> None:
         self.problem = problem
         self.opts = opts
         self.grids = ConditionGrids()
         self.margin = 0.0
+        #: the margin is the user's (imposed as asked, checked within BOUND_TOL) rather
+        #: than the default one (lowered to what the central carries)
+        self.hard_margin = False
+        #: the slack of the last relaxed solve (:func:`find_feasible`)
+        self.slack = 0.0
         self.solve_time = 0.0
         #: the objective's scale: the residual norm of the zero controller (set by the
         #: route; 1 until then)
@@ -177,13 +190,26 @@ class Iterations:
         roots = self.free_roots(k, x)
         ok_p = bool(np.all(np.abs(roots) <= self.problem.stability_radius * (1 + 1e-9)))
         chk = self.problem.loop_ok(k) if ok_p else None
-        # stable, and the margin held between the condition points too (5 % slack), and
-        # the hard bounds on the whole loop grid (1 %)
-        ok_l = chk is None or (chk.winding_stable and chk.modulus_margin >= 0.95 * self.margin)
+        # stable, and the margin held between the condition points too (5 % slack; the
+        # user's margin and the hard bounds within BOUND_TOL) on the whole loop grid
+        ok_l = chk is None or (chk.winding_stable and chk.modulus_margin >= self.margin_floor)
         if ok_p and ok_l:
             worst = self.problem.worst_bound(k)
             ok_l = worst is None or worst[1].value <= BOUND_TOL
         return k, ok_p, ok_p and ok_l, roots
+
+    @property
+    def margin_floor(self) -> float:
+        """The smallest modulus margin on the whole loop grid an iterate may have."""
+        return self.margin / BOUND_TOL if self.hard_margin else 0.95 * self.margin
+
+    @property
+    def hard(self) -> bool:
+        """Whether the run carries hard bounds or the user's margin (which a feasibility
+        phase may reach when no central meets them)."""
+        return self.hard_margin or any(
+            getattr(p, "bounds", None) for p in getattr(self.problem, "parts", (self.problem,))
+        )
 
     def repair(self, ok_poles: bool, roots: NDArray) -> str | None:
         """A condition held on its points but not between them: cut the escaped roots
@@ -208,7 +234,7 @@ class Iterations:
     def free_roots(self, k: ct.StateSpace, x: NDArray) -> NDArray:
         raise NotImplementedError
 
-    def solve(self, central: ct.LTI) -> tuple[NDArray | None, str]:
+    def solve(self, central: ct.LTI, relax: bool = False) -> tuple[NDArray | None, str]:
         raise NotImplementedError
 
     def relocate(self, k: ct.StateSpace, x: NDArray, roots: NDArray) -> None:
@@ -216,12 +242,18 @@ class Iterations:
 
 
 def first_solve(
-    it: Iterations, centrals: Iterable[tuple[str, ct.LTI]], modulus_margin: float
+    it: Iterations,
+    centrals: Iterable[tuple[str, ct.LTI]],
+    modulus_margin: float,
+    hard_margin: bool = False,
 ) -> tuple[NDArray, ct.LTI, str]:
     """The first program, from the first central controller for which it is feasible.
 
-    The margin imposed at every iteration is ``min(m, 0.99 × the first central's)``, so
-    that the central and every later iterate (the next centrals) are feasible.
+    The default margin imposed at every iteration is ``min(m, 0.99 × the first
+    central's)``, so that the central and every later iterate (the next centrals) are
+    feasible; the user's margin (`hard_margin`) is imposed as asked. When the hard
+    bounds or the user's margin make the program infeasible from every central, a
+    feasibility phase looks for a controller that meets them (:func:`find_feasible`).
 
     Parameters
     ----------
@@ -231,6 +263,8 @@ def first_solve(
         Stabilising controllers, in order (evaluated one at a time).
     modulus_margin : float
         The margin asked for (0: none).
+    hard_margin : bool, optional
+        The margin is the user's.
 
     Returns
     -------
@@ -244,23 +278,111 @@ def first_solve(
     Raises
     ------
     RefinementError
-        Infeasible (or a failed solve) from every central.
+        Infeasible (or a failed solve) from every central, and no controller found that
+        meets the hard bounds.
     """
     tried = []
+    it.hard_margin = hard_margin and modulus_margin > 0
+    first = None
     for name, cand in centrals:
         stride = it.grids.loop_stride
-        it.margin = (
-            min(modulus_margin, 0.99 * it.problem.margin_of(cand, stride))
-            if modulus_margin > 0
-            else 0.0
-        )
+        if it.hard_margin or modulus_margin <= 0:
+            it.margin = modulus_margin
+        else:
+            it.margin = min(modulus_margin, 0.99 * it.problem.margin_of(cand, stride))
         x, status = it.solve(cand)
         tried.append(f"{name}: {status}")
         if x is not None:
             return x, cand, name
+        first = first or (name, cand)
+    if first is not None and it.hard and it.can_relax:
+        return find_feasible(it, *first)
     raise RefinementError(
         "the convex refinement is infeasible from every stabilising central controller "
         f"({'; '.join(tried)})."
+    )
+
+
+def find_feasible(it: Iterations, name: str, central: ct.LTI) -> tuple[NDArray, ct.LTI, str]:
+    """The feasibility phase: from `central`, iterations that minimise the violation of
+    the hard bounds (and of the user's margin) while keeping the loop stable.
+
+    Each relaxed program (``solve(central, relax=True)``) lowers the slack ``s`` of the
+    bound cones with the plain loop condition kept; its solution, verified (free poles,
+    the loop's winding), becomes the next central and basis, from which the program
+    proper is tried. Stops when that program is feasible, when the slack no longer
+    falls by :data:`FEASIBLE_RTOL` over three steps, or after :data:`FEASIBLE_MAX`.
+
+    Returns
+    -------
+    x, central, name
+        As :func:`first_solve`.
+
+    Raises
+    ------
+    RefinementError
+        No controller found that meets the bounds: the closest one's worst bound (the
+        bound, the plant, the frequency and the value) or margin, in the message.
+    """
+    problem = it.problem
+    history: list[float] = []
+    closest: tuple[float, ct.LTI] | None = None
+    why = f"stopped after {FEASIBLE_MAX} steps"
+    for _ in range(FEASIBLE_MAX):
+        x, status = it.solve(central, relax=True)
+        if x is None:
+            why = f"the relaxed program failed ({status})"
+            break
+        k = it.controller(x)
+        roots = it.free_roots(k, x)
+        chk = problem.loop_ok(k)
+        if not problem.poles_ok(k)[0] or (chk is not None and not chk.winding_stable):
+            if it.repair(problem.poles_ok(k)[0], roots) is not None:
+                why = "an iterate failed the a posteriori check"
+                break
+            continue
+        excess = _excess(it, k)
+        if closest is None or excess < closest[0]:
+            closest = (excess, k)
+        it.relocate(k, x, roots)
+        central = k
+        y, _ = it.solve(central)
+        if y is not None:
+            return y, central, f"{name} (after a feasibility phase)"
+        history.append(it.slack)
+        if len(history) > 3 and history[-4] - history[-1] <= FEASIBLE_RTOL * history[-4]:
+            why = "the violation stopped decreasing"
+            break
+    raise RefinementError(_infeasible_message(it, closest, why))
+
+
+def _excess(it: Iterations, k: ct.LTI) -> float:
+    """How far `k` is from the hard bounds: the worst ``|W X|`` over 1 and the user's
+    margin over the loop's (1 when both hold)."""
+    worst = it.problem.worst_bound(k)
+    out = worst[1].value if worst is not None else 0.0
+    if it.hard_margin:
+        out = max(out, it.margin / max(it.problem.loop_ok(k).modulus_margin, 1e-300))
+    return out
+
+
+def _infeasible_message(it: Iterations, closest: tuple | None, why: str) -> str:
+    head = "no controller of this structure found that meets the hard bounds"
+    if closest is None:
+        return f"{head} ({why})."
+    k = closest[1]
+    parts = []
+    worst = it.problem.worst_bound(k)
+    if worst is not None:
+        i, b = worst
+        parts.append(f"{b.what} <= 1 is {b.value:.4g} at {b.omega:.4g} rad/s on plant {i}")
+    if it.hard_margin:
+        mm = it.problem.loop_ok(k).modulus_margin
+        parts.append(f"the modulus margin {it.margin:g} asked for is {mm:.4g}")
+    return (
+        f"{head} ({why}); the closest controller found: "
+        + "; ".join(parts)
+        + ". Relax the bound, raise the order, or change the reference."
     )
 
 
@@ -353,6 +475,7 @@ def solve_iterations(
     max_iter: int,
     rtol: float,
     modulus_margin: float,
+    hard_margin: bool = False,
 ) -> ConvexOutcome:
     """The first solve, then the iterations (:func:`first_solve`, :func:`run_iterations`).
 
@@ -371,6 +494,8 @@ def solve_iterations(
         See :func:`run_iterations`.
     modulus_margin : float
         Target ``m`` of ``min σ_min(I + P_d K)`` on the loop grid.
+    hard_margin : bool, optional
+        `modulus_margin` is the user's (imposed as asked).
 
     Returns
     -------
@@ -382,6 +507,6 @@ def solve_iterations(
         The first program is infeasible from every central.
     """
     out = ConvexOutcome(controller=None, objective=best_initial, grids=it.grids)
-    x, central, out.central = first_solve(it, centrals, modulus_margin)
-    out.margin = it.margin
+    x, central, out.central = first_solve(it, centrals, modulus_margin, hard_margin)
+    out.margin, out.margin_floor = it.margin, it.margin_floor
     return run_iterations(it, out, x, central, objective_of, max_iter, rtol)

@@ -35,22 +35,20 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..exceptions import MIMONotImplementedError
+from .ipopt import ipopt_options, ipopt_status, run_ipopt
 from .mimo_problem import MimoProblem, split_integrators
 from .nonlinear import (
     K_MARGIN,
     NonlinearOutcome,
-    _ipopt_options,
     cadd,
     cconst,
     cinv,
     cmul,
     cscale,
     csub,
-    ipopt_status,
     linear_at,
     quadratic_at,
     reflection,
-    run_ipopt,
     section,
 )
 from .problem import EPS_LOOP
@@ -435,7 +433,7 @@ def solve_nonlinear(
             problem.loop_points(loop_stride), problem.loop_values(loop_stride), modulus_margin
         )
     zopt, stats, dt = run_ipopt(
-        "hlddc_mimo", nlp, nlp.x0, nlp.lb, nlp.ub, _ipopt_options(solver_options)
+        "hlddc_mimo", nlp, nlp.x0, nlp.lb, nlp.ub, ipopt_options(solver_options)
     )
     k = nlp.controller(zopt)
     return NonlinearOutcome(

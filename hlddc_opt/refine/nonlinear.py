@@ -23,7 +23,6 @@ a posteriori checks.
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -32,45 +31,13 @@ import control as ct
 import numpy as np
 from numpy.typing import NDArray
 
+from .ipopt import ACCEPTED, FAILED, ipopt_options, ipopt_status, run_ipopt
 from .problem import EPS_LOOP, Problem
 from .structure import structure_parameters
 
 __all__ = ["ACCEPTED", "FAILED", "NonlinearOutcome", "ipopt_status", "solve_nonlinear"]
 
 K_MARGIN = 1e-9
-
-#: IPOPT return statuses: converged (to tolerance, or as far as the numerics allow).
-#: Any status in neither tuple (iteration or time limits, ...) is an early stop: the
-#: result is kept if it is better, with a warning.
-ACCEPTED = (
-    "Solve_Succeeded",
-    "Solved_To_Acceptable_Level",
-    "Search_Direction_Becomes_Too_Small",
-    "Stationary_Objective",
-)
-#: an objective unchanged to this relative amount over :data:`STATIONARY_WINDOW`
-#: iterations is convergence in value: IPOPT is stopped there (an iteration callback) and
-#: the status is ``"Stationary_Objective"`` (measured: the flexible transmission at order
-#: 8 reached its optimum to 8 digits by iteration 130 while the dual infeasibility of
-#: its objective hovered between 1e-6 and 1e-2, above every IPOPT tolerance; run on, the
-#: iterates of one start diverged at iteration 199 and the retry ended worse than the
-#: start)
-STATIONARY_RTOL = 1e-8
-STATIONARY_WINDOW = 30
-#: failures: an error
-FAILED = (
-    "Infeasible_Problem_Detected",
-    "Restoration_Failed",
-    "Diverging_Iterates",
-    "Error_In_Step_Computation",
-    "Invalid_Number_Detected",
-    "Not_Enough_Degrees_Of_Freedom",
-    "Invalid_Problem_Definition",
-    "Invalid_Option",
-    "Internal_Error",
-    "Unrecoverable_Exception",
-    "Insufficient_Memory",
-)
 
 
 @dataclass
@@ -251,26 +218,41 @@ class _NLP:
     the numerator coefficients.
     """
 
-    def __init__(self, problem: Problem, x0: NDArray, den: _Denominator) -> None:
+    def __init__(
+        self,
+        problem: Problem,
+        x0: NDArray,
+        den: _Denominator,
+        *,
+        share: _NLP | None = None,
+        j0: float | None = None,
+    ) -> None:
         st = problem.structure
         self.problem, self.den = problem, den
         self.n_num = st.n_num
         # the objective without its constant part (the tracking objective's offset)
-        self.j0 = max(problem.objective_value(x0) - problem.offset, np.finfo(float).tiny)
-        _, d0 = st.split(x0)
-        # whitened numerator coordinates: n = rinv @ y
-        dz0 = problem.zD + problem.VD @ d0[1:]
-        lsq = (problem.objective_weights / (problem.Fz * dz0))[:, None] * problem.VN
-        _, r = np.linalg.qr(np.vstack([lsq.real, lsq.imag]))
-        r = r * np.where(np.diag(r) < 0, -1.0, 1.0)[:, None]
-        self.rinv = np.linalg.solve(r, np.eye(r.shape[0]))
-        self.y0 = r @ x0[: self.n_num]
-        self.yv = ca.MX.sym("y", self.n_num)
-        self.pv = ca.MX.sym("d", den.size)
-        self.coefs = den.factors([self.pv[i] for i in range(den.size)])
-        # variable projection for the interpolation objective: the numerator is the
-        # least-squares optimum for the current denominator, eliminated in closed form
-        self.varpro = problem.objective == "interpolation"
+        if j0 is None:
+            j0 = problem.objective_value(x0) - problem.offset
+        self.j0 = max(j0, np.finfo(float).tiny)
+        if share is None:
+            _, d0 = st.split(x0)
+            # whitened numerator coordinates: n = rinv @ y
+            dz0 = problem.zD + problem.VD @ d0[1:]
+            lsq = (problem.objective_weights / (problem.Fz * dz0))[:, None] * problem.VN
+            _, r = np.linalg.qr(np.vstack([lsq.real, lsq.imag]))
+            r = r * np.where(np.diag(r) < 0, -1.0, 1.0)[:, None]
+            self.rinv = np.linalg.solve(r, np.eye(r.shape[0]))
+            self.y0 = r @ x0[: self.n_num]
+            self.yv = ca.MX.sym("y", self.n_num)
+            self.pv = ca.MX.sym("d", den.size)
+            self.coefs = den.factors([self.pv[i] for i in range(den.size)])
+        else:  # another plant's program on the same variables (:class:`_PlantsNLP`)
+            self.rinv, self.y0, self.yv = share.rinv, share.y0, share.yv
+            self.pv, self.coefs = share.pv, share.coefs
+        # variable projection for the interpolation objective of one plant: the
+        # numerator is the least-squares optimum for the current denominator,
+        # eliminated in closed form
+        self.varpro = problem.objective == "interpolation" and j0 is None and share is None
         self.nv = None if self.varpro else ca.mtimes(ca.DM(self.rinv), self.yv)
         self.res = self._residual()
         self.objective = ca.dot(self.res, self.res)
@@ -356,6 +338,32 @@ class _NLP:
                 )
                 g = ca.vertcat(g, g2)
                 lbg = np.concatenate([lbg, np.zeros(near.size)])
+        if problem.bounds:
+            # |W X| <= |φ| with X = F D (S), N (K S), P N (T), scaled by |q|², where the
+            # start is within a factor 2 of the bound (checked on the whole grid after)
+            k_c = problem.response(central, omega)
+            phi_c = np.abs(1 + pd * k_c)
+            at = np.clip(np.searchsorted(problem.loop_plant.omega, omega), 0, None)
+            nr, ni = self.nvalue(vnl)
+            maps = {
+                "sensitivity": ((flr, fli), np.ones_like(k_c)),
+                "control": ((nr, ni), k_c),
+                "complementary": (cmul(cconst(pd), (nr, ni)), pd * k_c),
+            }
+            for key, (xv, x_c) in maps.items():
+                w = getattr(problem.bounds, key)
+                if w is None:
+                    continue
+                w = w[at]
+                near = np.flatnonzero(w * np.abs(x_c) > 0.5 * phi_c)
+                if near.size:
+                    aq = ca.DM(np.abs(q[near]) ** 2)
+                    wn = ca.DM(w[near] ** 2)
+                    gb = aq * (phr_[near] ** 2 + phi2[near] ** 2) - wn * aq * (
+                        xv[0][near] ** 2 + xv[1][near] ** 2
+                    )
+                    g = ca.vertcat(g, gb)
+                    lbg = np.concatenate([lbg, np.zeros(near.size)])
         self.g, self.lbg = g, lbg
 
     def gauss_newton_hessian(self) -> ca.Function:
@@ -382,137 +390,75 @@ class _NLP:
         return self.rinv @ zopt[: self.n_num]
 
 
-class _Stationary(ca.Callback):
-    """IPOPT's iteration callback: stop when the objective no longer moves
-    (:data:`STATIONARY_RTOL` over :data:`STATIONARY_WINDOW` iterations)."""
-
-    def __init__(self, nx: int, ng: int) -> None:
-        ca.Callback.__init__(self)
-        self.nx, self.ng = nx, ng
-        self.values: list[float] = []
-        self.stopped = False
-        self.construct("hlddc_stationary", {})
-
-    def get_n_in(self) -> int:
-        return ca.nlpsol_n_out()
-
-    def get_n_out(self) -> int:
-        return 1
-
-    def get_name_in(self, i: int) -> str:
-        return ca.nlpsol_out(i)
-
-    def get_name_out(self, i: int) -> str:
-        return "ret"
-
-    def get_sparsity_in(self, i: int):
-        name = ca.nlpsol_out(i)
-        if name == "f":
-            return ca.Sparsity.scalar()
-        if name in ("x", "lam_x"):
-            return ca.Sparsity.dense(self.nx)
-        if name in ("g", "lam_g"):
-            return ca.Sparsity.dense(self.ng)
-        return ca.Sparsity(0, 0)
-
-    def eval(self, arg):
-        f = float(arg[ca.nlpsol_out().index("f")])
-        self.values.append(f)
-        tail = self.values[-STATIONARY_WINDOW:]
-        if len(self.values) > STATIONARY_WINDOW and (
-            max(tail) - min(tail) <= STATIONARY_RTOL * max(1.0, abs(f))
-        ):
-            self.stopped = True
-            return [1]
-        return [0]
-
-
-def ipopt_status(stats: dict) -> str:
-    """IPOPT's return status, ``"Stationary_Objective"`` for an iteration limit reached
-    with an objective that no longer moves (:data:`STATIONARY_RTOL`).
+class _PlantsNLP:
+    """The nonlinear program of several plants: one :class:`_NLP` per plant on the same
+    variables, their objectives aggregated (the mean, or the worst through an epigraph
+    variable ``t``: ``min t`` with ``t >= J_ℓ`` for every plant, scaled to 1 at the
+    start), every plant's loop condition and bounds.
 
     Parameters
     ----------
-    stats : dict
-        ``solver.stats()`` of a CasADi ``nlpsol``.
-
-    Returns
-    -------
-    str
+    plants : PlantSet
+        The plants' problems and the aggregate.
+    x0 : ndarray
+        The start's structure parameters.
+    den : _Denominator
+        The denominator's parametrisation.
     """
-    status = str(stats.get("return_status", "unknown"))
-    if stats.get("stationary"):
-        return "Stationary_Objective"
-    obj = np.asarray(stats.get("iterations", {}).get("obj", []), dtype=float)
-    if status == "Maximum_Iterations_Exceeded" and obj.size > STATIONARY_WINDOW:
-        tail = obj[-STATIONARY_WINDOW:]
-        if np.ptp(tail) <= STATIONARY_RTOL * max(1.0, float(np.max(np.abs(tail)))):
-            return "Stationary_Objective"
-    return status
 
+    def __init__(self, plants: Any, x0: NDArray, den: _Denominator) -> None:
+        parts = plants.parts
+        self.worst = plants.aggregate == "worst"
+        js = np.array([p.objective_value(x0) for p in parts])
+        offsets = np.array([p.offset for p in parts])
+        j0 = max(js) if self.worst else float(np.mean(js - offsets))
+        first = _NLP(parts[0], x0, den, j0=j0)
+        self.subs = [first] + [_NLP(p, x0, den, share=first, j0=j0) for p in parts[1:]]
+        self.problem, self.den, self.varpro = plants, den, False
+        self.n_num, self.y0, self.yv, self.pv = first.n_num, first.y0, first.yv, first.pv
+        self.rinv = first.rinv
+        squares = [ca.dot(sub.res, sub.res) for sub in self.subs]
+        if self.worst:
+            self.tv = ca.MX.sym("t")
+            self.objective = self.tv
+            self.g_obj = ca.vertcat(
+                *[self.tv - sq - off / j0 for sq, off in zip(squares, offsets, strict=True)]
+            )
+        else:
+            self.tv = ca.MX(0, 1)
+            self.objective = sum(squares) / len(squares)
+            self.res = ca.vertcat(*[sub.res for sub in self.subs]) / np.sqrt(len(squares))
+            self.g_obj = ca.MX(0, 1)
+        self.t0 = np.ones(1) if self.worst else np.zeros(0)
 
-def _ipopt_options(solver_options: dict[str, Any] | None) -> dict[str, Any]:
-    opts = {
-        "ipopt.print_level": 0,
-        "print_time": False,
-        "ipopt.sb": "yes",
-        "ipopt.max_iter": 500,
-        "ipopt.tol": 1e-8,
-        "ipopt.acceptable_tol": 1e-6,
-        "ipopt.acceptable_iter": 10,
-        # the poles stay inside ρ at every iterate: no relaxation of the bounds
-        "ipopt.bound_relax_factor": 0.0,
-        "ipopt.honor_original_bounds": "yes",
-        "ipopt.constr_viol_tol": 1e-9,
-        # warm start: the convex solution has parameters close to their bounds and
-        # loop constraints close to active; IPOPT's default bound push (1e-2) and
-        # barrier (0.1) would first throw the start far away from them
-        "ipopt.warm_start_init_point": "yes",
-        "ipopt.bound_push": 1e-9,
-        "ipopt.bound_frac": 1e-9,
-        "ipopt.warm_start_bound_push": 1e-9,
-        "ipopt.warm_start_bound_frac": 1e-9,
-        "ipopt.warm_start_slack_bound_push": 1e-9,
-        "ipopt.warm_start_slack_bound_frac": 1e-9,
-        "ipopt.mu_init": 1e-6,
-        # the adaptive barrier update: equal or better on every case measured (flexible
-        # transmission, tracking objective: 32 iterations against 163, and it solves
-        # cases the monotone update declared infeasible from a feasible start)
-        "ipopt.mu_strategy": "adaptive",
-    }
-    opts.update({k if "." in k or k == "print_time" else f"ipopt.{k}": v
-                 for k, v in (solver_options or {}).items()})  # fmt: skip
-    return opts
+    @property
+    def x(self):
+        return ca.vertcat(self.yv, self.pv, self.tv)
 
+    @property
+    def g(self):
+        return ca.vertcat(self.g_obj, *[sub.g for sub in self.subs])
 
-def run_ipopt(
-    name: str, nlp: Any, x0: NDArray, lbx: NDArray, ubx: NDArray, options: dict[str, Any]
-) -> tuple[NDArray, dict, float]:
-    """Build IPOPT on a program (``nlp.x``, ``nlp.objective``, ``nlp.g >= nlp.lbg``) and
-    solve it from `x0` within the bounds: (solution, IPOPT's statistics, time in s).
+    @property
+    def lbg(self) -> NDArray:
+        return np.concatenate([np.zeros(self.g_obj.shape[0])] + [sub.lbg for sub in self.subs])
 
-    Parameters
-    ----------
-    name : str
-        The solver's name.
-    nlp : object
-        The program: ``x``, ``objective``, ``g`` (CasADi) and ``lbg``.
-    x0, lbx, ubx : ndarray
-        Start and bounds.
-    options : dict
-        CasADi/IPOPT options (:func:`_ipopt_options`).
+    def add_loop(self, central: ct.LTI, stride: int, modulus_margin: float) -> None:
+        """Every plant's loop condition, margin and bounds (:meth:`_NLP.add_loop`)."""
+        for sub in self.subs:
+            p = sub.problem
+            sub.add_loop(central, p.loop_points(stride), p.loop_values(stride), modulus_margin)
 
-    Returns
-    -------
-    tuple
-    """
-    stop = _Stationary(int(nlp.x.shape[0]), int(nlp.g.shape[0]))
-    options = {**options, "iteration_callback": stop}
-    solver = ca.nlpsol(name, "ipopt", {"x": nlp.x, "f": nlp.objective, "g": nlp.g}, options)
-    t0 = time.perf_counter()
-    sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=nlp.lbg, ubg=np.inf)
-    dt = time.perf_counter() - t0
-    return np.asarray(sol["x"]).ravel(), {**solver.stats(), "stationary": stop.stopped}, dt
+    def gauss_newton_hessian(self) -> ca.Function:
+        if self.worst:
+            raise ValueError(
+                "`hessian='gauss-newton'` needs a least-squares objective; "
+                "with several plants use aggregate='mean' or hessian='exact'."
+            )
+        return _NLP.gauss_newton_hessian(self)
+
+    def numerator(self, zopt: NDArray) -> NDArray:
+        return self.rinv @ zopt[: self.n_num]
 
 
 def solve_nonlinear(
@@ -534,8 +480,8 @@ def solve_nonlinear(
 
     Parameters
     ----------
-    problem : Problem
-        The refinement problem.
+    problem : Problem or PlantSet
+        The refinement problem (several plants: :class:`_PlantsNLP`).
     start : control.LTI
         Feasible start of ``problem.structure`` (the convex solution), also the
         central controller of the loop condition.
@@ -562,23 +508,29 @@ def solve_nonlinear(
     x0 = structure_parameters(start, problem.structure)
     _, d0 = problem.structure.split(x0)
     den = _Denominator(d0, problem.stability_radius, parametrization)
-    nlp = _NLP(problem, x0, den)
+    several = len(getattr(problem, "parts", ())) > 1
+    nlp = _PlantsNLP(problem, x0, den) if several else _NLP(problem, x0, den)
     if loop and problem.loop_plant is not None:
-        nlp.add_loop(
-            start,
-            problem.loop_points(loop_stride),
-            problem.loop_values(loop_stride),
-            modulus_margin,
-        )
-    opts = _ipopt_options(solver_options)
+        if several:
+            nlp.add_loop(start, loop_stride, modulus_margin)
+        else:
+            nlp.add_loop(
+                start,
+                problem.loop_points(loop_stride),
+                problem.loop_values(loop_stride),
+                modulus_margin,
+            )
+    opts = ipopt_options(solver_options)
     if hessian == "gauss-newton":
         opts["hess_lag"] = nlp.gauss_newton_hessian()
     n_free = 0 if nlp.varpro else nlp.n_num
-    lbx = np.concatenate([np.full(n_free, -np.inf), den.lb])
-    ubx = np.concatenate([np.full(n_free, np.inf), den.ub])
-    p0 = den.p0 if nlp.varpro else np.concatenate([nlp.y0, den.p0])
+    t0 = nlp.t0 if several else np.zeros(0)
+    lbx = np.concatenate([np.full(n_free, -np.inf), den.lb, np.full(t0.size, -np.inf)])
+    ubx = np.concatenate([np.full(n_free, np.inf), den.ub, np.full(t0.size, np.inf)])
+    p0 = den.p0 if nlp.varpro else np.concatenate([nlp.y0, den.p0, t0])
     zopt, stats, dt = run_ipopt("hlddc_refine", nlp, p0, lbx, ubx, opts)
-    xf = np.concatenate([nlp.numerator(zopt), den.polynomial(zopt[n_free:])[1:]])
+    d_opt = zopt[n_free : n_free + den.size]
+    xf = np.concatenate([nlp.numerator(zopt), den.polynomial(d_opt)[1:]])
     return NonlinearOutcome(
         controller=ct.ss(problem.controller(xf)),
         x=xf,

@@ -62,6 +62,9 @@ POLE_MARGIN = 0.05  # condition circle 1 − (1 + margin)(1 − ρ): room for bu
 ADAPTIVE_PER_ROOT = 32  # extra condition points around each central root
 MAX_CUTS = 60  # cutting-plane angles for roots that slipped out between points
 EPS_LOOP = 1e-3  # Re{φ̃/φ̃_c} >= ε on the loop grid
+#: a hard bound holds on the whole loop grid when ``|W X| <= BOUND_TOL`` (1 %: the cones
+#: hold at the condition points, the grid between them is checked)
+BOUND_TOL = 1.01
 
 
 def resolve_weight(
@@ -386,10 +389,14 @@ class ProblemBase:
 
     def admissible(self, controller: ct.LTI) -> bool:
         """Whether `controller` is one the refinement may return: the structure's order
-        and integrators, its free poles inside the radius, its loop stable on the data."""
+        and integrators, its free poles inside the radius, its loop stable on the data
+        and the hard bounds met on the whole loop grid (within ``BOUND_TOL``)."""
         if not self.fits(controller) or not self.poles_ok(controller)[0]:
             return False
-        return self.loop_plant is None or bool(self.loop_ok(controller).winding_stable)
+        if self.loop_plant is not None and not self.loop_ok(controller).winding_stable:
+            return False
+        worst = self.worst_bound(controller)
+        return worst is None or worst[1].value <= BOUND_TOL
 
 
 @dataclass(frozen=True, eq=False)
