@@ -37,6 +37,15 @@ _NAMES: dict[str, str] = {
     "closed_loop": "analysis.sampled",
     "evaluate": "analysis.sampled",
     "FrequencyData": "data",
+    "EstimationReport": "estimation",
+    "discrete_plant_from_fast": "estimation",
+    "estimate_frequency_data": "estimation",
+    "Excitation": "excitation",
+    "ExperimentPlan": "excitation",
+    "chirp": "excitation",
+    "experiment_plan": "excitation",
+    "multisine": "excitation",
+    "simulate_zoh": "excitation",
     "AliasingWarning": "exceptions",
     "DataFileError": "exceptions",
     "DesignError": "exceptions",
@@ -72,6 +81,7 @@ _NAMES: dict[str, str] = {
     "pole_radius": "stability",
     "stable_projection": "stability",
     "TrackingAccuracyWarning": "exceptions",
+    "TransientWarning": "exceptions",
     "TargetWarning": "exceptions",
     "TrackingObjective": "tracking",
     "TrackingPrediction": "tracking",
@@ -128,6 +138,11 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
     from .data import (  # noqa: F401
         FrequencyData,
     )
+    from .estimation import (  # noqa: F401
+        EstimationReport,
+        discrete_plant_from_fast,
+        estimate_frequency_data,
+    )
     from .exceptions import (  # noqa: F401
         AliasingWarning,
         DataFileError,
@@ -139,8 +154,17 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
         RefinementWarning,
         TargetWarning,
         TrackingAccuracyWarning,
+        TransientWarning,
         UnstableLoopWarning,
         UnstablePlantWarning,
+    )
+    from .excitation import (  # noqa: F401
+        Excitation,
+        ExperimentPlan,
+        chirp,
+        experiment_plan,
+        multisine,
+        simulate_zoh,
     )
     from .ideal import (  # noqa: F401
         IntegralAction,

@@ -1,4 +1,4 @@
-"""Command line: ``hlddc demo``, ``hlddc design``, ``hlddc sweep`` and ``hlddc samples``.
+"""Command line: ``hlddc demo``, ``design``, ``sweep``, ``estimate`` and ``samples``.
 
 Every subcommand has ``--help``. Any error (bad input, a failed design or
 computation, any unexpected exception) is one line on stderr, ``hlddc: error:
@@ -32,6 +32,8 @@ Examples
     hlddc design --data sample:quadruple-tank \\
         --reference "diag(second-order wn=0.1 zeta=1)" --sampling-time 1 --order 4 \\
         --method loewner --out report/ --export c,json
+    hlddc estimate --time-series exp.csv --sampling-time 1e-3 --periods 6 --out data.csv
+    hlddc design --data exp.mat --reference "[1]/[1, 2, 1]" --sampling-time 0.9 --order 2
 
 Square MIMO data (an NPZ ``response`` of shape (p, p, N), or a CSV in long form
 ``omega,output,input,re,im``) need a p × p reference, ``diag(...)`` or
@@ -58,6 +60,7 @@ from .commands import (
     CLIError,
     cmd_demo,
     cmd_design,
+    cmd_estimate,
     cmd_samples,
     cmd_sweep,
     exc_line,
@@ -180,9 +183,10 @@ def _data_arguments(p: argparse.ArgumentParser) -> None:
         required=True,
         metavar="FILE",
         help="plant frequency response: CSV (omega,re,im | omega,mag,phase_deg | freq_hz,...; "
-        "'#' comments; square MIMO in long form omega,output,input,re,im) or NPZ (arrays "
-        "omega, response of shape (N,) or (p, p, N)); sample:NAME for a sample file of the "
-        "package (hlddc samples)",
+        "an optional std column; '#' comments; square MIMO in long form "
+        "omega,output,input,re,im), NPZ (arrays omega, response of shape (N,) or (p, p, N)) "
+        "or MAT (w/Frequency, H/ResponseData, MATLAB's ny x nu x N); sample:NAME for a "
+        "sample file of the package (hlddc samples)",
     )
     p.add_argument(
         "--units",
@@ -361,6 +365,114 @@ def _add_sweep(sub: Any) -> None:
     p.set_defaults(func=cmd_sweep)
 
 
+def _feedthrough(text: str) -> float | str:
+    if text.strip().lower() == "auto":
+        return "auto"
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected 'auto' or the plant's feedthrough P(j∞) (a number), got {text!r}"
+        ) from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
+    return v
+
+
+def _columns(text: str) -> list[str]:
+    names = [p for p in (x.strip() for x in text.split(",")) if p]
+    if not names:
+        raise argparse.ArgumentTypeError("expected column names, comma-separated")
+    return names
+
+
+def _add_estimate(sub: Any) -> None:
+    p = sub.add_parser(
+        "estimate",
+        help="frequency-response data (with a std column) from an experiment's time series",
+        description="Estimate the plant's frequency response from the samples of an "
+        "experiment: input u held at the sampling period, output y read at the same "
+        "instants. With --periods: a periodic excitation (multisine), averaged over the "
+        "periods after the transient ones; without: Welch's H1 estimate. With "
+        "--excitation-column: a closed-loop experiment (the indirect estimate from the "
+        "signal injected in the loop). The estimate is corrected to the continuous P(jω) "
+        "for the hold, and written with its relative standard deviation per frequency.",
+    )
+    p.add_argument(
+        "--time-series",
+        required=True,
+        action="append",
+        metavar="FILE",
+        help="the record: CSV with a header (e.g. t,u,y) or MAT-file (one variable per "
+        "signal); repeat for several experiments (MIMO: one per input)",
+    )
+    p.add_argument(
+        "--sampling-time",
+        type=_positive_float,
+        default=None,
+        metavar="Ts",
+        help="the experiment's sampling period (s); default: from a time column t/time or "
+        "a MAT variable Ts (must agree if both)",
+    )
+    p.add_argument(
+        "--input-column",
+        type=_columns,
+        default=["u"],
+        metavar="NAMES",
+        help="the plant input column(s), comma-separated for several inputs (default u)",
+    )
+    p.add_argument(
+        "--output-column",
+        type=_columns,
+        default=["y"],
+        metavar="NAMES",
+        help="the plant output column(s) (default y)",
+    )
+    p.add_argument(
+        "--excitation-column",
+        type=_columns,
+        default=None,
+        metavar="NAMES",
+        help="closed loop: the signal(s) injected in the loop (reference or added input)",
+    )
+    p.add_argument(
+        "--periods",
+        type=_int_at_least(2),
+        default=None,
+        metavar="P",
+        help="periodic excitation: the number of periods in each record (whole periods)",
+    )
+    p.add_argument(
+        "--transient",
+        type=_int_at_least(0),
+        default=1,
+        metavar="N",
+        help="periods dropped at the start of each record (default 1)",
+    )
+    p.add_argument(
+        "--nperseg",
+        type=_int_at_least(16),
+        default=None,
+        metavar="N",
+        help="Welch (no --periods): segment length (default: about an eighth of the record)",
+    )
+    p.add_argument(
+        "--feedthrough",
+        type=_feedthrough,
+        default="auto",
+        metavar="auto|P_INF",
+        help="the plant's feedthrough P(j∞) for the hold correction: auto (default: "
+        "estimated when the data do not decay at the top of the band) or a number",
+    )
+    p.add_argument(
+        "--out",
+        required=True,
+        metavar="FILE",
+        help="the frequency data: CSV (omega,re,im,std) or NPZ (by the extension)",
+    )
+    p.set_defaults(func=cmd_estimate)
+
+
 def _add_samples(sub: Any) -> None:
     p = sub.add_parser(
         "samples",
@@ -373,7 +485,7 @@ def _add_samples(sub: Any) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The ``hlddc`` argument parser (subcommands demo, design, sweep).
+    """The ``hlddc`` argument parser (subcommands demo, design, sweep, estimate, samples).
 
     Returns
     -------
@@ -391,6 +503,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_demo(sub)
     _add_design(sub)
     _add_sweep(sub)
+    _add_estimate(sub)
     _add_samples(sub)
     return parser
 

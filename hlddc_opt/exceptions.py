@@ -19,6 +19,7 @@ __all__ = [
     "RefinementWarning",
     "TargetWarning",
     "TrackingAccuracyWarning",
+    "TransientWarning",
     "UnstableLoopWarning",
     "UnstablePlantWarning",
 ]
@@ -80,3 +81,8 @@ class TrackingAccuracyWarning(UserWarning):
 class TargetWarning(UserWarning):
     """The exact target was asked but the data stop below Nyquist: the note's
     approximation ``P(jω)R(jω)`` is used instead."""
+
+
+class TransientWarning(UserWarning):
+    """The periods a periodic estimate keeps still show the plant's transient: the
+    first kept period differs from the others by more than the noise explains."""

@@ -27,6 +27,26 @@ so it works from an installed wheel too); from the command line,
 The files are written by :func:`_write_all` (for maintainers: after a change of
 an example, ``python -c "import hlddc_opt.samples as s; s._write_all()"``);
 ``tests/test_io.py`` checks that they are still the examples' data.
+
+Sample experiments
+------------------
+Time series, as an experiment records them, for :func:`hlddc_opt.estimate_frequency_data`
+and ``hlddc estimate`` (:data:`EXPERIMENTS`, in the ``experiments/`` directory):
+
+==========================  ==================================  ======================
+name                        file                                what
+==========================  ==================================  ======================
+``dc-motor-experiment``     ``experiments/dc_motor_multisine``  the DC motor under a
+                            ``.csv``                            multisine, 1 % noise
+==========================  ==================================  ======================
+
+Columns ``t,u,y`` (time in s, the held input, the output read just before the hold
+switches), ``#`` lines saying how the record was made and the commands that estimate
+and design from it; ``--time-series sample:dc-motor-experiment`` reads it.
+:func:`experiment_path` gives its path. It is written by
+``hlddc_opt.excitation._write_sample_experiments()`` (an exact ZOH simulation of the
+example's plant, :func:`hlddc_opt.simulate_zoh`, seeded noise);
+``tests/test_excitation.py`` checks that it still is.
 """
 
 from __future__ import annotations
@@ -35,7 +55,18 @@ from importlib import resources
 from pathlib import Path
 from typing import NamedTuple
 
-__all__ = ["SAMPLES", "Sample", "listing", "names", "path", "resolve"]
+__all__ = [
+    "EXPERIMENTS",
+    "SAMPLES",
+    "ExperimentSample",
+    "Sample",
+    "experiment_names",
+    "experiment_path",
+    "listing",
+    "names",
+    "path",
+    "resolve",
+]
 
 #: Points of each sample file (those of ``hlddc demo``).
 POINTS = 2000
@@ -92,6 +123,123 @@ SAMPLES: dict[str, Sample] = {
         method="loewner",
     ),
 }
+
+
+class ExperimentSample(NamedTuple):
+    """One sample experiment (a time series) and how to estimate and design from it.
+
+    Parameters
+    ----------
+    name : str
+        Its name (``--time-series sample:NAME``).
+    filename : str
+        The CSV file in ``experiments/``.
+    example : str
+        The example whose plant was simulated (:mod:`hlddc_opt.examples`).
+    experiment_sampling_time : float
+        The experiment's period Ts (s).
+    periods : int
+        Periods of the multisine in the record, the first dropped as transient.
+    lines : int
+        Lines asked of the multisine (log-spaced; fewer distinct DFT bins at the bottom).
+    band : tuple of float
+        The multisine's band (rad/s).
+    noise : float
+        Output noise, relative to the RMS of the noise-free output (white, Gaussian).
+    seed : int
+        Seed of the phases and of the noise.
+    reference : str
+        Reference model to design with (a ``--reference`` specification).
+    sampling_time : float
+        The controller's period T (s).
+    order : int
+        Controller order.
+    """
+
+    name: str
+    filename: str
+    example: str
+    experiment_sampling_time: float
+    periods: int
+    lines: int
+    band: tuple[float, float]
+    noise: float
+    seed: int
+    reference: str
+    sampling_time: float
+    order: int
+
+
+#: The sample experiments by name.
+EXPERIMENTS: dict[str, ExperimentSample] = {
+    "dc-motor-experiment": ExperimentSample(
+        "dc-motor-experiment",
+        "dc_motor_multisine.csv",
+        "dc-motor",
+        0.045,
+        5,
+        60,
+        (0.1, 5 * 3.141592653589793 / 0.9),
+        0.01,
+        2026,
+        "second-order wn=1 zeta=1",
+        0.9,
+        2,
+    ),
+}
+
+
+def experiment_names() -> list[str]:
+    """The names of the sample experiments.
+
+    Returns
+    -------
+    list of str
+
+    Examples
+    --------
+    >>> import hlddc_opt.samples
+    >>> hlddc_opt.samples.experiment_names()
+    ['dc-motor-experiment']
+    """
+    return list(EXPERIMENTS)
+
+
+def experiment_path(name: str) -> Path:
+    """The path of a sample experiment's time series.
+
+    Parameters
+    ----------
+    name : str
+        ``"dc-motor-experiment"`` (or its file name).
+
+    Returns
+    -------
+    pathlib.Path
+        Readable by :func:`hlddc_opt.io.read_time_series`.
+
+    Raises
+    ------
+    ValueError
+        For an unknown name.
+
+    Examples
+    --------
+    >>> import hlddc_opt.samples
+    >>> from hlddc_opt.io import read_time_series
+    >>> ts = read_time_series(hlddc_opt.samples.experiment_path("dc-motor-experiment"))
+    >>> sorted(ts.columns), ts.sampling_time, ts.samples
+    (['t', 'u', 'y'], 0.045, 7000)
+    """
+    if not isinstance(name, str):
+        raise TypeError(f"`name` must be a str, got {type(name).__name__}.")
+    key = _key(name)
+    hits = [e for e in EXPERIMENTS.values() if key in (e.name, _key(e.filename))]
+    if not hits:
+        raise ValueError(
+            f"`name` must be one of {experiment_names()} (a sample experiment), got {name!r}."
+        )
+    return Path(str(resources.files(__name__).joinpath("experiments", hits[0].filename)))
 
 
 def names() -> list[str]:
@@ -156,7 +304,7 @@ def path(name: str) -> Path:
 
 
 def resolve(data: str) -> str:
-    """A ``--data`` value: the path of the sample file for ``sample:NAME``, else `data`.
+    """A ``--data`` (or ``--time-series``) value: the sample file for ``sample:NAME``, else `data`.
 
     Parameters
     ----------
@@ -183,14 +331,16 @@ def resolve(data: str) -> str:
     if not data.startswith("sample:") or Path(data).exists():
         return data
     name = data.removeprefix("sample:")
+    if _key(name) in EXPERIMENTS:
+        return str(experiment_path(name))
     if _key(name) not in SAMPLES:
-        known = ", ".join(f"sample:{n}" for n in names())
+        known = ", ".join(f"sample:{n}" for n in [*names(), *experiment_names()])
         raise ValueError(f"{data}: no such sample data file; known: {known} (hlddc samples).")
     return str(path(name))
 
 
 def listing() -> str:
-    """Each sample's ``sample:NAME``, its path and the command that designs from it.
+    """Each sample's ``sample:NAME``, its path and the commands that use it.
 
     Returns
     -------
@@ -201,7 +351,21 @@ def listing() -> str:
     for s in SAMPLES.values():
         lines.append(f"sample:{s.name}  {path(s.name)}")
         lines.append(f"    {_command(s)}")
+    lines.append("sample experiments (time series):")
+    for e in EXPERIMENTS.values():
+        lines.append(f"sample:{e.name}  {experiment_path(e.name)}")
+        lines.extend(f"    {c}" for c in _experiment_commands(e))
     return "\n".join(lines)
+
+
+def _experiment_commands(e: ExperimentSample) -> list[str]:
+    """The ``hlddc estimate`` and ``hlddc design`` commands of a sample experiment."""
+    out = f"{e.example.replace('-', '_')}_data.csv"
+    return [
+        f"hlddc estimate --time-series sample:{e.name} --periods {e.periods} --out {out}",
+        f'hlddc design --data {out} --reference "{e.reference}" '
+        f"--sampling-time {e.sampling_time:g} --order {e.order}",
+    ]
 
 
 def _command(s: Sample) -> str:

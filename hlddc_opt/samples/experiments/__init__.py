@@ -1,0 +1,1 @@
+"""The sample experiments' time series (data only; see :mod:`hlddc_opt.samples`)."""
