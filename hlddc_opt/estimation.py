@@ -472,15 +472,26 @@ def _hold_factor(theta: NDArray) -> NDArray:
     return np.exp(-1j * theta) / r - 1
 
 
-def _feedthrough_fit(w: NDArray, c0: NDArray, ts: float) -> tuple[float, str, float]:
-    """``P∞`` of one channel from the top of its band: (value, source, top slope)."""
+def _feedthrough_fit(
+    w: NDArray, c0: NDArray, sigma: NDArray, ts: float
+) -> tuple[float, str, float]:
+    """``P∞`` of one channel from the top of its band: (value, source, top slope).
+
+    The top half-decade of the hold-corrected data ``C₀ = P_Ts/R`` is fitted, each line
+    weighted by its standard deviation `sigma`, by ``P∞ (1 + e^{−jθ}/R − 1) + Σ_q c_q
+    (s + a)^{−q}`` (``q = 1, 2, 3``, ``a`` a tenth of the top frequency, real
+    coefficients): the feedthrough as the hold correction leaves it, plus a strictly
+    proper remainder. ``P∞`` is kept when the data do not decay at the top (log-log
+    slope above −0.5) and the fit finds it above four of its standard deviations: a
+    noise floor at the top of the band is not a feedthrough.
+    """
     top = w >= w[-1] / np.sqrt(10.0)
     if top.sum() < 8:
         top = np.zeros(w.size, dtype=bool)
         top[-min(w.size, 8) :] = True
-    wt, ct_ = w[top], c0[top]
+    wt, ct_, st = w[top], c0[top], sigma[top]
     mag = np.abs(ct_)
-    if wt.size < 4 or np.any(mag == 0):
+    if wt.size < 6 or np.any(mag == 0):
         return 0.0, "strictly proper (too few lines at the top of the band to tell)", -1.0
     slope = float(np.polyfit(np.log(wt), np.log(mag), 1)[0])
     if slope < -0.5:
@@ -488,12 +499,23 @@ def _feedthrough_fit(w: NDArray, c0: NDArray, ts: float) -> tuple[float, str, fl
     a = wt[-1] / 10
     s = 1j * wt
     basis = np.stack([1 + _hold_factor(wt * ts), *(1 / (s + a) ** q for q in (1, 2, 3))], axis=1)
-    weight = 1 / mag
+    weight = np.sqrt(2.0) / np.maximum(st, np.finfo(float).eps * mag)  # re, im: σ²/2 each
     lhs = np.vstack([(basis * weight[:, None]).real, (basis * weight[:, None]).imag])
     rhs = np.concatenate([(ct_ * weight).real, (ct_ * weight).imag])
     scale = np.linalg.norm(lhs, axis=0)
-    coef = np.linalg.lstsq(lhs / scale, rhs, rcond=None)[0] / scale
-    return float(coef[0]), "estimated", slope
+    coef, *_ = np.linalg.lstsq(lhs / scale, rhs, rcond=None)
+    cov = np.linalg.pinv((lhs / scale).T @ (lhs / scale))
+    value, spread = coef[0] / scale[0], np.sqrt(max(cov[0, 0], 0.0)) / scale[0]
+    if abs(value) <= 4 * spread:
+        return (
+            0.0,
+            (
+                f"strictly proper (a feedthrough of {value:.3g} ± {spread:.2g} is not "
+                "significant at the top of the band)"
+            ),
+            slope,
+        )
+    return float(value), "estimated", slope
 
 
 def _alias_estimate(w: NDArray, c: NDArray, p_inf: float, ts: float, slope: float) -> NDArray:
@@ -519,6 +541,7 @@ def _to_continuous(
     r = holder(1j * w, ts)
     delay = np.exp(-1j * w * ts)
     c0 = g / r[:, None, None]
+    sigma = np.sqrt(var) / np.abs(r)[:, None, None]
     p_inf = np.zeros((p, m))
     sources = []
     alias = np.zeros((f, p, m))
@@ -526,7 +549,7 @@ def _to_continuous(
     for i in range(p):
         for j in range(m):
             if isinstance(feedthrough, str):
-                value, source, slope = _feedthrough_fit(w, c0[:, i, j], ts)
+                value, source, slope = _feedthrough_fit(w, c0[:, i, j], sigma[:, i, j], ts)
             else:
                 value, source = float(feedthrough[i, j]), "given"
                 top = w >= w[-1] / np.sqrt(10.0)
@@ -620,8 +643,9 @@ def estimate_frequency_data(
         as discrete data with ``sampling_time = Ts``.
     feedthrough : "auto", float or array_like (p, m), optional
         ``P∞ = P(j∞)`` for the hold correction: ``"auto"`` (default) estimates it
-        from the top of the band when the data do not decay there, else 0; a
-        number (0 for a strictly proper plant) when known.
+        from the top of the band when the data do not decay there and the estimate
+        stands out of its noise (four standard deviations), else 0; a number (0 for
+        a strictly proper plant) when known.
     unstable_poles : int, optional
         Declared on the result (an unstable plant, measured in closed loop).
     full_output : bool, optional

@@ -952,13 +952,12 @@ def _delay_model(
     :func:`hlddc_opt.discretize`.
     """
     nx, m = b.shape
-    phi, g0 = zoh_matrices(a, b, (1 - frac) * ts)
+    late, g0 = zoh_matrices(a, b, (1 - frac) * ts)  # e^{A(1−f)Ts}, Γ_0
     if frac > 0:
-        e1, gf = zoh_matrices(a, b, frac * ts)
-        phi = phi @ e1
-        g1 = zoh_matrices(a, b, (1 - frac) * ts)[0] @ gf
+        early, gf = zoh_matrices(a, b, frac * ts)
+        phi, g1 = late @ early, late @ gf
     else:
-        g1 = np.zeros_like(b)
+        phi, g1 = late, np.zeros_like(b)
     if frac == 0 and not np.any(d):
         return phi, g0, c, np.zeros_like(d)
     big_a = np.block([[phi, g1], [np.zeros((m, nx)), np.zeros((m, m))]])
@@ -1070,7 +1069,10 @@ def _sample_record(name: str) -> tuple[NDArray, NDArray, NDArray, list[str]]:
     e = samples.EXPERIMENTS[name]
     ex = getattr(examples, e.example.replace("-", "_"))()
     rng = np.random.default_rng(e.seed)
-    exc = multisine(e.experiment_sampling_time, e.band, lines=e.lines, periods=e.periods, seed=rng)
+    plan = experiment_plan(e.sampling_time, e.band, lines=e.lines, averaged_periods=e.periods - 1)
+    if not np.isclose(plan.experiment_sampling_time, e.experiment_sampling_time, rtol=1e-12):
+        raise ValueError(f"sample {name!r}: its Ts is not that of its plan.")
+    exc = plan.multisine(seed=rng)
     y0 = simulate_zoh(ex.plant, exc.signal, e.experiment_sampling_time)
     y = y0 + e.noise * np.sqrt(np.mean(y0**2)) * rng.standard_normal(y0.size)
     t = np.arange(y.size) * e.experiment_sampling_time

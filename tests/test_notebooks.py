@@ -34,6 +34,7 @@ def test_notebooks_present():
         "01_dc_motor.ipynb",
         "02_flexible_transmission.ipynb",
         "03_sampling_period.ipynb",
+        "04_experiment.ipynb",
     ]
 
 
