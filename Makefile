@@ -46,6 +46,7 @@ bench: $(VENV)/.installed
 	-$(THREADS) $(BIN)/python benchmarks/scale.py
 	-$(THREADS) $(BIN)/python benchmarks/mimo.py --check-paper
 	-$(THREADS) $(BIN)/python benchmarks/mimo_directions.py
+	-$(THREADS) $(BIN)/python benchmarks/experiment.py
 	-$(THREADS) $(BIN)/python benchmarks/import_time.py
 
 clean:

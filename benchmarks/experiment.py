@@ -19,14 +19,18 @@ of the output's RMS, 20 draws per level:
    plant (closed-loop poles of the exact ZOH loop, ``ho.evaluate``; for the delay plant
    ``ho.evaluate(G, M, K z^{−10})``, which is the loop with ``e^{−s}G`` exactly since
    the delay is 10 periods of T), stable in every draw, and the median ISE ratio. At
-   1 %, a diagnostic: the same estimates designed without their ``std``.
+   1 %, diagnostics: the same estimates designed without their ``std``; for the delay
+   plant, a multisine whose amplitudes rise with ω (``amplitudes=``).
 3. **Multisine against chirp + Welch** of the same length and RMS (the chirp a log
    sweep over the same band, Welch's H1 with segments as long as the multisine's
-   period): the median error of each over the band.
+   period; and white noise of the same RMS, Welch): the median error of each, Welch's
+   at its bins nearest the multisine's lines (the same log-spread frequencies).
 4. **A closed-loop experiment** on ``1/((s − 1)(s + 2))`` under a PI at Ts (the
    multisine injected as the reference): the indirect estimate, ``unstable_poles=1``,
    then a design at T = 0.1 with ``M = (a s + 1)/(0.25 s + 1)³``, ``a`` such that the
-   ZOH-sampled ``M_d(e^{T}) = 1`` (DESIGN.md §8), stable on the true plant.
+   ZOH-sampled ``M_d(e^{T}) = 1`` (DESIGN.md §8), started from the PI in place run at T
+   (``design(..., initial=)``), stable on the true plant; the same designs without
+   ``initial=`` as a diagnostic.
 5. **A .mat round trip**: one estimate saved with :func:`scipy.io.savemat`, read back
    by :func:`hlddc_opt.io.read_frequency_data`, designed again: the same controller.
 
@@ -71,7 +75,8 @@ def cases() -> list[dict]:
          "tau": 1.87},
         {"name": "delay e^-s/(s+1)^2", "plant": 1 / (S + 1) ** 2, "delay": DELAY, "T": 0.1,
          "reference": ct.tf(*ct.pade(DELAY, 1)) / (0.7 * S + 1) ** 2, "order": 3,
-         "low": 0.05, "settling": 15.0, "lines": 150, "tau": 1.0},
+         "low": 0.05, "settling": 15.0, "lines": 150, "tau": 1.0,
+         "shaped": lambda w: 1 + w},
         {"name": "lightly damped 1/(s^2+0.1s+1)", "plant": 1 / (S**2 + 0.1 * S + 1),
          "delay": 0.0, "T": 0.1, "reference": 1 / (0.7 * S + 1) ** 2, "order": 4,
          "low": 0.02, "settling": 150.0, "lines": 200, "tau": 20.0},
@@ -105,7 +110,8 @@ def _design(data: ho.FrequencyData, case: dict) -> dict:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            res = ho.design(data, case["reference"], case["T"], order=case["order"])
+            extra = {"initial": case["initial"]} if "initial" in case else {}
+            res = ho.design(data, case["reference"], case["T"], order=case["order"], **extra)
         except (ValueError, RuntimeError, ArithmeticError, np.linalg.LinAlgError) as exc:
             return {"ok": False, "error": f"{type(exc).__name__}: {exc}", "stable": False}
     ev = evaluate(case, res.controller)
@@ -119,6 +125,12 @@ def _design(data: ho.FrequencyData, case: dict) -> dict:
         "num": np.asarray(res.controller.num[0][0], dtype=float),
         "den": np.asarray(res.controller.den[0][0], dtype=float),
     }
+
+
+def _nearest(data: ho.FrequencyData, omega: np.ndarray) -> ho.FrequencyData:
+    """The Welch bins nearest the multisine's lines: the same log-spread frequencies."""
+    idx = np.abs(data.omega[None, :] - omega[:, None]).argmin(axis=1)
+    return data.select(np.unique(idx))
 
 
 def _calibration(errs: list, stds: list) -> tuple[float, np.ndarray]:
@@ -185,10 +197,13 @@ def study(case: dict, draws: int) -> dict:
     chirp = ho.chirp(ts, (case["low"], 5 * np.pi / t), exc.signal.size, rms=exc.rms)
     yc0 = ho.simulate_zoh(case["plant"], chirp.signal, ts, delay=case["delay"])
     rms_c = float(np.sqrt(np.mean(yc0**2)))
+    white = exc.rms * np.random.default_rng(7).standard_normal(exc.signal.size)
+    yr0 = ho.simulate_zoh(case["plant"], white, ts, delay=case["delay"])
+    rms_r = float(np.sqrt(np.mean(yr0**2)))
     nperseg = 2 ** int(np.ceil(np.log2(plan.period_samples)))
     for level in NOISE:
         rng = np.random.default_rng([int(1000 * level), len(case["name"])])
-        errs, stds, designs, c_errs, c_stds, bare = [], [], [], [], [], []
+        errs, stds, designs, c_errs, c_stds, bare, r_errs = [], [], [], [], [], [], []
         mat_check = None
         for k in range(draws):
             yn = y0 + level * rms * rng.standard_normal(y0.size)
@@ -203,9 +218,16 @@ def study(case: dict, draws: int) -> dict:
             yc = yc0 + level * rms_c * rng.standard_normal(yc0.size)
             wel = ho.estimate_frequency_data(chirp.signal, yc, ts, nperseg=nperseg,
                                              band=(case["low"], 5 * np.pi / t))  # fmt: skip
+            wel = _nearest(wel, w)
             tw = true_response(case, wel.omega)
             c_errs.append(np.abs(wel.siso - tw) / np.abs(tw))
             c_stds.append(wel.std)
+            yr = yr0 + level * rms_r * rng.standard_normal(yr0.size)
+            noise = ho.estimate_frequency_data(white, yr, ts, nperseg=nperseg,
+                                               band=(case["low"], 5 * np.pi / t))  # fmt: skip
+            noise = _nearest(noise, w)
+            tr = true_response(case, noise.omega)
+            r_errs.append(np.abs(noise.siso - tr) / np.abs(tr))
         calib, ratio = _calibration(errs, stds)
         c_calib, _ = _calibration(c_errs, c_stds)
         ise = np.array([d["ise"] if d["ok"] else np.inf for d in designs])
@@ -230,6 +252,7 @@ def study(case: dict, draws: int) -> dict:
             "chirp_welch_p90_error": float(np.percentile(c_errs, 90)),
             "chirp_welch_calibration": c_calib,
             "chirp_frequencies": int(c_errs[0].size),
+            "noise_welch_median_error": float(np.median(r_errs)),
             "design_time_median": float(np.median([d.get("time", np.nan) for d in designs])),
             "without_std": None if not bare else {
                 "stable_rate": float(np.mean([d["stable"] for d in bare])),
@@ -247,7 +270,42 @@ def study(case: dict, draws: int) -> dict:
         })  # fmt: skip
         if mat_check is not None:
             out["mat_round_trip"] = mat_check
+    if "shaped" in case:
+        out["shaped"] = shaped_study(case, plan, draws)
     return out
+
+
+def shaped_study(case: dict, plan: ho.ExperimentPlan, draws: int) -> dict:
+    """Diagnostic, 1 %: the multisine's amplitudes rising with ω (``amplitudes=``), an
+    even output signal-to-noise ratio for a plant that rolls off steeply."""
+    t, ts = case["T"], plan.experiment_sampling_time
+    exc = ho.multisine(ts, plan.band, period_samples=plan.period_samples, lines=plan.lines,
+                       periods=plan.periods, amplitudes=case["shaped"], seed=1)  # fmt: skip
+    y0 = ho.simulate_zoh(case["plant"], exc.signal, ts, delay=case["delay"])
+    rms = float(np.sqrt(np.mean(y0**2)))
+    kw = {"periods": plan.periods, "transient": plan.transient_periods, "lines": exc.lines}
+    w = exc.omega
+    exact = _design(ho.FrequencyData(w, true_response(case, w)), case)
+    rng = np.random.default_rng(33)
+    errs, stds, designs = [], [], []
+    for _ in range(draws):
+        data = ho.estimate_frequency_data(
+            exc.signal, y0 + NOISE[0] * rms * rng.standard_normal(y0.size), ts, **kw
+        )
+        errs.append(np.abs(data.siso - true_response(case, w)) / np.abs(true_response(case, w)))
+        stds.append(data.std)
+        designs.append(_design(data, case))
+    rms_std = np.sqrt(np.mean(np.square(stds), 0))
+    at = np.argmin(np.abs(w - 1.3 * np.pi / t))
+    return {
+        "noise": NOISE[0],
+        "calibration": _calibration(errs, stds)[0],
+        "std_at_1.3_nyquist": float(rms_std[at]),
+        "stable_rate": float(np.mean([d["stable"] for d in designs])),
+        "median_ise_ratio": float(
+            np.median([d["ise"] / exact["ise"] for d in designs if d["ok"]])
+        ),
+    }
 
 
 def mat_round_trip(data: ho.FrequencyData, case: dict, first: dict) -> dict:
@@ -284,7 +342,10 @@ def closed_loop(draws: int) -> dict:
     m0, m1 = ct.c2d(1 / den, t, "zoh")(z), ct.c2d(S / den, t, "zoh")(z)
     a = float(np.real((1 - m0) / m1))
     reference = (a * S + 1) / den
-    case = {"plant": plant, "delay": 0.0, "T": t, "reference": reference, "order": 2}
+    # the controller in place, run at T: the start of the refinement (design(initial=))
+    pi_t = ct.c2d(ct.tf([5.0, 1.0], [1.0, 0.0]), t, "tustin")
+    case = {"plant": plant, "delay": 0.0, "T": t, "reference": reference, "order": 2,
+            "initial": pi_t}  # fmt: skip
     plan = ho.experiment_plan(t, (0.05, 5 * np.pi / t), lines=150, averaged_periods=4,
                               settling_time=20.0)  # fmt: skip
     ts = plan.experiment_sampling_time
@@ -301,7 +362,8 @@ def closed_loop(draws: int) -> dict:
     truth = plant(1j * clean.omega)
     exact = _design(ho.FrequencyData(clean.omega, truth, unstable_poles=1), case)
     rng = np.random.default_rng(22)
-    errs, stds, designs = [], [], []
+    errs, stds, designs, bare = [], [], [], []
+    plain = {k: v for k, v in case.items() if k != "initial"}
     for _ in range(draws):
         v = NOISE[0] * rms * rng.standard_normal(r.size)  # output noise, fed back
         un = u0 + ho.simulate_zoh(to_u, -v, ts)
@@ -310,6 +372,7 @@ def closed_loop(draws: int) -> dict:
         errs.append(np.abs(data.siso - truth) / np.abs(truth))
         stds.append(data.std)
         designs.append(_design(data, case))
+        bare.append(_design(data, plain))  # diagnostic: without initial=
     calib, _ = _calibration(errs, stds)
     ise = np.array([d["ise"] if d["ok"] else np.inf for d in designs])
     return {
@@ -326,6 +389,14 @@ def closed_loop(draws: int) -> dict:
         "max_rho": float(max(d.get("rho", np.inf) for d in designs)),
         "median_ise_ratio": float(np.median(ise / exact["ise"])),
         "max_ise_ratio": float(np.max(ise / exact["ise"])),
+        "pi_at_T_stable": bool(
+            np.max(np.abs(ct.feedback(pi_t * ho.discretize(plant, t)).poles())) < 1
+        ),
+        "without_initial": {
+            "failures": sum(not d["ok"] for d in bare),
+            "stable_rate": float(np.mean([d["stable"] for d in bare])),
+            "errors": sorted({d["error"][:120] for d in bare if not d["ok"]}),
+        },
         "rows": [{k: v for k, v in d.items() if k not in ("num", "den")} for d in designs],
     }
 
@@ -333,7 +404,8 @@ def closed_loop(draws: int) -> dict:
 def _table(rows: list[dict]) -> str:
     head = (
         f"{'plant':<30} {'noise':>5} {'err med':>8} {'std med':>8} {'calib':>6} "
-        f"{'stable':>7} {'ISE/ISE0':>8} {'p90':>6} {'max':>6} {'chirp err':>9} {'ch.cal':>6}"
+        f"{'stable':>7} {'ISE/ISE0':>8} {'p90':>6} {'max':>6} {'chirp err':>9} {'ch.cal':>6} "
+        f"{'noise err':>9}"
     )
     lines = [head, "-" * len(head)]
     for r in rows:
@@ -343,7 +415,8 @@ def _table(rows: list[dict]) -> str:
                 f"{c['median_std']:>8.2e} {c['calibration']:>6.2f} "
                 f"{100 * c['stable_rate']:>6.0f}% {c['median_ise_ratio']:>8.3f} "
                 f"{c['p90_ise_ratio']:>6.2f} {c['max_ise_ratio']:>6.2f} "
-                f"{c['chirp_welch_median_error']:>9.2e} {c['chirp_welch_calibration']:>6.2f}"
+                f"{c['chirp_welch_median_error']:>9.2e} {c['chirp_welch_calibration']:>6.2f} "
+                f"{c['noise_welch_median_error']:>9.2e}"
             )
     return "\n".join(lines)
 
@@ -421,7 +494,9 @@ def main(argv: list[str] | None = None) -> int:
         f"error {loop['median_error']:.2e}, "
         f"calibration {loop['calibration']:.2f}; design (order 2, a = {loop['a']:.5f}) stable "
         f"{100 * loop['stable_rate']:.0f} %, max rho {loop['max_rho']:.3f}, median ISE/ISE0 "
-        f"{loop['median_ise_ratio']:.3f} (ISE0 {loop['exact_design']['ise']:.3e})"
+        f"{loop['median_ise_ratio']:.3f} (ISE0 {loop['exact_design']['ise']:.3e}); with "
+        f"initial= the PI at T (stable alone: {loop['pi_at_T_stable']}); without it "
+        f"{loop['without_initial']['failures']} of {len(loop['rows'])} designs fail"
     )
     print("\ndiagnostic, 1 %: the same estimates designed without their std (median ISE/ISE0):")
     for r in rows:
@@ -431,6 +506,16 @@ def main(argv: list[str] | None = None) -> int:
             f"{c['without_std']['median_ise_ratio']:.3f} (stable "
             f"{100 * c['without_std']['stable_rate']:.0f} %)"
         )
+    for r in rows:
+        if "shaped" in r:
+            sh, flat = r["shaped"], r["levels"][0]["per_frequency"]
+            at = np.argmin(np.abs(np.asarray(flat["omega"]) - 1.3 * np.pi / r["T"]))
+            print(
+                f"  {r['name']}, multisine amplitudes 1 + ω: std at 1.3 pi/T "
+                f"{sh['std_at_1.3_nyquist']:.2g} (flat: {flat['rms_std'][at]:.2g}), "
+                f"calibration {sh['calibration']:.2f}, stable {100 * sh['stable_rate']:.0f} %, "
+                f"median ISE/ISE0 {sh['median_ise_ratio']:.3f}"
+            )
     m = next(r for r in rows if r["name"] == "dc-motor")["mat_round_trip"]
     print(f".mat round trip (DC motor, 1 %): same data {m['data_equal']}, same controller "
           f"{m['same_controller']}")  # fmt: skip

@@ -48,11 +48,15 @@ the estimate is corrected to ``P(jω)`` by the hold's response:
 exact for the term ``k = 0`` of the aliasing sum ``P_Ts = Σ_k (P(jω_k) − P∞) R(jω_k)
 + P∞ e^{−jωTs}`` (``ω_k = ω + 2πk/Ts``). The error left is the alias terms
 ``k ≠ 0``: for a plant ``~ s^{−d}`` at high frequency, relatively
-``|Σ_{k≠0} (x/(x + k))^{d+1}|``, ``x = ωTs/(2π)``: at an eighth of the sampling
-frequency 4e-3 for d = 2, 3e-2 for d = 1, about ``(d+1)·2·x^{d+1}`` lower down.
+``|Σ_{k≠0} (x/(x + k))^{d+1}|``, ``x = ωTs/(2π)``, about ``3.3 x²`` for d = 1 and
+``6.5 x⁴`` for d = 2 (for an even d the terms of k and −k cancel to leading order);
+at an eighth of the sampling frequency (the top of the default plan's band)
+5.3e-2 for d = 1 and 1.7e-3 for d = 2, measured on four plants in
+``benchmarks/experiment.py`` (1.7e-3 to 2e-3; 1.7e-2 for the biproper flexible
+transmission, whose remainder ``P − P∞`` rolls off as 1/s).
 :class:`EstimationReport` gives an estimate of it per frequency (``alias_error``,
 from the slope of the data at the top of the band), and ``benchmarks/experiment.py``
-measures it. Sample fast (:func:`hlddc_opt.experiment_plan`) to keep it below the
+checks it. Sample fast (:func:`hlddc_opt.experiment_plan`) to keep it below the
 noise. A biproper plant's feedthrough ``P∞`` enters with half a sample of the
 hold's delay: it is estimated from the top of the band when the data do not decay
 there (``feedthrough="auto"``), or given.
@@ -409,6 +413,13 @@ def _welch(
     if not 16 <= nseg <= n:
         raise ValueError(f"`nperseg` must be between 16 and the record length {n}, got {nseg}.")
     fs = 1.0 / ts
+    # scipy drops the samples after the last whole segment: pad with zeros so that the
+    # segments cover the record to its end (a sweep's last frequencies are there)
+    step = nseg - nseg // 2
+    n_pad = nseg + step * math.ceil((n - nseg) / step)
+    if n_pad > n:
+        u, y, z = (np.concatenate([x, np.zeros((e, n_pad - n, x.shape[2]))], axis=1)
+                   for x in (u, y, z))  # fmt: skip
     acc = {}
     for k in range(e):
         for key, (a, b) in {
@@ -423,7 +434,7 @@ def _welch(
     if band is not None:
         lo, hi = band
         keep &= (w >= lo) & (w <= hi)
-    else:
+    if np.any(keep):
         keep &= szz >= PSD_THRESHOLD * szz[keep].max()
     if not np.any(keep):
         raise ValueError("no Welch frequency bin in `band` carries the excitation.")
@@ -443,7 +454,7 @@ def _welch(
         - 2 * np.real(np.einsum("fii->fi", hs))
         + np.real(np.einsum("fij,fjl,fil->fi", g, s["uu"], g.conj()))
     )
-    n_avg = e * _welch_averages(n, nseg)
+    n_avg = e * _welch_averages(n_pad, nseg)
     svv = np.maximum(svv, 0.0) * (n_avg / max(n_avg - m, 1.0))
     gain = np.real(np.einsum("fqj,fqr,frj->fj", ginv.conj(), s["zz"], ginv))  # (F, m)
     var = svv[:, :, None] * gain[:, None, :] / n_avg
@@ -633,10 +644,12 @@ def estimate_frequency_data(
         variance of its mean.
     nperseg : int, optional
         Welch: the segment length (default: a power of 2 near n/8, about 15
-        half-overlapping segments). The resolution is ``2π/(nperseg Ts)``.
+        half-overlapping segments; the record is padded with zeros to a whole number
+        of segments). The resolution is ``2π/(nperseg Ts)``.
     band : (float, float), optional
-        Welch: keep the bins in this band (rad/s); default: where the instrument's
-        power spectral density is at least :data:`PSD_THRESHOLD` of its maximum.
+        Welch: keep the bins in this band (rad/s); in it, or everywhere by default,
+        those where the instrument's power spectral density is at least
+        :data:`PSD_THRESHOLD` of its maximum.
     kind : {"continuous", "discrete"}, optional
         ``"continuous"`` (default): corrected to ``P(jω)`` by the hold's response;
         ``"discrete"``: the plant under the experiment's hold, ``P_Ts(e^{jωTs})``,

@@ -38,6 +38,7 @@ MIMO frequency response function measurements", IEEE Trans. Instrum. Meas. 55(6)
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -296,26 +297,27 @@ def _log_bins(lo_bin: float, hi_bin: float, count: int) -> NDArray[np.int64]:
     return out
 
 
-def _schroeder_phases(lines: NDArray) -> NDArray:
-    """Schroeder's phases generalised to any increasing set of bins of equal power.
+def _schroeder_phases(lines: NDArray, power: NDArray) -> NDArray:
+    """Schroeder's phases generalised to any increasing set of bins and powers.
 
-    The group delay sweeps the period once, each line getting an equal share of it:
-    ``φ_i = φ_{i−1} − 2π (k_i − k_{i−1}) (i − 1)/F``; for the consecutive bins
-    ``k_i = i`` this is Schroeder's ``−π i (i − 1)/F``.
+    The group delay sweeps the period once, each line getting the share of it of its
+    power ``p_l`` (fractions of the total): ``φ_i = φ_{i−1} − 2π (k_i − k_{i−1})
+    Σ_{l<i} p_l``; for the consecutive bins ``k_i = i`` of equal power this is
+    Schroeder's ``−π i (i − 1)/F``.
     """
-    f = lines.size
-    steps = np.diff(lines, prepend=lines[0]) * np.arange(f) / f
+    before = np.concatenate([[0.0], np.cumsum(power)[:-1]])
+    steps = np.diff(lines, prepend=lines[0]) * before
     return -2 * np.pi * np.cumsum(steps)
 
 
-def _period(amplitude: float, lines: NDArray, phases: NDArray, n: int) -> NDArray:
+def _period(amplitude: float | NDArray, lines: NDArray, phases: NDArray, n: int) -> NDArray:
     """One period of ``Σ A cos(2π k t/L + φ_k)`` from its spectrum (exact on the grid)."""
     spec = np.zeros(n // 2 + 1, dtype=complex)
     spec[lines] = amplitude * n / 2 * np.exp(1j * phases)
     return np.fft.irfft(spec, n)
 
 
-def _clip_phases(amplitude: float, lines: NDArray, phases: NDArray, n: int, iters: int):
+def _clip_phases(amplitude: NDArray, lines: NDArray, phases: NDArray, n: int, iters: int):
     """Van der Ouderaa et al.'s time-frequency swapping: clip, keep the phases, repeat.
 
     The amplitude spectrum is restored exactly after each clip, so every iterate is a
@@ -342,6 +344,7 @@ def multisine(
     lines: int | ArrayLike = 100,
     periods: int = 5,
     rms: float = 1.0,
+    amplitudes: ArrayLike | Callable[[NDArray], ArrayLike] | None = None,
     phases: Literal["random", "schroeder"] = "random",
     crest_iterations: int = 0,
     fold: int | None = None,
@@ -354,7 +357,7 @@ def multisine(
     excited line is a DFT bin k of one period of L samples, so each period holds an
     integer number of cycles of every line and, once the plant's transient has
     decayed, the DFT of a period of input and output is exact at the lines, with
-    no leakage. All lines have the same amplitude ``A = rms·√(2/F)``.
+    no leakage. By default all lines have the same amplitude ``A = rms·√(2/F)``.
 
     Parameters
     ----------
@@ -375,6 +378,12 @@ def multisine(
         transient and averages the other 4).
     rms : float, optional
         RMS value of each input (default 1).
+    amplitudes : array_like or callable, optional
+        Relative amplitudes of the lines (shaped spectra), one per line (after
+        `fold`) or a function of the line frequencies ω (rad/s); scaled so that the
+        RMS is `rms`. A plant that rolls off steeply is best measured with
+        amplitudes that rise with ω where its response falls (Pintelon & Schoukens,
+        ch. 5: the output's signal-to-noise ratio is then more even); default: flat.
     phases : {"random", "schroeder"}, optional
         Independent uniform phases (default), or Schroeder's (generalised to the
         bins chosen: a low crest factor without iterations).
@@ -459,14 +468,31 @@ def multisine(
             )
     if n_fold is not None:
         bins = fold_lines(bins, n, n_fold)
-    amplitude = value * math.sqrt(2.0 / bins.size)
+    if amplitudes is None:
+        shape = np.ones(bins.size)
+    else:
+        raw = amplitudes(bins * dw) if callable(amplitudes) else amplitudes
+        try:
+            shape = np.asarray(raw, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise TypeError("`amplitudes` must be real numbers, one per line.") from None
+        if shape.size != bins.size:
+            raise ValueError(
+                f"`amplitudes` must give one value per line ({bins.size}), got {shape.size}."
+            )
+        if not np.all(np.isfinite(shape)) or np.any(shape <= 0):
+            raise ValueError("`amplitudes` must be positive and finite.")
+    amplitude = value * np.sqrt(2.0) * shape / np.sqrt(np.sum(shape**2))
     rng = _rng(seed)
     base = np.empty((m, bins.size))
     for j in range(m):
         if phases == "random":
             ph = rng.uniform(0, 2 * np.pi, bins.size)
         else:
-            ph = _schroeder_phases(bins) + 2 * np.pi * j / (m * bins.size) * np.arange(bins.size)
+            power = shape**2 / np.sum(shape**2)
+            ph = _schroeder_phases(bins, power) + 2 * np.pi * j / (m * bins.size) * np.arange(
+                bins.size
+            )
         if iters:
             ph = _clip_phases(amplitude, bins, ph, n, iters)
         base[j] = ph

@@ -62,6 +62,22 @@ def test_multisine_seed_and_explicit_bins():
     assert set(np.flatnonzero(spec > 1e-9 * spec.max())) == {3, 5, 7}
 
 
+def test_multisine_shaped_amplitudes():
+    exc = ho.multisine(0.01, (1.0, 100.0), lines=30, periods=1, rms=3.0,
+                       amplitudes=lambda w: 1 + w, phases="schroeder")  # fmt: skip
+    amp = np.abs(np.fft.rfft(exc.signal)[exc.lines])
+    assert_allclose(amp / amp[0], (1 + exc.omega) / (1 + exc.omega[0]), rtol=1e-10)
+    assert_allclose(np.sqrt(np.mean(exc.signal**2)), 3.0, rtol=TOL)
+    given = ho.multisine(0.01, (1.0, 100.0), lines=[2, 5], period_samples=600, periods=1,
+                         amplitudes=[1.0, 2.0])  # fmt: skip
+    spec = np.abs(np.fft.rfft(given.signal))
+    assert spec[5] == pytest.approx(2 * spec[2], rel=1e-12)
+    with pytest.raises(ValueError, match="one value per line"):
+        ho.multisine(0.01, (1.0, 100.0), lines=[2, 5], period_samples=600, amplitudes=[1.0])
+    with pytest.raises(ValueError, match="positive"):
+        ho.multisine(0.01, (1.0, 100.0), lines=[2, 5], period_samples=600, amplitudes=[1, -1])
+
+
 def test_multisine_default_period_reaches_the_bottom_of_the_band():
     exc = ho.multisine(0.045, (0.1, 17.0), lines=60)
     assert 2 * np.pi / (exc.period_samples * 0.045) <= 0.1
