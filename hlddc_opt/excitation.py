@@ -418,8 +418,10 @@ def multisine(
     --------
     >>> import numpy as np, hlddc_opt as ho
     >>> ex = ho.multisine(0.01, (1.0, 100.0), lines=20, periods=2, seed=0)
-    >>> ex.period_samples, ex.signal.shape, ex.lines.size  # bin 1 is below the band
-    (629, (1258,), 19)
+    >>> ex.period_samples, ex.signal.shape  # a period of 6.29 s: its first bin is 0.999 rad/s
+    (629, (1258,))
+    >>> ex.lines[:6].tolist(), ex.lines.size  # 20 asked; the grid is coarser at the bottom
+    ([1, 2, 3, 4, 5, 7], 17)
     >>> spec = np.fft.rfft(ex.signal[: ex.period_samples])  # one period: the lines only
     >>> others = np.delete(np.abs(spec), ex.lines)
     >>> bool(others.max() < 1e-10 * np.abs(spec).max())
