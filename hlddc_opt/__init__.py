@@ -25,6 +25,19 @@ Data
 ``FrequencyData``    frequency-response data: one (p, m, N) layout, validated once
 ``target_grid``      the target grid rule: data frequencies log-spread below 0.95 π/T
 
+Experiments
+-----------
+
+``experiment_plan``            the excitation, sampling and record length for a design at T
+``ExperimentPlan``             that plan, readable, its multisine
+``multisine``                  periodic multisine on the DFT grid (folds, orthogonal MIMO)
+``chirp``                      a swept sine
+``Excitation``                 an excitation signal and its lines
+``simulate_zoh``               exact ZOH samples of a model's response, with delays
+``estimate_frequency_data``    frequency data with a std from input/output records
+``EstimationReport``           how the estimate was made, its hold-correction error
+``discrete_plant_from_fast``   the exact discrete plant at T from data sampled faster
+
 Designs
 -------
 
@@ -127,6 +140,7 @@ Exceptions and warnings
 ``TargetWarning``              the exact target was asked, the data stop below Nyquist
 ``AliasingWarning``            the aliasing sum used values the data lack
 ``TrackingAccuracyWarning``    the tracking prediction is less accurate than asked
+``TransientWarning``           the kept periods of an experiment still show the transient
 
 Modules
 -------
@@ -152,6 +166,16 @@ _NAMES: dict[str, str] = {
     # data
     "FrequencyData": "data",
     "target_grid": "data",
+    # experiments: excitation signals and estimates
+    "estimate_frequency_data": "estimation",
+    "EstimationReport": "estimation",
+    "discrete_plant_from_fast": "estimation",
+    "experiment_plan": "excitation",
+    "ExperimentPlan": "excitation",
+    "Excitation": "excitation",
+    "multisine": "excitation",
+    "chirp": "excitation",
+    "simulate_zoh": "excitation",
     # designs
     "design": "synthesis",
     "DesignResult": "synthesis",
@@ -231,6 +255,7 @@ _NAMES: dict[str, str] = {
     "TargetWarning": "exceptions",
     "AliasingWarning": "exceptions",
     "TrackingAccuracyWarning": "exceptions",
+    "TransientWarning": "exceptions",
 }
 
 #: public subpackages and modules reachable as attributes (``ho.examples.dc_motor()``)
@@ -282,6 +307,11 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
         FrequencyData,
         target_grid,
     )
+    from .estimation import (  # noqa: F401
+        EstimationReport,
+        discrete_plant_from_fast,
+        estimate_frequency_data,
+    )
     from .exceptions import (  # noqa: F401
         AliasingWarning,
         DataFileError,
@@ -294,8 +324,17 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
         RefinementWarning,
         TargetWarning,
         TrackingAccuracyWarning,
+        TransientWarning,
         UnstableLoopWarning,
         UnstablePlantWarning,
+    )
+    from .excitation import (  # noqa: F401
+        Excitation,
+        ExperimentPlan,
+        chirp,
+        experiment_plan,
+        multisine,
+        simulate_zoh,
     )
     from .ideal import (  # noqa: F401
         IntegralAction,

@@ -20,6 +20,7 @@ __all__ = [
     "RefinementWarning",
     "TargetWarning",
     "TrackingAccuracyWarning",
+    "TransientWarning",
     "UnstableLoopWarning",
     "UnstablePlantWarning",
     "warn",
@@ -89,6 +90,11 @@ class TrackingAccuracyWarning(UserWarning):
 class TargetWarning(UserWarning):
     """The exact target was asked but the data stop below Nyquist: the note's
     approximation ``P(jω)R(jω)`` is used instead."""
+
+
+class TransientWarning(UserWarning):
+    """The periods a periodic estimate keeps still show the plant's transient: the
+    first kept period differs from the others by more than the noise explains."""
 
 
 def warn(message: str, category: type[Warning]) -> None:

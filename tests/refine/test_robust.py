@@ -43,7 +43,7 @@ def _closed_loop_radius(plant, controller, T, delay=0.0):
 
 @pytest.fixture(scope="module")
 def designs(dc, family):
-    plants, data = family
+    _plants, data = family
     T = dc.sampling_time
     out = {"nominal": [ho.design(d, dc.reference, T, order=2) for d in data]}
     for method in ("convex", "nonlinear"):
@@ -163,7 +163,7 @@ def test_impossible_bounds_raise_naming_the_bound(dc, family):
 
 
 @pytest.mark.parametrize(
-    "kw, err, match",
+    ("kw", "err", "match"),
     [
         ({"sensitivity_weight": "big"}, TypeError, "sensitivity_weight"),
         ({"control_weight": np.ones(3)}, ValueError, "control_weight"),
