@@ -47,6 +47,7 @@ __all__ = [
     "MAX_GRID",
     "MODULUS_MARGIN",
     "REFINE",
+    "STD_RADIUS",
     "SWEEP_GRID",
     "TARGET_BAND",
     "TRACKING_COVERAGE",
@@ -70,6 +71,9 @@ LOWER_RADIUS = 0.5
 #: bounds the peak sensitivity; 0.5 is the classical 6 dB)
 MODULUS_MARGIN = 0.5
 
+#: ``k`` of the uncertainty disc ``k · std · |P_d|`` the loop conditions hold on
+STD_RADIUS = 2.0
+
 #: the refinement options' defaults (:class:`hlddc_opt.refine.RefineOptions`); the
 #: objective and the weight are chosen by the design context (module docs), these are
 #: what a bare :func:`hlddc_opt.refine.refine` uses
@@ -91,5 +95,6 @@ REFINE = {
     "sensitivity_weight": None,
     "control_weight": None,
     "complementary_weight": None,
+    "std_radius": STD_RADIUS,
     "delay_margin": None,
 }

@@ -97,6 +97,13 @@ class RefineOptions:
     complementary_weight : control.LTI, callable or array, optional
         ``W3``: ``|W3 T| <= 1`` (``T = P_d K/(1 + P_d K)``: robustness to a
         multiplicative uncertainty of size ``1/|W3|``) [None].
+    std_radius : float
+        ``k`` of the data's uncertainty disc: with a ``std`` in the plant data, the loop
+        condition, the modulus margin and the bounds hold for every response within
+        ``k · std · |P_d|`` of the design's at each loop frequency (a robust Nyquist
+        condition, SISO); ``k = 2`` leaves a response outside with probability
+        ``e^{−4} ≈ 1.8 %`` per frequency for a complex Gaussian error; 0: the nominal
+        response only [2.0].
     delay_margin : float, optional
         The loop stays stable with an extra input delay up to this many seconds (an
         uncertainty on ``T``, from the delayed aliasing sum of the data) [None].
@@ -124,6 +131,7 @@ class RefineOptions:
     sensitivity_weight: Any = field(default=None, compare=False)
     control_weight: Any = field(default=None, compare=False)
     complementary_weight: Any = field(default=None, compare=False)
+    std_radius: float | None = None
     delay_margin: float | None = None
 
     def __post_init__(self) -> None:
@@ -255,6 +263,9 @@ def _check(given: dict[str, Any]) -> None:
                 f"`{name}` must be a nonnegative number, a python-control LTI, a callable of "
                 f"omega or an array on the loop grid, got {w!r}."
             )
+    k = given.get("std_radius", 0.0)
+    if not (_is_real(k) and 0 <= k < 100):
+        raise ValueError(f"`std_radius` must be a number in [0, 100), got {k!r}.")
     tau = given.get("delay_margin")
     if tau is not None and not (_is_real(tau) and tau > 0):
         raise ValueError(f"`delay_margin` must be a positive number of seconds, got {tau!r}.")

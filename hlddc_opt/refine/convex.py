@@ -50,6 +50,8 @@ SEPARATION = 1e-3  # of the basis poles
 #: weight of the mean objective under the worst-case epigraph (a tilt that keeps the
 #: minimiser unique; the worst case itself moves by about this fraction)
 WORST_TILT = 1e-4
+#: the split of the margin and the uncertainty in one cone stays in [THETA, 1 − THETA]
+THETA = 0.05
 
 
 def _separate(real: list[float]) -> list[float]:
@@ -184,11 +186,15 @@ class _Layout:
 class _LoopRows:
     """One plant's loop condition at its points: ``Re{Ĉ(σ + P h)} = G x + g0`` must exceed
     ``ε/|C|`` and each weighted norm ``w |X x + x0|`` (a second-order cone per point and
-    norm: the margin on ``σ``, the bounds on ``σ``, ``h`` and ``P h``)."""
+    norm: on ``σ`` the margin and the sensitivity bound, on ``h`` the control and
+    complementary bounds and the data's uncertainty); `relaxable` norms get the slack of
+    the feasibility phase, the others (the loop condition itself) do not."""
 
     G: NDArray
     h: NDArray
-    norms: list = field(default_factory=list)  # (w, Xr, xr0, Xi, xi0)
+    #: (terms, relaxable): ``Re − ε >= ‖(w X x + w x0 for each term)‖``, a term
+    #: ``(w, Xr, xr0, Xi, xi0)``; relaxable None: imposed only in the feasibility phase
+    norms: list = field(default_factory=list)
 
 
 def _qp(
@@ -208,34 +214,38 @@ def _qp(
 
     The objective is the stacked least squares of the plants' rows (their mean, or the
     one plant's); `worst`: the epigraph ``min t² + λ‖y − c‖²`` with ``‖r_ℓ(y)‖ <= t`` for
-    every plant (``λ`` = :data:`WORST_TILT`, which keeps the minimiser unique).
+    every plant (``λ`` = :data:`WORST_TILT`, which keeps the minimiser unique), each
+    through the QR factor of its rows (a cone of the parameters' size).
 
     `relax`: the feasibility phase of hard bounds (:func:`.iterations.find_feasible`):
-    ``min s + λ‖y − c‖²`` with the cones relaxed by ``s >= 0`` (in the normalised rows)
-    and the plain loop condition ``Re{Ĉ(σ + P h)} >= ε/|C|`` kept, so that every
-    solution still stabilises the loop and ``s = 0`` meets the bounds.
+    ``min s + λ‖y − c‖²`` with the relaxable cones relaxed by ``s >= 0`` (in the
+    normalised rows) and the loop condition kept, so that every solution still
+    stabilises the loop and ``s = 0`` meets the bounds.
     """
     A = np.vstack([a for a, _ in objective])
     b = np.concatenate([c for _, c in objective])
     white = Whitening(A, b, x_ref)
     nx = A.shape[1]
+    prog = ConicProgram(nx + int(relax or worst))  # y, then s (relaxed) or t (worst)
     if relax:
-        prog = ConicProgram(nx + 1)  # y, then s
         prog.least_squares(white.c, weight=WORST_TILT)
-        prog.linear(np.concatenate([np.zeros(nx), [1.0]]))
+        prog.linear(np.eye(1, nx + 1, nx)[0])
         prog.nonneg(np.eye(1, nx + 1, nx), np.zeros(1))
     elif not worst:
-        prog = ConicProgram(nx)
         prog.least_squares(white.c)
     else:
-        prog = ConicProgram(nx + 1)  # y, then t
         prog.least_squares(white.c, weight=WORST_TILT)
         prog.least_squares(np.zeros(1), start=nx)
         for a, c in objective:
-            G = np.zeros((1 + a.shape[0], nx + 1))
+            # ‖a_y y − c‖ <= t through the QR factor of a_y: ‖R y − Qᵀc‖² + e² with e the
+            # part of c outside the range (a cone of nx + 2, not of the rows' number)
+            q, r = np.linalg.qr(white.to_y(a))
+            d = q.T @ c
+            e = np.sqrt(max(float(c @ c - d @ d), 0.0))
+            G = np.zeros((nx + 2, nx + 1))
             G[0, nx] = 1.0
-            G[1:, :nx] = white.to_y(a)
-            prog.soc(G, np.concatenate([[0.0], c]), 1 + a.shape[0])
+            G[1 : nx + 1, :nx] = r
+            prog.soc(G, np.concatenate([[0.0], d, [-e]]), nx + 2)
     pad = prog.n - nx
 
     def padded(G: NDArray, slack: float = 0.0) -> NDArray:
@@ -253,15 +263,22 @@ def _qp(
         Gy = white.to_y(loop.G)
         nrm = np.linalg.norm(Gy, axis=1)
         nrm[nrm == 0] = 1.0
-        if relax:
+        if relax and all(n[1] for n in loop.norms):  # the plain loop condition, kept
             prog.nonneg(padded(Gy / nrm[:, None]), loop.h / nrm, lazy=True)
-        for w, Xr, xr0, Xi, xi0 in loop.norms:
-            k = (w / nrm)[:, None]
-            # (G y − h (+ s), k (Xr y + xr0), k (Xi y + xi0)) in the cone of dimension 3
-            first = padded(Gy / nrm[:, None], 1.0 if relax else 0.0)
-            G = np.stack([first, padded(k * white.to_y(Xr)), padded(k * white.to_y(Xi))], axis=1)
-            h = np.stack([loop.h / nrm, -k[:, 0] * xr0, -k[:, 0] * xi0], axis=1)
-            prog.soc(G.reshape(-1, prog.n), h.ravel(), 3, lazy=True)
+        for terms, relaxable in loop.norms:
+            if relaxable is None:  # only in the feasibility phase
+                if not relax:
+                    continue
+                relaxable = False
+            # (G y − h (+ s), k (Xr y + xr0), k (Xi y + xi0), ...) in a second-order cone
+            gs = [padded(Gy / nrm[:, None], 1.0 if relax and relaxable else 0.0)]
+            hs = [loop.h / nrm]
+            for w, Xr, xr0, Xi, xi0 in terms:
+                k = (w / nrm)[:, None]
+                gs += [padded(k * white.to_y(Xr)), padded(k * white.to_y(Xi))]
+                hs += [-k[:, 0] * xr0, -k[:, 0] * xi0]
+            G, h = np.stack(gs, axis=1), np.stack(hs, axis=1)
+            prog.soc(G.reshape(-1, prog.n), h.ravel(), len(gs), lazy=True)
     return prog, white
 
 
@@ -309,7 +326,20 @@ def _loop_rows(
     Loop condition: ``Re{C (σ + P h)} >= ε`` with ``C = Π(1 − c_k/z)(1 − 1/z)^f / φ̃_c``,
     and the modulus margin ``|1 + K P| = |σ + P h|/|σ| >= m`` through its convex inner
     approximation ``Re{Ĉ (σ + P h)} >= m |σ|`` (``Ĉ = C/|C|``, Cauchy–Schwarz); the
-    bounds of :class:`~.problem.LoopBounds` the same way.
+    bounds of :class:`~.problem.LoopBounds` the same way: ``|W2 K S| <= 1`` as
+    ``Re >= |W2| |h|``, ``|W3 T| <= 1`` as ``Re >= |W3 P| |h|``.
+
+    With an uncertainty radius ``r`` (``|δ| <= r`` around ``P``): ``|σ + (P + δ) h| >=
+    |σ + P h| − r |h|`` and ``|(P + δ) h| <= (|P| + r) |h|``, so the loop condition
+    becomes ``Re − ε >= r |h|``, the bounds on ``h`` gain ``r`` (``(|W2| + r)``,
+    ``(|W3| |P| + (1 + |W3|) r)``) and the margin ``Re − ε >= m |σ| + r |h|``, a sum of
+    two norms, imposed as the one cone ``Re − ε >= ‖(m σ/√θ, r h/√(1 − θ))‖``
+    (Cauchy–Schwarz) with ``θ = m/(m + r |K_c|)`` from the central: exact at the
+    central, sufficient everywhere, the robust margin verified a posteriori on the whole
+    grid. (Two cones with a fixed split, ``Re − ε >= (m/θ)|σ|`` and ``>= (r/(1 − θ))|h|``,
+    pinned the gain to the central's: on the load family at 5 % noise the worst ISE was
+    0.48 against 1.45e-2; an auxiliary variable ``u >= |h|`` per point is exact but took
+    Clarabel 8× longer.)
     """
     wl = problem.loop_points(stride)
     zl = np.exp(1j * wl * problem.sampling_time)
@@ -325,20 +355,38 @@ def _loop_rows(
     Phil = basis.values(zl)
     M = np.hstack([(Ch * pd)[:, None] * Hl, Ch[:, None] * Phil])
     Sg = np.hstack([np.zeros((zl.size, lay.n_h)), Phil])  # σ − 1
-    rows = _LoopRows(M.real, EPS_LOOP / np.abs(C) - Ch.real)
     n = zl.size
+    Hx = np.hstack([Hl, np.zeros((n, lay.n))])  # h
+    rows = _LoopRows(M.real, EPS_LOOP / np.abs(C) - Ch.real)
     bounds = problem.bounds
+    r = np.zeros(n) if problem.loop_radius is None else problem.loop_radius[::stride]
     w_sigma = np.full(n, margin)
     if bounds is not None and bounds.sensitivity is not None:
         w_sigma = np.maximum(w_sigma, bounds.sensitivity[::stride])
-    rows.norms.append((w_sigma, Sg.real, np.ones(n), Sg.imag, np.zeros(n)))
+    sigma = (w_sigma, Sg.real, np.ones(n), Sg.imag, np.zeros(n))
+    zero = np.zeros(n)
+    w_h = zero
     if bounds is not None and bounds.control is not None:
-        Hx = np.hstack([Hl, np.zeros((n, lay.n))])  # h
-        rows.norms.append((bounds.control[::stride], Hx.real, np.zeros(n), Hx.imag, np.zeros(n)))
+        w_h = np.maximum(w_h, bounds.control[::stride] + r)
     if bounds is not None and bounds.complementary is not None:
-        Px = np.hstack([pd[:, None] * Hl, np.zeros((n, lay.n))])  # P h
-        w = bounds.complementary[::stride]
-        rows.norms.append((w, Px.real, np.zeros(n), Px.imag, np.zeros(n)))
+        w3 = bounds.complementary[::stride]
+        w_h = np.maximum(w_h, w3 * np.abs(pd) + (1 + w3) * r)
+    if np.any(r > 0):
+        # m|σ| + r|h| <= ‖(m σ/√θ, r h/√(1 − θ))‖ for θ in (0, 1), equal where
+        # θ = m|σ|/(m|σ| + r|h|): θ from the central, within [THETA, 1 − THETA]
+        kc = np.abs(problem.response(central, wl))
+        theta = np.clip(w_sigma / np.maximum(w_sigma + r * kc, 1e-300), THETA, 1 - THETA)
+        both = (
+            (w_sigma / np.sqrt(theta), *sigma[1:]),
+            (r / np.sqrt(1 - theta), Hx.real, zero, Hx.imag, zero),
+        )
+        rows.norms.append((both, True))
+        # the robust loop condition alone, kept in the feasibility phase
+        rows.norms.append((((r, Hx.real, zero, Hx.imag, zero),), None))
+    else:
+        rows.norms.append(((sigma,), True))
+    if np.any(w_h > 0):
+        rows.norms.append((((w_h, Hx.real, zero, Hx.imag, zero),), True))
     return rows
 
 

@@ -159,7 +159,8 @@ def _run_nonlinear(setup: Any, conv: Any, best: ct.LTI, j_best: float) -> tuple:
     ok = problem.poles_ok(k_nl)[0]
     if ok and setup.loop_on:
         chk_nl = problem.loop_ok(k_nl)
-        ok = chk_nl.winding_stable and chk_nl.modulus_margin >= conv.margin_floor
+        margin = problem.checked_margin(k_nl, chk_nl) if chk_nl.winding_stable else 0.0
+        ok = chk_nl.winding_stable and margin >= conv.margin_floor and margin > 0
         worst = problem.worst_bound(k_nl) if ok else None
         ok = ok and (worst is None or worst[1].value <= BOUND_TOL)
     j_nl = problem.objective_of(k_nl)
@@ -192,6 +193,13 @@ def _guarantees(setup: Any, sys: ct.StateSpace, chk: LoopCheck | None, conv: Any
         )
     else:
         out["loop"] = "approximate: " + "; ".join(problem.loop_reasons)
+    robust = problem.robust_margin(sys) if setup.loop_on else None
+    if robust is not None:
+        out["uncertainty"] = (
+            "loop condition, margin and bounds imposed for every response within "
+            f"{setup.options.std_radius:g}·std of the data at the condition points; the worst "
+            f"margin over those responses on the whole loop grid is {robust:.3g}"
+        )
     if setup.loop_on:
         p_u = problem.plant_unstable
         out["plant"] = (
@@ -212,7 +220,7 @@ def _margin_met(problem: Any, k: ct.LTI, opts: RefineOptions, loop_on: bool) -> 
     if not (hard and loop_on):
         return True
     parts = getattr(problem, "parts", (problem,))
-    return all(p.loop_ok(k).modulus_margin >= m / BOUND_TOL for p in parts)
+    return all(p.checked_margin(k, p.loop_ok(k)) >= m / BOUND_TOL for p in parts)
 
 
 def _hard_bounds_met(
@@ -231,11 +239,14 @@ def _hard_bounds_met(
                 f"plant {i}: {b.value:.4g} at {b.omega:.4g} rad/s."
             )
     m, hard = _margin(opts)
-    for i, chk in enumerate(checks):
-        if hard and chk is not None and chk.modulus_margin < m / BOUND_TOL:
+    parts = getattr(problem, "parts", (problem,))
+    for i, (part, chk) in enumerate(zip(parts, checks, strict=False)):
+        margin = None if chk is None else part.checked_margin(sys, chk)
+        if hard and margin is not None and margin < m / BOUND_TOL:
             raise RefinementError(
                 f"the refined controller does not meet modulus_margin={m:g} on plant {i}: "
-                f"min |1 + P_d K| = {chk.modulus_margin:.4g} on the loop grid."
+                f"min |1 + P_d K| = {margin:.4g} on the loop grid (less r|K| within the "
+                "data's uncertainty discs when they have a std)."
             )
     return bound
 

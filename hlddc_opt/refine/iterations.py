@@ -192,11 +192,18 @@ class Iterations:
         chk = self.problem.loop_ok(k) if ok_p else None
         # stable, and the margin held between the condition points too (5 % slack; the
         # user's margin and the hard bounds within BOUND_TOL) on the whole loop grid
-        ok_l = chk is None or (chk.winding_stable and chk.modulus_margin >= self.margin_floor)
+        ok_l = chk is None or (
+            chk.winding_stable and self._margin_held(self.problem.checked_margin(k, chk))
+        )
         if ok_p and ok_l:
             worst = self.problem.worst_bound(k)
             ok_l = worst is None or worst[1].value <= BOUND_TOL
         return k, ok_p, ok_p and ok_l, roots
+
+    def _margin_held(self, margin: float) -> bool:
+        """The margin on the whole grid is at the floor (and positive: with an uncertainty
+        radius, every response in the discs stays off −1)."""
+        return margin >= self.margin_floor and margin > 0
 
     @property
     def margin_floor(self) -> float:
@@ -207,8 +214,10 @@ class Iterations:
     def hard(self) -> bool:
         """Whether the run carries hard bounds or the user's margin (which a feasibility
         phase may reach when no central meets them)."""
+        parts = getattr(self.problem, "parts", (self.problem,))
         return self.hard_margin or any(
-            getattr(p, "bounds", None) for p in getattr(self.problem, "parts", (self.problem,))
+            getattr(p, "bounds", None) or getattr(p, "loop_radius", None) is not None
+            for p in parts
         )
 
     def repair(self, ok_poles: bool, roots: NDArray) -> str | None:
@@ -361,8 +370,11 @@ def _excess(it: Iterations, k: ct.LTI) -> float:
     margin over the loop's (1 when both hold)."""
     worst = it.problem.worst_bound(k)
     out = worst[1].value if worst is not None else 0.0
-    if it.hard_margin:
-        out = max(out, it.margin / max(it.problem.loop_ok(k).modulus_margin, 1e-300))
+    chk = it.problem.loop_ok(k)
+    if it.hard_margin or it.problem.robust_margin(k) is not None:
+        margin = it.problem.checked_margin(k, chk)
+        floor = it.margin if it.hard_margin else 0.0
+        out = max(out, floor / margin if margin > 0 else np.inf)
     return out
 
 
@@ -377,8 +389,14 @@ def _infeasible_message(it: Iterations, closest: tuple | None, why: str) -> str:
         i, b = worst
         parts.append(f"{b.what} <= 1 is {b.value:.4g} at {b.omega:.4g} rad/s on plant {i}")
     if it.hard_margin:
-        mm = it.problem.loop_ok(k).modulus_margin
+        mm = it.problem.checked_margin(k, it.problem.loop_ok(k))
         parts.append(f"the modulus margin {it.margin:g} asked for is {mm:.4g}")
+    robust = it.problem.robust_margin(k)
+    if robust is not None and robust <= 0:
+        parts.append(
+            "a response within the data's uncertainty discs (std_radius) reaches −1: "
+            f"min(|1 + P_d K| − r|K|) = {robust:.4g}"
+        )
     return (
         f"{head} ({why}); the closest controller found: "
         + "; ".join(parts)

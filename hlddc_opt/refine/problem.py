@@ -345,16 +345,35 @@ class ProblemBase:
             return self.loop_plant.siso[::stride]
         return np.moveaxis(self.loop_plant.response[:, :, ::stride], -1, 0)
 
+    def robust_margin(self, controller: ct.LTI) -> float | None:
+        """``min (|1 + P_d K| − r |K|)`` on the whole loop grid: the modulus margin of the
+        worst response within the data's uncertainty disc (``loop_radius``); None
+        without it. Positive: every response in the discs is stabilised (the nominal
+        loop being stable), the count cannot change inside them."""
+        radius = getattr(self, "loop_radius", None)
+        if radius is None or self.loop_plant is None:
+            return None
+        k = discrete_response(controller, self.loop_plant.omega)[0, 0]
+        return float(np.min(np.abs(1 + self.loop_plant.siso * k) - radius * np.abs(k)))
+
+    def checked_margin(self, controller: ct.LTI, check: LoopCheck) -> float:
+        """The margin an iterate is judged on: the robust one with an uncertainty radius
+        (:meth:`robust_margin`), else the loop check's modulus margin."""
+        robust = self.robust_margin(controller)
+        return check.modulus_margin if robust is None else min(robust, check.modulus_margin)
+
     def margin_of(self, controller: ct.LTI, stride: int) -> float:
-        """``min σ_min(I + P_d K)`` (SISO ``min |1 + P_d K|``) on the loop condition's
-        points; 0 without loop data."""
+        """``min σ_min(I + P_d K)`` (SISO ``min |1 + P_d K|``, less ``r |K|`` with an
+        uncertainty radius) on the loop condition's points; 0 without loop data."""
         pts = self.loop_points(stride)
         if pts is None:
             return 0.0
         k = self.response(controller, pts)
         pd = self.loop_values(stride)
         if self.loop_plant.issiso:
-            return float(np.min(np.abs(1 + pd * k)))
+            radius = getattr(self, "loop_radius", None)
+            r = 0.0 if radius is None else radius[::stride]
+            return float(np.min(np.abs(1 + pd * k) - r * np.abs(k)))
         rd = np.eye(k.shape[1]) + pd @ k
         return float(np.min(np.linalg.svd(rd, compute_uv=False)[:, -1]))
 
@@ -434,6 +453,9 @@ class Problem(ProblemBase):
         one is built from `plant_grid`, `reference_grid` and `weights` when omitted.
     bounds : LoopBounds, optional
         Hard bounds on the loop (weights on the loop grid).
+    loop_radius : ndarray, optional
+        ``r = k · std · |P_d|`` on the loop grid: the loop condition, the margin and the
+        bounds hold for every ``P_d + δ``, ``|δ| <= r`` (None: the nominal response).
     """
 
     target: FrequencyData
@@ -451,6 +473,7 @@ class Problem(ProblemBase):
     n_pole: int = 256
     loop_terms: LoopTerms | None = None
     bounds: LoopBounds | None = None
+    loop_radius: NDArray | None = None
     # derived: the objective's grid and its evaluation matrices
     omega: NDArray = field(init=False, repr=False)
     z: NDArray = field(init=False, repr=False)
@@ -570,8 +593,16 @@ def check_bounds(problem: Problem, controller: ct.LTI) -> BoundCheck | None:
         return None
     k = discrete_response(controller, pd.omega)[0, 0]
     p = pd.siso
-    s = 1.0 / (1.0 + p * k)
-    maps = {"sensitivity": s, "control": k * s, "complementary": p * k * s}
+    r = problem.loop_radius if problem.loop_radius is not None else np.zeros(p.size)
+    # the worst response within the disc: |1 + P K| >= |1 + P_d K| − r |K|
+    den = np.abs(1.0 + p * k) - r * np.abs(k)
+    with np.errstate(divide="ignore"):
+        inv = np.where(den > 0, 1.0 / np.maximum(den, 1e-300), np.inf)
+    maps = {
+        "sensitivity": inv,
+        "control": np.abs(k) * inv,
+        "complementary": (np.abs(p * k) + r * np.abs(k)) * inv,
+    }
     worst = None
     for key, _, _ in BOUNDS:
         w = getattr(bounds, key)
@@ -635,6 +666,15 @@ class PlantSet(ProblemBase):
             return None
         bad = [c for c in checks if not c.winding_stable]
         return bad[0] if bad else min(checks, key=lambda c: c.modulus_margin)
+
+    def checked_margin(self, controller: ct.LTI, check: LoopCheck) -> float:
+        """The smallest margin an iterate is judged on, over the plants."""
+        return min(p.checked_margin(controller, p.loop_ok(controller)) for p in self.parts)
+
+    def robust_margin(self, controller: ct.LTI) -> float | None:
+        """The smallest robust margin over the plants (None: no plant has a radius)."""
+        ms = [m for m in (p.robust_margin(controller) for p in self.parts) if m is not None]
+        return min(ms) if ms else None
 
     def margin_of(self, controller: ct.LTI, stride: int) -> float:
         """The smallest margin over the plants."""

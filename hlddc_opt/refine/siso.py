@@ -44,6 +44,18 @@ def _tracking_terms(
     )
 
 
+def _loop_radius(plant: PlantContext, options, pd) -> np.ndarray | None:
+    """``r = k · std · |P_d|`` on the loop grid, the measured data's ``std`` interpolated
+    in log frequency (clamped at the ends); None without a std or with ``k = 0``."""
+    std = plant.measured.std if plant.measured is not None else None
+    k = float(options.std_radius)
+    if std is None or k <= 0:
+        return None
+    w = plant.measured.omega
+    s = np.interp(np.log(pd.omega), np.log(w), std)
+    return k * s * np.abs(pd.siso)
+
+
 class SisoRefinement(Backend):
     """A SISO refinement: structure, problem, centrals, convex and nonlinear steps
     (the parameters of :class:`.backend.Backend`)."""
@@ -81,6 +93,7 @@ class SisoRefinement(Backend):
             plant_unstable=plant.unstable_poles,
             plant_integrators=plant.integrators,
             bounds=bounds,
+            loop_radius=_loop_radius(plant, options, pd) if loop_on else None,
         )
 
     def low_gain(self) -> Callable[[], ct.LTI] | None:

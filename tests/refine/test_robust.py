@@ -184,3 +184,18 @@ def test_several_data_sets_must_share_the_shape(dc, family):
     mimo = ho.FrequencyData(data[0].omega, np.ones((2, 2, data[0].nfreq)) + 0j)
     with pytest.raises((ValueError, ho.MIMONotImplementedError)):
         ho.design([data[0], mimo], dc.reference, dc.sampling_time, order=2)
+
+
+def test_the_data_uncertainty_disc_keeps_the_margin_on_the_true_plant(dc):
+    T = dc.sampling_time
+    base = dc.measured_data(600)
+    rng = np.random.default_rng(3)
+    n = (rng.standard_normal(base.nfreq) + 1j * rng.standard_normal(base.nfreq)) / np.sqrt(2)
+    data = ho.FrequencyData(base.omega, base.siso * (1 + 0.05 * n), std=0.05)
+    r = ho.design(data, dc.reference, T, order=2, modulus_margin=0.8, std_radius=2.0)
+    assert "2·std" in r.refinement.guarantees["uncertainty"]
+    s, _, _ = _dense_maps(dc.plant, r.controller, T)
+    assert 1 / np.max(np.abs(s)) >= 0.8 / 1.01  # on the true plant, not only the data
+    # the robust margin reported is below the nominal one: the discs were imposed
+    robust = float(r.refinement.guarantees["uncertainty"].rsplit(" ", 1)[-1])
+    assert 0 < robust < r.loop_check.modulus_margin
