@@ -63,7 +63,7 @@ from .interpolation import DEFAULT_TOL, Loewner, LoewnerFit
 from .realization import state_space_response
 from .vectfit import RationalFit, _split_poles, fit_residues, varpro_fit, vector_fit
 
-__all__ = ["AdaptiveFit", "adaptive_fit", "loewner"]
+__all__ = ["AdaptiveFit", "adaptive_fit", "exact_fit", "loewner"]
 
 #: the held-out error an interpolant must reach on exact data
 DEFAULT_RTOL = 1e-9
@@ -507,6 +507,113 @@ def adaptive_fit(
         removed_poles=removed,
         validation_error=chosen.chi,
         history=history,
+    )
+
+
+#: :func:`exact_fit`: points of the subset fitted, largest order tried, the subset's
+#: weighted RMS residual at which the order scan stops, and the largest relative error
+#: on the held-out points for the data to count as exact
+EXACT_POINTS, EXACT_MAX_ORDER, EXACT_CHI, EXACT_HELD_OUT = 100, 20, 1e-7, 1e-6
+
+
+def exact_fit(target: FrequencyData) -> AdaptiveFit | None:
+    """A rational fit of noise-free rational data, made cheaply; None for other data.
+
+    Vector fitting (relative weights, poles spread over the band, orders 1, 2, ...,
+    a variable-projection polish when it stalls below ``10⁻⁴``) on
+    :data:`EXACT_POINTS` points spread over the data stops at the first order whose
+    residual there is below :data:`EXACT_CHI`; the data are exact when that model
+    also reproduces every other point to :data:`EXACT_HELD_OUT` (relative), which
+    noise of any level above it cannot do with ``2r + 1`` parameters on 100 points.
+    The order scan gives up after :data:`EXACT_MAX_ORDER` orders or three orders
+    without halving the residual (the plateau of noise, or of a model the data do
+    not follow, such as a delay). The residues of the model returned are refitted on
+    every point, as :func:`adaptive_fit` does.
+
+    This is the cheap first test of :func:`hlddc_opt.denoise.denoise` (on exact data
+    :func:`adaptive_fit` polishes every order with vector fitting and variable
+    projection, 10–20 times the cost: its interpolation points stop improving where
+    the data span many decades of magnitude).
+
+    Parameters
+    ----------
+    target : FrequencyData
+        Continuous SISO data with at least ``2 EXACT_POINTS`` frequencies.
+
+    Returns
+    -------
+    AdaptiveFit or None
+        The fit (``support``: the subset's indices; ``residuals``: the subset's
+        ``χ`` by order; ``noise_level`` and ``validation_error``: the weighted RMS
+        residual on every point; no pencil, so the singular values are empty), or
+        None when the data are not exact or too short.
+
+    Examples
+    --------
+    >>> import numpy as np, control as ct, hlddc_opt as ho
+    >>> from hlddc_opt.adaptive import exact_fit
+    >>> w = np.logspace(-2, 3, 1000)
+    >>> fit = exact_fit(ho.FrequencyData.from_model(ct.tf([1, 3], [1, 2, 5]), w))
+    >>> fit.order, bool(fit.noise_level < 1e-12)
+    (2, True)
+    >>> rng = np.random.default_rng(0)
+    >>> noisy = ct.tf([1, 3], [1, 2, 5])(1j * w) * (1 + 1e-3 * rng.standard_normal(1000))
+    >>> exact_fit(ho.FrequencyData(w, noisy)) is None
+    True
+    """
+    target = as_frequency_data(target, "target", continuous=True)
+    if not target.issiso:
+        raise ValueError("exact_fit() handles SISO data.")
+    n = target.nfreq
+    if n < 2 * EXACT_POINTS or target.std is not None:
+        return None
+    x, scale = _points(target)
+    h = target.siso
+    w = _weights(target, None)
+    sub = np.unique(np.round(np.linspace(0, n - 1, EXACT_POINTS)).astype(int))
+    xs, hs, ws = x[sub], h[sub], w[sub]
+    chis: list[float] = []
+    fit = None
+    for r in range(1, EXACT_MAX_ORDER + 1):
+        trial = vector_fit(xs, hs, ws, _spread_poles(xs, r, False), n_iter=6)
+        if EXACT_CHI < trial.chi < 1e-4:  # close: a repeated pole converges slowly
+            polished = varpro_fit(xs, hs, ws, trial.poles, max_nfev=20 * (r + 1))
+            trial = polished if polished.chi < trial.chi else trial
+        chis.append(trial.chi)
+        if trial.chi <= EXACT_CHI:
+            fit = trial
+            break
+        if r >= 4 and min(chis[-3:]) > 0.5 * min(chis[:-3]):
+            return None
+    if fit is None:
+        return None
+    held = np.setdiff1d(np.arange(n), sub)
+    if not np.max(np.abs(fit(x[held]) - h[held]) * w[held]) <= EXACT_HELD_OUT:
+        return None
+    chosen = fit_residues(x, h, w, fit.poles)
+    sys = _to_state_space(chosen, target, scale)
+    d_rank = int(chosen.d[0, 0] != 0)
+    loewner_fit = LoewnerFit(
+        system=sys,
+        order=int(sys.nstates),
+        descriptor_order=int(sys.nstates) + d_rank,
+        feedthrough_rank=d_rank,
+        rank=int(sys.nstates) + d_rank,
+        mcmillan_degree=int(sys.nstates),
+        tol=float("nan"),
+        singular_values=np.zeros(0),
+        singular_values_L=np.zeros(0),
+        e_condition=float("nan"),
+    )
+    return AdaptiveFit(
+        fit=loewner_fit,
+        support=sub,
+        residuals=np.array(chis),
+        noise_level=chosen.chi,
+        noise_source="estimated",
+        removed_poles=np.zeros(0, dtype=complex),
+        validation_error=chosen.chi,
+        history=[],
     )
 
 

@@ -16,6 +16,14 @@ independent from one frequency to the next; a model that cannot follow the data,
 as a rational fit of a delay, leaves a smooth, correlated residual, and then the data
 are kept as they are). With a ``std`` stated in the data, the residual is compared
 with it instead.
+
+Exact data are recognised first, cheaply (:func:`hlddc_opt.adaptive.exact_fit`: a
+vector fit of 100 of the points that reproduces all the others to 10⁻⁶): their fit's
+residual is then far below :data:`NOISE_FLOOR`, which is the decision the full fit
+makes on them, at a tenth to a twentieth of its cost (measured on the examples'
+measured data, 2000 points: 10–30 ms against 60–200 ms); every other data set goes
+to the full fit. ``tests/test_denoise.py`` checks on the examples, the benchmark
+plants, delays and noisy data of 0.5–10 % that both paths decide alike.
 """
 
 from __future__ import annotations
@@ -25,8 +33,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from .adaptive import AdaptiveFit, adaptive_fit
+from .adaptive import AdaptiveFit, adaptive_fit, exact_fit
 from .data import FrequencyData, as_frequency_data
+from .ideal import unstable_plant_poles
 
 __all__ = ["NOISE_FLOOR", "WHITENESS", "DenoiseReport", "denoise"]
 
@@ -123,12 +132,44 @@ def denoise(data: FrequencyData, *, force: bool = False) -> tuple[FrequencyData,
         return data, DenoiseReport(False, 0.0, 0.0, 0, "too few points")
     if not data.issiso:
         return _denoise_entries(data, force)
-    fit = adaptive_fit(data)
+    if not force and data.std is None and (quick := _exact(data)) is not None:
+        return data, quick
+    return _full(data, force)
+
+
+def _exact(data: FrequencyData) -> DenoiseReport | None:
+    """The decision on exact data, from :func:`~hlddc_opt.adaptive.exact_fit` (None
+    when the data are not exact). The fit's poles also serve the design's check of
+    undeclared unstable poles; a fit that shows some (where none are declared) leaves
+    that check, and the decision, to the full fit."""
+    fit = exact_fit(data)
+    if fit is None:
+        return None
+    if data.unstable_poles is None and unstable_plant_poles(data, fit.system).size:
+        return None
+    level, corr = _residual(data, fit)
+    n_sub = fit.support.size
+    why = (
+        f"exact data: a rational fit of order {fit.order} on {n_sub} of the {data.nfreq} "
+        f"points reproduces the others (fit residual {level:.3g}, lag-1 correlation "
+        f"{corr:.2f})"
+    )
+    return DenoiseReport(False, level, corr, fit.order, "kept: " + why, fit)
+
+
+def _residual(data: FrequencyData, fit: AdaptiveFit) -> tuple[float, float]:
+    """RMS relative residual of the fit and the lag-1 correlation of its normalised
+    residual sequence."""
     rel = data.relative_error(fit.system)
     h = data.siso
     resid = (data.evaluate(fit.system)[0, 0] - h) / np.maximum(np.abs(h), np.finfo(float).tiny)
-    level = float(np.sqrt(np.mean(rel**2)))
-    corr = _lag1(resid)
+    return float(np.sqrt(np.mean(rel**2))), _lag1(resid)
+
+
+def _full(data: FrequencyData, force: bool) -> tuple[FrequencyData, DenoiseReport]:
+    """The decision from :func:`~hlddc_opt.adaptive.adaptive_fit` (module docs)."""
+    fit = adaptive_fit(data)
+    level, corr = _residual(data, fit)
     if data.std is not None:
         stated = float(np.sqrt(np.mean(data.std**2)))
         noisy = level <= 2.0 * stated and stated >= NOISE_FLOOR

@@ -181,3 +181,115 @@ def test_a_refinement_that_fails_on_the_fit_is_redone_on_the_measured_data(monke
     calls.clear()
     with pytest.raises(ho.RefinementError, match="test"):  # forced: no retry
         ho.design(noisy, REF, 0.5, order=3, denoise=True)
+
+
+# ---------------------------------------------------------------- the exact fast path
+S = ct.tf("s")
+
+
+def _exact_cases():
+    """Exact data the designs and benchmarks use: the examples' measured data, the
+    plants of benchmarks/defaults.py and benchmarks/measured_data.py (1500 log points
+    from 10⁻³ rad/s to 50× Nyquist, as there), and this module's lag."""
+    dc, fx, qt = (ho.examples.dc_motor(), ho.examples.flexible_transmission(),
+                  ho.examples.quadruple_tank())  # fmt: skip
+    out = [("dc-motor", dc.measured_data(2000)), ("flexible-transmission", fx.measured_data(2000))]
+    tank = qt.measured_data(1000)
+    out += [(f"quadruple-tank ({i},{j})", tank.with_response(tank.response[i, j]))
+            for i in range(2) for j in range(2)]  # fmt: skip
+    for name, plant, t in (
+        ("first-order lag", 1 / (S + 1), 0.1),
+        ("third-order lag", 1 / (S + 1) ** 3, 0.2),
+        ("non-minimum phase", (1 - S) / ((S + 1) * (2 * S + 1)), 0.2),
+        ("lightly damped", 1 / (S**2 + 0.1 * S + 1), 0.1),
+        ("integrating", 1 / (S * (S + 1)), 0.2),
+        ("lead-lag", (S + 2) / ((S + 1) * (S + 3)), 0.05),
+        ("two resonant modes", 1 / ((S**2 + 0.4 * S + 1) * (S**2 + S + 4)), 0.1),
+    ):
+        w = np.logspace(-3, np.log10(50 * np.pi / t), 1500)
+        out.append((name, ho.FrequencyData.from_model(plant, w)))
+    out.append(("double integrator lag", ho.FrequencyData.from_model(
+        ct.tf([1.0], [1.0, 2.0, 1.0, 0.0]), np.logspace(-4, 3, 600))))  # fmt: skip
+    unstable = ho.FrequencyData.from_model(ct.tf([1.0], [1.0, 1.0, -1.0, -1.0]),
+                                           np.logspace(-2, 3, 800))  # fmt: skip
+    out += [("unstable, undeclared", unstable),
+            ("unstable, declared", unstable.with_response(unstable.siso, unstable_poles=1)),
+            ("lag of this module", ho.FrequencyData(W, np.asarray(LAG(1j * W)).ravel()))]  # fmt: skip
+    return out
+
+
+def test_the_fast_decision_on_exact_data_is_the_full_one():
+    """Exact data: the fast path (a vector fit of 100 points checked on the others)
+    decides as the full fit does, and its fit shows the same unstable poles."""
+    from hlddc_opt.denoise import _full
+    from hlddc_opt.ideal import unstable_plant_poles
+
+    fast_taken = 0
+    for name, data in _exact_cases():
+        out, fast = denoise(data)
+        _, full = _full(data, False)
+        assert out is data and not fast.applied and not full.applied, name
+        assert fast.noise_level < 1e-4, name
+        if "exact data" in fast.reason:
+            fast_taken += 1
+            assert fast.noise_level < 1e-6, name
+            if data.unstable_poles is None:  # the design's check of undeclared poles
+                np.testing.assert_allclose(
+                    np.sort_complex(unstable_plant_poles(data, fast.fit.system)),
+                    np.sort_complex(unstable_plant_poles(data, full.fit.system)), rtol=1e-6,
+                    err_msg=name)  # fmt: skip
+    # all but the undeclared unstable plant (whose fit shows a pole: the full fit decides)
+    assert fast_taken == len(_exact_cases()) - 1
+
+
+def _irrational_cases():
+    w = np.logspace(-3, np.log10(50 * np.pi / 0.1), 1500)
+    return [
+        ("delayed lag (this module)", np.logspace(-2, 3, 400), lambda x: np.exp(-0.5 * x) / (x + 1)),
+        ("delay 0.5 s (benchmarks/defaults.py)", w, lambda x: np.exp(-0.5 * x) / (x + 1)),
+        ("delay 1 s (benchmarks/margins.py)", np.logspace(-3, np.log10(100 * np.pi), 1500),
+         lambda x: np.exp(-x) / (x + 1)),
+        ("fifth-order lag (a five-fold pole)", np.logspace(-3, np.log10(100 * np.pi), 1500),
+         lambda x: 1 / (x + 1) ** 5),
+    ]  # fmt: skip
+
+
+def _noisy_cases():
+    """benchmarks/measured_data.py's noise (complex Gaussian, relative, its seeds) on both
+    examples at 0.5-10 %, this module's noisy lag and the tank's noisy entries."""
+    out = []
+    for ex in (ho.examples.dc_motor(), ho.examples.flexible_transmission()):
+        data = ex.measured_data(1000)
+        for sigma in (0.005, 0.01, 0.02, 0.05, 0.10):
+            for draw in (0, 1):
+                rng = np.random.default_rng(1000 * draw + round(1e4 * sigma))
+                e = rng.standard_normal(data.nfreq) + 1j * rng.standard_normal(data.nfreq)
+                out.append((f"{ex.name} {sigma:.1%} draw {draw}",
+                            data.with_response(data.siso * (1 + sigma * e / np.sqrt(2)))))  # fmt: skip
+    out += [(f"lag {s:.0%}", _noisy(LAG, s, seed)) for s, seed in ((0.02, 0), (0.03, 1))]
+    tank = ho.examples.quadruple_tank().measured_data(600)
+    rng = np.random.default_rng(0)
+    e = (rng.standard_normal(tank.response.shape) + 1j * rng.standard_normal(tank.response.shape))
+    noisy = tank.response * (1 + 0.01 * e / np.sqrt(2))
+    out += [(f"tank ({i},{j}) 1%", tank.with_response(noisy[i, j]))
+            for i in range(2) for j in range(2)]  # fmt: skip
+    return out
+
+
+def test_the_fast_path_never_decides_on_noisy_or_irrational_data():
+    """Noisy and irrational data never pass the exactness test, so their decision is the
+    full fit's (the same code as before the fast path)."""
+    from hlddc_opt.adaptive import exact_fit
+
+    cases = [(n, ho.FrequencyData.from_model(f, w)) for n, w, f in _irrational_cases()]
+    cases += _noisy_cases()
+    assert len(cases) == 30
+    for name, data in cases:
+        assert exact_fit(data) is None, name
+
+
+def test_mimo_exact_data_take_the_fast_path_entry_by_entry():
+    data = ho.examples.quadruple_tank().measured_data(600)
+    kept, rep = denoise(data)
+    assert kept is data and not rep.applied
+    assert rep.reason.count("exact data") == 4
