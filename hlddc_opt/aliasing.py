@@ -139,8 +139,9 @@ class _ChannelValues:
             sub = np.r_[sub, omega.size - 1]
         self._coarse = _BodeSpline(omega[sub], h[sub]) if sub.size >= 4 else None
 
-    def __call__(self, w: NDArray) -> tuple[NDArray, NDArray, NDArray]:
-        """Values, error estimates and a mask of exact data hits at ``w`` (in band)."""
+    def __call__(self, w: NDArray, errors: bool = True) -> tuple[NDArray, NDArray, NDArray]:
+        """Values, error estimates (zeros without `errors`: the coarse spline is not
+        evaluated) and a mask of exact data hits at ``w`` (in band)."""
         w = np.asarray(w, dtype=float)
         idx = np.clip(np.searchsorted(self.omega, w), 0, self.omega.size - 1)
         idx_lo = np.clip(idx - 1, 0, self.omega.size - 1)
@@ -153,7 +154,9 @@ class _ChannelValues:
             wi = w[~exact]
             fine = self._fine(wi)
             vals[~exact] = fine
-            if self._coarse is not None:
+            if not errors:
+                pass
+            elif self._coarse is not None:
                 # cubic spline error ~ h^4: the coarse-fine difference over 15
                 err[~exact] = np.abs(self._coarse(wi) - fine) / 15.0
             else:
@@ -388,10 +391,18 @@ MAX_TERMS = 100_000
 CHUNK = 1_000_000
 #: most (frequency × term) pairs in one sum (time: about 1 s per 10⁷)
 MAX_WORK = 2 * 10**8
+#: most (frequency × term) plant values kept from one sum of ``aliasing="auto"`` for the next
+KEEP = 4 * CHUNK
 
 
 class _Channel:
-    """One channel of the data: values at any frequency, and its asymptote."""
+    """One channel of the data: values at any frequency, and its asymptote.
+
+    The plant values of the alias terms evaluated for a block of target frequencies are
+    kept (:meth:`block`), so that the larger sums of ``aliasing="auto"`` evaluate only
+    the terms they add: the values are computed point by point, so the sum over the
+    terms is the same, to the last bit, as when every term is evaluated afresh.
+    """
 
     def __init__(self, data: FrequencyData, i: int, j: int, k_terms: int, t: float, d) -> None:
         h = data.response[i, j]
@@ -401,31 +412,77 @@ class _Channel:
             self.asym = fit_asymptote(
                 data.omega, h, pole=np.pi / t, feedthrough=None if d is None else float(d[i, j])
             )
+        self._kept: list[tuple] = []  # (start, stop, K, values, errors, exact, inside, G_a)
+        self._new: list[tuple] = []
+
+    def next_sum(self) -> None:
+        """Keep the blocks of the sum just made (only), for the next, larger one."""
+        self._kept, self._new = self._new, []
+
+    def block(
+        self, top: float, ws: float, rows: slice, w: NDArray, ks: NDArray, errors: bool
+    ) -> tuple[NDArray, ...]:
+        """``W``, the signed alias frequencies of `w` (rows `rows` of the target grid)
+        for the terms `ks` (``−K, ..., K``), and at ``|W|``: the plant values (conjugated
+        for ``W < 0``), their error estimates (zeros without `errors`), the exact data
+        hits, the mask of the data band (up to `top`) and, with an asymptote, its values
+        at ``jW``."""
+        W = w[:, None] + ks[None, :] * ws  # signed alias frequencies (n, 2K+1)
+        k = int(ks[-1])
+        start, stop = rows.start, rows.start + w.size
+        kept = [b for b in self._kept if b[0] <= start and stop <= b[1] and b[2] < k]
+        if kept:
+            a, _, k0, *old = kept[0]
+            cut = k - k0  # the terms left of the kept ones
+            fresh = self._evaluate(top, W[:, np.r_[0:cut, k + k0 + 1 : 2 * k + 1]], errors)
+            parts = [
+                np.concatenate([f[:, :cut], o[start - a : stop - a], f[:, cut:]], axis=1)
+                for o, f in zip(old, fresh, strict=True)
+            ]
+        else:
+            parts = self._evaluate(top, W, errors)
+        if sum(b[3].size for b in self._new) + W.size <= KEEP:
+            self._new.append((start, stop, k, *parts))
+        return (W, *parts)
+
+    def _evaluate(self, top: float, W: NDArray, errors: bool) -> list[NDArray]:
+        absW = np.abs(W)
+        inside = absW <= top * (1 + 1e-9)
+        vals = np.zeros(W.shape, dtype=complex)
+        err = np.zeros(W.shape)
+        exact = np.zeros(W.shape, dtype=bool)
+        v_in, e_in, exact[inside] = self.values(absW[inside], errors)
+        vals[inside] = np.where(W[inside] >= 0, v_in, np.conj(v_in))
+        err[inside] = e_in
+        if self.asym is None:
+            return [vals, err, exact, inside]
+        return [vals, err, exact, inside, self.asym(1j * W)]
 
 
 def _chunk_sum(
-    ch: _Channel, data: FrequencyData, t: float, w: NDArray, ks: NDArray, k_terms: int
+    ch: _Channel,
+    data: FrequencyData,
+    t: float,
+    rows: slice,
+    w: NDArray,
+    ks: NDArray,
+    k_terms: int,
+    errors: bool = True,
 ) -> dict:
-    """The sum over the terms `ks` at the frequencies `w`, and its error estimates."""
+    """The sum over the terms `ks` at the frequencies `w` (rows `rows` of the grid), and
+    its error estimates (the spline's only with `errors`)."""
     ws = 2 * np.pi / t
-    W = w[:, None] + ks[None, :] * ws  # signed alias frequencies (n, 2K+1)
-    absW = np.abs(W)
-    inside = absW <= data.omega[-1] * (1 + 1e-9)
+    W, vals, err, exact, inside, *asym_values = ch.block(data.omega[-1], ws, rows, w, ks, errors)
     z = np.exp(1j * w * t)
     # R(jω_k) = (1 − e^{−jω_kT})/(jω_kT) and e^{−jω_kT} = z⁻¹ for every k
     R = (1 - 1 / z)[:, None] / (1j * W * t)
-    vals = np.zeros(W.shape, dtype=complex)
-    err = np.zeros(W.shape)
-    v_in, e_in, exact = ch.values(absW[inside])
-    vals[inside] = np.where(W[inside] >= 0, v_in, np.conj(v_in))
-    err[inside] = e_in
-    out = {"n_data": int(exact.sum()), "n_interp": int((~exact).sum())}
+    out = {"n_data": int(exact.sum()), "n_interp": int((inside & ~exact).sum())}
     out["n_out"] = int((~inside).sum())
     if k_terms == 0:
         out.update(value=vals[:, 0] * R[:, 0], interp=err[:, 0] * np.abs(R[:, 0]))
         return out
     asym = ch.asym
-    terms = np.where(inside, vals - asym(1j * W), 0.0) * R
+    terms = np.where(inside, vals - asym_values[0], 0.0) * R
     outer = np.abs(ks) > k_terms / 2
     w_top = data.omega[-1]
     # tail beyond the data band: residual ~ ω^-(d+3), R ~ 1/ω
@@ -446,16 +503,23 @@ def _alias_sum(
     w: NDArray,
     k_terms: int,
     feedthrough: ArrayLike | None,
+    channels: list[_Channel] | None = None,
+    errors: bool = True,
 ) -> tuple[NDArray, AliasingReport]:
     """The aliasing sum with `k_terms` terms on each side, and its report.
 
     Evaluated in chunks of frequencies, so that memory stays bounded (about
-    :data:`CHUNK` terms at a time) whatever the number of terms.
+    :data:`CHUNK` terms at a time) whatever the number of terms. `channels` (row-major
+    over (p, m)) are those of the previous, smaller sum of ``aliasing="auto"``, whose
+    plant values are reused; without `errors` the spline's error is not estimated (the
+    report's ``interpolation_error`` is then zero).
     """
     p, m = data.shape
     d_given = None
     if feedthrough is not None:
         d_given = np.broadcast_to(np.asarray(feedthrough, dtype=float), (p, m))
+    if channels is None:
+        channels = [_Channel(data, i, j, k_terms, t, d_given) for i in range(p) for j in range(m)]
     ks = np.arange(-k_terms, k_terms + 1)
     rows = max(1, CHUNK // ks.size)
     out = np.empty((p, m, w.size), dtype=complex)
@@ -464,12 +528,12 @@ def _alias_sum(
     asymptotes = []
     for i in range(p):
         for j in range(m):
-            ch = _Channel(data, i, j, k_terms, t, d_given)
+            ch = channels[i * m + j]
             if ch.asym is not None:
                 asymptotes.append(ch.asym)
             for start in range(0, w.size, rows):
                 sl = slice(start, start + rows)
-                part = _chunk_sum(ch, data, t, w[sl], ks, k_terms)
+                part = _chunk_sum(ch, data, t, sl, w[sl], ks, k_terms, errors)
                 out[i, j, sl] = part["value"]
                 n_data += part["n_data"]
                 n_interp += part["n_interp"]
@@ -477,6 +541,7 @@ def _alias_sum(
                 for key in err:
                     if key in part:
                         err[key][sl] = np.maximum(err[key][sl], part[key])
+            ch.next_sum()
     mag = np.max(np.abs(out), axis=(0, 1))
     if k_terms == 0:  # the note's band-limited formula: the aliasing error is not estimated
         err["trunc"] = np.full(w.size, np.nan)
@@ -620,6 +685,24 @@ def sampled_plant(
     >>> bool(np.max(np.abs(Pd.siso - exact) / np.abs(exact)) < 1e-4)
     True
     """
+    result, report = _sampled(
+        data, sampling_time, aliasing, omega, feedthrough, rtol, stacklevel=3
+    )
+    return (result, report) if full_output else result
+
+
+def _sampled(
+    data: FrequencyData,
+    sampling_time: float,
+    aliasing: int | str,
+    omega: ArrayLike | None,
+    feedthrough: ArrayLike | None,
+    rtol: float,
+    errors: bool = True,
+    stacklevel: int = 2,
+) -> tuple[FrequencyData, AliasingReport]:
+    """:func:`sampled_plant` with its report; without `errors` the spline's error is not
+    estimated (:func:`hlddc_opt.loop_plant`, which does not report it)."""
     data = as_frequency_data(data, "data", continuous=True)
     feedthrough = check_feedthrough(feedthrough, data.shape)
     t = check_sampling_time(sampling_time)
@@ -650,15 +733,18 @@ def sampled_plant(
         # (within the limits of time: the sum has long converged by then)
         k_max = max(1, min(k_terms, MAX_TERMS, (MAX_WORK // max(w.size, 1) - 1) // 2))
         k_terms = min(16, k_max)
+        p, m = data.shape
+        d = None if feedthrough is None else np.broadcast_to(feedthrough, (p, m))
+        channels = [_Channel(data, i, j, k_terms, t, d) for i in range(p) for j in range(m)]
         while True:
-            out, report = _alias_sum(data, t, w, k_terms, feedthrough)
+            out, report = _alias_sum(data, t, w, k_terms, feedthrough, channels, errors)
             rel_trunc = np.max(report.truncation_error / np.max(np.abs(out), axis=(0, 1)))
             if rel_trunc < rtol or k_terms >= k_max:
                 break
             k_terms = min(4 * k_terms, k_max)
     else:
         _check_work(k_terms, w.size)
-        out, report = _alias_sum(data, t, w, k_terms, feedthrough)
+        out, report = _alias_sum(data, t, w, k_terms, feedthrough, errors=errors)
     n_extrap = report.extrapolated
     if n_extrap:
         warnings.warn(
@@ -669,7 +755,6 @@ def sampled_plant(
             f"{report.max_relative_error:.2g}). "
             "Measure on alias_grid(...) or lower `aliasing`.",
             AliasingWarning,
-            stacklevel=2,
+            stacklevel=stacklevel,
         )
-    result = FrequencyData(w, out, t)
-    return (result, report) if full_output else result
+    return FrequencyData(w, out, t), report

@@ -42,7 +42,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import defaults
 from ._json import PlainData
 from ._models import check_discrete_model, discrete_response
-from .aliasing import sampled_plant
+from .aliasing import _sampled
 from .data import FrequencyData, as_frequency_data
 from .exceptions import AliasingWarning, DesignError, UnstableLoopWarning, UnstablePlantWarning
 from .ideal import check_square, plant_integrators, unstable_plant_poles
@@ -130,15 +130,8 @@ def loop_plant(
         )
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", AliasingWarning)
-        pd, rep = sampled_plant(
-            data,
-            sampling_time,
-            aliasing=aliasing,
-            omega=w,
-            feedthrough=feedthrough,
-            rtol=rtol,
-            full_output=True,
-        )
+        # the spline's error estimate is not reported here: not computed
+        pd, rep = _sampled(data, sampling_time, aliasing, w, feedthrough, rtol, errors=False)
     if caught or rep.extrapolated:
         reasons.append(
             f"alias terms up to {rep.highest_frequency:.4g} rad/s were taken from the fitted "

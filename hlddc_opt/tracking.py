@@ -233,7 +233,7 @@ def _fold(values: _ChannelValues, asym, reference, nu: NDArray, ws: float, top: 
         w = sign * nu[:, None] + np.arange(0 if sign == 1 else 1, k_far + 1) * ws
         inside = w <= top
         p = np.empty(w.shape, dtype=complex)
-        p[inside] = values(w[inside])[0]
+        p[inside] = values(w[inside], errors=False)[0]  # the values only
         p[~inside] = asym(1j * w[~inside])
         m = evaluate_model(reference, 1j * w.ravel())[0, 0].reshape(w.shape)
         fb = p * np.conj(m) / w**2

@@ -114,3 +114,37 @@ def test_sampled_plant_input_errors(dc):
         ho.sampled_plant(dc.data, dc.sampling_time, aliasing="many")
     with pytest.raises(TypeError, match="aliasing"):
         ho.sampled_plant(dc.data, dc.sampling_time, aliasing=2.5)
+
+
+@pytest.mark.parametrize("name", ["dc_motor", "quadruple_tank"])
+@pytest.mark.parametrize("chunk", [None, 20_000])
+def test_auto_sums_reuse_their_terms_to_the_last_bit(name, chunk, monkeypatch):
+    """aliasing="auto" keeps the plant values of each sum for the next, larger one: the
+    result is that of the same number of terms evaluated afresh, bitwise (also when the
+    frequencies are cut in chunks, which the kept blocks must straddle)."""
+    from hlddc_opt import aliasing
+
+    if chunk is not None:
+        monkeypatch.setattr(aliasing, "CHUNK", chunk)
+    ex = getattr(ho.examples, name)()
+    data = ex.measured_data(800)
+    T = ex.sampling_time
+    w = ho.target_grid(data, T, 300)
+    auto, rep = ho.sampled_plant(data, T, omega=w, full_output=True)
+    assert rep.aliasing >= 64  # two sums at least were made and reused
+    fresh, ref = ho.sampled_plant(data, T, aliasing=rep.aliasing, omega=w, full_output=True)
+    assert np.array_equal(auto.response, fresh.response)
+    for key in ("truncation_error", "interpolation_error", "relative_error"):
+        assert np.array_equal(getattr(rep, key), getattr(ref, key)), key
+    assert (rep.from_data, rep.interpolated) == (ref.from_data, ref.interpolated)
+
+
+def test_loop_plant_is_the_sampled_plant_on_its_grid(dc, flex):
+    """loop_plant skips the spline's error estimate (it does not report it): the values
+    are sampled_plant's, bitwise."""
+    for ex in (dc, flex):
+        data, T = ex.measured_data(1000), ex.sampling_time
+        pd, _ = ho.loop_plant(data, T)
+        ref = ho.sampled_plant(data, T, omega=pd.omega, rtol=1e-6)
+        assert np.array_equal(pd.response, ref.response)
+        assert pd.sampling_time == T

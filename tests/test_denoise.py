@@ -187,16 +187,20 @@ def test_a_refinement_that_fails_on_the_fit_is_redone_on_the_measured_data(monke
 S = ct.tf("s")
 
 
+def _log_data(plant, top: float, n: int = 1500, low: float = 1e-3) -> ho.FrequencyData:
+    return ho.FrequencyData.from_model(plant, np.logspace(np.log10(low), np.log10(top), n))
+
+
 def _exact_cases():
     """Exact data the designs and benchmarks use: the examples' measured data, the
-    plants of benchmarks/defaults.py and benchmarks/measured_data.py (1500 log points
-    from 10⁻³ rad/s to 50× Nyquist, as there), and this module's lag."""
-    dc, fx, qt = (ho.examples.dc_motor(), ho.examples.flexible_transmission(),
-                  ho.examples.quadruple_tank())  # fmt: skip
+    plants of benchmarks/defaults.py (1500 log points from 10⁻³ rad/s to 50× Nyquist,
+    as there) and of benchmarks/measured_data.py, and this module's lag."""
+    dc, fx = ho.examples.dc_motor(), ho.examples.flexible_transmission()
     out = [("dc-motor", dc.measured_data(2000)), ("flexible-transmission", fx.measured_data(2000))]
-    tank = qt.measured_data(1000)
-    out += [(f"quadruple-tank ({i},{j})", tank.with_response(tank.response[i, j]))
-            for i in range(2) for j in range(2)]  # fmt: skip
+    tank = ho.examples.quadruple_tank().measured_data(1000)
+    for i in range(2):
+        for j in range(2):
+            out.append((f"quadruple-tank ({i},{j})", tank.with_response(tank.response[i, j])))
     for name, plant, t in (
         ("first-order lag", 1 / (S + 1), 0.1),
         ("third-order lag", 1 / (S + 1) ** 3, 0.2),
@@ -206,15 +210,12 @@ def _exact_cases():
         ("lead-lag", (S + 2) / ((S + 1) * (S + 3)), 0.05),
         ("two resonant modes", 1 / ((S**2 + 0.4 * S + 1) * (S**2 + S + 4)), 0.1),
     ):
-        w = np.logspace(-3, np.log10(50 * np.pi / t), 1500)
-        out.append((name, ho.FrequencyData.from_model(plant, w)))
-    out.append(("double integrator lag", ho.FrequencyData.from_model(
-        ct.tf([1.0], [1.0, 2.0, 1.0, 0.0]), np.logspace(-4, 3, 600))))  # fmt: skip
-    unstable = ho.FrequencyData.from_model(ct.tf([1.0], [1.0, 1.0, -1.0, -1.0]),
-                                           np.logspace(-2, 3, 800))  # fmt: skip
-    out += [("unstable, undeclared", unstable),
-            ("unstable, declared", unstable.with_response(unstable.siso, unstable_poles=1)),
-            ("lag of this module", ho.FrequencyData(W, np.asarray(LAG(1j * W)).ravel()))]  # fmt: skip
+        out.append((name, _log_data(plant, 50 * np.pi / t)))
+    out.append(("integrating lag", _log_data(1 / (S * (S + 1) ** 2), 1e3, 600, 1e-4)))
+    unstable = _log_data(1 / ((S - 1) * (S + 1) ** 2), 1e3, 800, 1e-2)
+    out.append(("unstable, undeclared", unstable))
+    out.append(("unstable, declared", unstable.with_response(unstable.siso, unstable_poles=1)))
+    out.append(("lag of this module", ho.FrequencyData(W, np.asarray(LAG(1j * W)).ravel())))
     return out
 
 
@@ -224,11 +225,14 @@ def test_the_fast_decision_on_exact_data_is_the_full_one():
     from hlddc_opt.denoise import _full
     from hlddc_opt.ideal import unstable_plant_poles
 
+    cases = _exact_cases()
     fast_taken = 0
-    for name, data in _exact_cases():
+    for name, data in cases:
         out, fast = denoise(data)
         _, full = _full(data, False)
-        assert out is data and not fast.applied and not full.applied, name
+        assert out is data, name
+        assert not fast.applied, name
+        assert not full.applied, name
         assert fast.noise_level < 1e-4, name
         if "exact data" in fast.reason:
             fast_taken += 1
@@ -236,22 +240,24 @@ def test_the_fast_decision_on_exact_data_is_the_full_one():
             if data.unstable_poles is None:  # the design's check of undeclared poles
                 np.testing.assert_allclose(
                     np.sort_complex(unstable_plant_poles(data, fast.fit.system)),
-                    np.sort_complex(unstable_plant_poles(data, full.fit.system)), rtol=1e-6,
-                    err_msg=name)  # fmt: skip
-    # all but the undeclared unstable plant (whose fit shows a pole: the full fit decides)
-    assert fast_taken == len(_exact_cases()) - 1
+                    np.sort_complex(unstable_plant_poles(data, full.fit.system)),
+                    rtol=1e-6,
+                    err_msg=name,
+                )
+    # all but the undeclared unstable plant (its fit shows a pole: the full fit decides)
+    assert (len(cases), fast_taken) == (17, 16)
 
 
 def _irrational_cases():
-    w = np.logspace(-3, np.log10(50 * np.pi / 0.1), 1500)
+    def delay(tau):
+        return lambda x: np.exp(-tau * x) / (x + 1)
+
     return [
-        ("delayed lag (this module)", np.logspace(-2, 3, 400), lambda x: np.exp(-0.5 * x) / (x + 1)),
-        ("delay 0.5 s (benchmarks/defaults.py)", w, lambda x: np.exp(-0.5 * x) / (x + 1)),
-        ("delay 1 s (benchmarks/margins.py)", np.logspace(-3, np.log10(100 * np.pi), 1500),
-         lambda x: np.exp(-x) / (x + 1)),
-        ("fifth-order lag (a five-fold pole)", np.logspace(-3, np.log10(100 * np.pi), 1500),
-         lambda x: 1 / (x + 1) ** 5),
-    ]  # fmt: skip
+        ("delayed lag (this module)", _log_data(delay(0.5), 1e3, 400, 1e-2)),
+        ("delay 0.5 s (benchmarks/defaults.py)", _log_data(delay(0.5), 50 * np.pi / 0.1)),
+        ("delay 1 s (benchmarks/margins.py)", _log_data(delay(1.0), 100 * np.pi)),
+        ("five-fold pole", _log_data(lambda x: 1 / (x + 1) ** 5, 100 * np.pi)),
+    ]
 
 
 def _noisy_cases():
@@ -264,15 +270,17 @@ def _noisy_cases():
             for draw in (0, 1):
                 rng = np.random.default_rng(1000 * draw + round(1e4 * sigma))
                 e = rng.standard_normal(data.nfreq) + 1j * rng.standard_normal(data.nfreq)
-                out.append((f"{ex.name} {sigma:.1%} draw {draw}",
-                            data.with_response(data.siso * (1 + sigma * e / np.sqrt(2)))))  # fmt: skip
+                noisy = data.with_response(data.siso * (1 + sigma * e / np.sqrt(2)))
+                out.append((f"{ex.name} {sigma:.1%} draw {draw}", noisy))
     out += [(f"lag {s:.0%}", _noisy(LAG, s, seed)) for s, seed in ((0.02, 0), (0.03, 1))]
     tank = ho.examples.quadruple_tank().measured_data(600)
     rng = np.random.default_rng(0)
-    e = (rng.standard_normal(tank.response.shape) + 1j * rng.standard_normal(tank.response.shape))
-    noisy = tank.response * (1 + 0.01 * e / np.sqrt(2))
-    out += [(f"tank ({i},{j}) 1%", tank.with_response(noisy[i, j]))
-            for i in range(2) for j in range(2)]  # fmt: skip
+    shape = tank.response.shape
+    e = (rng.standard_normal(shape) + 1j * rng.standard_normal(shape)) / np.sqrt(2)
+    noisy = tank.response * (1 + 0.01 * e)
+    for i in range(2):
+        for j in range(2):
+            out.append((f"tank ({i},{j}) 1%", tank.with_response(noisy[i, j])))
     return out
 
 
@@ -281,8 +289,7 @@ def test_the_fast_path_never_decides_on_noisy_or_irrational_data():
     full fit's (the same code as before the fast path)."""
     from hlddc_opt.adaptive import exact_fit
 
-    cases = [(n, ho.FrequencyData.from_model(f, w)) for n, w, f in _irrational_cases()]
-    cases += _noisy_cases()
+    cases = _irrational_cases() + _noisy_cases()
     assert len(cases) == 30
     for name, data in cases:
         assert exact_fit(data) is None, name
@@ -291,5 +298,6 @@ def test_the_fast_path_never_decides_on_noisy_or_irrational_data():
 def test_mimo_exact_data_take_the_fast_path_entry_by_entry():
     data = ho.examples.quadruple_tank().measured_data(600)
     kept, rep = denoise(data)
-    assert kept is data and not rep.applied
+    assert kept is data
+    assert not rep.applied
     assert rep.reason.count("exact data") == 4
