@@ -16,6 +16,11 @@ start (:class:`PlantContext`, one per data set: a single data set is a sequence 
   data when the user did not make them (:class:`DesignChoices`, the rules of
   :mod:`hlddc_opt.defaults`), each with its reason.
 
+Inside :func:`hlddc_opt._memo.sharing` (:func:`hlddc_opt.sampling_sweep` opens one) the
+denoising decision, the targets and the loop plants of inputs already seen are taken
+from the memo instead of being derived again: the designs of one period of a sweep
+share them, with the same numbers to the last bit.
+
 The context is immutable: the retry of a refinement on the data as measured
 (:meth:`DesignContext.on_measured`) is a new context that keeps the choices, the
 integral action and the plant facts, and the final loop check always reads the
@@ -36,6 +41,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import defaults
+from ._memo import shared_call
 from ._models import check_positive_int, check_same_dt
 from .aliasing import AliasingReport
 from .data import FrequencyData, as_frequency_data, check_sampling_time, target_grid
@@ -322,7 +328,7 @@ def _denoised(data: FrequencyData, mode: Any) -> tuple[FrequencyData, DenoiseRep
     mode = mode if isinstance(mode, str) else bool(mode)
     if mode is False:
         return data, None
-    return denoise(data, force=mode is True)
+    return shared_call(denoise, data, force=mode is True)
 
 
 def _as_plants(data: Any) -> tuple[FrequencyData, ...]:
@@ -444,7 +450,8 @@ def _plant(
 ) -> PlantContext:
     """One plant's context: the targets on its grid from its design data."""
     ch = ctx.choices
-    target, info = ideal_discrete(
+    target, info = shared_call(  # the sweep's own targets are the same call
+        ideal_discrete,
         data,
         ctx.reference,
         ctx.sampling_time,

@@ -41,6 +41,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import defaults
 from ._json import PlainData
+from ._memo import shared_call
 from ._models import check_discrete_model, discrete_response
 from .aliasing import _sampled
 from .data import FrequencyData, as_frequency_data
@@ -118,7 +119,26 @@ def loop_plant(
         Discrete data on the grid, the data's shape (p, m, n).
     list of str
         Why a loop condition or check on them is only approximate (empty if exact).
+
+    Notes
+    -----
+    Inside :func:`hlddc_opt._memo.sharing` (a sampling sweep) the plant of the same
+    inputs is computed once: the designs and the checks of one period share it.
     """
+    args = {"n": n, "aliasing": aliasing, "rtol": rtol, "feedthrough": feedthrough}
+    pd, reasons = shared_call(_loop_plant, data, sampling_time, **args)
+    return pd, list(reasons)
+
+
+def _loop_plant(
+    data: FrequencyData,
+    sampling_time: float,
+    *,
+    n: int,
+    aliasing: int | str,
+    rtol: float,
+    feedthrough,
+) -> tuple[FrequencyData, list[str]]:
     nyq = np.pi / sampling_time
     w = loop_grid(sampling_time, max(data.omega[0], 1e-6 * nyq), n)
     reasons = []

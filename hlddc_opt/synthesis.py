@@ -33,6 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._json import jsonable
+from ._memo import shared_call
 from ._models import check_positive_int, to_transfer_function, transfer_form_drift
 from .aliasing import AliasingReport
 from .context import METHODS, DesignContext, design_context
@@ -75,13 +76,29 @@ def _lddc(
     tol: float,
     interpolation: Interpolation = "adaptive",
 ) -> ct.StateSpace:
-    """The stabilised L-DDC route of the continuous target, the integral action given."""
+    """The stabilised L-DDC route of the continuous target, the integral action given
+    (computed once per input inside :func:`hlddc_opt._memo.sharing`: the Tustin routes
+    and candidates of a sweep's periods share it)."""
+    return shared_call(
+        _lddc_route, data, reference, order, action.count, action.reason, tol, interpolation
+    )
+
+
+def _lddc_route(
+    data: FrequencyData,
+    reference: ct.LTI,
+    order: int | None,
+    count: int,
+    reason: str,
+    tol: float,
+    interpolation: Interpolation,
+) -> ct.StateSpace:
     return loewner_route(
         ideal_continuous(data, reference),
         order,
         tol=tol,
-        integrators=action.count,
-        integrators_reason=action.reason,
+        integrators=count,
+        integrators_reason=reason,
         interpolation=interpolation,
     ).system
 
@@ -493,7 +510,8 @@ def design_from_context(ctx: DesignContext) -> DesignResult:
     """
     plant = ctx.nominal
     action = ctx.integral_action
-    route = loewner_route(
+    route = shared_call(  # the routes of a sweep's period on the same target share it
+        loewner_route,
         plant.target,
         ctx.order,
         tol=ctx.tol,

@@ -68,6 +68,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.signal import find_peaks, peak_widths
 
 from ._json import jsonable
+from ._memo import shared_call
 from ._models import (
     check_discrete_model,
     check_positive_int,
@@ -362,49 +363,13 @@ class TrackingObjective:
         """
         data, t = _check_inputs(data, reference, sampling_time)
         n = check_positive_int(n_base, "n_base", none=True)
-        n = _default_base(data, reference, t) if n is None else n
-        nu, dw = _base_grid(t, n)
-        ext, low, low_rel = _low_extension(data, nu)
-        reasons = []
-        if low.any():
-            reasons.append(
-                f"{int(low.sum())} base points below the data: a low-order extrapolation"
-            )
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always", AliasingWarning)
-            # every alias term inside the data ("auto" floors (top − π/T)/ω_s without a
-            # tolerance: data to exactly 5π/T got 1 term, not 2)
-            k = max(1, math.floor((data.omega[-1] * t / np.pi - 1) / 2 * (1 + 1e-9)))
-            pd, rep = sampled_plant(ext, t, k, omega=nu, full_output=True)
-        if caught or rep.extrapolated:
-            reasons.append(f"alias terms beyond {data.omega[-1]:.4g} rad/s: the fitted asymptote")
-        asym = rep.asymptote[0]
-        top = data.omega[-1] * (1 + 1e-9)
-        f = _fold(_ChannelValues(ext.omega, ext.siso), asym, reference, nu, 2 * np.pi / t, top)
-        lp, lreasons = loop_plant(data, t) if loop else (None, [])
-        return cls(
-            sampling_time=t,
-            n_base=n,
-            omega=nu,
-            delta_omega=dw,
-            plant=pd.siso.copy(),
-            a=f["a"].real,
-            b=f["b"],
-            c=f["c"].real,
-            tail=(f["ta"].real, f["tb"], f["tc"].real),
-            low=low,
-            low_terms=(f["la"].real, f["lb"], f["lc"].real),
-            low_uncertainty=low_rel,
-            coverage=float(data.omega[-1] * t / np.pi),
-            data_band=(float(data.omega[0]), float(data.omega[-1])),
-            plant_integrators=plant_integrators(data),
-            unstable_poles=data.unstable_poles or 0,
-            asymptote=asym,
-            aliasing=rep,
-            reasons=reasons,
-            loop_plant=lp,
-            loop_reasons=lreasons,
-        )
+        # the form without the loop plant, and the loop plant, each computed once inside
+        # hlddc_opt._memo.sharing (the designs of a sweep's period share them)
+        obj = shared_call(_objective, data, reference, t, n)
+        if not loop:
+            return obj
+        lp, lreasons = loop_plant(data, t)
+        return replace(obj, loop_plant=lp, loop_reasons=lreasons)
 
     @property
     def weight(self) -> NDArray[np.float64]:
@@ -528,6 +493,50 @@ class TrackingPrediction:
         out["modulus_margin"] = self.loop.modulus_margin
         out["loop_approximate"] = self.loop.approximate
         return jsonable(out)
+
+
+def _objective(
+    data: FrequencyData, reference: ct.LTI, t: float, n: int | None
+) -> TrackingObjective:
+    """:meth:`TrackingObjective.from_data` without the loop plant (checked inputs)."""
+    n = _default_base(data, reference, t) if n is None else n
+    nu, dw = _base_grid(t, n)
+    ext, low, low_rel = _low_extension(data, nu)
+    reasons = []
+    if low.any():
+        reasons.append(f"{int(low.sum())} base points below the data: a low-order extrapolation")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", AliasingWarning)
+        # every alias term inside the data ("auto" floors (top − π/T)/ω_s without a
+        # tolerance: data to exactly 5π/T got 1 term, not 2)
+        k = max(1, math.floor((data.omega[-1] * t / np.pi - 1) / 2 * (1 + 1e-9)))
+        pd, rep = sampled_plant(ext, t, k, omega=nu, full_output=True)
+    if caught or rep.extrapolated:
+        reasons.append(f"alias terms beyond {data.omega[-1]:.4g} rad/s: the fitted asymptote")
+    asym = rep.asymptote[0]
+    top = data.omega[-1] * (1 + 1e-9)
+    f = _fold(_ChannelValues(ext.omega, ext.siso), asym, reference, nu, 2 * np.pi / t, top)
+    return TrackingObjective(
+        sampling_time=t,
+        n_base=n,
+        omega=nu,
+        delta_omega=dw,
+        plant=pd.siso.copy(),
+        a=f["a"].real,
+        b=f["b"],
+        c=f["c"].real,
+        tail=(f["ta"].real, f["tb"], f["tc"].real),
+        low=low,
+        low_terms=(f["la"].real, f["lb"], f["lc"].real),
+        low_uncertainty=low_rel,
+        coverage=float(data.omega[-1] * t / np.pi),
+        data_band=(float(data.omega[0]), float(data.omega[-1])),
+        plant_integrators=plant_integrators(data),
+        unstable_poles=data.unstable_poles or 0,
+        asymptote=asym,
+        aliasing=rep,
+        reasons=reasons,
+    )
 
 
 def _warn(message: str) -> None:

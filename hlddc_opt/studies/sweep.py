@@ -26,9 +26,11 @@ from numpy.typing import ArrayLike, NDArray
 
 from .. import defaults
 from .._json import PlainData, jsonable
+from .._memo import Memo, shared_call, sharing
 from ..analysis.assess import Assessment, Candidate, Target, _assess_one
 from ..analysis.sampled import evaluate
 from ..data import FrequencyData, as_frequency_data, check_sampling_time, target_grid
+from ..denoise import denoise
 from ..ideal import ideal_discrete
 from ..loop import loop_plant
 from .catalogue import AWARE_TARGET, NOTE_TARGET, ROUTES, SWEEP, Route, build, routes
@@ -48,6 +50,11 @@ _TARGETS = (
 )
 #: Grid of the data-based loop check (the default of :func:`~hlddc_opt.analysis.assess`).
 _LOOP_POINTS = 2000
+#: The designs of a period share what they derive alike (the denoising decision, the
+#: targets, the loop plant, the tracking objective, the Loewner routes:
+#: :mod:`hlddc_opt._memo`); False: every design derives everything itself (the rows are
+#: the same, bitwise; ``tests/studies/test_sweep.py`` checks it).
+SHARE = True
 
 
 @dataclass(frozen=True)
@@ -212,8 +219,11 @@ def sampling_sweep(
     :func:`~hlddc_opt.studies.parallel.map_tasks`: with an `executor` they run in
     parallel, and the rows are the same as in a serial run, in the same order
     (every number but the wall time `design_time`). What the designs of one
-    period share (target grid, targets, the discrete plant of the loop check)
-    is computed once per period, as a task of its own.
+    period share (target grid, targets, the discrete plant of the loop check, the
+    denoising decision) is computed once per period, as a task of its own, and what
+    several designs derive alike (targets, loop plant, tracking objective, Loewner
+    route: :mod:`hlddc_opt._memo`) once: serially, once per sweep; on an executor, once
+    per task, the period's pieces travelling with its tasks.
 
     Parameters
     ----------
@@ -281,6 +291,8 @@ def sampling_sweep(
         lddc_data=data.thin(200) if lddc_data is None else lddc_data,
         design_options=dict(design_options or {}),
         t_final=t_final,
+        memo=Memo() if SHARE else None,
+        designs=any(spec.method not in ("tustin", "note") for spec in specs),
     )
     shared = map_tasks(_period_task, [(inputs, T) for T in periods], executor=executor)
     jobs = [(inputs, p, spec) for p in shared for spec in specs]
@@ -315,37 +327,52 @@ class _Inputs:
     lddc_data: FrequencyData
     design_options: dict
     t_final: float | None
+    memo: Memo | None = None
+    designs: bool = True
 
 
 @dataclass(frozen=True, eq=False)
 class _Period:
-    """What the designs of one period share: target grid, targets, the loop check's plant."""
+    """What the designs of one period share: target grid, targets, the loop check's plant,
+    and the memo of the pieces derived so far (:mod:`hlddc_opt._memo`)."""
 
     sampling_time: float
     grid: NDArray
     targets: list[Target]
     loop_plant: tuple[FrequencyData, list[str]] | None
     loop_error: str | None
+    memo: Memo | None = None
 
 
 def _period_task(job: tuple[_Inputs, float]) -> _Period:
     """Task: the pieces of period ``T`` every method's design and assessment use."""
     inputs, T = job
     data = inputs.data
-    g = target_grid(data, T, inputs.grid_points, low=inputs.grid_low)
-    pd, pd_error = None, None
-    try:
-        pd = loop_plant(data, T, n=_LOOP_POINTS)
-    except (ValueError, np.linalg.LinAlgError) as exc:
-        pd_error = " ".join(
-            f"data-based loop check not possible: {type(exc).__name__}: {exc}".split()
-        )
-    return _Period(T, g, _targets(data, inputs.reference, T, g), pd, pd_error)
+    with sharing(inputs.memo, enabled=inputs.memo is not None) as memo:
+        g = target_grid(data, T, inputs.grid_points, low=inputs.grid_low)
+        pd, pd_error = None, None
+        try:
+            pd = loop_plant(data, T, n=_LOOP_POINTS)
+        except (ValueError, np.linalg.LinAlgError) as exc:
+            pd_error = " ".join(
+                f"data-based loop check not possible: {type(exc).__name__}: {exc}".split()
+            )
+        targets = _targets(data, inputs.reference, T, g)
+        if memo is not None and inputs.designs:
+            # the decision every design with denoise="auto" makes first, as it calls it
+            # (hlddc_opt.context._denoised): once here, not once per design
+            shared_call(denoise, data, force=False)
+    return _Period(T, g, targets, pd, pd_error, memo)
 
 
 def _row_task(job: tuple[_Inputs, _Period, Route]) -> SweepRow:
     """Task: one method's design at one period, assessed, as a row."""
     inputs, period, spec = job
+    with sharing(period.memo, enabled=period.memo is not None):
+        return _row(inputs, period, spec)
+
+
+def _row(inputs: _Inputs, period: _Period, spec: Route) -> SweepRow:
     T = period.sampling_time
     extra = inputs.design_options.get(spec.method, {})
     cand, dtime = _design(
@@ -374,7 +401,18 @@ def _targets(data: FrequencyData, reference: ct.LTI, T: float, grid: NDArray) ->
     out = []
     for key, opts in _TARGETS:
         try:
-            tgt = ideal_discrete(data, reference, T, grid=grid, **opts)
+            # the call of hlddc_opt.context._plant: the designs on this target share it
+            tgt, _ = shared_call(
+                ideal_discrete,
+                data,
+                reference,
+                T,
+                grid=grid,
+                aliasing=opts["aliasing"],
+                reference_sampling=opts["reference_sampling"],
+                feedthrough=None,
+                full_output=True,
+            )
         except (ValueError, np.linalg.LinAlgError):
             continue
         out.append(Target(key, key, key, tgt))

@@ -302,3 +302,29 @@ def test_methods_take_the_catalogue_designs_and_refuse_printed_controllers():
     assert mm.options["weight"] == "model_matching"
     with pytest.raises(ValueError, match="unknown label 'tustin \\(note\\)'"):
         _as_methods(["tustin (note)"])
+
+
+def test_the_designs_of_a_period_share_their_pieces_with_the_same_rows(dc, monkeypatch):
+    """With the memo (the default) the designs of a period take the denoising decision,
+    the targets, the loop plant and the Loewner route from it; without, each derives
+    them: the rows are the same to the last bit."""
+    from hlddc_opt import _memo
+    from hlddc_opt.studies import sweep
+
+    memos = []
+
+    class Spy(_memo.Memo):
+        def __init__(self):
+            super().__init__()
+            memos.append(self)
+
+    monkeypatch.setattr(sweep, "Memo", Spy)
+    methods = ["tustin", "note-loewner", "exact-loewner", "exact-convex-relative", "default"]
+    shared = _sweep(dc, methods=methods)
+    (memo,) = memos
+    # per period at least: 4 denoising decisions, 3 targets, 2 loop plants, 1 route
+    assert memo.hits >= 10 * len(PERIODS)
+    monkeypatch.setattr(sweep, "SHARE", False)
+    alone = _sweep(dc, methods=methods)
+    assert len(memos) == 1
+    assert _same(_rows(shared), _rows(alone))
