@@ -363,13 +363,11 @@ class TrackingObjective:
         """
         data, t = _check_inputs(data, reference, sampling_time)
         n = check_positive_int(n_base, "n_base", none=True)
-        # the form without the loop plant, and the loop plant, each computed once inside
-        # hlddc_opt._memo.sharing (the designs of a sweep's period share them)
-        obj = shared_call(_objective, data, reference, t, n)
-        if not loop:
-            return obj
-        lp, lreasons = loop_plant(data, t)
-        return replace(obj, loop_plant=lp, loop_reasons=lreasons)
+        obj = shared_call(_objective, data, reference, t, n)  # once per input in a sweep
+        if loop:
+            lp, lreasons = loop_plant(data, t)
+            obj = replace(obj, loop_plant=lp, loop_reasons=lreasons)
+        return obj
 
     @property
     def weight(self) -> NDArray[np.float64]:
@@ -495,9 +493,7 @@ class TrackingPrediction:
         return jsonable(out)
 
 
-def _objective(
-    data: FrequencyData, reference: ct.LTI, t: float, n: int | None
-) -> TrackingObjective:
+def _objective(data: FrequencyData, reference, t: float, n: int | None) -> TrackingObjective:
     """:meth:`TrackingObjective.from_data` without the loop plant (checked inputs)."""
     n = _default_base(data, reference, t) if n is None else n
     nu, dw = _base_grid(t, n)
