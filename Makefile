@@ -47,6 +47,7 @@ bench: $(VENV)/.installed
 	-$(THREADS) $(BIN)/python benchmarks/mimo.py --check-paper
 	-$(THREADS) $(BIN)/python benchmarks/mimo_directions.py
 	-$(THREADS) $(BIN)/python benchmarks/import_time.py
+	-$(THREADS) $(BIN)/python benchmarks/speed.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache *.egg-info

@@ -377,10 +377,12 @@ def main(argv: list[str] | None = None) -> int:
     print("(ISE: of the true loop, summed over the sweep's rows and the 20 noisy designs; "
           "max rel: the largest relative difference of one design's ISE)")  # fmt: skip
     n_exact = len(dn["exact"])
-    n_fast = sum(r["fast_path"] for r in dn["exact"])
+    fast = [r for r in dn["exact"] if r["fast_path"]]
+    n_fast = len(fast)
+    t_fast, t_full = sum(r["fast_s"] for r in fast), sum(r["full_s"] for r in fast)
     print(f"\ndenoising decision on exact data: {n_fast} of {n_exact} data sets by the fast "
-          f"path ({dn['exact_fast_s']:.2f} s against {dn['exact_full_s']:.2f} s for the full "
-          f"fits), every decision the full one's: {all(r['same'] for r in dn['exact'])}; "
+          f"path ({t_fast:.2f} s against {t_full:.2f} s for the full fits of the same data), "
+          f"every decision the full one's: {all(r['same'] for r in dn['exact'])}; "
           f"{dn['noisy_cases']} noisy data sets, {len(dn['noisy_claimed_exact'])} taken for "
           "exact")  # fmt: skip
     if prof:
