@@ -25,9 +25,11 @@ design's ``loop_check.stable``, the keys of ``refinement.guarantees``; the sweep
 fails): each design at most 0.25× the base's time, the sweep and the noisy study at most
 0.3×, every ISE within 1 %, the guarantees unchanged. Also checked in this tree alone:
 the fast denoising decision on exact data equals the full one, and no noisy data set
-takes the fast path (``--where`` adds where the time goes now, by module).
+takes the fast path.
 
-Usage: ``python benchmarks/speed.py [--base REV] [--repeat N] [--rows a,b] [--where]``;
+Usage: ``python benchmarks/speed.py [--base REV] [--repeat N] [--rows a,b] [--where]``
+(``--where``: each single design of both trees once more under cProfile, its steps'
+cumulative times, and this tree's time by module under a stack sampler);
 writes ``benchmarks/results/speed.json``.
 """
 
@@ -294,9 +296,21 @@ def denoise_comparison() -> dict:
 
 
 # ------------------------------------------------------------- where the time goes
-def where(names: list[str]) -> dict:
-    """This tree's single designs under a stack sampler: the share of each module (the
-    innermost hlddc_opt frame of each sample; ``refine/`` pooled)."""
+#: the steps of a design (function names, the same in both trees), for ``--where``
+STEPS = {
+    "denoise": "denoise", "targets": "ideal_discrete", "loop plant": "loop_plant",
+    "tracking objective": "from_data", "Loewner route": "loewner_route",
+    "final check": "design_loop_check", "refinement": ("refine", "refine_plants"),
+}  # fmt: skip
+
+
+def profile(name: str) -> dict:
+    """One design of `name` under cProfile (the cumulative time of each step of
+    :data:`STEPS`; they nest: the refinement asks for the loop plant and the tracking
+    objective), then under a stack sampler (the share of each module: the innermost
+    hlddc_opt frame of each sample, ``refine/`` pooled)."""
+    import cProfile
+    import pstats
     import threading
     from collections import Counter
 
@@ -304,33 +318,48 @@ def where(names: list[str]) -> dict:
 
     warnings.simplefilter("ignore")
     _warm_up(ho)
-    out = {}
-    for name in names:
-        n, order = DESIGNS[name]
-        ex = _example(ho, name)
-        data = ex.measured_data(n)
-        main, counts, stop = threading.get_ident(), Counter(), [False]
+    n, order = DESIGNS[name]
+    ex = _example(ho, name)
+    data = ex.measured_data(n)
+    prof = cProfile.Profile()
+    prof.enable()
+    ho.design(data, ex.reference, ex.sampling_time, order=order)
+    prof.disable()
+    stats = pstats.Stats(prof).stats
+    steps = {}
+    for step, fn in STEPS.items():
+        names = (fn,) if isinstance(fn, str) else fn
+        steps[step] = sum(v[3] for k, v in stats.items()
+                          if k[2] in names and "/hlddc_opt/" in k[0])  # fmt: skip
+    steps["design"] = sum(v[3] for k, v in stats.items() if k[2] == "design" and
+                          k[0].endswith("synthesis.py"))  # fmt: skip
+    main_thread, counts, stop = threading.get_ident(), Counter(), [False]
 
-        def sample(main=main, counts=counts, stop=stop) -> None:
-            while not stop[0]:
-                f = sys._current_frames().get(main)
-                while f is not None and "/hlddc_opt/" not in f.f_code.co_filename:
-                    f = f.f_back
-                if f is not None:
-                    mod = f.f_code.co_filename.split("/hlddc_opt/")[1]
-                    counts["refine/" if mod.startswith("refine/") else mod] += 1
-                time.sleep(0.0005)
+    def sample() -> None:
+        while not stop[0]:
+            f = sys._current_frames().get(main_thread)
+            while f is not None and "/hlddc_opt/" not in f.f_code.co_filename:
+                f = f.f_back
+            if f is not None:
+                mod = f.f_code.co_filename.split("/hlddc_opt/")[1]
+                counts["refine/" if mod.startswith("refine/") else mod] += 1
+            time.sleep(0.0005)
 
-        th = threading.Thread(target=sample)
-        th.start()
-        t0 = time.perf_counter()
-        ho.design(data, ex.reference, ex.sampling_time, order=order)
-        elapsed = time.perf_counter() - t0
-        stop[0] = True
-        th.join()
-        total = sum(counts.values()) or 1
-        out[name] = {"time_s": elapsed, "share": {k: v / total for k, v in counts.most_common()}}
-    return out
+    th = threading.Thread(target=sample)
+    th.start()
+    ho.design(data, ex.reference, ex.sampling_time, order=order)
+    stop[0] = True
+    th.join()
+    total = sum(counts.values()) or 1
+    share = {k: v / total for k, v in counts.most_common()}
+    return {"steps": steps, "share": share, "package": ho.__file__, "time": steps["design"],
+            "entries": {}, "order": ""}  # fmt: skip
+
+
+def where(base_tree: Path, names: list[str]) -> dict:
+    """:func:`profile` of each design in both trees (one run each)."""
+    return {name: {"base": run_tree(base_tree, "profile:" + name),
+                   "new": run_tree(REPO, "profile:" + name)} for name in names}  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -338,11 +367,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--base", default="a7ebe49", help="the earlier commit (default a7ebe49)")
     ap.add_argument("--repeat", type=int, default=3, help="runs per tree (best is kept)")
     ap.add_argument("--rows", default=",".join(ROWS), help="comma-separated workloads")
-    ap.add_argument("--where", action="store_true", help="also profile this tree's designs")
+    ap.add_argument("--where", action="store_true", help="also profile both trees' designs")
     ap.add_argument("--worker", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.worker:
-        print(MARK + json.dumps(worker(args.worker)), flush=True)
+        job = args.worker
+        out = profile(job.split(":", 1)[1]) if job.startswith("profile:") else worker(job)
+        print(MARK + json.dumps(out), flush=True)
         return 0
     names = [x for x in args.rows.split(",") if x]
     unknown = set(names) - set(ROWS)
@@ -359,12 +390,12 @@ def main(argv: list[str] | None = None) -> int:
                        check=True, capture_output=True)  # fmt: skip
         try:
             rows = measure(wt, names, args.repeat)
+            prof = where(wt, [n for n in names if n in DESIGNS]) if args.where else None
         finally:
             subprocess.run(["git", "worktree", "remove", "--force", str(wt)], cwd=REPO,
                            check=False, capture_output=True)  # fmt: skip
     load.append(os.getloadavg()[0])
     dn = denoise_comparison()
-    prof = where([n for n in names if n in DESIGNS]) if args.where else None
 
     head_line = (f"{'workload':<22} {'base s':>8} {'this s':>8} {'ratio':>6} {'limit':>6} "
                  f"{'ISE base':>10} {'ISE this':>10} {'max rel':>8} {'guar.':>5}")  # fmt: skip
@@ -386,11 +417,19 @@ def main(argv: list[str] | None = None) -> int:
           f"{dn['noisy_cases']} noisy data sets, {len(dn['noisy_claimed_exact'])} taken for "
           "exact")  # fmt: skip
     if prof:
-        print("\nwhere the time goes now (share of samples by module, innermost hlddc_opt "
-              "frame):")  # fmt: skip
+        print("\nwhere the time goes (cProfile, cumulative s; the refinement includes the loop "
+              "plant and the tracking objective it asks for):")  # fmt: skip
+        print(f"  {'design':<22} {'tree':<5} " + " ".join(f"{k[:11]:>11}" for k in
+                                                         ["design", *STEPS]))  # fmt: skip
         for name, p in prof.items():
-            top = ", ".join(f"{k} {v:.0%}" for k, v in list(p["share"].items())[:8])
-            print(f"  {name} ({p['time_s']:.2f} s): {top}")
+            for tree in ("base", "new"):
+                st = p[tree]["steps"]
+                print(f"  {name:<22} {tree:<5} " + " ".join(f"{st[k]:11.3f}" for k in
+                                                             ["design", *STEPS]))  # fmt: skip
+        print("this tree, share of samples by module (innermost hlddc_opt frame):")
+        for name, p in prof.items():
+            top = ", ".join(f"{k} {v:.0%}" for k, v in list(p["new"]["share"].items())[:8])
+            print(f"  {name}: {top}")
 
     checks = []
     for r in rows:
