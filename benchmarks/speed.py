@@ -30,7 +30,7 @@ takes the fast path.
 Usage: ``python benchmarks/speed.py [--base REV] [--repeat N] [--rows a,b] [--where]``
 (``--where``: each single design of both trees once more under cProfile, its steps'
 cumulative times, and this tree's time by module under a stack sampler);
-writes ``benchmarks/results/speed.json``.
+writes ``benchmarks/results/speed.json`` (``--output``).
 """
 
 from __future__ import annotations
@@ -368,6 +368,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeat", type=int, default=3, help="runs per tree (best is kept)")
     ap.add_argument("--rows", default=",".join(ROWS), help="comma-separated workloads")
     ap.add_argument("--where", action="store_true", help="also profile both trees' designs")
+    ap.add_argument("--output", default=str(RESULTS / "speed.json"), help="the JSON written")
     ap.add_argument("--worker", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.worker:
@@ -457,7 +458,7 @@ def main(argv: list[str] | None = None) -> int:
     from hlddc_opt._json import versions, write
 
     RESULTS.mkdir(exist_ok=True)
-    write(RESULTS / "speed.json", {
+    write(args.output, {
         "benchmark": "speed",
         "date": datetime.now(UTC).isoformat(timespec="seconds"),
         "base_commit": base,

@@ -392,7 +392,10 @@ def _row(inputs: _Inputs, period: _Period, spec: Route) -> SweepRow:
     start = math.nan
     res = cand.result
     if inputs.plant is not None and res is not None and res.refinement is not None:
-        start = evaluate(inputs.plant, inputs.reference, res.initial, inputs.t_final).ise
+        # the refinements on one target start from the same Loewner design: simulated once
+        start = shared_call(
+            evaluate, inputs.plant, inputs.reference, res.initial, inputs.t_final
+        ).ise
     return _one_row(T, spec, cand, dtime, a, start)
 
 
