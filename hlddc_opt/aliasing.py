@@ -32,16 +32,14 @@ from __future__ import annotations
 import warnings
 from dataclasses import dataclass, field
 
-import control as ct
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import CubicSpline
 
-from ._json import PlainData
+from .asymptote import HighFrequencyAsymptote, fit_asymptote
 from .data import FrequencyData, _check_omega, as_frequency_data, check_sampling_time
 from .exceptions import AliasingWarning
-from .realization import state_space_response
-from .sampling import holder, zoh_matrices
+from .sampling import holder
 
 __all__ = [
     "AliasingReport",
@@ -139,8 +137,9 @@ class _ChannelValues:
             sub = np.r_[sub, omega.size - 1]
         self._coarse = _BodeSpline(omega[sub], h[sub]) if sub.size >= 4 else None
 
-    def __call__(self, w: NDArray) -> tuple[NDArray, NDArray, NDArray]:
-        """Values, error estimates and a mask of exact data hits at ``w`` (in band)."""
+    def __call__(self, w: NDArray, errors: bool = True) -> tuple[NDArray, NDArray, NDArray]:
+        """Values, error estimates (zeros without `errors`: the coarse spline is not
+        evaluated) and a mask of exact data hits at ``w`` (in band)."""
         w = np.asarray(w, dtype=float)
         idx = np.clip(np.searchsorted(self.omega, w), 0, self.omega.size - 1)
         idx_lo = np.clip(idx - 1, 0, self.omega.size - 1)
@@ -153,167 +152,14 @@ class _ChannelValues:
             wi = w[~exact]
             fine = self._fine(wi)
             vals[~exact] = fine
-            if self._coarse is not None:
+            if not errors:
+                pass
+            elif self._coarse is not None:
                 # cubic spline error ~ h^4: the coarse-fine difference over 15
                 err[~exact] = np.abs(self._coarse(wi) - fine) / 15.0
             else:
                 err[~exact] = np.abs(fine)
         return vals, err, exact
-
-
-# --------------------------------------------------------------------- asymptote
-@dataclass(frozen=True)
-class HighFrequencyAsymptote(PlainData):
-    """Model of the plant's high-frequency behaviour used for the aliasing tail.
-
-    ``G_a(s) = P∞ + Σ_{i} c_i (s + a)^{-(d+i)}``, ``i = 0, 1, 2``, ``d >= 1``.
-
-    Attributes
-    ----------
-    feedthrough : float
-        ``P∞ = P(j∞)``; zero for a strictly proper plant.
-    feedthrough_source : str
-        ``"estimated"`` (from the data) or ``"given"``.
-    relative_degree : int
-        Estimated from the log-log slope over the fit band (0 for biproper).
-    pole : float
-        ``a`` (rad/s).
-    coefficients : ndarray
-        ``c_i``.
-    fit_band : tuple of float
-        Frequencies (rad/s) used for the fit.
-    fit_residual : float
-        Relative RMS residual of the fit over the band.
-    slope : float
-        Log-log slope of ``|P|`` over the band (−relative degree for a rational P).
-    feedthrough_uncertainty : float
-        Change of the estimated ``P∞`` when the fit drops its last basis term.
-    """
-
-    feedthrough: float
-    feedthrough_source: str
-    relative_degree: int
-    pole: float
-    coefficients: NDArray = field(repr=False)
-    fit_band: tuple[float, float]
-    fit_residual: float
-    slope: float
-    feedthrough_uncertainty: float = 0.0
-    top_residual: float = field(repr=False, default=0.0)
-
-    @property
-    def powers(self) -> NDArray[np.int64]:
-        """Exponents ``d + i`` of the basis ``(s + a)^{-(d+i)}``."""
-        return max(self.relative_degree, 1) + np.arange(self.coefficients.size)
-
-    def __call__(self, s: ArrayLike) -> NDArray[np.complex128]:
-        s = np.asarray(s, dtype=complex)
-        out = np.full(s.shape, self.feedthrough, dtype=complex)
-        for c, q in zip(self.coefficients, self.powers, strict=True):
-            out = out + c / (s + self.pole) ** q
-        return out
-
-    def strictly_proper_part(self) -> ct.StateSpace:
-        """``G_a − P∞`` as a continuous state-space model (Jordan chain at −a)."""
-        qmax = int(self.powers[-1])
-        a = -self.pole * np.eye(qmax) + np.eye(qmax, k=1)
-        b = np.zeros((qmax, 1))
-        b[-1, 0] = 1.0
-        c = np.zeros((1, qmax))
-        for coef, q in zip(self.coefficients, self.powers, strict=True):
-            c[0, qmax - q] += coef  # state i carries 1/(s+a)^(qmax-i)
-        return ct.ss(a, b, c, np.zeros((1, 1)))
-
-    def sampled(self, omega: NDArray, sampling_time: float) -> NDArray[np.complex128]:
-        """Exact ``(G_a)_d⁻(e^{jωT})`` under the module's convention."""
-        sp = self.strictly_proper_part()
-        ad, bd = zoh_matrices(np.asarray(sp.A), np.asarray(sp.B), sampling_time)
-        z = np.exp(1j * omega * sampling_time)
-        vals = state_space_response(ad, bd, np.asarray(sp.C), np.zeros((1, 1)), z)[0, 0]
-        return vals + self.feedthrough / z
-
-
-def fit_asymptote(
-    omega: NDArray,
-    h: NDArray,
-    pole: float,
-    *,
-    feedthrough: float | None = None,
-    nterms: int = 3,
-) -> HighFrequencyAsymptote:
-    """Fit the high-frequency asymptote of one SISO channel (see the module docs).
-
-    Parameters
-    ----------
-    omega : ndarray, shape (N,)
-        Data frequencies (rad/s).
-    h : ndarray, shape (N,)
-        The channel's response.
-    pole : float
-        ``a`` of the basis ``(s + a)^{-(d+i)}`` (rad/s).
-    feedthrough : float, optional
-        Known ``P∞``; default: estimated (zero for a strictly proper slope).
-    nterms : int, optional
-        Number of basis terms ``c_i``.
-
-    Returns
-    -------
-    HighFrequencyAsymptote
-    """
-    w_max = omega[-1]
-    band = omega >= w_max / np.sqrt(10.0)
-    if band.sum() < 2 * nterms + 2:
-        band = np.zeros(omega.size, dtype=bool)
-        band[-min(omega.size, 2 * nterms + 2) :] = True
-    wb, hb = omega[band], h[band]
-    mag = np.abs(hb)
-    if wb.size >= 2 and np.all(mag > 0):
-        slope = float(np.polyfit(np.log(wb), np.log(mag), 1)[0])
-    else:
-        slope = -1.0
-    if feedthrough is not None:
-        p_inf = float(feedthrough)
-        source = "given"
-        d = 0 if p_inf != 0 else max(1, round(-slope))
-        fit_const = False
-    else:
-        d = max(0, round(-slope))
-        fit_const = d == 0
-        p_inf, source = 0.0, "estimated"
-    powers = max(d, 1) + np.arange(nterms)
-    s = 1j * wb
-    cols = [1.0 / (s + pole) ** q for q in powers]
-    if fit_const:
-        cols = [np.ones_like(s), *cols]
-    basis = np.stack(cols, axis=1)
-    rhs = hb - p_inf
-    wt = 1.0 / np.maximum(mag, np.finfo(float).tiny)
-    a_ls = np.vstack([(basis * wt[:, None]).real, (basis * wt[:, None]).imag])
-    b_ls = np.concatenate([(rhs * wt).real, (rhs * wt).imag])
-    scale = np.linalg.norm(a_ls, axis=0)
-    scale[scale == 0] = 1.0
-    coef = np.linalg.lstsq(a_ls / scale, b_ls, rcond=None)[0] / scale
-    unc = 0.0
-    if fit_const:
-        p_inf, coef = float(coef[0]), coef[1:]
-        k = a_ls.shape[1] - 1
-        alt = np.linalg.lstsq(a_ls[:, :k] / scale[:k], b_ls, rcond=None)[0] / scale[:k]
-        unc = abs(float(alt[0]) - p_inf)
-    model = HighFrequencyAsymptote(
-        feedthrough=p_inf,
-        feedthrough_source=source,
-        relative_degree=int(d),
-        pole=float(pole),
-        coefficients=np.asarray(coef, dtype=float),
-        fit_band=(float(wb[0]), float(wb[-1])),
-        fit_residual=0.0,
-        slope=slope,
-        feedthrough_uncertainty=unc,
-    )
-    res = np.abs(hb - model(s)) / np.maximum(mag, np.finfo(float).tiny)
-    object.__setattr__(model, "fit_residual", float(np.sqrt(np.mean(res**2))))
-    object.__setattr__(model, "top_residual", float(np.abs(hb[-1] - model(s[-1]))))
-    return model
 
 
 # -------------------------------------------------------------------- the report
@@ -388,10 +234,18 @@ MAX_TERMS = 100_000
 CHUNK = 1_000_000
 #: most (frequency × term) pairs in one sum (time: about 1 s per 10⁷)
 MAX_WORK = 2 * 10**8
+#: most (frequency × term) plant values kept from one sum of ``aliasing="auto"`` for the next
+KEEP = 4 * CHUNK
 
 
 class _Channel:
-    """One channel of the data: values at any frequency, and its asymptote."""
+    """One channel of the data: values at any frequency, and its asymptote.
+
+    The plant values of the alias terms evaluated for a block of target frequencies are
+    kept (:meth:`block`), so that the larger sums of ``aliasing="auto"`` evaluate only
+    the terms they add: the values are computed point by point, so the sum over the
+    terms is the same, to the last bit, as when every term is evaluated afresh.
+    """
 
     def __init__(self, data: FrequencyData, i: int, j: int, k_terms: int, t: float, d) -> None:
         h = data.response[i, j]
@@ -401,31 +255,77 @@ class _Channel:
             self.asym = fit_asymptote(
                 data.omega, h, pole=np.pi / t, feedthrough=None if d is None else float(d[i, j])
             )
+        self._kept: list[tuple] = []  # (start, stop, K, values, errors, exact, inside, G_a)
+        self._new: list[tuple] = []
+
+    def next_sum(self) -> None:
+        """Keep the blocks of the sum just made (only), for the next, larger one."""
+        self._kept, self._new = self._new, []
+
+    def block(
+        self, top: float, ws: float, rows: slice, w: NDArray, ks: NDArray, errors: bool
+    ) -> tuple[NDArray, ...]:
+        """``W``, the signed alias frequencies of `w` (rows `rows` of the target grid)
+        for the terms `ks` (``−K, ..., K``), and at ``|W|``: the plant values (conjugated
+        for ``W < 0``), their error estimates (zeros without `errors`), the exact data
+        hits, the mask of the data band (up to `top`) and, with an asymptote, its values
+        at ``jW``."""
+        W = w[:, None] + ks[None, :] * ws  # signed alias frequencies (n, 2K+1)
+        k = int(ks[-1])
+        start, stop = rows.start, rows.start + w.size
+        kept = [b for b in self._kept if b[0] <= start and stop <= b[1] and b[2] < k]
+        if kept:
+            a, _, k0, *old = kept[0]
+            cut = k - k0  # the terms left of the kept ones
+            fresh = self._evaluate(top, W[:, np.r_[0:cut, k + k0 + 1 : 2 * k + 1]], errors)
+            parts = [
+                np.concatenate([f[:, :cut], o[start - a : stop - a], f[:, cut:]], axis=1)
+                for o, f in zip(old, fresh, strict=True)
+            ]
+        else:
+            parts = self._evaluate(top, W, errors)
+        if sum(b[3].size for b in self._new) + W.size <= KEEP:
+            self._new.append((start, stop, k, *parts))
+        return (W, *parts)
+
+    def _evaluate(self, top: float, W: NDArray, errors: bool) -> list[NDArray]:
+        absW = np.abs(W)
+        inside = absW <= top * (1 + 1e-9)
+        vals = np.zeros(W.shape, dtype=complex)
+        err = np.zeros(W.shape)
+        exact = np.zeros(W.shape, dtype=bool)
+        v_in, e_in, exact[inside] = self.values(absW[inside], errors)
+        vals[inside] = np.where(W[inside] >= 0, v_in, np.conj(v_in))
+        err[inside] = e_in
+        if self.asym is None:
+            return [vals, err, exact, inside]
+        return [vals, err, exact, inside, self.asym(1j * W)]
 
 
 def _chunk_sum(
-    ch: _Channel, data: FrequencyData, t: float, w: NDArray, ks: NDArray, k_terms: int
+    ch: _Channel,
+    data: FrequencyData,
+    t: float,
+    rows: slice,
+    w: NDArray,
+    ks: NDArray,
+    k_terms: int,
+    errors: bool = True,
 ) -> dict:
-    """The sum over the terms `ks` at the frequencies `w`, and its error estimates."""
+    """The sum over the terms `ks` at the frequencies `w` (rows `rows` of the grid), and
+    its error estimates (the spline's only with `errors`)."""
     ws = 2 * np.pi / t
-    W = w[:, None] + ks[None, :] * ws  # signed alias frequencies (n, 2K+1)
-    absW = np.abs(W)
-    inside = absW <= data.omega[-1] * (1 + 1e-9)
+    W, vals, err, exact, inside, *asym_values = ch.block(data.omega[-1], ws, rows, w, ks, errors)
     z = np.exp(1j * w * t)
     # R(jω_k) = (1 − e^{−jω_kT})/(jω_kT) and e^{−jω_kT} = z⁻¹ for every k
     R = (1 - 1 / z)[:, None] / (1j * W * t)
-    vals = np.zeros(W.shape, dtype=complex)
-    err = np.zeros(W.shape)
-    v_in, e_in, exact = ch.values(absW[inside])
-    vals[inside] = np.where(W[inside] >= 0, v_in, np.conj(v_in))
-    err[inside] = e_in
-    out = {"n_data": int(exact.sum()), "n_interp": int((~exact).sum())}
+    out = {"n_data": int(exact.sum()), "n_interp": int((inside & ~exact).sum())}
     out["n_out"] = int((~inside).sum())
     if k_terms == 0:
         out.update(value=vals[:, 0] * R[:, 0], interp=err[:, 0] * np.abs(R[:, 0]))
         return out
     asym = ch.asym
-    terms = np.where(inside, vals - asym(1j * W), 0.0) * R
+    terms = np.where(inside, vals - asym_values[0], 0.0) * R
     outer = np.abs(ks) > k_terms / 2
     w_top = data.omega[-1]
     # tail beyond the data band: residual ~ ω^-(d+3), R ~ 1/ω
@@ -446,16 +346,23 @@ def _alias_sum(
     w: NDArray,
     k_terms: int,
     feedthrough: ArrayLike | None,
+    channels: list[_Channel] | None = None,
+    errors: bool = True,
 ) -> tuple[NDArray, AliasingReport]:
     """The aliasing sum with `k_terms` terms on each side, and its report.
 
     Evaluated in chunks of frequencies, so that memory stays bounded (about
-    :data:`CHUNK` terms at a time) whatever the number of terms.
+    :data:`CHUNK` terms at a time) whatever the number of terms. `channels` (row-major
+    over (p, m)) are those of the previous, smaller sum of ``aliasing="auto"``, whose
+    plant values are reused; without `errors` the spline's error is not estimated (the
+    report's ``interpolation_error`` is then zero).
     """
     p, m = data.shape
     d_given = None
     if feedthrough is not None:
         d_given = np.broadcast_to(np.asarray(feedthrough, dtype=float), (p, m))
+    if channels is None:
+        channels = [_Channel(data, i, j, k_terms, t, d_given) for i in range(p) for j in range(m)]
     ks = np.arange(-k_terms, k_terms + 1)
     rows = max(1, CHUNK // ks.size)
     out = np.empty((p, m, w.size), dtype=complex)
@@ -464,12 +371,12 @@ def _alias_sum(
     asymptotes = []
     for i in range(p):
         for j in range(m):
-            ch = _Channel(data, i, j, k_terms, t, d_given)
+            ch = channels[i * m + j]
             if ch.asym is not None:
                 asymptotes.append(ch.asym)
             for start in range(0, w.size, rows):
                 sl = slice(start, start + rows)
-                part = _chunk_sum(ch, data, t, w[sl], ks, k_terms)
+                part = _chunk_sum(ch, data, t, sl, w[sl], ks, k_terms, errors)
                 out[i, j, sl] = part["value"]
                 n_data += part["n_data"]
                 n_interp += part["n_interp"]
@@ -477,6 +384,7 @@ def _alias_sum(
                 for key in err:
                     if key in part:
                         err[key][sl] = np.maximum(err[key][sl], part[key])
+            ch.next_sum()
     mag = np.max(np.abs(out), axis=(0, 1))
     if k_terms == 0:  # the note's band-limited formula: the aliasing error is not estimated
         err["trunc"] = np.full(w.size, np.nan)
@@ -620,6 +528,24 @@ def sampled_plant(
     >>> bool(np.max(np.abs(Pd.siso - exact) / np.abs(exact)) < 1e-4)
     True
     """
+    result, report = _sampled(
+        data, sampling_time, aliasing, omega, feedthrough, rtol, stacklevel=3
+    )
+    return (result, report) if full_output else result
+
+
+def _sampled(
+    data: FrequencyData,
+    sampling_time: float,
+    aliasing: int | str,
+    omega: ArrayLike | None,
+    feedthrough: ArrayLike | None,
+    rtol: float,
+    errors: bool = True,
+    stacklevel: int = 2,
+) -> tuple[FrequencyData, AliasingReport]:
+    """:func:`sampled_plant` with its report; without `errors` the spline's error is not
+    estimated (:func:`hlddc_opt.loop_plant`, which does not report it)."""
     data = as_frequency_data(data, "data", continuous=True)
     feedthrough = check_feedthrough(feedthrough, data.shape)
     t = check_sampling_time(sampling_time)
@@ -650,15 +576,18 @@ def sampled_plant(
         # (within the limits of time: the sum has long converged by then)
         k_max = max(1, min(k_terms, MAX_TERMS, (MAX_WORK // max(w.size, 1) - 1) // 2))
         k_terms = min(16, k_max)
+        p, m = data.shape
+        d = None if feedthrough is None else np.broadcast_to(feedthrough, (p, m))
+        channels = [_Channel(data, i, j, k_terms, t, d) for i in range(p) for j in range(m)]
         while True:
-            out, report = _alias_sum(data, t, w, k_terms, feedthrough)
+            out, report = _alias_sum(data, t, w, k_terms, feedthrough, channels, errors)
             rel_trunc = np.max(report.truncation_error / np.max(np.abs(out), axis=(0, 1)))
             if rel_trunc < rtol or k_terms >= k_max:
                 break
             k_terms = min(4 * k_terms, k_max)
     else:
         _check_work(k_terms, w.size)
-        out, report = _alias_sum(data, t, w, k_terms, feedthrough)
+        out, report = _alias_sum(data, t, w, k_terms, feedthrough, errors=errors)
     n_extrap = report.extrapolated
     if n_extrap:
         warnings.warn(
@@ -669,7 +598,6 @@ def sampled_plant(
             f"{report.max_relative_error:.2g}). "
             "Measure on alias_grid(...) or lower `aliasing`.",
             AliasingWarning,
-            stacklevel=2,
+            stacklevel=stacklevel,
         )
-    result = FrequencyData(w, out, t)
-    return (result, report) if full_output else result
+    return FrequencyData(w, out, t), report

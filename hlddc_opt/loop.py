@@ -92,8 +92,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import defaults
 from ._json import jsonable
+from ._memo import shared_call
 from ._models import check_discrete_model, discrete_response
-from .aliasing import _BodeSpline, sampled_plant
+from .aliasing import _BodeSpline, _sampled
 from .data import FrequencyData, as_frequency_data
 from .exceptions import (
     AliasingWarning,
@@ -202,7 +203,31 @@ def loop_plant(
         Why a loop condition or check on them is only approximate (empty if exact).
     ndarray
         Only with `full_output`.
+
+    Notes
+    -----
+    Inside :func:`hlddc_opt._memo.sharing` (a sampling sweep) the plant of the same
+    inputs is computed once: the designs and the checks of one period share it.
     """
+    args = {"n": n, "aliasing": aliasing, "rtol": rtol, "feedthrough": feedthrough}
+    pd, reasons, err = shared_call(
+        _loop_plant, data, sampling_time, errors=bool(full_output), **args
+    )
+    if full_output:
+        return pd, list(reasons), err
+    return pd, list(reasons)
+
+
+def _loop_plant(
+    data: FrequencyData,
+    sampling_time: float,
+    *,
+    n: int,
+    aliasing: int | str,
+    rtol: float,
+    feedthrough,
+    errors: bool,
+) -> tuple[FrequencyData, list[str], NDArray | None]:
     nyq = np.pi / sampling_time
     w = loop_grid(sampling_time, max(data.omega[0], 1e-6 * nyq), n)
     reasons = []
@@ -214,23 +239,15 @@ def loop_plant(
         )
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", AliasingWarning)
-        pd, rep = sampled_plant(
-            data,
-            sampling_time,
-            aliasing=aliasing,
-            omega=w,
-            feedthrough=feedthrough,
-            rtol=rtol,
-            full_output=True,
-        )
+        # the spline's error estimate only when it is asked for
+        pd, rep = _sampled(data, sampling_time, aliasing, w, feedthrough, rtol, errors=errors)
     if caught or rep.extrapolated:
         reasons.append(
             f"alias terms up to {rep.highest_frequency:.4g} rad/s were taken from the fitted "
             "high-frequency asymptote beyond the data"
         )
-    if full_output:
-        return pd, reasons, np.asarray(rep.relative_error, dtype=float)
-    return pd, reasons
+    err = np.asarray(rep.relative_error, dtype=float) if errors else None
+    return pd, reasons, err
 
 
 def marginal_distance(omega_min: float, sampling_time: float) -> float:

@@ -181,3 +181,123 @@ def test_a_refinement_that_fails_on_the_fit_is_redone_on_the_measured_data(monke
     calls.clear()
     with pytest.raises(ho.RefinementError, match="test"):  # forced: no retry
         ho.design(noisy, REF, 0.5, order=3, denoise=True)
+
+
+# ---------------------------------------------------------------- the exact fast path
+S = ct.tf("s")
+
+
+def _log_data(plant, top: float, n: int = 1500, low: float = 1e-3) -> ho.FrequencyData:
+    return ho.FrequencyData.from_model(plant, np.logspace(np.log10(low), np.log10(top), n))
+
+
+def _exact_cases():
+    """Exact data the designs and benchmarks use: the examples' measured data, the
+    plants of benchmarks/defaults.py (1500 log points from 10⁻³ rad/s to 50× Nyquist,
+    as there) and of benchmarks/measured_data.py, and this module's lag."""
+    dc, fx = ho.examples.dc_motor(), ho.examples.flexible_transmission()
+    out = [("dc-motor", dc.measured_data(2000)), ("flexible-transmission", fx.measured_data(2000))]
+    tank = ho.examples.quadruple_tank().measured_data(1000)
+    for i in range(2):
+        for j in range(2):
+            out.append((f"quadruple-tank ({i},{j})", tank.with_response(tank.response[i, j])))
+    for name, plant, t in (
+        ("first-order lag", 1 / (S + 1), 0.1),
+        ("third-order lag", 1 / (S + 1) ** 3, 0.2),
+        ("non-minimum phase", (1 - S) / ((S + 1) * (2 * S + 1)), 0.2),
+        ("lightly damped", 1 / (S**2 + 0.1 * S + 1), 0.1),
+        ("integrating", 1 / (S * (S + 1)), 0.2),
+        ("lead-lag", (S + 2) / ((S + 1) * (S + 3)), 0.05),
+        ("two resonant modes", 1 / ((S**2 + 0.4 * S + 1) * (S**2 + S + 4)), 0.1),
+    ):
+        out.append((name, _log_data(plant, 50 * np.pi / t)))
+    out.append(("integrating lag", _log_data(1 / (S * (S + 1) ** 2), 1e3, 600, 1e-4)))
+    unstable = _log_data(1 / ((S - 1) * (S + 1) ** 2), 1e3, 800, 1e-2)
+    out.append(("unstable, undeclared", unstable))
+    out.append(("unstable, declared", unstable.with_response(unstable.siso, unstable_poles=1)))
+    out.append(("lag of this module", ho.FrequencyData(W, np.asarray(LAG(1j * W)).ravel())))
+    return out
+
+
+def test_the_fast_decision_on_exact_data_is_the_full_one():
+    """Exact data: the fast path (a vector fit of 100 points checked on the others)
+    decides as the full fit does, and its fit shows the same unstable poles."""
+    from hlddc_opt.denoise import _full
+    from hlddc_opt.ideal import unstable_plant_poles
+
+    cases = _exact_cases()
+    fast_taken = 0
+    for name, data in cases:
+        out, fast = denoise(data)
+        _, full = _full(data, False)
+        assert out is data, name
+        assert not fast.applied, name
+        assert not full.applied, name
+        assert fast.noise_level < 1e-4, name
+        if "exact data" in fast.reason:
+            fast_taken += 1
+            assert fast.noise_level < 1e-6, name
+            if data.unstable_poles is None:  # the design's check of undeclared poles
+                np.testing.assert_allclose(
+                    np.sort_complex(unstable_plant_poles(data, fast.fit.system)),
+                    np.sort_complex(unstable_plant_poles(data, full.fit.system)),
+                    rtol=1e-6,
+                    err_msg=name,
+                )
+    # all but the undeclared unstable plant (its fit shows a pole: the full fit decides)
+    assert (len(cases), fast_taken) == (17, 16)
+
+
+def _irrational_cases():
+    def delay(tau):
+        return lambda x: np.exp(-tau * x) / (x + 1)
+
+    return [
+        ("delayed lag (this module)", _log_data(delay(0.5), 1e3, 400, 1e-2)),
+        ("delay 0.5 s (benchmarks/defaults.py)", _log_data(delay(0.5), 50 * np.pi / 0.1)),
+        ("delay 1 s (benchmarks/margins.py)", _log_data(delay(1.0), 100 * np.pi)),
+        ("five-fold pole", _log_data(lambda x: 1 / (x + 1) ** 5, 100 * np.pi)),
+    ]
+
+
+def _noisy_cases():
+    """benchmarks/measured_data.py's noise (complex Gaussian, relative, its seeds) on both
+    examples at 0.5-10 %, this module's noisy lag and the tank's noisy entries."""
+    out = []
+    for ex in (ho.examples.dc_motor(), ho.examples.flexible_transmission()):
+        data = ex.measured_data(1000)
+        for sigma in (0.005, 0.01, 0.02, 0.05, 0.10):
+            for draw in (0, 1):
+                rng = np.random.default_rng(1000 * draw + round(1e4 * sigma))
+                e = rng.standard_normal(data.nfreq) + 1j * rng.standard_normal(data.nfreq)
+                noisy = data.with_response(data.siso * (1 + sigma * e / np.sqrt(2)))
+                out.append((f"{ex.name} {sigma:.1%} draw {draw}", noisy))
+    out += [(f"lag {s:.0%}", _noisy(LAG, s, seed)) for s, seed in ((0.02, 0), (0.03, 1))]
+    tank = ho.examples.quadruple_tank().measured_data(600)
+    rng = np.random.default_rng(0)
+    shape = tank.response.shape
+    e = (rng.standard_normal(shape) + 1j * rng.standard_normal(shape)) / np.sqrt(2)
+    noisy = tank.response * (1 + 0.01 * e)
+    for i in range(2):
+        for j in range(2):
+            out.append((f"tank ({i},{j}) 1%", tank.with_response(noisy[i, j])))
+    return out
+
+
+def test_the_fast_path_never_decides_on_noisy_or_irrational_data():
+    """Noisy and irrational data never pass the exactness test, so their decision is the
+    full fit's (the same code as before the fast path)."""
+    from hlddc_opt.adaptive import exact_fit
+
+    cases = _irrational_cases() + _noisy_cases()
+    assert len(cases) == 30
+    for name, data in cases:
+        assert exact_fit(data) is None, name
+
+
+def test_mimo_exact_data_take_the_fast_path_entry_by_entry():
+    data = ho.examples.quadruple_tank().measured_data(600)
+    kept, rep = denoise(data)
+    assert kept is data
+    assert not rep.applied
+    assert rep.reason.count("exact data") == 4
