@@ -30,7 +30,7 @@ from typing import Any, TypeVar
 
 import numpy as np
 
-__all__ = ["Memo", "fingerprint", "shared_call", "sharing"]
+__all__ = ["Memo", "fingerprint", "scope", "shared_call", "sharing"]
 
 R = TypeVar("R")
 
@@ -116,6 +116,25 @@ def sharing(memo: Memo | None = None, *, enabled: bool = True) -> Iterator[Memo 
         yield active
     finally:
         _ACTIVE.reset(token)
+
+
+@contextmanager
+def scope() -> Iterator[Memo]:
+    """A memo for the block unless one is active (then that one): the pieces one design
+    derives twice (the plant facts of the denoising decision and of the final check,
+    the loop plant of the refinement and of the check) are computed once.
+
+    Yields
+    ------
+    Memo
+        The store in use.
+    """
+    active = _ACTIVE.get()
+    if active is not None:
+        yield active
+        return
+    with sharing() as memo:
+        yield memo
 
 
 def shared_call(fn: Callable[..., R], *args: Any, **kwargs: Any) -> R:

@@ -58,6 +58,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._json import jsonable
+from ._memo import shared_call
 from .data import FrequencyData, as_frequency_data
 from .realization import conditioned_realization
 
@@ -436,6 +437,10 @@ def plant_facts(data: FrequencyData, fit: ct.LTI | None = None) -> PlantFacts:
     >>> np.round(facts.unstable_poles, 4).tolist(), facts.integrators
     ([(1+0j)], 0)
     """
+    return shared_call(_plant_facts, data, fit)
+
+
+def _plant_facts(data: FrequencyData, fit: ct.LTI | None) -> PlantFacts:
     data = as_frequency_data(data, "data", continuous=True)
     slope = _slope(data)
     base = {

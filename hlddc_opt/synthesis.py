@@ -33,7 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._json import jsonable
-from ._memo import shared_call
+from ._memo import scope, shared_call
 from ._models import check_positive_int, to_transfer_function, transfer_form_drift
 from .aliasing import AliasingReport
 from .context import METHODS, DesignContext, design_context
@@ -788,21 +788,22 @@ def design(
     >>> note.method, note.order
     ('loewner', 2)
     """
-    ctx = design_context(
-        data,
-        reference,
-        sampling_time,
-        order=order,
-        method=method,
-        target=target,
-        grid=grid,
-        aliasing=aliasing,
-        reference_sampling=reference_sampling,
-        feedthrough=feedthrough,
-        tol=tol,
-        initial=initial,
-        interpolation=interpolation,
-        denoise=denoise,
-        options=RefineOptions.from_kwargs("design()", **refine_options),
-    )
-    return design_from_context(ctx)
+    with scope():  # pieces derived twice in one design are computed once
+        ctx = design_context(
+            data,
+            reference,
+            sampling_time,
+            order=order,
+            method=method,
+            target=target,
+            grid=grid,
+            aliasing=aliasing,
+            reference_sampling=reference_sampling,
+            feedthrough=feedthrough,
+            tol=tol,
+            initial=initial,
+            interpolation=interpolation,
+            denoise=denoise,
+            options=RefineOptions.from_kwargs("design()", **refine_options),
+        )
+        return design_from_context(ctx)

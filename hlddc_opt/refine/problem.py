@@ -388,12 +388,19 @@ class ProblemBase:
         (``det(I + L)`` for MIMO); None without loop data."""
         if self.loop_plant is None:
             return None
-        return nyquist_check(
+        # the last controller's check is kept: the iterations, the bounds and the result
+        # ask for the same one several times
+        last = self.__dict__.get("_last_check")
+        if last is not None and last[0] is controller:
+            return last[1]
+        chk = nyquist_check(
             self.loop_plant,
             controller,
             plant_unstable=self.plant_unstable,
             plant_integrators=self.plant_integrators,
         )
+        self.__dict__["_last_check"] = (controller, chk)
+        return chk
 
     def worst_bound(self, controller: ct.LTI):
         """The largest weighted map ``|W X|`` of the hard bounds over every plant's whole
