@@ -130,6 +130,7 @@ Exceptions and warnings
 ``InterpolationConditionError``    a reference violates the plant's interpolation conditions
 ``DesignError``                no route gives a controller the data show stable
 ``RefinementError``            a refinement solve failed or is infeasible
+``ResourceLimitError``         a refinement would need more memory than the limit
 ``DataFileError``              a frequency-data file cannot be read
 ``ModelSpecError``             a model given as text cannot be parsed
 ``MIMONotImplementedError``    SISO only
@@ -245,6 +246,7 @@ _NAMES: dict[str, str] = {
     "InterpolationConditionError": "exceptions",
     "DesignError": "exceptions",
     "RefinementError": "exceptions",
+    "ResourceLimitError": "exceptions",
     "DataFileError": "exceptions",
     "ModelSpecError": "exceptions",
     "MIMONotImplementedError": "exceptions",
@@ -322,6 +324,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
         ModelSpecError,
         RefinementError,
         RefinementWarning,
+        ResourceLimitError,
         TargetWarning,
         TrackingAccuracyWarning,
         TransientWarning,

@@ -92,6 +92,8 @@ class DesignChoices:
         Per plant: which data frequencies fed the target and which the aliasing terms.
     reasons : list of str
         Each default chosen, in words.
+    method_given : bool
+        The method was the user's (False: the default).
     """
 
     method: str
@@ -101,6 +103,7 @@ class DesignChoices:
     grids: tuple = field(repr=False)
     usage: tuple = field(repr=False)
     reasons: list = field(default_factory=list)
+    method_given: bool = True
 
     @property
     def grid(self) -> NDArray:
@@ -344,6 +347,20 @@ def _as_plants(data: Any) -> tuple[FrequencyData, ...]:
     shapes = {d.shape for d in many}
     if len(shapes) > 1:
         raise ValueError(f"every data set in `data` must have the same shape, got {shapes}.")
+    for i, d in enumerate(many):
+        name = "data" if len(many) == 1 else f"data[{i}]"
+        size = np.abs(d.response).reshape(-1, d.nfreq).max(axis=0)
+        if not np.any(size > 0):
+            raise ValueError(
+                f"`{name}` is zero at every frequency: the ideal controller M/(P(1 − M)) "
+                "divides by the plant's response (were the data read from the right column?)."
+            )
+        if np.any(size == 0):
+            w0 = float(d.omega[np.flatnonzero(size == 0)[0]])
+            raise ValueError(
+                f"`{name}` is zero at {w0:.6g} rad/s: the ideal controller M/(P(1 − M)) "
+                "divides by the plant's response there; remove the point."
+            )
     return many
 
 
@@ -557,6 +574,7 @@ def design_context(
         raise ValueError("`grid` applies to one data set; each of several keeps its own.")
     designed = [_denoised(d, denoise) for d in measured]
     action = _action(reference, measured)
+    method_given = method is not None
     method = method or ("loewner" if target == "note" else "convex")
     aliasing, reference_sampling, reasons = _sources(
         measured, t, target, aliasing, reference_sampling
@@ -575,6 +593,7 @@ def design_context(
         grids=grids,
         usage=tuple(_usage(d, w, aliasing) for (d, _), w in zip(designed, grids, strict=True)),
         reasons=reasons + why,
+        method_given=method_given,
     )
     ctx = DesignContext(
         plants=(),

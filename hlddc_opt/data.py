@@ -59,12 +59,13 @@ def check_sampling_time(sampling_time: Any, name: str = "sampling_time") -> floa
 
 
 def _check_omega(omega: ArrayLike, name: str = "omega") -> NDArray[np.float64]:
+    # complex values first: the conversion to float would warn (ComplexWarning)
+    if np.iscomplexobj(np.asarray(omega)):
+        raise TypeError(f"`{name}` must be real (rad/s), got complex values.")
     try:
         w = np.asarray(omega, dtype=float)
     except (TypeError, ValueError):
         raise TypeError(f"`{name}` must be a 1-D array of real frequencies (rad/s).") from None
-    if np.iscomplexobj(np.asarray(omega)):
-        raise TypeError(f"`{name}` must be real (rad/s), got complex values.")
     if w.ndim != 1 or w.size == 0:
         raise ValueError(f"`{name}` must be a non-empty 1-D array, got shape {w.shape}.")
     if not np.all(np.isfinite(w)):

@@ -45,6 +45,7 @@ __all__ = [
     "LOOP_GRID",
     "LOWER_RADIUS",
     "MAX_GRID",
+    "MEMORY_LIMIT",
     "MODULUS_MARGIN",
     "REFINE",
     "STD_RADIUS",
@@ -71,6 +72,9 @@ LOWER_RADIUS = 0.5
 #: bounds the peak sensitivity; 0.5 is the classical 6 dB)
 MODULUS_MARGIN = 0.5
 
+#: the memory a refinement may take (bytes, estimated before it is built:
+#: :func:`hlddc_opt.refine.backend.refinement_memory`)
+MEMORY_LIMIT = 4 * 2**30
 #: ``k`` of the uncertainty disc ``k · std · |P_d|`` the loop conditions hold on
 STD_RADIUS = 2.0
 

@@ -76,6 +76,11 @@ class DesignError(RuntimeError):
     """No design route gives a controller whose loop the data show stable."""
 
 
+class ResourceLimitError(ValueError):
+    """A refinement would need more memory than :data:`hlddc_opt.defaults.MEMORY_LIMIT`:
+    the message says what to reduce."""
+
+
 class InterpolationConditionError(ValueError):
     """The reference breaks an interpolation condition of the plant (a zero at s = 0 or
     in the right half-plane where M does not vanish, integrators or unstable poles where

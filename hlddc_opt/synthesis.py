@@ -23,8 +23,9 @@ the tracking objective is SISO for now. Non-square data are refused.
 from __future__ import annotations
 
 import time
+import warnings
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import Any, Literal
 
@@ -648,19 +649,61 @@ def design_from_context(ctx: DesignContext) -> DesignResult:
     route, others = _start(ctx, routes)
     start = _as_controller(route.system if ctx.initial is None else ctx.initial)
     if ctx.method == "loewner":
+        if ctx.order is not None and route.system.nstates < ctx.order:
+            warn(
+                f"the Loewner design has order {route.system.nstates}, below the order "
+                f"{ctx.order} asked: the data support no more (their Loewner fit has order "
+                f"{route.fit.order}"
+                + (f", plus {route.integrators} integrator(s)" if route.integrators else "")
+                + "); a refinement (method='convex') gives the order asked.",
+                RefinementWarning,
+            )
         return _result(ctx, route, start, None)
     try:
         refinement = _refine(ctx, route, start, others)
     except RefinementError as exc:
-        if not any(p.denoised for p in ctx.plants) or ctx.denoise_mode is True:
+        if any(p.denoised for p in ctx.plants) and ctx.denoise_mode is not True:
+            why = (
+                f"the refinement failed on the fit of the noisy data ({str(exc).rstrip('.')}); "
+                "designed on the data as measured"
+            )
+            warn(why + ".", RefinementWarning)
+            return design_from_context(ctx.on_measured(why))
+        fallback = _verified_start(ctx, route, start, exc)
+        if fallback is None:
             raise
-        why = (
-            f"the refinement failed on the fit of the noisy data ({str(exc).rstrip('.')}); "
-            "designed on the data as measured"
-        )
-        warn(why + ".", RefinementWarning)
-        return design_from_context(ctx.on_measured(why))
+        return fallback
     return _result(ctx, route, start, refinement)
+
+
+#: the options that ask for something a fallback to the Loewner start would not give
+_ASKED = ("sensitivity_weight", "control_weight", "complementary_weight", "delay_margin")
+
+
+def _verified_start(
+    ctx: DesignContext, route: LoewnerRoute, start: ct.LTI, exc: RefinementError
+) -> DesignResult | None:
+    """The default design when its refinement fails: the Loewner start, if the data
+    certify its loop stable on every plant and nothing was asked that it does not give
+    (the method, a bound, a modulus margin); None otherwise (the error stands)."""
+    opts = ctx.options
+    asked = [o for o in _ASKED if getattr(opts, o) is not None]
+    if not isinstance(opts.modulus_margin, str):
+        asked.append("modulus_margin")
+    if ctx.choices.method_given or asked or ctx.initial is not None:
+        return None
+    loewner = replace(ctx, choices=replace(ctx.choices, method="loewner"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # its own warnings would come before the reason
+        res = _result(loewner, route, start, None)
+    if not all(p.loop_check is not None and p.loop_check.stable is True for p in res.plants):
+        return None
+    warn(
+        f"the refinement failed ({str(exc).rstrip('.')}); the Loewner design (order "
+        f"{res.order}), its loop certified stable on the data, is returned.",
+        RefinementWarning,
+    )
+    return res
 
 
 def design(

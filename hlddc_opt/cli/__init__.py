@@ -526,6 +526,8 @@ def _describe(exc: Exception) -> str:
     if isinstance(exc, OSError):
         where = f" ({exc.filename})" if getattr(exc, "filename", None) else ""
         return f"cannot write the output{where}: {exc.strerror or exc}"
+    if isinstance(exc, MemoryError):
+        return "out of memory: lower --order, the number of data points or the loop grid"
     what = "computation failed" if isinstance(exc, RUN_ERRORS) else "unexpected error (a bug?)"
     return f"{what}: {type(exc).__name__}: {exc_line(exc)}"
 

@@ -18,9 +18,10 @@ from typing import Any
 import control as ct
 import numpy as np
 
+from .. import defaults
 from .._models import to_transfer_function
 from ..context import PlantContext
-from ..exceptions import MIMONotImplementedError
+from ..exceptions import MIMONotImplementedError, ResourceLimitError
 from ..ideal import IntegralAction, needs_integrator
 from ..options import RefineOptions
 from .bounds import check_integral_limits
@@ -71,6 +72,65 @@ def use_integrator(
             f"({action.reason}); the MIMO refinement fixes at most one: use method='loewner'."
         )
     return action.count > 0
+
+
+#: copies of the largest dense matrix a convex program holds (its rows normalised,
+#: stacked, Clarabel's sparse form and factor), measured: 0.2 GB peak at order 50
+COPIES = 8
+
+
+def refinement_memory(
+    order: int, channels: int, n_target: int, n_loop: int, n_plants: int, method: str
+) -> float:
+    """An upper estimate of the memory (bytes) of a refinement, before it is built.
+
+    The convex program's constraint matrix dominates: ``(1 + p) p (n + 1)`` parameters
+    (``p`` channels, order ``n``) against the objective's ``2 p² N_t`` rows, the
+    controller condition's ``256 + 32 n + 60`` and the loop condition's ``9 (p + 1)²``
+    rows for every fourth of ``N_loop`` points, per plant, in float64, :data:`COPIES`
+    times; the nonlinear model adds CasADi's expression graph, about 100 bytes per
+    parameter and point.
+
+    Parameters
+    ----------
+    order, channels : int
+        The controller's order and channels.
+    n_target, n_loop, n_plants : int
+        Target and loop frequencies, and plants.
+    method : str
+        ``"convex"`` or ``"nonlinear"``.
+
+    Returns
+    -------
+    float
+    """
+    p = channels
+    n_x = (1 + p) * p * (order + 1)
+    rows = n_plants * (2 * p * p * n_target + 9 * (p + 1) ** 2 * (n_loop // 4 + 1))
+    rows += 256 + 32 * order + 60
+    out = 8.0 * n_x * rows * COPIES
+    if method == "nonlinear":
+        out += 100.0 * n_x * n_plants * (n_target + n_loop)
+    return out
+
+
+def check_memory(
+    order: int, channels: int, plants: Sequence[PlantContext], options: Any, method: str
+) -> None:
+    """Raise :class:`~hlddc_opt.exceptions.ResourceLimitError` when
+    :func:`refinement_memory` exceeds :data:`hlddc_opt.defaults.MEMORY_LIMIT`."""
+    n_target = max(p.target.nfreq for p in plants)
+    n_loop = int(options.loop_grid_size)
+    need = refinement_memory(order, channels, n_target, n_loop, len(plants), method)
+    limit = defaults.MEMORY_LIMIT
+    if need > limit:
+        raise ResourceLimitError(
+            f"a {method} refinement of order {order} ({channels} channel(s), {n_target} "
+            f"target and {n_loop} loop frequencies, {len(plants)} plant(s)) would need "
+            f"about {need / 2**30:.1f} GiB, above the limit of {limit / 2**30:.3g} "
+            "GiB (hlddc_opt.defaults.MEMORY_LIMIT): lower `order`, the data points or "
+            "`loop_grid_size`."
+        )
 
 
 class Backend:
@@ -130,6 +190,7 @@ class Backend:
         radius = min(
             resolve_radius(options.stability_radius, reference, t, p.data) for p in plants
         )
+        check_memory(int(order), self.channels, plants, options, method)
         parts = [self.build(p, int(order), reference, integrator, radius) for p in plants]
         for i, (part, p) in enumerate(zip(parts, plants, strict=True)):
             check_integral_limits(

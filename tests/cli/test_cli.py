@@ -329,7 +329,7 @@ def test_samples_command(capsys):
         (ZeroDivisionError("float division by zero"), "computation failed: ZeroDivision", 2),
         (RuntimeError("solver died\nwith\nnewlines"), "solver died with newlines", 2),
         (KeyError("sections"), "missing or unknown key 'sections'", 2),
-        (MemoryError(), "MemoryError", 2),
+        (MemoryError(), "out of memory: lower --order", 2),
         (PermissionError(13, "Permission denied", "/root/x"), "cannot write the output", 2),
         (KeyboardInterrupt(), "interrupted", 130),
     ],
