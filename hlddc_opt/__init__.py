@@ -111,10 +111,12 @@ Analysis
 
 ``evaluate``              the exact hybrid loop of a plant model: step, ISE, ρ
 ``Evaluation``            its metrics and trajectories
+``FamilyEvaluation``      the loops of one controller with several plants, the worst case
 ``closed_loop``           the discrete closed loop of a model and a controller
 ``DiscreteLoop``          its matrices and poles
 ``tracking_ise``          the loop's true step-tracking ISE, predicted from data
 ``TrackingPrediction``    the prediction and its accuracy
+``FamilyTracking``        the predictions on several plants, the worst case
 ``TrackingObjective``     the folded quadratic of the tracking objective
 ``tracking_grid``         its frequency grid
 
@@ -232,10 +234,12 @@ _NAMES: dict[str, str] = {
     # analysis
     "evaluate": "analysis.sampled",
     "Evaluation": "analysis.sampled",
+    "FamilyEvaluation": "analysis.sampled",
     "closed_loop": "analysis.sampled",
     "DiscreteLoop": "analysis.sampled",
     "tracking_ise": "tracking",
     "TrackingPrediction": "tracking",
+    "FamilyTracking": "tracking",
     "TrackingObjective": "tracking",
     "tracking_grid": "tracking",
     # studies
@@ -293,6 +297,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
     from .analysis.sampled import (  # noqa: F401
         DiscreteLoop,
         Evaluation,
+        FamilyEvaluation,
         closed_loop,
         evaluate,
     )
@@ -402,6 +407,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
         tustin_baseline,
     )
     from .tracking import (  # noqa: F401
+        FamilyTracking,
         TrackingObjective,
         TrackingPrediction,
         tracking_grid,

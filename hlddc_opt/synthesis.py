@@ -36,7 +36,7 @@ from ._json import jsonable
 from ._models import check_positive_int, to_transfer_function, transfer_form_drift
 from .aliasing import AliasingReport
 from .context import METHODS, DesignContext, design_context
-from .data import FrequencyData, check_sampling_time
+from .data import FrequencyData, as_frequency_data, check_sampling_time
 from .denoise import DenoiseReport
 from .exceptions import (
     MIMONotImplementedError,
@@ -145,21 +145,54 @@ def design_lddc(
     return _as_controller(sys)
 
 
+def _nominal_data(data: Any, nominal: Any) -> Any:
+    """The data set `nominal` of a sequence (each one checked), or `data` itself."""
+    if not (isinstance(data, Sequence) and not isinstance(data, str)):
+        if nominal != 0:
+            raise ValueError(
+                f"`nominal` applies to a sequence of data sets; one was given, got {nominal!r}."
+            )
+        return data
+    if len(data) == 0:
+        raise ValueError("`data` must be plant data or a non-empty sequence of them.")
+    many = [as_frequency_data(d, f"data[{i}]", continuous=True) for i, d in enumerate(data)]
+    shapes = {d.shape for d in many}
+    if len(shapes) > 1:
+        raise ValueError(f"every data set in `data` must have the same shape, got {shapes}.")
+    if isinstance(nominal, bool) or not isinstance(nominal, int | np.integer):
+        raise TypeError(f"`nominal` must be an integer index into `data`, got {nominal!r}.")
+    if not -len(many) <= nominal < len(many):
+        raise ValueError(
+            f"`nominal` must index one of the {len(many)} data sets, got {nominal!r}."
+        )
+    return many[int(nominal)]
+
+
 def tustin_baseline(
-    data: FrequencyData,
+    data: FrequencyData | Sequence[FrequencyData],
     reference: ct.LTI,
     sampling_time: float,
     *,
     order: int | None = None,
     tol: float = DEFAULT_TOL,
     interpolation: Interpolation = "adaptive",
+    nominal: int = 0,
 ) -> ct.TransferFunction | ct.StateSpace:
     """The usual route: continuous L-DDC design, then Tustin discretisation.
 
+    With several data sets (one per plant, as :func:`design` takes them), the baseline is
+    what the usual route gives a control engineer with a family of plants: the L-DDC of
+    one nominal data set (`nominal`, the first by default, the plant that
+    :attr:`DesignResult.plant_data` also reports), discretised by Tustin. The other data
+    sets are checked (same shape, continuous) but do not shape it: measure it on each
+    plant with :func:`hlddc_opt.evaluate` or :func:`hlddc_opt.loop_check` (the report of
+    ``hlddc design --data a.csv --data b.csv`` does). A list of one data set gives the
+    same controller as the data set itself.
+
     Parameters
     ----------
-    data : FrequencyData or control.FrequencyResponseData
-        Continuous plant data, SISO or square p × p.
+    data : FrequencyData, control.FrequencyResponseData or sequence of them
+        Continuous plant data, SISO or square p × p; or one data set per plant.
     reference : control.TransferFunction or control.StateSpace
         Continuous reference model M, of the plant's shape.
     sampling_time : float
@@ -171,6 +204,9 @@ def tustin_baseline(
         Relative singular-value tolerance of the Loewner step.
     interpolation : {"adaptive", "dense"}, optional
         See :func:`design_lddc`.
+    nominal : int, optional
+        With a sequence of data sets: the index of the one the baseline is designed
+        on (default 0, the first).
 
     Returns
     -------
@@ -181,7 +217,10 @@ def tustin_baseline(
     Raises
     ------
     ValueError
-        Non-square data: square plants are required.
+        Non-square data (square plants are required); an empty sequence, data sets of
+        different shapes, or `nominal` out of range (or given with one data set).
+    TypeError
+        `nominal` not an integer.
 
     Examples
     --------
@@ -190,8 +229,16 @@ def tustin_baseline(
     >>> Kt = ho.tustin_baseline(ex.data_lddc, ex.reference, ex.sampling_time)
     >>> Kt.den[0][0].round(4).tolist()
     [1.0, -1.0526, 0.0526]
+
+    Several data sets: the baseline of the nominal one (here the first).
+
+    >>> other = ex.data_lddc.with_response(0.8 * ex.data_lddc.siso)
+    >>> Kf = ho.tustin_baseline([ex.data_lddc, other], ex.reference, ex.sampling_time)
+    >>> Kf.den[0][0].round(4).tolist()
+    [1.0, -1.0526, 0.0526]
     """
     t = check_sampling_time(sampling_time)
+    data = _nominal_data(data, nominal)
     kc = design_lddc(data, reference, order=order, tol=tol, interpolation=interpolation)
     return _as_controller(ct.c2d(kc, t, "tustin"))
 

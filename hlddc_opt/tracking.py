@@ -58,6 +58,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -83,6 +84,7 @@ from .loop import LoopCheck, loop_plant, nyquist_check
 from .plant import plant_integrators
 
 __all__ = [
+    "FamilyTracking",
     "TrackingAccuracyWarning",
     "TrackingObjective",
     "TrackingPrediction",
@@ -532,6 +534,85 @@ class TrackingPrediction:
         return jsonable(out)
 
 
+@dataclass(frozen=True, eq=False)
+class FamilyTracking:
+    """The predicted tracking ISE of one controller on several plants, and the worst case.
+
+    :func:`tracking_ise` returns it for a sequence of data sets (one per plant, as
+    :func:`hlddc_opt.design` takes them). It is a sequence of the plants'
+    :class:`TrackingPrediction` (``len``, indexing, iteration), and its figures are the
+    worst case: with one plant they equal that plant's.
+
+    Attributes
+    ----------
+    predictions : tuple of TrackingPrediction
+        One per data set, in order.
+    ise : float
+        The largest predicted ISE (``inf`` when a loop is unstable or lacks integral
+        action).
+    mean_ise : float
+        The mean over the plants.
+    accuracy : float
+        The estimated relative error of the worst plant's ISE.
+    stable : bool or None
+        False when a loop check finds a loop unstable, else None when one cannot
+        decide, else True.
+    worst : int
+        Index of the plant with the largest ISE.
+    """
+
+    predictions: tuple[TrackingPrediction, ...] = field(repr=False)
+    ise: float
+    mean_ise: float
+    accuracy: float
+    stable: bool | None
+    worst: int
+
+    @classmethod
+    def of(cls, predictions: Sequence[TrackingPrediction]) -> FamilyTracking:
+        """The worst case of `predictions` (one per plant).
+
+        Parameters
+        ----------
+        predictions : sequence of TrackingPrediction
+            Non-empty.
+
+        Returns
+        -------
+        FamilyTracking
+        """
+        preds = tuple(predictions)
+        if not preds:
+            raise ValueError("`predictions` must hold at least one TrackingPrediction.")
+        ise = [p.ise for p in preds]
+        worst = int(np.argmax(ise))
+        verdicts = [p.stable for p in preds]
+        stable = False if False in verdicts else (None if None in verdicts else True)
+        return cls(
+            predictions=preds,
+            ise=float(ise[worst]),
+            mean_ise=float(np.mean(ise)),
+            accuracy=float(preds[worst].accuracy),
+            stable=stable,
+            worst=worst,
+        )
+
+    def __len__(self) -> int:
+        return len(self.predictions)
+
+    def __getitem__(self, i: int) -> TrackingPrediction:
+        return self.predictions[i]
+
+    def __iter__(self) -> Iterator[TrackingPrediction]:
+        return iter(self.predictions)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The worst case and each plant's prediction as plain data."""
+        out = {k: getattr(self, k) for k in ("ise", "mean_ise", "accuracy", "stable", "worst")}
+        out["plants"] = [p.to_dict() for p in self.predictions]
+        return jsonable(out)
+
+
 def _warn(message: str) -> None:
     warnings.warn(message, TrackingAccuracyWarning, stacklevel=3)
 
@@ -588,14 +669,14 @@ def _errors(data, reference, controller, obj: TrackingObjective, value: float, q
 
 
 def tracking_ise(
-    data: FrequencyData,
+    data: FrequencyData | Sequence[FrequencyData],
     reference: ct.LTI,
     controller: ct.LTI,
     *,
     n_base: int | None = None,
     rtol: float = 1e-3,
     integrator_tol: float = 1e-6,
-) -> TrackingPrediction:
+) -> TrackingPrediction | FamilyTracking:
     """Predict the step-tracking ISE of the hybrid loop from plant data alone.
 
     ``ISE = (1/π)∫₀^∞ |P(jω) T_u(e^{jωT}) − M(jω)|²/ω² dω``, folded onto one Nyquist
@@ -604,11 +685,12 @@ def tracking_ise(
 
     Parameters
     ----------
-    data : FrequencyData or control.FrequencyResponseData
+    data : FrequencyData, control.FrequencyResponseData or sequence of them
         Continuous SISO plant data reaching the Nyquist frequency ``π/T``; below
         ``3π/T`` a warning is issued (worst error over five designs on the note's
         examples, dense data: 1.8 % at 3π/T, 0.8 % at 5π/T, 2e-4 at 10π/T, 6 % at
-        π/T). ``data.unstable_poles`` (declared, else 0) enters the loop check.
+        π/T). ``data.unstable_poles`` (declared, else 0) enters the loop check. Or one
+        data set per plant of a family: each predicted, :class:`FamilyTracking`.
     reference : control.TransferFunction or control.StateSpace
         Continuous SISO reference model M (stable, ``M(0) = 1``). The reference
         signal is a unit step: its spectrum is the ``1/(jω)`` of ``E``.
@@ -625,17 +707,19 @@ def tracking_ise(
 
     Returns
     -------
-    TrackingPrediction
-        ``ise = inf`` (not an exception) when the loop check finds the loop unstable
-        or the loop has no integral action: the ISE of an unstable loop, or of a
-        step response with a steady-state error, is infinite, and ``inf`` ranks such
-        a controller last in a comparison instead of stopping it. A near-integrator
+    TrackingPrediction or FamilyTracking
+        For a sequence of data sets, a :class:`FamilyTracking` (each plant's prediction
+        and the worst case). ``ise = inf`` (not an exception) when the loop check finds
+        the loop unstable or the loop has no integral action: the ISE of an unstable
+        loop, or of a step response with a steady-state error, is infinite, and ``inf``
+        ranks such a controller last in a comparison instead of stopping it. A near-integrator
         (the note's DC-motor Tustin controller, pole at 1.00039) is no integrator.
 
     Raises
     ------
     ValueError
-        Data stopping below the Nyquist frequency; ``M(0) ≠ 1``.
+        Data stopping below the Nyquist frequency; ``M(0) ≠ 1``; an empty sequence (a
+        bad data set of a sequence is named ``data[i]``).
 
     Warns
     -----
@@ -653,7 +737,20 @@ def tracking_ise(
     >>> ev = ho.evaluate(ex.plant, ex.reference, ex.hlddc_note, t_final=100)
     >>> bool(abs(pred.ise / ev.ise - 1) < 1e-3)
     True
+
+    Several plants (a data set each): each prediction and the worst case.
+
+    >>> other = ex.measured_data().with_response(0.8 * ex.measured_data().siso)
+    >>> fam = tracking_ise([ex.measured_data(), other], ex.reference, ex.hlddc_note)
+    >>> [round(p.ise, 4) for p in fam], fam.worst, round(fam.ise, 4)
+    ([0.0516, 0.007], 0, 0.0516)
     """
+    if isinstance(data, Sequence) and not isinstance(data, str):
+        if len(data) == 0:
+            raise ValueError("`data` must be plant data or a non-empty sequence of them.")
+        many = [as_frequency_data(d, f"data[{i}]", continuous=True) for i, d in enumerate(data)]
+        kw = {"n_base": n_base, "rtol": rtol, "integrator_tol": integrator_tol}
+        return FamilyTracking.of([tracking_ise(d, reference, controller, **kw) for d in many])
     check_discrete_model(controller, "controller")
     if controller.ninputs != 1 or controller.noutputs != 1:
         raise MIMONotImplementedError("tracking_ise() handles SISO controllers only.")

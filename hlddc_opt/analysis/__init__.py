@@ -10,13 +10,14 @@
 
 from .assess import Assessment, Candidate, Target, assess
 from .quantization import QuantizationReport, QuantizationRow, quantization_check
-from .sampled import DiscreteLoop, Evaluation, closed_loop, evaluate
+from .sampled import DiscreteLoop, Evaluation, FamilyEvaluation, closed_loop, evaluate
 
 __all__ = [
     "Assessment",
     "Candidate",
     "DiscreteLoop",
     "Evaluation",
+    "FamilyEvaluation",
     "QuantizationReport",
     "QuantizationRow",
     "Target",

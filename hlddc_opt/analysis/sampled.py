@@ -21,11 +21,17 @@ exponentials overflow and the ISE came out infinite for a stable loop.
 Square MIMO loops (p × p plant, reference and controller) are stepped one
 reference channel at a time: ``y[i, j]`` is output i for a unit step on
 reference channel j, against the reference's ``m_ij``.
+
+Several plants (a family: one model per load or operating point, as
+:func:`hlddc_opt.design` takes one data set per plant) give one :class:`Evaluation`
+per plant, with the same controller and reference, and the worst case over them
+(:class:`FamilyEvaluation`).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 
 import control as ct
@@ -33,12 +39,19 @@ import numpy as np
 import scipy.linalg as spla
 from numpy.typing import NDArray
 
-from .._json import PlainData
+from .._json import PlainData, jsonable
 from .._models import check_continuous_model, check_discrete_model, dc_gain, ss_matrices
 from ..realization import conditioned_realization
 from ..sampling import _discrete_minus
 
-__all__ = ["CIRCLE_TOL", "DiscreteLoop", "Evaluation", "closed_loop", "evaluate"]
+__all__ = [
+    "CIRCLE_TOL",
+    "DiscreteLoop",
+    "Evaluation",
+    "FamilyEvaluation",
+    "closed_loop",
+    "evaluate",
+]
 
 #: closed-loop poles with ``|z| >= 1 − CIRCLE_TOL`` are not stable (on the circle to
 #: rounding: a double root there is computed within ~1e-8)
@@ -131,6 +144,115 @@ class Evaluation:
         }
 
 
+def _worst(values: Sequence[float], largest: bool = True) -> float:
+    """The worst of `values` (the largest, or the smallest); NaN when one is NaN."""
+    vals = [float(v) for v in values]
+    if any(math.isnan(v) for v in vals):
+        return math.nan
+    return max(vals) if largest else min(vals)
+
+
+@dataclass(frozen=True, eq=False)
+class FamilyEvaluation:
+    """The sampled-data loops of one controller with several plants, and the worst case.
+
+    :func:`evaluate` returns it for a sequence of plant models. It is a sequence of the
+    plants' :class:`Evaluation` (``len``, indexing, iteration, in the order of the
+    plants), and its scalar metrics, named as :class:`Evaluation`'s, are the worst case
+    over them: with one plant they equal that plant's.
+
+    Attributes
+    ----------
+    evaluations : tuple of Evaluation
+        One per plant, in order.
+    stable : bool
+        Every loop internally stable.
+    spectral_radius : float
+        The largest closed-loop spectral radius.
+    ise, overshoot, settling_time, u_max, interaction : float
+        The largest over the plants (``ise``: the worst-case ISE).
+    mean_ise : float
+        The mean ISE over the plants (``inf`` if one loop is unstable).
+    worst : int
+        Index of the worst plant: the one with the largest spectral radius when a loop
+        is unstable, else the one with the largest ISE.
+    sampling_time, t_final : float
+        Sampling period T and horizon (s), common to every loop.
+    """
+
+    evaluations: tuple[Evaluation, ...] = field(repr=False)
+    stable: bool
+    spectral_radius: float
+    ise: float
+    mean_ise: float
+    overshoot: float
+    settling_time: float
+    u_max: float
+    interaction: float
+    worst: int
+    sampling_time: float
+    t_final: float
+
+    @classmethod
+    def of(cls, evaluations: Sequence[Evaluation]) -> FamilyEvaluation:
+        """The worst case of `evaluations` (one per plant, same controller and horizon).
+
+        Parameters
+        ----------
+        evaluations : sequence of Evaluation
+            Non-empty.
+
+        Returns
+        -------
+        FamilyEvaluation
+        """
+        evs = tuple(evaluations)
+        if not evs:
+            raise ValueError("`evaluations` must hold at least one Evaluation.")
+        stable = all(e.stable for e in evs)
+        rho = [e.spectral_radius for e in evs]
+        ise = [e.ise for e in evs]
+        if stable:
+            worst = int(np.argmax(ise))
+        else:
+            worst = int(np.argmax(rho))
+        return cls(
+            evaluations=evs,
+            stable=stable,
+            spectral_radius=_worst(rho),
+            ise=_worst(ise),
+            mean_ise=float(np.mean(ise)),
+            overshoot=_worst([e.overshoot for e in evs]),
+            settling_time=_worst([e.settling_time for e in evs]),
+            u_max=_worst([e.u_max for e in evs]),
+            interaction=_worst([e.interaction for e in evs]),
+            worst=worst,
+            sampling_time=evs[0].sampling_time,
+            t_final=evs[0].t_final,
+        )
+
+    def __len__(self) -> int:
+        return len(self.evaluations)
+
+    def __getitem__(self, i: int) -> Evaluation:
+        return self.evaluations[i]
+
+    def __iter__(self) -> Iterator[Evaluation]:
+        return iter(self.evaluations)
+
+    def to_dict(self) -> dict:
+        """The worst-case metrics and each plant's (:meth:`Evaluation.to_dict`), plain data."""
+        keys = ("stable", "spectral_radius", "ise", "mean_ise", "overshoot", "settling_time",
+                "u_max", "interaction", "worst", "sampling_time", "t_final")  # fmt: skip
+        out = {k: getattr(self, k) for k in keys}
+        out["plants"] = [e.to_dict() for e in self.evaluations]
+        return jsonable(out)
+
+
+def _is_sequence(x: object) -> bool:
+    return isinstance(x, Sequence) and not isinstance(x, str)
+
+
 def _default_t_final(poles: NDArray, sampling_time: float) -> float:
     rate = np.min(np.abs(poles.real)) if poles.size else 1.0
     rate = rate if rate > 0 else 1.0
@@ -153,13 +275,13 @@ def _check_square(plant: ct.LTI, reference: ct.LTI, controller: ct.LTI) -> int:
 
 
 def evaluate(
-    plant: ct.LTI,
+    plant: ct.LTI | Sequence[ct.LTI],
     reference: ct.LTI,
     controller: ct.LTI,
     t_final: float | None = None,
     *,
     n_sub: int = 20,
-) -> Evaluation:
+) -> Evaluation | FamilyEvaluation:
     """Unit-step response and stability of the sampled-data loop.
 
     The controller ``K_d`` (dt = T) acts on ``e_k = r_k − y(kT⁻)``; its output is
@@ -170,8 +292,9 @@ def evaluate(
 
     Parameters
     ----------
-    plant : control.TransferFunction or control.StateSpace
-        Continuous-time plant model, SISO or square p × p.
+    plant : control.TransferFunction or control.StateSpace, or a sequence of them
+        Continuous-time plant model, SISO or square p × p; or one model per plant of a
+        family (the loops of the one controller with each, :class:`FamilyEvaluation`).
     reference : control.TransferFunction or control.StateSpace
         Continuous-time reference model M, same shape (diagonal or full).
     controller : control.TransferFunction or control.StateSpace
@@ -184,12 +307,15 @@ def evaluate(
 
     Returns
     -------
-    Evaluation
+    Evaluation or FamilyEvaluation
+        For a sequence of plants, a :class:`FamilyEvaluation`: each plant's
+        :class:`Evaluation` (the same horizon for all) and the worst case.
 
     Raises
     ------
     ValueError
-        A non-square plant, or a reference or controller of another shape.
+        A non-square plant, or a reference or controller of another shape; an empty
+        sequence of plants (a bad model of a sequence is named ``plant[i]``).
 
     Examples
     --------
@@ -208,7 +334,31 @@ def evaluate(
     >>> ev = ho.evaluate(G, M, ct.append(*pi), t_final=5.0)
     >>> ev.y.shape[:2], ev.ise_channels.shape, bool(ev.stable), bool(ev.interaction > 0)
     ((2, 2), (2, 2), True, True)
+
+    Several plants, one controller: each loop and the worst case.
+
+    >>> heavy = ct.tf(ex.plant.num[0][0], [0.007, 0.07, 0.1001])  # a heavier load
+    >>> fam = ho.evaluate([ex.plant, heavy], ex.reference, ex.hlddc_note)
+    >>> len(fam), bool(fam.stable), fam.ise == max(e.ise for e in fam)
+    (2, True, True)
     """
+    if _is_sequence(plant):
+        if len(plant) == 0:
+            raise ValueError("`plant` must be a model or a non-empty sequence of models.")
+        check_continuous_model(reference, "reference")
+        check_discrete_model(controller, "controller")
+        for i, pl in enumerate(plant):
+            check_continuous_model(pl, f"plant[{i}]")
+            try:
+                _check_square(pl, reference, controller)
+            except ValueError as exc:
+                raise ValueError(f"`plant[{i}]`: {exc}") from None
+        if t_final is None:  # one horizon for every loop: the reference's and T's
+            ref_a = conditioned_realization(reference)[0]
+            t_final = _default_t_final(np.linalg.eigvals(ref_a), float(controller.dt))
+        return FamilyEvaluation.of(
+            [evaluate(pl, reference, controller, t_final, n_sub=n_sub) for pl in plant]
+        )
     check_continuous_model(plant, "plant")
     check_continuous_model(reference, "reference")
     check_discrete_model(controller, "controller")

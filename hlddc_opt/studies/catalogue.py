@@ -233,8 +233,10 @@ def build(
     spec : Route
         The route (``"tustin"`` or a design method; ``"note"`` routes need
         :func:`build_example`).
-    data : FrequencyData
-        Continuous plant data.
+    data : FrequencyData or list of FrequencyData
+        Continuous plant data; or one data set per plant (a list or tuple: one
+        controller for all, :func:`~hlddc_opt.design`; the ``"tustin"`` route designs on
+        the first, :func:`~hlddc_opt.tustin_baseline`).
     reference : control.LTI
         Continuous reference model M.
     sampling_time : float
@@ -242,10 +244,10 @@ def build(
     order : int
         Controller order.
     grid : array_like, optional
-        Target grid of :func:`~hlddc_opt.design` (rad/s).
+        Target grid of :func:`~hlddc_opt.design` (rad/s); one data set only.
     lddc_data : FrequencyData, optional
-        Data of the continuous L-DDC of a ``"tustin"`` route; default: `data`
-        thinned to 200 points (:meth:`~hlddc_opt.FrequencyData.thin`).
+        Data of the continuous L-DDC of a ``"tustin"`` route; default: `data` (each
+        data set) thinned to 200 points (:meth:`~hlddc_opt.FrequencyData.thin`).
     **options
         More keyword options of the call, after the route's own.
 
@@ -266,7 +268,12 @@ def build(
     if spec.method == "note":
         raise ValueError(f"route {spec.label!r} is a controller printed in the note.")
     if spec.method == "tustin":
-        lddc = data.thin(200) if lddc_data is None else lddc_data
+        if lddc_data is not None:
+            lddc = lddc_data
+        elif isinstance(data, list | tuple):  # several plants: the first one's baseline
+            lddc = [d.thin(200) for d in data]
+        else:
+            lddc = data.thin(200)
         return tustin_baseline(
             lddc, reference, sampling_time, order=order, **spec.options, **options
         )

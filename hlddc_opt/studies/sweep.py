@@ -9,6 +9,13 @@ aliasing-aware target. A design that fails is a row with its error message, not
 an exception. The designs can run in parallel, on any ``concurrent.futures``
 executor (a process pool, a Dask cluster: :mod:`hlddc_opt.studies.parallel`), with the
 same rows as a serial run.
+
+Several plants (one data set per plant, as :func:`hlddc_opt.design` takes them, and
+optionally one model per plant): each row's design is one controller for every plant
+(the Tustin baseline: that of the first data set, :func:`hlddc_opt.tustin_baseline`),
+measured on every plant (:attr:`SweepRow.plants`); the row's metrics are the worst case
+over the plants (:attr:`SweepRow.worst_plant` says which). One data set, given alone or
+in a list of one, gives the same rows.
 """
 
 from __future__ import annotations
@@ -88,6 +95,20 @@ class SweepRow(PlainData):
         The refinement's objective before and after.
     start_ise : float
         ISE of the refinement's start (its Loewner design), with a plant model.
+    plants : list of dict
+        The same loop metrics per plant (one entry per data set): ``stable``,
+        ``spectral_radius``, ``ise``, ``overshoot``, ``settling_time``, ``u_max``, the
+        ``max_error_*``/``median_error_*`` on that plant's targets, ``loop_check_stable``,
+        ``loop_modulus_margin``, ``start_ise``. The row's own fields are their worst
+        case: ``stable`` (True only if every loop is; None without models), the largest
+        ``spectral_radius``, ``ise``, ``overshoot``, ``settling_time``, ``u_max``,
+        errors and ``start_ise``, ``loop_check_stable`` (False if one is, else None if
+        one is undecided), the smallest ``loop_modulus_margin``; NaN when a plant's
+        value is missing.
+    worst_plant : int or None
+        Index of the worst plant: the first whose exact loop is unstable, else the one
+        with the largest ISE (with models); without models, the first whose loop check
+        is not stable, else the smallest modulus margin. None for a failed design.
     """
 
     sampling_time: float
@@ -116,6 +137,8 @@ class SweepRow(PlainData):
     initial_objective: float = math.nan
     final_objective: float = math.nan
     start_ise: float = math.nan
+    plants: list = field(default_factory=list)
+    worst_plant: int | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -167,6 +190,9 @@ class SweepResult:
                 f"{r.design_time:7.3f}" + ("" if r.ok else f"  {r.error}")
             )
         lines.append("e: error on the note's target; e*: on the aliasing-aware target")
+        n = int(self.options.get("plants", 1))
+        if n > 1:
+            lines.append(f"stable..e*: the worst case over the {n} plants (SweepRow.plants)")
         return "\n".join(lines)
 
 
@@ -191,13 +217,13 @@ def _as_methods(methods: Sequence) -> list[Route]:
 
 
 def sampling_sweep(
-    data: FrequencyData,
+    data: FrequencyData | Sequence[FrequencyData],
     reference: ct.LTI,
     periods: ArrayLike,
     *,
     order: int,
     methods: Sequence = DEFAULT_METHODS,
-    plant: ct.LTI | None = None,
+    plant: ct.LTI | Sequence[ct.LTI] | None = None,
     grid_points: int = defaults.SWEEP_GRID,
     grid_low: float | None = None,
     lddc_data: FrequencyData | None = None,
@@ -217,9 +243,11 @@ def sampling_sweep(
 
     Parameters
     ----------
-    data : FrequencyData
+    data : FrequencyData or sequence of FrequencyData
         Continuous plant data, ideally reaching well beyond the Nyquist
-        frequency of the smallest period (they feed the aliasing terms).
+        frequency of the smallest period (they feed the aliasing terms); or one data
+        set per plant: every design is one controller for all (module notes), each
+        keeping its own target grid.
     reference : control.LTI
         Continuous reference model.
     periods : array_like
@@ -230,16 +258,19 @@ def sampling_sweep(
         Labels of :data:`DEFAULT_METHODS` or ``(label, method, options)``
         tuples; ``method`` is ``"tustin"`` or a :func:`design` method and
         ``options`` are passed to it.
-    plant : control.LTI, optional
+    plant : control.LTI or sequence of control.LTI, optional
         Plant model for the exact loop analysis; without it, the loop is
-        checked from the data only (:func:`loop_check`).
+        checked from the data only (:func:`loop_check`). With several data sets, one
+        model per data set, in the same order.
     grid_points : int, optional
-        Size of the target grid at each period (:func:`target_grid`).
+        Size of the target grid at each period (:func:`target_grid`): the design's
+        grid with one data set; with several, the grid of the errors only (each
+        design chooses its grids from its data, as :func:`hlddc_opt.design` does).
     grid_low : float, optional
         Lowest target frequency (rad/s); default: the lowest data frequency.
     lddc_data : FrequencyData, optional
-        Data for the continuous L-DDC of the Tustin baseline; default: `data`
-        thinned to 200 log-spread points.
+        Data for the continuous L-DDC of the Tustin baseline; default: `data` (the
+        first data set) thinned to 200 log-spread points.
     design_options : dict, optional
         Extra options per method name, e.g. ``{"convex": {"integrator": True}}``.
     t_final : float, optional
@@ -258,6 +289,12 @@ def sampling_sweep(
     -------
     SweepResult
 
+    Raises
+    ------
+    ValueError
+        An empty sequence of data sets, data sets of different shapes, or not one
+        model per data set.
+
     Examples
     --------
     >>> import hlddc_opt as ho
@@ -267,14 +304,27 @@ def sampling_sweep(
     >>> [(r.sampling_time, r.label, r.ok, bool(r.stable)) for r in res.rows]
     [(0.5, 'tustin', True, True), (0.5, 'exact-loewner', True, True),
      (1.0, 'tustin', True, True), (1.0, 'exact-loewner', True, True)]
+
+    Two plants (the motor and a heavier load), one controller per row, the worst case:
+
+    >>> import control as ct
+    >>> heavy = ct.tf(ex.plant.num[0][0], [0.007, 0.07, 0.1001])
+    >>> w = ex.measured_data(300).omega
+    >>> two = [ex.measured_data(300), ho.FrequencyData.from_model(heavy, w)]
+    >>> res = ho.sampling_sweep(two, ex.reference, [1.0], order=2, methods=["exact-loewner"],
+    ...                         plant=[ex.plant, heavy])
+    >>> r = res.rows[0]
+    >>> len(r.plants), r.ise == max(p["ise"] for p in r.plants), bool(r.stable)
+    (2, True, True)
     """
-    data = as_frequency_data(data, "data", continuous=True)
+    datas, plants = _plants(data, plant)
+    data = datas[0]
     periods = [check_sampling_time(t, "periods") for t in np.atleast_1d(periods)]
     specs = _as_methods(methods)
     inputs = _Inputs(
-        data=data,
+        data=datas,
         reference=reference,
-        plant=plant,
+        plant=plants,
         order=order,
         grid_points=grid_points,
         grid_low=grid_low,
@@ -298,17 +348,45 @@ def sampling_sweep(
             "data_band": [float(data.omega[0]), float(data.omega[-1])],
             "data_points": data.nfreq,
             "plant_model": plant is not None,
+            "plants": len(datas),
         },
     )
+
+
+def _is_sequence(x: object) -> bool:
+    return isinstance(x, Sequence) and not isinstance(x, str)
+
+
+def _plants(data: object, plant: object) -> tuple[tuple[FrequencyData, ...], tuple | None]:
+    """The data sets (checked, one or several) and the models (None, or one per set)."""
+    if _is_sequence(data):
+        if len(data) == 0:
+            raise ValueError("`data` must be plant data or a non-empty sequence of them.")
+        datas = tuple(
+            as_frequency_data(d, f"data[{i}]", continuous=True) for i, d in enumerate(data)
+        )
+    else:
+        datas = (as_frequency_data(data, "data", continuous=True),)
+    shapes = {d.shape for d in datas}
+    if len(shapes) > 1:
+        raise ValueError(f"every data set in `data` must have the same shape, got {shapes}.")
+    if plant is None:
+        return datas, None
+    models = tuple(plant) if _is_sequence(plant) else (plant,)
+    if len(models) != len(datas):
+        raise ValueError(
+            f"`plant` must be one model per data set ({len(datas)}), got {len(models)}."
+        )
+    return datas, models
 
 
 @dataclass(frozen=True, eq=False)
 class _Inputs:
     """What every task of a sweep reads (plain data: it is pickled to the workers)."""
 
-    data: FrequencyData
+    data: tuple[FrequencyData, ...]
     reference: ct.LTI
-    plant: ct.LTI | None
+    plant: tuple[ct.LTI, ...] | None
     order: int
     grid_points: int
     grid_low: float | None
@@ -319,54 +397,70 @@ class _Inputs:
 
 @dataclass(frozen=True, eq=False)
 class _Period:
-    """What the designs of one period share: target grid, targets, the loop check's plant."""
+    """What the designs of one period share: per plant its target grid, its targets and
+    the loop check's plant (or why there is none)."""
 
     sampling_time: float
-    grid: NDArray
-    targets: list[Target]
-    loop_plant: tuple[FrequencyData, list[str]] | None
-    loop_error: str | None
+    grids: list[NDArray]
+    targets: list[list[Target]]
+    loop_plants: list[tuple[FrequencyData, list[str]] | None]
+    loop_errors: list[str | None]
 
 
 def _period_task(job: tuple[_Inputs, float]) -> _Period:
     """Task: the pieces of period ``T`` every method's design and assessment use."""
     inputs, T = job
-    data = inputs.data
-    g = target_grid(data, T, inputs.grid_points, low=inputs.grid_low)
-    pd, pd_error = None, None
-    try:
-        pd = loop_plant(data, T, n=_LOOP_POINTS)
-    except (ValueError, np.linalg.LinAlgError) as exc:
-        pd_error = " ".join(
-            f"data-based loop check not possible: {type(exc).__name__}: {exc}".split()
-        )
-    return _Period(T, g, _targets(data, inputs.reference, T, g), pd, pd_error)
+    grids, targets, pds, errors = [], [], [], []
+    for data in inputs.data:
+        g = target_grid(data, T, inputs.grid_points, low=inputs.grid_low)
+        pd, pd_error = None, None
+        try:
+            pd = loop_plant(data, T, n=_LOOP_POINTS)
+        except (ValueError, np.linalg.LinAlgError) as exc:
+            pd_error = " ".join(
+                f"data-based loop check not possible: {type(exc).__name__}: {exc}".split()
+            )
+        grids.append(g)
+        targets.append(_targets(data, inputs.reference, T, g))
+        pds.append(pd)
+        errors.append(pd_error)
+    return _Period(T, grids, targets, pds, errors)
 
 
 def _row_task(job: tuple[_Inputs, _Period, Route]) -> SweepRow:
-    """Task: one method's design at one period, assessed, as a row."""
+    """Task: one method's design at one period, assessed on every plant, as a row."""
     inputs, period, spec = job
     T = period.sampling_time
     extra = inputs.design_options.get(spec.method, {})
+    several = len(inputs.data) > 1
+    # one data set: designed on the sweep's grid; several: each keeps the design's own
+    data = list(inputs.data) if several else inputs.data[0]
+    grid = None if several else period.grids[0]
     cand, dtime = _design(
-        spec, inputs.data, inputs.reference, T, inputs.order, period.grid, inputs.lddc_data, extra
+        spec, data, inputs.reference, T, inputs.order, grid, inputs.lddc_data, extra
     )
     if not cand.available:
-        return _one_row(T, spec, cand, dtime, Assessment(candidate=cand))
-    a = _assess_one(
-        cand,
-        reference=inputs.reference,
-        plant=inputs.plant,
-        loop_plant_data=period.loop_plant,
-        loop_error=period.loop_error,
-        targets=period.targets,
-        t_final=inputs.t_final,
-    )
-    start = math.nan
+        return _one_row(T, spec, cand, dtime, [Assessment(candidate=cand)])
     res = cand.result
-    if inputs.plant is not None and res is not None and res.refinement is not None:
-        start = evaluate(inputs.plant, inputs.reference, res.initial, inputs.t_final).ise
-    return _one_row(T, spec, cand, dtime, a, start)
+    assessments, starts = [], []
+    for i in range(len(inputs.data)):
+        model = None if inputs.plant is None else inputs.plant[i]
+        assessments.append(
+            _assess_one(
+                cand,
+                reference=inputs.reference,
+                plant=model,
+                loop_plant_data=period.loop_plants[i],
+                loop_error=period.loop_errors[i],
+                targets=period.targets[i],
+                t_final=inputs.t_final,
+            )
+        )
+        start = math.nan
+        if model is not None and res is not None and res.refinement is not None:
+            start = evaluate(model, inputs.reference, res.initial, inputs.t_final).ise
+        starts.append(start)
+    return _one_row(T, spec, cand, dtime, assessments, starts)
 
 
 def _targets(data: FrequencyData, reference: ct.LTI, T: float, grid: NDArray) -> list[Target]:
@@ -383,11 +477,11 @@ def _targets(data: FrequencyData, reference: ct.LTI, T: float, grid: NDArray) ->
 
 def _design(
     spec: Route,
-    data: FrequencyData,
+    data: FrequencyData | list[FrequencyData],
     reference: ct.LTI,
     T: float,
     order: int,
-    grid: NDArray,
+    grid: NDArray | None,
     lddc_data: FrequencyData,
     extra: dict,
 ) -> tuple[Candidate, float]:
@@ -396,7 +490,8 @@ def _design(
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            # the default route chooses its own grid from the data
+            # the default route chooses its own grid from the data (several data sets:
+            # every route does)
             g = None if spec.method == "default" else grid
             made = build(spec, data, reference, T, order, grid=g, lddc_data=lddc_data, **extra)
     except (ValueError, RuntimeError, np.linalg.LinAlgError, ArithmeticError) as exc:
@@ -409,12 +504,70 @@ def _design(
 
 
 _ROW_FIELDS = frozenset(f.name for f in fields(SweepRow))
+#: the per-plant metrics of a row (SweepRow.plants) and how the row's worst case is taken
+_LARGEST = ("spectral_radius", "ise", "overshoot", "settling_time", "u_max", "start_ise")
+
+
+def _plant_metrics(a: Assessment, start: float) -> dict:
+    """One plant's loop metrics of a row: the exact loop, the errors, the loop check."""
+    kw: dict = {
+        "stable": None,
+        **dict.fromkeys(_LARGEST, math.nan),
+        "loop_check_stable": None,
+        "loop_modulus_margin": math.nan,
+    }
+    for key, err in a.errors.items():
+        kw[f"max_error_{key}"] = float(np.max(err))
+        kw[f"median_error_{key}"] = float(np.median(err))
+    if a.evaluation is not None:
+        # the loop metrics SweepRow has columns for (the evaluation may report more)
+        kw.update({k: v for k, v in a.evaluation.to_dict().items() if k in _ROW_FIELDS})
+    if a.loop is not None:
+        kw["loop_check_stable"] = a.loop.stable
+        kw["loop_modulus_margin"] = a.loop.modulus_margin
+    kw["start_ise"] = float(start)
+    return kw
+
+
+def _nan_extreme(values: list, largest: bool = True) -> float:
+    vals = [math.nan if v is None else float(v) for v in values]
+    if any(math.isnan(v) for v in vals):
+        return math.nan
+    return max(vals) if largest else min(vals)
+
+
+def _worst_case(per_plant: list[dict]) -> tuple[dict, int]:
+    """The row's fields from the plants' metrics (:class:`SweepRow`), and the worst plant."""
+    out: dict = {}
+    keys = dict.fromkeys(k for m in per_plant for k in m)
+    for key in keys:
+        vals = [m.get(key, math.nan) for m in per_plant]
+        if key in ("stable", "loop_check_stable"):
+            out[key] = False if False in vals else None if None in vals else True
+        elif key == "loop_modulus_margin":
+            out[key] = _nan_extreme(vals, largest=False)
+        else:
+            out[key] = _nan_extreme(vals)
+    if any(m["stable"] is not None for m in per_plant):
+        bad = [i for i, m in enumerate(per_plant) if m["stable"] is False]
+        ise = [m["ise"] for m in per_plant]
+        worst = bad[0] if bad else int(np.nanargmax(ise)) if not np.all(np.isnan(ise)) else 0
+    else:
+        bad = [i for i, m in enumerate(per_plant) if m["loop_check_stable"] is not True]
+        mm = np.array([m["loop_modulus_margin"] for m in per_plant], dtype=float)
+        worst = bad[0] if bad else int(np.nanargmin(mm)) if not np.all(np.isnan(mm)) else 0
+    return out, worst
 
 
 def _one_row(
-    T: float, spec: Route, cand: Candidate, dtime: float, a: Assessment, start: float = math.nan
+    T: float,
+    spec: Route,
+    cand: Candidate,
+    dtime: float,
+    assessments: list[Assessment],
+    starts: list[float] | None = None,
 ) -> SweepRow:
-    """The sweep row of one assessed design."""
+    """The sweep row of one design assessed on every plant."""
     if not cand.available:
         return SweepRow(
             sampling_time=T,
@@ -431,15 +584,10 @@ def _one_row(
     if ref is not None:
         kw["initial_objective"] = ref.initial_objective
         kw["final_objective"] = ref.final_objective
-    for key, err in a.errors.items():
-        kw[f"max_error_{key}"] = float(np.max(err))
-        kw[f"median_error_{key}"] = float(np.median(err))
-    if a.evaluation is not None:
-        # the loop metrics SweepRow has columns for (the evaluation may report more)
-        kw.update({k: v for k, v in a.evaluation.to_dict().items() if k in _ROW_FIELDS})
-    if a.loop is not None:
-        kw["loop_check_stable"] = a.loop.stable
-        kw["loop_modulus_margin"] = a.loop.modulus_margin
+    starts = starts if starts is not None else [math.nan] * len(assessments)
+    per_plant = [_plant_metrics(a, st) for a, st in zip(assessments, starts, strict=True)]
+    worst, worst_plant = _worst_case(per_plant)
+    kw.update({k: v for k, v in worst.items() if k in _ROW_FIELDS})
     return SweepRow(
         sampling_time=T,
         label=spec.label,
@@ -451,6 +599,7 @@ def _one_row(
         free_pole_radius=float(np.max(np.abs(free))) if free.size else 0.0,
         design_time=dtime,
         status=None if ref is None else str(ref.status),
-        start_ise=float(start),
+        plants=per_plant,
+        worst_plant=worst_plant,
         **kw,
     )
