@@ -264,6 +264,9 @@ class PlantResult:
         The reference model.
     feedthrough : array_like or None
         The plant's known ``P∞``.
+    target : FrequencyData or None
+        This plant's target data ``Ψ_i`` (on its own grid; :attr:`error` is measured
+        on it).
     margins : Margins
         (property) Gain, phase, modulus and delay margins of the loop on these data
         (:func:`hlddc_opt.margins`; computed once, when first asked for).
@@ -278,6 +281,7 @@ class PlantResult:
     controller: ct.LTI = field(default=None, repr=False)
     reference: ct.LTI = field(default=None, repr=False)
     feedthrough: Any = field(default=None, repr=False)
+    target: FrequencyData | None = field(default=None, repr=False)
 
     @cached_property
     def margins(self) -> Margins:
@@ -639,6 +643,7 @@ def _result(
                 controller=controller,
                 reference=ctx.reference,
                 feedthrough=ctx.feedthrough,
+                target=p.target,
             )
             for p, c in zip(ctx.plants, checks, strict=True)
         ),

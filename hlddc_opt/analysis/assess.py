@@ -23,12 +23,13 @@ from .. import defaults
 from .._json import PlainData, jsonable
 from .._models import ss_matrices
 from ..data import FrequencyData
-from ..loop import LoopCheck, loop_plant, nyquist_check
+from ..loop import LoopCheck, loop_plant, marginal_distance, nyquist_check
+from ..plant import plant_integrators, plant_zeros_at_origin
 from ..realization import conditioned_realization
 from ..synthesis import DesignResult
 from .sampled import Evaluation, evaluate
 
-__all__ = ["Assessment", "Candidate", "Target", "assess"]
+__all__ = ["Assessment", "Candidate", "Target", "assess", "loop_inputs"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -163,6 +164,8 @@ class Assessment:
             return None
         return {
             "stable": chk.stable,
+            "verdict": chk.verdict,
+            "verdict_reasons": list(chk.verdict_reasons),
             "winding": chk.winding,
             "unstable_controller_poles": chk.unstable_controller_poles,
             "circle_poles": chk.circle_poles,
@@ -203,12 +206,71 @@ def _one_line(exc: BaseException) -> str:
     return " ".join(f"{type(exc).__name__}: {exc}".split())
 
 
+def loop_inputs(
+    data: FrequencyData, sampling_time: float, n: int = defaults.LOOP_GRID
+) -> tuple[FrequencyData, list[str], dict[str, Any]]:
+    """What every data-based loop check of one plant at one period shares, computed once.
+
+    The discrete plant on the loop grid (:func:`~hlddc_opt.loop_plant`), why it is
+    approximate, and the rest of :func:`~hlddc_opt.loop_check`'s count: the data's
+    declared unstable poles, their integrators and zeros at ``s = 0``, the error of the
+    discrete plant (its aliasing estimate, plus ``3 std`` when the data have a ``std``)
+    and the marginal distance of their lowest frequency. :func:`assess` and the sweeps
+    check each candidate with these, so that a check is the same as
+    :func:`~hlddc_opt.loop_check`'s.
+
+    Parameters
+    ----------
+    data : FrequencyData
+        Continuous plant data.
+    sampling_time : float
+        T (s).
+    n : int, optional
+        Size of the loop grid over ``(0, π/T)``.
+
+    Returns
+    -------
+    (FrequencyData, list of str, dict)
+        The discrete plant, the reasons, and the keywords of
+        :func:`~hlddc_opt.nyquist_check` (``plant_unstable``, ``plant_integrators``,
+        ``plant_zeros``, ``error``, ``marginal``).
+
+    Raises
+    ------
+    ValueError
+        Data the discrete plant cannot be computed from.
+
+    Examples
+    --------
+    >>> import numpy as np, control as ct, hlddc_opt as ho
+    >>> from hlddc_opt.analysis.assess import loop_inputs
+    >>> P = ct.tf([1.0], [1.0, 1.0, -2.0])  # 1/((s - 1)(s + 2)), one unstable pole
+    >>> d = ho.FrequencyData.from_model(P, np.logspace(-2, 3, 600)).with_response(
+    ...     ho.FrequencyData.from_model(P, np.logspace(-2, 3, 600)).siso, unstable_poles=1)
+    >>> pd, reasons, kw = loop_inputs(d, 0.1)
+    >>> kw["plant_unstable"], kw["plant_integrators"]
+    (1, 0)
+    """
+    pd, reasons, rel = loop_plant(data, sampling_time, n=n, full_output=True)
+    err = np.where(np.isfinite(rel), rel, 0.0)
+    if data.std is not None:
+        err = err + 3.0 * np.interp(np.log(pd.omega), np.log(data.omega), data.std)
+    kw = {
+        "plant_unstable": data.unstable_poles or 0,
+        "plant_integrators": plant_integrators(data),
+        "plant_zeros": plant_zeros_at_origin(data),
+        "error": err,
+        "marginal": marginal_distance(data.omega[0], sampling_time),
+    }
+    return pd, list(reasons), kw
+
+
 def _assess_one(
     cand: Candidate,
     *,
     reference: ct.LTI,
     plant: ct.LTI | None,
-    loop_plant_data: tuple[FrequencyData, list[str]] | None,
+    loop_plant_data: tuple | None,
     loop_error: str | None,
     targets: Sequence[Target],
     t_final: float | None,
@@ -223,9 +285,11 @@ def _assess_one(
             notes.append(f"simulation failed: {_one_line(exc)}")
     chk, reasons = None, []
     if loop_plant_data is not None:
-        pd, pd_reasons = loop_plant_data
+        # (discrete plant, reasons[, the keywords of the count: loop_inputs])
+        pd, pd_reasons, *rest = loop_plant_data
+        counts = rest[0] if rest else {}
         try:
-            chk = nyquist_check(pd, k, reasons=pd_reasons)
+            chk = nyquist_check(pd, k, reasons=pd_reasons, **counts)
             reasons = list(chk.reasons)
         except (ValueError, np.linalg.LinAlgError) as exc:
             notes.append(f"loop check failed: {_one_line(exc)}")
@@ -267,7 +331,9 @@ def assess(
         Continuous plant model; with it each loop is simulated exactly.
     data : FrequencyData, optional
         Continuous plant data (SISO); with them each loop is checked by the
-        discrete Nyquist criterion, the discrete plant being computed once.
+        discrete Nyquist criterion as :func:`~hlddc_opt.loop_check` does (declared
+        unstable poles, integrators, ``std`` counted), the discrete plant being computed
+        once (:func:`loop_inputs`).
     targets : sequence of Target
         Target data for the interpolation errors.
     t_final : float, optional
@@ -294,7 +360,7 @@ def assess(
     pd, pd_error = None, None
     if data is not None and any(c.available for c in candidates):
         try:
-            pd = loop_plant(data, sampling_time, n=loop_points)
+            pd = loop_inputs(data, sampling_time, n=loop_points)
         except (ValueError, np.linalg.LinAlgError) as exc:
             pd_error = f"data-based loop check not possible: {_one_line(exc)}"
     return [

@@ -34,6 +34,17 @@ Examples
         --method loewner --out report/ --export c,json
     hlddc estimate --time-series exp.csv --sampling-time 1e-3 --periods 6 --out data.csv
     hlddc design --data exp.mat --reference "[1]/[1, 2, 1]" --sampling-time 0.9 --order 2
+    hlddc design --data light.csv --data heavy.csv --reference "[1]/[1, 2, 1]" -T 0.9 \
+        --order 2 --modulus-margin 0.5 --sensitivity-weight "[0.5, 0.05]/[1, 0.0005]"
+    hlddc design --data unstable.csv --unstable-poles 1 --reference auto --bandwidth 4 \
+        -T 0.1 --order 3
+
+Several ``--data`` files are one plant each (loads, operating points): ``design`` gives
+one controller for all of them (the worst case by default, ``--aggregate``), with the
+table, the margins and the report per plant; ``--plant-model`` is then given once per
+``--data``, in the same order. ``--out DIR`` refuses a directory holding an earlier
+report or controller files unless ``--force`` (which removes them first), and
+``estimate --out FILE`` an existing file.
 
 Square MIMO data (an NPZ ``response`` of shape (p, p, N), or a CSV in long form
 ``omega,output,input,re,im``) need a p × p reference, ``diag(...)`` or
@@ -152,6 +163,52 @@ def _period_range(text: str) -> list[float]:
     return [float(t) for t in np.logspace(np.log10(a), np.log10(b), n)]
 
 
+def _nonnegative_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {v}")
+    return v
+
+
+def _std_level(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected a relative standard deviation (a number, e.g. 0.02), got {text!r}"
+        ) from None
+    if not math.isfinite(v) or v <= 0:
+        raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}")
+    return v
+
+
+def _positive_number(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
+    if not math.isfinite(v) or v <= 0:
+        raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}")
+    return v
+
+
+def _modulus_margin(text: str) -> float | str:
+    if text.strip().lower() == "auto":
+        return "auto"
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected 'auto' or a margin min|1 + L| in [0, 1), got {text!r}"
+        ) from None
+    if not (math.isfinite(v) and 0 <= v < 1):
+        raise argparse.ArgumentTypeError(f"must be 'auto' or in [0, 1), got {text!r}")
+    return v
+
+
 def _exports(text: str) -> list[str]:
     kinds = [p for p in (x.strip().lower() for x in text.split(",")) if p]
     bad = [k for k in kinds if k not in EXPORT_KINDS]
@@ -182,12 +239,32 @@ def _data_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--data",
         required=True,
+        action="append",
         metavar="FILE",
         help="plant frequency response: CSV (omega,re,im | omega,mag,phase_deg | freq_hz,...; "
-        "an optional std column; '#' comments; square MIMO in long form "
+        "an optional std column, read and used; '#' comments; square MIMO in long form "
         "omega,output,input,re,im), NPZ (arrays omega, response of shape (N,) or (p, p, N)) "
         "or MAT (w/Frequency, H/ResponseData, MATLAB's ny x nu x N); sample:NAME for a "
-        "sample file of the package (hlddc samples)",
+        "sample file of the package (hlddc samples). Repeat for several plants (loads, "
+        "operating points): one controller for all of them",
+    )
+    p.add_argument(
+        "--unstable-poles",
+        type=_nonnegative_int,
+        action="append",
+        default=None,
+        metavar="N",
+        help="the plant's number of poles in the right half-plane (the loop checks count "
+        "them); once for every --data, or once per --data in order",
+    )
+    p.add_argument(
+        "--std",
+        type=_std_level,
+        action="append",
+        default=None,
+        metavar="LEVEL",
+        help="relative standard deviation of the data (e.g. 0.02 for 2 %% noise), replacing "
+        "the file's std column if it has one; once for every --data, or once per --data",
     )
     p.add_argument(
         "--units",
@@ -202,7 +279,9 @@ def _data_arguments(p: argparse.ArgumentParser) -> None:
         help="reference model M: '[1]/[1, 2, 1]', 'zpk zeros=[] poles=[-1,-1] gain=1', "
         "'second-order wn=1 zeta=1' or 'first-order tau=0.5' (proper and stable); for "
         "p x p data 'diag(S)' (S on every channel), 'diag(S1; S2)' or "
-        "'matrix(S11; S12 | S21; S22)'",
+        "'matrix(S11; S12 | S21; S22)'; design: 'auto' with --bandwidth, a reference "
+        "that meets the plant's interpolation conditions (hlddc_opt.admissible_reference: "
+        "its RHP zeros, unstable poles, integrators)",
     )
     p.add_argument(
         "--order", required=True, type=_order, metavar="N", help="controller order (>= 1)"
@@ -210,9 +289,11 @@ def _data_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--plant-model",
         metavar="SPEC",
+        action="append",
         default=None,
         help="plant model (same syntax, need not be stable; matrix(...) for MIMO data): the "
-        "hybrid loop is then simulated exactly (step response, ISE, overshoot ...)",
+        "hybrid loop is then simulated exactly (step response, ISE, overshoot ...); with "
+        "several --data, once per --data in the same order",
     )
 
 
@@ -221,7 +302,17 @@ def _grid_argument(p: argparse.ArgumentParser, default: int | None, text: str) -
 
 
 def _out_argument(p: argparse.ArgumentParser, what: str) -> None:
-    p.add_argument("--out", metavar="DIR", help=f"write {what}")
+    p.add_argument(
+        "--out",
+        metavar="DIR",
+        help=f"write {what}; a directory holding an earlier report or controller files is "
+        "refused unless --force",
+    )
+    _force_argument(p, "--out DIR's earlier report and controller files")
+
+
+def _force_argument(p: argparse.ArgumentParser, what: str) -> None:
+    p.add_argument("--force", action="store_true", help=f"replace {what} (removed before writing)")
 
 
 def _export_argument(p: argparse.ArgumentParser, which: str) -> None:
@@ -316,7 +407,60 @@ def _add_design(sub: Any) -> None:
         p,
         None,
         f"target grid: N data frequencies log-spread below {defaults.TARGET_BAND:g} π/T "
-        f"(default: the data below it, at most {defaults.MAX_GRID} of them)",
+        f"(default: the data below it, at most {defaults.MAX_GRID} of them; one --data only)",
+    )
+    auto = p.add_argument_group("--reference auto")
+    auto.add_argument(
+        "--bandwidth",
+        type=_positive_number,
+        default=None,
+        metavar="W",
+        help="the admissible reference's bandwidth (rad/s): the natural frequency of its "
+        "poles (above the plant's unstable poles)",
+    )
+    auto.add_argument(
+        "--damping",
+        type=_positive_number,
+        default=None,
+        metavar="Z",
+        help="the damping of its dominant pole pair, in (0, 1] (default 1)",
+    )
+    bounds = p.add_argument_group(
+        "hard bounds and margins (refined designs: --method convex or nonlinear), on every "
+        "plant's loop up to Nyquist; met, or the design fails naming the bound"
+    )
+    for flag, what in (
+        ("--sensitivity-weight", "W1: |W1 S| <= 1, S = 1/(1 + P_d K) (sensitivity)"),
+        ("--control-weight", "W2: |W2 K S| <= 1 (control effort)"),
+        ("--complementary-weight", "W3: |W3 T| <= 1, T = 1 - S (multiplicative uncertainty)"),
+    ):
+        bounds.add_argument(
+            flag,
+            default=None,
+            metavar="W",
+            help=f"{what}; a number (a constant weight) or a continuous model as for "
+            "--reference, e.g. '[0.5, 0.05]/[1, 0.0005]' (need not be stable)",
+        )
+    bounds.add_argument(
+        "--modulus-margin",
+        type=_modulus_margin,
+        default=None,
+        metavar="auto|M",
+        help="min |1 + L| >= M on every plant (a number is a hard bound; 0.5: the classical "
+        "6 dB); auto (default): 0.5 where the stabilising start allows it",
+    )
+    bounds.add_argument(
+        "--delay-margin",
+        type=_positive_number,
+        default=None,
+        metavar="SECONDS",
+        help="the loops stay stable with an extra input delay up to this many seconds",
+    )
+    bounds.add_argument(
+        "--aggregate",
+        choices=("worst", "mean"),
+        default=None,
+        help="several --data: minimise the worst plant's objective (default) or their mean",
     )
     _out_argument(p, _REPORT_FILES)
     _export_argument(p, "the controller's files")
@@ -471,8 +615,10 @@ def _add_estimate(sub: Any) -> None:
         "--out",
         required=True,
         metavar="FILE",
-        help="the frequency data: CSV (omega,re,im,std) or NPZ (by the extension)",
+        help="the frequency data: CSV (omega,re,im,std) or NPZ (by the extension); an "
+        "existing file is refused unless --force",
     )
+    _force_argument(p, "an existing --out file")
     p.set_defaults(func=cmd_estimate)
 
 

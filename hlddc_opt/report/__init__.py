@@ -5,7 +5,9 @@
 * :mod:`.figures`: matplotlib figures (each function returns a ``Figure``;
   :func:`save_figure` writes it);
 * :mod:`.write`: ``report.json``, ``report.md`` and the PNG figures
-  (:func:`write_report`), ``sweep.json`` and ``sweep.png`` (:func:`write_sweep`);
+  (:func:`write_report`; one :class:`PlantSection` per plant for one controller and
+  several plants: the comparison and the design's margins on each), ``sweep.json`` and
+  ``sweep.png`` (:func:`write_sweep`);
 * ``_style`` (private): colours, markers, limits, dB and phase, without matplotlib.
 
 Square p × p (MIMO) designs get the same files: step responses channel by channel,
@@ -26,9 +28,17 @@ from .figures import (
     save_figure,
 )
 from .tables import comparison_table, markdown_table, sweep_loop_table
-from .write import ReportFiles, data_summary, model_summary, write_report, write_sweep
+from .write import (
+    PlantSection,
+    ReportFiles,
+    data_summary,
+    model_summary,
+    write_report,
+    write_sweep,
+)
 
 __all__ = [
+    "PlantSection",
     "ReportFiles",
     "comparison_table",
     "data_summary",

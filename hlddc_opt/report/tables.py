@@ -25,10 +25,18 @@ from typing import Any
 
 import numpy as np
 
+from .._format import readable
 from ..analysis.assess import Assessment, Target
 from ..studies.sweep import SweepResult
 
-__all__ = ["Row", "comparison_table", "markdown_table", "rows", "sweep_loop_table"]
+__all__ = [
+    "Row",
+    "comparison_table",
+    "markdown_table",
+    "rows",
+    "sweep_loop_table",
+    "verdict_word",
+]
 
 
 @dataclass(frozen=True)
@@ -121,17 +129,59 @@ def _num(x: Any, spec: str, sp: _Spelling, width: int = 0) -> str:
     elif isinstance(x, float) and math.isinf(x):
         s = sp.inf if x > 0 else sp.neg_inf
     elif isinstance(x, int | float):
-        s = f"{x:{spec}}"
+        s = readable(x, spec)
     else:
         s = str(x)
     return f"{s:>{width}}"
 
 
+def _verdict_word(stable: bool | None, verdict: str | None, sp: _Spelling) -> str:
+    """The word of a loop verdict: stable, unstable, or (``stable`` None) the verdict's
+    own word, ``undecided`` or ``marginal``: never "stable" when the data cannot say."""
+    if stable is True:
+        return sp.stable
+    if stable is False:
+        return sp.unstable
+    if verdict in ("undecided", "marginal"):
+        return verdict
+    return sp.missing if verdict is None else "undecided"
+
+
+def verdict_word(stable: bool | None, verdict: str | None, *, markdown: bool = False) -> str:
+    """The word a table prints for a loop check's verdict.
+
+    Parameters
+    ----------
+    stable : bool or None
+        :attr:`hlddc_opt.LoopCheck.stable`.
+    verdict : str or None
+        :attr:`hlddc_opt.LoopCheck.verdict` (``"stable"``, ``"unstable"``, ``"marginal"``,
+        ``"undecided"``); None: no check.
+    markdown : bool, optional
+        Markdown spelling (``stable``, ``**UNSTABLE**``) instead of text (``yes``, ``NO``).
+
+    Returns
+    -------
+    str
+        ``stable`` True: yes/stable; False: NO/UNSTABLE; None: ``undecided`` or
+        ``marginal`` (never a word of stability when the data cannot certify it), or
+        ``-`` without a check.
+
+    Examples
+    --------
+    >>> from hlddc_opt.report.tables import verdict_word
+    >>> verdict_word(True, "stable"), verdict_word(None, "marginal"), verdict_word(False, "")
+    ('yes', 'marginal', 'NO')
+    """
+    return _verdict_word(stable, verdict, _MARKDOWN if markdown else _TEXT)
+
+
 def _loop_word(row: Row, sp: _Spelling) -> str:
-    """The verdict of the data-based check: stable or not, and whether approximate."""
+    """The verdict of the data-based check (stable, unstable, undecided or marginal), and
+    whether approximate."""
     if row.loop is None:
         return sp.missing
-    word = sp.stable if row.loop["stable"] else sp.unstable
+    word = _verdict_word(row.loop["stable"], row.loop.get("verdict") or "undecided", sp)
     return word + (sp.approximate if row.loop["approximate"] else "")
 
 
@@ -196,7 +246,9 @@ def _mimo_legend(p: int) -> list[str]:
 
 
 # ======================================================================= text
-def comparison_table(assessments: Sequence[Assessment], targets: Sequence[Target] = ()) -> str:
+def comparison_table(
+    assessments: Sequence[Assessment], targets: Sequence[Target] = (), *, details: bool = True
+) -> str:
     """The assessments as a fixed-width text table, then the controllers.
 
     Parameters
@@ -205,6 +257,9 @@ def comparison_table(assessments: Sequence[Assessment], targets: Sequence[Target
         From :func:`~hlddc_opt.analysis.assess`.
     targets : sequence of Target, optional
         One pair of error columns (largest, median) per target.
+    details : bool, optional
+        Also the controllers' coefficients and the legend (default); False: the table
+        only (the second plant's of a design for several plants).
 
     Returns
     -------
@@ -212,7 +267,8 @@ def comparison_table(assessments: Sequence[Assessment], targets: Sequence[Target
         Columns: exact-loop stability, spectral radius, ISE, overshoot (%),
         settling time (s) and ``max |u_k|`` (with a plant model; ``-``
         otherwise), the relative interpolation errors on each target, and the
-        data-based loop check (``~``: approximate); then each controller's
+        data-based loop check (``yes``, ``NO``, or ``undecided``/``marginal`` when the
+        data cannot certify the loop; ``~``: approximate); then each controller's
         coefficients and a legend of the symbols. With p × p loops, the
         columns ``ISE r1`` … ``ISE rp`` and ``inter`` follow ``u_max`` (module
         documentation).
@@ -227,7 +283,9 @@ def comparison_table(assessments: Sequence[Assessment], targets: Sequence[Target
         head += "".join(f" {f'ISE r{j + 1}':>9}" for j in range(p)) + f" {'inter':>9}"
     for tgt in targets:
         head += f" {'max ' + tgt.symbol:>8} {'med ' + tgt.symbol:>8}"
-    head += f" {'loop':>5}"
+    words = {id(r): _loop_word(r, _TEXT) for r in table if r.available}
+    loop_w = max([5, *(len(w) for w in words.values())])
+    head += f" {'loop':>{loop_w}}"
     lines = [head, "-" * len(head)]
     for row in table:
         if not row.available:
@@ -243,7 +301,9 @@ def comparison_table(assessments: Sequence[Assessment], targets: Sequence[Target
         for tgt in targets:
             mx, md = _error_pair(row, tgt.key)
             line += f" {_num(mx, '.3f', _TEXT, 8)} {_num(md, '.4f', _TEXT, 8)}"
-        lines.append(line + f" {_loop_word(row, _TEXT):>5}")
+        lines.append(line + f" {words[id(row)]:>{loop_w}}")
+    if not details:
+        return "\n".join(lines)
     lines.append("")
     for row in table:
         if row.available and "num" not in row.controller:
@@ -258,7 +318,8 @@ def comparison_table(assessments: Sequence[Assessment], targets: Sequence[Target
         lines += _mimo_legend(p)
     lines.append(
         f"loop: data-based discrete Nyquist check{' on det(I + L)' if p > 1 else ''} (no plant "
-        "model used); ~ approximate, see the report"
+        "model used); ~ approximate; undecided or marginal: the data cannot certify the loop "
+        "(a pole near the unit circle, data not covering the band), see the report"
     )
     if not any(row.metrics is not None for row in table):
         lines.append("stable..u_max: need a plant model (--plant-model)")
@@ -336,13 +397,13 @@ def sweep_loop_table(result: SweepResult) -> str:
     lines = [
         "",
         "data-based loop check (no plant model): stable? and modulus margin min|1 + L|",
-        f"{'T':>7} {'method':<{lw}} {'loop':>5} {'margin':>7}",
+        f"{'T':>7} {'method':<{lw}} {'loop':>9} {'margin':>7}",
     ]
     for r in result.rows:
         if not r.ok:
             continue
-        st = "-" if r.loop_check_stable is None else ("yes" if r.loop_check_stable else "NO")
+        st = _verdict_word(r.loop_check_stable, r.loop_verdict, _TEXT)
         m = r.loop_modulus_margin
         ms = "-" if m is None or not np.isfinite(m) else f"{m:.3f}"
-        lines.append(f"{r.sampling_time:7.4g} {r.label:<{lw}} {st:>5} {ms:>7}")
+        lines.append(f"{r.sampling_time:7.4g} {r.label:<{lw}} {st:>9} {ms:>7}")
     return "\n".join(lines)

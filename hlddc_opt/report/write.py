@@ -10,6 +10,15 @@ controller's implementation files beside a report (``hlddc ... --export``).
 Nothing is measured here: the numbers come from the assessments' and the
 results' ``to_dict()``.
 
+One controller for several plants (``hlddc design --data a.csv --data b.csv``, a
+:class:`PlantSection` per plant): the comparison table of each plant, the table of the
+design's margins on each (gain, phase, modulus, disk and delay margins with their
+frequencies, the predicted tracking ISE, the peaks of the hard bounds ``|W·X|``), the
+step responses on each plant with a model, and one figure of the Nyquist curves with
+their modulus-margin circles and ``|S|``, ``|K S|``, ``|T|`` against ``1/|W|``
+(:func:`~hlddc_opt.report.figures.margins_figure`). A single plant gets the margins
+table and figure too.
+
 Square p × p designs (MIMO) get the same files: the step responses channel by
 channel (a grid of panels), the controllers' entries in the frequency-response
 figure, the ISE per reference channel and the interaction in the tables, each
@@ -23,25 +32,29 @@ import datetime as _dt
 import math
 import os
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import control as ct
 import numpy as np
 
+from .._format import readable
 from .._json import PlainData, jsonable, versions, write
 from .._models import ss_matrices
 from ..analysis.assess import Assessment, Target
 from ..data import FrequencyData
 from ..export import write_c, write_json, write_sos_csv
 from ..ideal import ideal_continuous
+from ..loop_margins import Margins
 from ..studies.sweep import SweepResult
 from . import figures
 from .tables import fmt_poly, markdown_table
 
 __all__ = [
     "CONTROLLER_FILES",
+    "OUTPUT_FILES",
+    "PlantSection",
     "ReportFiles",
     "data_summary",
     "model_summary",
@@ -60,7 +73,18 @@ CAPTIONS = {
     "singular_values": "Normalised singular values of the Loewner pencil [𝕃 σ𝕃], the "
     "tolerance and the controller order.",
     "interpolation_error": "Relative interpolation error on the target data.",
+    "margins": "The design's loop on each plant (from its data): the Nyquist curve of "
+    "L = K P_d⁻ (its mirror dotted) with the modulus-margin circle around −1, and |S|, "
+    "|K S|, |T| with the bounds 1/|W| asked for.",
 }
+
+
+def _caption(key: str) -> str:
+    """The caption of a figure key (``step_response_2``: the step responses on plant 2)."""
+    if key.startswith("step_response_"):
+        return f"{CAPTIONS['step_response']} Plant {key.rsplit('_', 1)[1]}."
+    return CAPTIONS.get(key, "")
+
 
 #: What the conventions say for square p × p designs, in place of the SISO wording.
 MIMO_CONVENTIONS = {
@@ -98,6 +122,98 @@ class ReportFiles(PlainData):
     json: Path
     markdown: Path
     figures: dict
+
+
+@dataclass(frozen=True, eq=False)
+class PlantSection:
+    """One plant of a report: the candidates assessed on it and the design's margins.
+
+    A report of one controller for several plants has one section per plant; a single
+    plant may have one too (its margins table and figure).
+
+    Attributes
+    ----------
+    label : str
+        The plant's name in tables and legends (the data file's name).
+    assessments : sequence of Assessment
+        The candidates on this plant (its model and its data,
+        :func:`~hlddc_opt.analysis.assess`), in the order of the report's candidates.
+    targets : sequence of Target
+        This plant's targets (their keys unique in the report).
+    margins : Margins or None
+        The design's loop on this plant (:attr:`hlddc_opt.PlantResult.margins`).
+    design : str or None
+        The label of the design the margins are of.
+    tracking_ise : float or None
+        The design's step-tracking ISE predicted from this plant's data.
+    bounds : dict
+        The hard bounds' peaks on this plant's loop grid, by key (``"S"``, ``"KS"``,
+        ``"T"``): ``{"what", "peak", "omega"}`` (``|W·X|`` at most 1 when met).
+    data : FrequencyData or None
+        The plant data.
+    """
+
+    label: str
+    assessments: Sequence[Assessment] = field(default=(), repr=False)
+    targets: Sequence[Target] = field(default=(), repr=False)
+    margins: Margins | None = field(default=None, repr=False)
+    design: str | None = None
+    tracking_ise: float | None = None
+    bounds: dict = field(default_factory=dict)
+    data: FrequencyData | None = field(default=None, repr=False)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The plant's name, data, candidates, margins, tracking ISE and bounds, plain."""
+        return jsonable(
+            {
+                "label": self.label,
+                "data": None if self.data is None else data_summary(self.data),
+                "designs": [a.to_dict() for a in self.assessments],
+                "design": self.design,
+                "margins": None if self.margins is None else self.margins.to_dict(),
+                "tracking_ise": self.tracking_ise,
+                "bounds": self.bounds,
+            }
+        )
+
+
+#: The files :func:`write_report`, :func:`write_sweep` and :func:`write_controller_files`
+#: write into a directory (glob patterns): what ``hlddc ... --out DIR`` owns there.
+OUTPUT_FILES = (
+    "report.json",
+    "report.md",
+    "sweep.json",
+    "sweep.png",
+    "controller.c",
+    "controller_sos.csv",
+    "controller.json",
+    "step_response.png",
+    "step_response_*.png",
+    "frequency_response.png",
+    "singular_values.png",
+    "interpolation_error.png",
+    "margins.png",
+)
+
+
+def owned_files(directory: str | os.PathLike) -> list[Path]:
+    """The files of `directory` that a report, a sweep or an export writes.
+
+    Parameters
+    ----------
+    directory : str or path-like
+        A directory (a missing one has none).
+
+    Returns
+    -------
+    list of pathlib.Path
+        Those matching :data:`OUTPUT_FILES`, sorted.
+    """
+    d = Path(directory)
+    if not d.is_dir():
+        return []
+    found = {f for pattern in OUTPUT_FILES for f in d.glob(pattern) if f.is_file()}
+    return sorted(found)
 
 
 def _one_line(exc: BaseException) -> str:
@@ -162,12 +278,19 @@ def data_summary(data: FrequencyData) -> dict[str, Any]:
     Returns
     -------
     dict
-        ``{"points", "band_rad_s", "shape"}``.
+        ``{"points", "band_rad_s", "shape", "std", "unstable_poles"}``: ``std`` is None
+        or the median and largest relative standard deviation (``{"median", "max"}``),
+        ``unstable_poles`` the declared count (None: not declared).
     """
+    std = None
+    if data.std is not None:
+        std = {"median": float(np.median(data.std)), "max": float(np.max(data.std))}
     return {
         "points": data.nfreq,
         "band_rad_s": [float(data.omega[0]), float(data.omega[-1])],
         "shape": list(data.shape),
+        "std": std,
+        "unstable_poles": data.unstable_poles,
     }
 
 
@@ -197,6 +320,7 @@ def _document(
     figs: dict[str, str],
     problems: list[str],
     extra: Mapping[str, Any] | None,
+    sections: Sequence[PlantSection] = (),
 ) -> dict:
     mimo = (reference.noutputs, reference.ninputs) != (1, 1)
     if mimo:
@@ -223,6 +347,7 @@ def _document(
             for t in targets
         ],
         "designs": [_entry(a, targets) for a in assessments],
+        "plants": [sec.to_dict() for sec in sections],
         "figures": figs,
         "problems": problems,
         "versions": versions(),
@@ -234,6 +359,26 @@ def _document(
 
 
 # ==================================================================== figures
+def _step_makers(
+    groups: Sequence[tuple[str, Sequence[Assessment]]], name: str, T: float, colors: dict
+) -> dict[str, Callable[[], figures.Figure]]:
+    """The step-response figures: one (``step_response``), or one per plant with a model
+    when there are several (``step_response_1``, ...)."""
+    makers: dict[str, Callable[[], figures.Figure]] = {}
+    several = len(groups) > 1
+    for i, (label, group) in enumerate(groups):
+        evs = [(a.label, a.evaluation) for a in group
+               if a.candidate.available and a.evaluation is not None]  # fmt: skip
+        if not evs:
+            continue
+        key = f"step_response_{i + 1}" if several else "step_response"
+        where = f" on {label}" if several else ""
+        makers[key] = lambda evs=evs, where=where: figures.plot_step_responses(
+            evs, colors=colors, title=f"{name}: step responses{where} (T = {T:g} s)"
+        )
+    return makers
+
+
 def _figure_makers(
     assessments: Sequence[Assessment],
     *,
@@ -241,23 +386,29 @@ def _figure_makers(
     targets: Sequence[Target],
     ideal: FrequencyData | None,
     name: str,
+    sections: Sequence[PlantSection] = (),
+    weights: Mapping[str, Any] | None = None,
 ) -> dict[str, Callable[[], figures.Figure]]:
     """The report's figures, by key, as functions that draw them (in report order)."""
     name = name.replace("$", r"\$")  # a file name is not mathtext
     T = sampling_time
     avail = [a for a in assessments if a.candidate.available]
     colors = figures.design_colors([a.label for a in assessments])
-    makers: dict[str, Callable[[], figures.Figure]] = {}
-    evs = [(a.label, a.evaluation) for a in avail if a.evaluation is not None]
-    if evs:
-        makers["step_response"] = lambda: figures.plot_step_responses(
-            evs, colors=colors, title=f"{name}: step responses (T = {T:g} s)"
-        )
+    several = len(sections) > 1
+    # (assessments, targets) per plant: the sections' with several plants
+    groups = [(s.label, s.assessments, s.targets) for s in sections] if several else [
+        ("", assessments, targets)
+    ]  # fmt: skip
+    makers = _step_makers([(g[0], g[1]) for g in groups], name, T, colors)
+    all_targets = [(lab, t) for lab, _, ts in groups for t in ts]
     makers["frequency_response"] = lambda: figures.plot_frequency_responses(
         T,
         controllers=[(a.label, a.candidate.controller) for a in avail],
         ideal=ideal,
-        targets=[(f"target Ψ·R, {t.short or t.key}", t.data) for t in targets],
+        targets=[
+            (f"target Ψ·R, {t.short or t.key}" + (f" ({lab})" if several else ""), t.data)
+            for lab, t in all_targets
+        ],
         colors=colors,
         title=f"{name}: frequency responses (T = {T:g} s)",
     )
@@ -269,16 +420,27 @@ def _figure_makers(
             fits, colors=colors, title=f"{name}: Loewner singular values (normalised)"
         )
     panels = []
-    for t in targets:
-        curves = [(a.label, t.data.omega, a.errors[t.key]) for a in avail if t.key in a.errors]
-        if curves:
-            panels.append((f"on {t.title} ({t.symbol})", curves))
+    for lab, group, ts in groups:
+        ok = [a for a in group if a.candidate.available]
+        for t in ts:
+            curves = [(a.label, t.data.omega, a.errors[t.key]) for a in ok if t.key in a.errors]
+            if curves:
+                where = f", {lab}" if several else ""
+                panels.append((f"on {t.title}{where} ({t.symbol})", curves))
     if panels:
         makers["interpolation_error"] = lambda: figures.plot_interpolation_errors(
             panels,
             sampling_time=T,
             colors=colors,
             title=f"{name}: relative interpolation error " + r"$|K(z_i)-\Psi_i|/|\Psi_i|$",
+        )
+    loops = [(s.label, s.margins) for s in sections if s.margins is not None]
+    if loops:
+        design = next((s.design for s in sections if s.design), "the design")
+        makers["margins"] = lambda: figures.margins_figure(
+            loops,
+            weights=weights,
+            title=f"{name}: margins of {design} on each plant (T = {T:g} s)",
         )
     return makers
 
@@ -316,6 +478,8 @@ def _md_value(v: Any) -> str:
         return f"{v:.6g}"
     if isinstance(v, list | tuple):
         return "[" + ", ".join(_md_value(x) for x in v) + "]"
+    if isinstance(v, Mapping):
+        return "{" + ", ".join(f"{k}={_md_value(x)}" for k, x in v.items()) + "}"
     return "–" if v is None else str(v).replace("|", "\\|")
 
 
@@ -327,6 +491,113 @@ def _md_inputs(inputs: Mapping[str, Any]) -> list[str]:
         else:
             v = _md_value(v)
         lines.append(f"| {k} | {v} |")
+    return lines
+
+
+def _md_cell(value: Any, omega: Any = None, unit: str = "", spec: str = ".4g") -> str:
+    """A margin and its frequency: ``7.49 at 3.49 rad/s``; ``∞``, ``–`` when none."""
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "–"
+    if isinstance(value, float) and math.isinf(value):
+        return "∞" if value > 0 else "−∞"
+    text = f"{readable(value, spec)}{unit}"
+    if omega is not None and not (isinstance(omega, float) and math.isnan(omega)):
+        text += f" at {readable(omega, '.4g')} rad/s"
+    return text
+
+
+#: The hard bounds, by key, as the margins table heads them.
+_BOUND_HEADS = {"S": "max abs W1·S", "KS": "max abs W2·K·S", "T": "max abs W3·T"}
+
+
+def _md_margins(doc: dict) -> list[str]:
+    """The margins of the design on each plant (``report.json``'s ``plants``)."""
+    plants = [p for p in doc.get("plants", []) if p.get("margins")]
+    if not plants:
+        return []
+    keys = [k for k in _BOUND_HEADS if any(k in p.get("bounds", {}) for p in plants)]
+    design = next((p["design"] for p in plants if p.get("design")), "the design")
+    head = ["plant", "loop check", "gain margin", "lower gain margin", "phase margin",
+            "modulus margin", "disk margin", "delay margin", "tracking ISE (data)",
+            *(_BOUND_HEADS[k] for k in keys)]  # fmt: skip
+    lines = [
+        "",
+        f"## Margins of `{design}` on each plant",
+        "",
+        "| " + " | ".join(head) + " |",
+        "|" + " --- |" * len(head),
+    ]
+    notes = []
+    for p in plants:
+        m = p["margins"]
+        mine = next((d for d in p["designs"] if d.get("label") == design), None)
+        chk = None if mine is None else mine.get("loop_check")
+        if chk is None:
+            verdict = "stable" if m["stable"] else "**UNSTABLE**"
+        else:
+            verdict = _verdict_md(chk)
+            if chk.get("verdict_reasons") and chk.get("stable") is not True:
+                notes.append(f"* {p['label']}: loop {chk.get('verdict')}: "
+                             + "; ".join(chk["verdict_reasons"]))  # fmt: skip
+        cells = [
+            p["label"],
+            verdict,
+            _md_cell(m["gain_margin"], m["gain_margin_frequency"]),
+            _md_cell(m["lower_gain_margin"], m["lower_gain_margin_frequency"]),
+            _md_cell(m["phase_margin"], m["phase_margin_frequency"], "°"),
+            _md_cell(m["modulus_margin"], m["modulus_margin_frequency"]),
+            _md_cell(m["disk_margin"], m["disk_margin_frequency"]),
+            _md_cell(m["delay_margin"], m["delay_margin_frequency"], " s"),
+            _md_cell(p.get("tracking_ise"), spec=".3e"),
+        ]
+        for k in keys:
+            b = p.get("bounds", {}).get(k)
+            cells.append("–" if b is None else _md_cell(b["peak"], b["omega"], spec=".3f"))
+        lines.append("| " + " | ".join(cells) + " |")
+        if m.get("approximate"):
+            notes.append(f"* {p['label']}: margins approximate: " + "; ".join(m["reasons"]))
+    lines += [
+        "",
+        "* From each plant's data (the sampled-data loop L = K P_d⁻, P_d⁻ by the aliasing "
+        "sum): gain margins are factors on the loop gain (∞: no crossing), the phase margin "
+        "the smallest at a gain crossover, the modulus margin min |1 + L|, the disk margin "
+        "balanced (skew 0), the delay margin the largest extra input delay that keeps the "
+        "loop stable (s); each at the frequency where it is reached."
+        + (
+            " max abs W·X: the peak of a hard bound on the loop grid (met when ≤ 1)."
+            if keys
+            else ""
+        ),
+        *notes,
+    ]
+    return lines
+
+
+def _verdict_md(chk: dict) -> str:
+    """The Markdown word of a loop check entry (stable, UNSTABLE, undecided, marginal)."""
+    if chk.get("stable") is True:
+        word = "stable"
+    elif chk.get("stable") is False:
+        word = "**UNSTABLE**"
+    else:
+        word = chk.get("verdict") if chk.get("verdict") in ("undecided", "marginal") else (
+            "undecided"
+        )  # fmt: skip
+    return word + (" (approximate)" if chk.get("approximate") else "")
+
+
+def _md_comparison(
+    assessments: Sequence[Assessment],
+    targets: Sequence[Target],
+    sections: Sequence[PlantSection],
+) -> list[str]:
+    """The comparison table, or one per plant when there are several."""
+    if len(sections) <= 1:
+        return markdown_table(assessments, targets)
+    lines: list[str] = []
+    for i, sec in enumerate(sections):
+        lines += [f"### Plant {i + 1}: {sec.label}", "", *markdown_table(sec.assessments,
+                  sec.targets), ""]  # fmt: skip
     return lines
 
 
@@ -394,8 +665,12 @@ def _md_notes(has_ev: bool, targets: Sequence[Target]) -> list[str]:
         )
     notes.append(
         "Loop check (data): discrete Nyquist criterion on 1 + P_d⁻(e^{jωT}) K(e^{jωT}), with "
-        "P_d⁻ computed from the plant data (aliasing sum); the modulus margin "
-        "min |1 + L| says how fragile the verdict is. It assumes a stable plant."
+        "P_d⁻ computed from the plant data (aliasing sum), the plant's declared unstable "
+        "poles and its integrators counted; the modulus margin min |1 + L| says how "
+        "fragile the verdict is. *undecided*: the data cannot decide it (they do not cover "
+        "the band, alias terms extrapolated, a controller pole the grid cannot resolve); "
+        "*marginal*: a closed-loop pole within a documented distance of the unit circle. "
+        "Neither is a certificate of stability."
     )
     return [f"* {n}" for n in notes]
 
@@ -460,6 +735,8 @@ def _md_controllers(assessments: Sequence[Assessment], entries: Sequence[dict]) 
             lines += _md_design(entry)
         if a.loop_reasons:
             lines.append(f"* loop check approximate: {'; '.join(a.loop_reasons)}")
+        if a.loop is not None and a.loop.stable is not True and a.loop.verdict_reasons:
+            lines.append(f"* loop check {a.loop.verdict}: {'; '.join(a.loop.verdict_reasons)}")
         lines += [f"* note: {n}" for n in a.notes]
         lines.append("")
     return lines
@@ -470,7 +747,7 @@ def _md_figures(figs: Mapping[str, str]) -> list[str]:
         return []
     lines = ["## Figures", ""]
     for key, fname in figs.items():
-        lines += [f"![{key.replace('_', ' ')}]({fname})", "", f"*{CAPTIONS.get(key, '')}*", ""]
+        lines += [f"![{key.replace('_', ' ')}]({fname})", "", f"*{_caption(key)}*", ""]
     return lines
 
 
@@ -487,14 +764,21 @@ def _md_versions(doc: dict) -> list[str]:
 
 
 def _markdown(
-    title: str, doc: dict, assessments: Sequence[Assessment], targets: Sequence[Target]
+    title: str,
+    doc: dict,
+    assessments: Sequence[Assessment],
+    targets: Sequence[Target],
+    sections: Sequence[PlantSection] = (),
 ) -> str:
     """``report.md`` from the strict-JSON document and the assessments."""
-    has_ev = any(a.evaluation is not None for a in assessments)
+    groups = [s.assessments for s in sections] if len(sections) > 1 else [assessments]
+    has_ev = any(a.evaluation is not None for g in groups for a in g)
     lines = _md_head(title, doc)
-    lines += markdown_table(assessments, targets)
+    lines += _md_comparison(assessments, targets, sections)
     mimo = "shape" in doc["reference_model"]
-    lines += ["", *(_md_notes_mimo if mimo else _md_notes)(has_ev, targets)]
+    shown = [t for s in sections for t in s.targets] if len(sections) > 1 else targets
+    lines += ["", *(_md_notes_mimo if mimo else _md_notes)(has_ev, shown)]
+    lines += _md_margins(doc)
     lines += _md_controllers(assessments, doc["designs"])
     lines += _md_figures(doc["figures"])
     lines += _md_versions(doc)
@@ -513,6 +797,8 @@ def write_report(
     data: FrequencyData | None = None,
     title: str = "hlddc report",
     extra: Mapping[str, Any] | None = None,
+    plants: Sequence[PlantSection] | None = None,
+    weights: Mapping[str, Any] | None = None,
 ) -> ReportFiles:
     """Write ``report.json``, ``report.md`` and the PNG figures into `out_dir`.
 
@@ -537,6 +823,14 @@ def write_report(
         Title of the Markdown page and prefix of the figure titles.
     extra : mapping, optional
         More JSON-able content, stored under ``"extra"``.
+    plants : sequence of PlantSection, optional
+        One section per plant (module notes): the design's margins on each (a table
+        and the ``margins`` figure), and with several plants the comparison table and
+        the step responses of each. `assessments` and `targets` are then the first
+        plant's (the top-level ``designs`` of ``report.json``).
+    weights : mapping, optional
+        The hard bounds' weights ``{"S": W1, "KS": W2, "T": W3}`` (any subset), drawn
+        as ``1/|W|`` in the margins figure.
 
     Returns
     -------
@@ -555,8 +849,15 @@ def write_report(
             ideal = ideal_continuous(data, reference)
         except (ValueError, np.linalg.LinAlgError) as exc:
             problems.append(f"K*(jω) not computed: {_one_line(exc)}")
+    sections = list(plants or ())
     makers = _figure_makers(
-        assessments, sampling_time=sampling_time, targets=targets, ideal=ideal, name=title
+        assessments,
+        sampling_time=sampling_time,
+        targets=targets,
+        ideal=ideal,
+        name=title,
+        sections=sections,
+        weights=weights,
     )
     figs, fig_problems = _write_figures(out, makers)
     doc = _document(
@@ -569,11 +870,12 @@ def write_report(
         figs=figs,
         problems=problems + fig_problems,
         extra=extra,
+        sections=sections,
     )
     clean = jsonable(doc)
     json_path = write(out / "report.json", clean)
     md_path = out / "report.md"
-    md_path.write_text(_markdown(title, clean, assessments, targets), encoding="utf-8")
+    md_path.write_text(_markdown(title, clean, assessments, targets, sections), encoding="utf-8")
     return ReportFiles(
         directory=out,
         json=json_path,

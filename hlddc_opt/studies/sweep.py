@@ -32,12 +32,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import defaults
+from .._format import readable
 from .._json import PlainData, jsonable
-from ..analysis.assess import Assessment, Candidate, Target, _assess_one
+from ..analysis.assess import Assessment, Candidate, Target, _assess_one, loop_inputs
 from ..analysis.sampled import evaluate
 from ..data import FrequencyData, as_frequency_data, check_sampling_time, target_grid
 from ..ideal import ideal_discrete
-from ..loop import loop_plant
 from .catalogue import AWARE_TARGET, NOTE_TARGET, ROUTES, SWEEP, Route, build, routes
 from .parallel import map_tasks
 
@@ -84,7 +84,10 @@ class SweepRow(PlainData):
     max_error_exact, median_error_exact : float
         Relative interpolation error on the aliasing-aware target.
     loop_check_stable : bool or None
-        The data-based loop check.
+        The data-based loop check (None: undecided or marginal, or no check).
+    loop_verdict : str or None
+        Its verdict: ``"stable"``, ``"unstable"``, ``"marginal"`` or ``"undecided"``
+        (:class:`~hlddc_opt.LoopCheck`); None without a check.
     loop_modulus_margin : float
         Its modulus margin ``min |1 + L|``.
     design_time : float
@@ -98,13 +101,15 @@ class SweepRow(PlainData):
     plants : list of dict
         The same loop metrics per plant (one entry per data set): ``stable``,
         ``spectral_radius``, ``ise``, ``overshoot``, ``settling_time``, ``u_max``, the
-        ``max_error_*``/``median_error_*`` on that plant's targets, ``loop_check_stable``,
-        ``loop_modulus_margin``, ``start_ise``. The row's own fields are their worst
-        case: ``stable`` (True only if every loop is; None without models), the largest
-        ``spectral_radius``, ``ise``, ``overshoot``, ``settling_time``, ``u_max``,
-        errors and ``start_ise``, ``loop_check_stable`` (False if one is, else None if
-        one is undecided), the smallest ``loop_modulus_margin``; NaN when a plant's
-        value is missing.
+        ``max_error_*``/``median_error_*`` on that plant's targets,
+        ``loop_check_stable``, ``loop_verdict``, ``loop_modulus_margin``, ``start_ise``.
+        The row's own fields are their worst case: ``stable`` (True only if every
+        loop is; None without models), the largest ``spectral_radius``, ``ise``,
+        ``overshoot``, ``settling_time``, ``u_max``, errors and ``start_ise``,
+        ``loop_check_stable`` (False if one is, else None if one is undecided), the
+        worst ``loop_verdict`` (unstable, undecided, marginal, stable; None if a plant
+        has no check), the smallest ``loop_modulus_margin``; NaN when a plant's value
+        is missing.
     worst_plant : int or None
         Index of the worst plant: the first whose exact loop is unstable, else the one
         with the largest ISE (with models); without models, the first whose loop check
@@ -131,6 +136,7 @@ class SweepRow(PlainData):
     max_error_exact: float = math.nan
     median_error_exact: float = math.nan
     loop_check_stable: bool | None = None
+    loop_verdict: str | None = None
     loop_modulus_margin: float = math.nan
     design_time: float = math.nan
     status: str | None = None
@@ -183,10 +189,11 @@ class SweepResult:
             st = "-" if r.stable is None else ("yes" if r.stable else "NO")
             lines.append(
                 f"{r.sampling_time:7.4g} {r.label:<13} {'y' if r.ok else 'n':>3} "
-                f"{'-' if r.order is None else r.order:>2} "
-                f"{r.pole_radius:7.4f} {st:>6} {r.spectral_radius:7.4f} {r.ise:9.3e} "
-                f"{r.overshoot:6.2f} {r.settling_time:7.3f} {r.max_error_note:7.3f} "
-                f"{r.median_error_note:7.4f} {r.max_error_exact:7.3f} {r.median_error_exact:7.4f} "
+                f"{'-' if r.order is None else r.order:>2} {readable(r.pole_radius, '7.4f')} "
+                f"{st:>6} {readable(r.spectral_radius, '7.4f')} {r.ise:9.3e} "
+                f"{readable(r.overshoot, '6.2f')} {readable(r.settling_time, '7.3f')} "
+                f"{readable(r.max_error_note, '7.3f')} {readable(r.median_error_note, '7.4f')} "
+                f"{readable(r.max_error_exact, '7.3f')} {readable(r.median_error_exact, '7.4f')} "
                 f"{r.design_time:7.3f}" + ("" if r.ok else f"  {r.error}")
             )
         lines.append("e: error on the note's target; e*: on the aliasing-aware target")
@@ -403,7 +410,7 @@ class _Period:
     sampling_time: float
     grids: list[NDArray]
     targets: list[list[Target]]
-    loop_plants: list[tuple[FrequencyData, list[str]] | None]
+    loop_plants: list[tuple | None]
     loop_errors: list[str | None]
 
 
@@ -415,7 +422,7 @@ def _period_task(job: tuple[_Inputs, float]) -> _Period:
         g = target_grid(data, T, inputs.grid_points, low=inputs.grid_low)
         pd, pd_error = None, None
         try:
-            pd = loop_plant(data, T, n=_LOOP_POINTS)
+            pd = loop_inputs(data, T, n=_LOOP_POINTS)
         except (ValueError, np.linalg.LinAlgError) as exc:
             pd_error = " ".join(
                 f"data-based loop check not possible: {type(exc).__name__}: {exc}".split()
@@ -514,6 +521,7 @@ def _plant_metrics(a: Assessment, start: float) -> dict:
         "stable": None,
         **dict.fromkeys(_LARGEST, math.nan),
         "loop_check_stable": None,
+        "loop_verdict": None,
         "loop_modulus_margin": math.nan,
     }
     for key, err in a.errors.items():
@@ -524,6 +532,7 @@ def _plant_metrics(a: Assessment, start: float) -> dict:
         kw.update({k: v for k, v in a.evaluation.to_dict().items() if k in _ROW_FIELDS})
     if a.loop is not None:
         kw["loop_check_stable"] = a.loop.stable
+        kw["loop_verdict"] = a.loop.verdict
         kw["loop_modulus_margin"] = a.loop.modulus_margin
     kw["start_ise"] = float(start)
     return kw
@@ -544,6 +553,9 @@ def _worst_case(per_plant: list[dict]) -> tuple[dict, int]:
         vals = [m.get(key, math.nan) for m in per_plant]
         if key in ("stable", "loop_check_stable"):
             out[key] = False if False in vals else None if None in vals else True
+        elif key == "loop_verdict":
+            rank = {"stable": 0, "marginal": 1, "undecided": 2, "unstable": 3}
+            out[key] = None if None in vals else max(vals, key=lambda v: rank.get(v, 2))
         elif key == "loop_modulus_margin":
             out[key] = _nan_extreme(vals, largest=False)
         else:
