@@ -277,7 +277,7 @@ def _reference(args: argparse.Namespace, inp: _Inputs, sampling_time: float | No
     return reference
 
 
-def _weight(text: str | None, flag: str, size: int) -> Any:
+def _weight(text: str | None, flag: str) -> Any:
     """A weight option: a nonnegative number, or a continuous model as text."""
     if text is None:
         return None
@@ -303,7 +303,7 @@ def _weights(args: argparse.Namespace, size: int) -> dict[str, Any]:
     """The hard bounds' weights asked for, by key (``"S"``, ``"KS"``, ``"T"``)."""
     out = {}
     for key, (dest, flag, _) in _BOUND_FLAGS.items():
-        w = _weight(getattr(args, dest, None), flag, size)
+        w = _weight(getattr(args, dest, None), flag)
         if w is not None:
             out[key] = w
     if out and size > 1:
@@ -401,7 +401,11 @@ def _print_data(inp: _Inputs, T: float | None) -> None:
 
 
 def _print_design(
-    args: argparse.Namespace, inp: _Inputs, res: DesignResult, reference: ct.LTI
+    args: argparse.Namespace,
+    inp: _Inputs,
+    res: DesignResult,
+    reference: ct.LTI,
+    weights: dict[str, Any],
 ) -> None:
     o = res.options
     _print_data(inp, args.sampling_time)
@@ -433,7 +437,7 @@ def _print_design(
         )
     asked = [f"{k} {v}" for k, v in (("modulus margin", args.modulus_margin),
              ("delay margin", args.delay_margin)) if v is not None]  # fmt: skip
-    asked += [f"{_BOUND_FLAGS[k][2]} <= 1" for k in _weights(args, inp.size)]
+    asked += [f"{_BOUND_FLAGS[k][2]} <= 1" for k in weights]
     if asked:
         print("hard bounds on every plant: " + ", ".join(asked))
     if res.order != args.order:
@@ -608,7 +612,7 @@ def cmd_design(args: argparse.Namespace) -> int:
     exact = res.options["aliasing"] != 0 or res.options["reference_sampling"] == "zoh"
     labels = inp.labels
     sections, checks, bounds = [], [], []
-    _print_design(args, inp, res, reference)
+    _print_design(args, inp, res, reference, weights)
     for i, (d, pr) in enumerate(zip(inp.data, res.plants, strict=True)):
         suffix = f" ({labels[i]})" if inp.several else ""
         target = Target(
@@ -731,7 +735,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             progress=True,
             executor=_sweep_executor(args, stack),
         )
-    _print_data(inp, None)
+    if inp.several or any(d.std is not None or d.unstable_poles for d in inp.data):
+        _print_data(inp, None)  # what the table does not say: the files, std, poles
     print(result.table())
     if inp.plants is None:
         print(sweep_loop_table(result))

@@ -300,3 +300,20 @@ def test_sweep_over_several_data_files(family, tmp_path, capsys):
         assert len(row["plants"]) == 2
         assert row["ise"] == max(p["ise"] for p in row["plants"])
         assert row["stable"] is all(p["stable"] for p in row["plants"])
+
+
+def test_the_admissible_reference_must_suit_every_plant(tmp_path, capsys):
+    """Made for a stable first plant, it cannot serve an unstable second one: named."""
+    w = np.logspace(-2, 4, 800)
+    paths = []
+    for name, den in (("stable", [1.0, 3.0, 2.0]), ("unstable", [1.0, 1.0, -2.0])):
+        paths.append(tmp_path / f"{name}.csv")
+        write_frequency_data_csv(paths[-1], ho.FrequencyData.from_model(ct.tf([1.0], den), w))
+    rc, text, err = _main(capsys, "design", "--data", paths[0], "--data", paths[1],
+                          "--unstable-poles", 0, "--unstable-poles", 1, "--reference", "auto",
+                          "--bandwidth", 4, "-T", 0.1, "--order", 3)  # fmt: skip
+    assert rc == 2
+    assert text == ""
+    assert "made for" in err
+    assert "does not suit" in err
+    assert "unstable.csv" in err
