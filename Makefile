@@ -47,6 +47,9 @@ bench: $(VENV)/.installed
 	-$(THREADS) $(BIN)/python benchmarks/mimo.py --check-paper
 	-$(THREADS) $(BIN)/python benchmarks/mimo_directions.py
 	-$(THREADS) $(BIN)/python benchmarks/experiment.py
+	-$(THREADS) $(BIN)/python benchmarks/margins.py
+	-$(THREADS) $(BIN)/python benchmarks/certificates.py
+	-$(THREADS) $(BIN)/python benchmarks/refine_sharing.py
 	-$(THREADS) $(BIN)/python benchmarks/import_time.py
 	-$(THREADS) $(BIN)/python benchmarks/speed.py
 
