@@ -30,6 +30,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import control as ct
 import numpy as np
 from numpy.typing import NDArray
 
@@ -145,7 +146,10 @@ def _exact(data: FrequencyData) -> DenoiseReport | None:
     fit = exact_fit(data)
     if fit is None:
         return None
-    if data.unstable_poles is None and unstable_plant_poles(data, fit.system).size:
+    # only a fit with a pole in the closed right half-plane can show undeclared unstable
+    # poles: the validation (plant_facts, fits of subsets) runs only then
+    rhp = np.any(np.real(ct.poles(fit.system)) >= 0)
+    if data.unstable_poles is None and rhp and unstable_plant_poles(data, fit.system).size:
         return None
     level, corr = _residual(data, fit)
     n_sub = fit.support.size

@@ -179,8 +179,14 @@ def test_a_refinement_that_fails_on_the_fit_is_redone_on_the_measured_data(monke
     assert "no admissible controller (test)" in res.options["denoise"]["reason"]
     assert ho.evaluate(LAG, REF, res.controller).stable
     calls.clear()
-    with pytest.raises(ho.RefinementError, match="test"):  # forced: no retry
-        ho.design(noisy, REF, 0.5, order=3, denoise=True)
+    # forced: no retry; the default method returns the verified Loewner start instead
+    with pytest.warns(ho.RefinementWarning, match=r"refinement failed \(no admissible"):
+        res = ho.design(noisy, REF, 0.5, order=3, denoise=True)
+    assert len(calls) == 1
+    assert res.method == "loewner"
+    calls.clear()
+    with pytest.raises(ho.RefinementError, match="test"):  # the method asked: it raises
+        ho.design(noisy, REF, 0.5, order=3, denoise=True, method="convex")
 
 
 # ---------------------------------------------------------------- the exact fast path

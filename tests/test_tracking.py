@@ -320,3 +320,21 @@ def test_results_are_plain_data(dc, dc_controllers, dc_5x):
     assert len(obj["a"]) == obj["n_base"]
     assert len(obj["b"][0]) == 2
     json.dumps(obj, allow_nan=False)
+
+
+def test_the_tracking_objective_is_refined_when_its_quadrature_misses_slow_poles():
+    # a delay plant as irrational data: the first refinement puts a lightly damped pole
+    # pair near the circle (decay ~0.004/s) that the default 64 base points miss
+    T = 0.5
+    s = ct.tf("s")
+    w = np.logspace(-3, np.log10(10 * np.pi / T), 1500)
+    plant = 0.5 / (5 * s + 1)
+    data = ho.FrequencyData(w, np.asarray(plant(1j * w)).ravel() * np.exp(-1j * w))
+    reference = ct.tf(*ct.pade(1.0, 1)) / (5 * s + 1) ** 2
+    res = ho.design(data, reference, T, order=3)
+    assert "base points" in res.refinement.status
+    # the objective the design reports is the loop's ISE, as the adaptive prediction says
+    pred = ho.tracking_ise(data, reference, res.controller)
+    assert res.refinement.final_objective == pytest.approx(pred.ise, rel=1e-2)
+    exact = ct.feedback(ho.discretize(plant, T, input_delay=1.0) * ct.ss(res.controller), 1)
+    assert np.max(np.abs(ct.poles(exact))) < 1

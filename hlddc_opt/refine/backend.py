@@ -155,6 +155,9 @@ class Backend:
         Whether the loop condition is imposed.
     method : str
         ``"convex"`` or ``"nonlinear"``.
+    tracking_base : int, optional
+        Base points of the tracking objective (default: its own rule); the driver asks
+        for more when the result's poles are slower than the quadrature resolves.
     """
 
     #: what the guarantees say of the integrator, the loop condition and its check
@@ -175,7 +178,10 @@ class Backend:
         options: RefineOptions,
         loop_on: bool,
         method: str,
+        tracking_base: int | None = None,
     ) -> None:
+        self.tracking_base = tracking_base
+        self.plants, self.reference = tuple(plants), reference
         self.options, self.loop_on, self.method = options, loop_on, method
         plant = plants[0]
         self.channels = plant.target.shape[0]

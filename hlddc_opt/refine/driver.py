@@ -27,6 +27,7 @@ from __future__ import annotations
 import itertools
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import replace
 from typing import Any, Literal
 
 import control as ct
@@ -46,6 +47,9 @@ from .result import RefinementResult
 __all__ = ["RefinementResult", "refine", "refine_plants"]
 
 Central = tuple[str, ct.LTI | Callable[[], ct.LTI]]
+#: the tracking objective on a finer base differing by more than this (relative) from
+#: the one the refinement used makes it run again on the finer base
+TRACKING_RTOL = 1e-2
 
 
 def _loop_on(plants: Sequence[PlantContext], opts: RefineOptions) -> bool:
@@ -334,9 +338,77 @@ def refine_plants(
         No stabilising central controller, an infeasible problem, or a failed solve.
     """
     t_start = time.perf_counter() if started is None else started
-    opts = options
+    args = (plants, order, method, reference, action, options)
+    res, setup = _refine_once(*args, initial, centrals, t_start, None)
+    finer = _finer_tracking_base(setup, res.system)
+    if finer is None:
+        return res
+    # the tracking objective's quadrature cannot see the result's slowest poles: the
+    # refinement again on a finer base, from the result (admissible: never worse)
+    again = [("previous refinement", res.system), *centrals]
+    res2, _ = _refine_once(*args, res.system, again, t_start, finer)
+    return replace(
+        res2,
+        status=f"{res2.status} (tracking objective on {finer} base points: the first "
+        f"refinement's slowest poles were below its quadrature's resolution)",
+        iterations=res.iterations + res2.iterations,
+        solve_time=res.solve_time + res2.solve_time,
+        history=[*res.history, *res2.history],
+    )
+
+
+def _finer_tracking_base(setup: Any, sys: ct.StateSpace) -> int | None:
+    """The tracking objective's base size the result needs, when larger than the one used:
+    the quadrature resolves the loop when its spacing ``Δω = π/(T n_b)`` is at most half
+    the slowest decay rate (:func:`hlddc_opt.tracking` sizes ``n_b`` so for the reference
+    and the data); a free controller pole slower than ``2 Δω`` (a pair near the circle
+    that the objective's points miss) needs ``n_b = 2π/(T σ)``, at most ``MAX_BASE``."""
+    from ..tracking import MAX_BASE, TrackingObjective
+
+    problem = setup.problem
+    if setup.options.objective != "tracking" or setup.channels != 1:
+        return None
+    n_b = problem.loop_terms.omega.size
+    t = problem.sampling_time
+    free = problem.poles_ok(sys)[2]
+    free = free[np.abs(free) > 0]
+    if free.size == 0 or n_b >= MAX_BASE:
+        return None
+    rate = float(np.min(-np.log(np.abs(free)))) / t
+    d_omega = np.pi / (t * n_b)
+    if rate >= 2.0 * d_omega:
+        return None
+    finer = int(min(MAX_BASE, max(2 * n_b, int(np.ceil(2.0 * np.pi / (t * max(rate, 1e-300)))))))
+    # the slow poles may be cancelled (a pole-zero pair of negligible residue): the
+    # objective on the finer base decides
+    parts = getattr(problem, "parts", (problem,))
+    for plant, part in zip(setup.plants, parts, strict=True):
+        fine = TrackingObjective.from_data(
+            plant.data, setup.reference, t, n_base=finer, loop=False
+        ).value(sys)
+        coarse = part.objective_of(sys)
+        if abs(fine - coarse) > TRACKING_RTOL * max(abs(fine), np.finfo(float).tiny):
+            return finer
+    return None
+
+
+def _refine_once(
+    plants: Sequence[PlantContext],
+    order: int | None,
+    method: str,
+    reference: ct.LTI | None,
+    action: IntegralAction | None,
+    opts: RefineOptions,
+    initial: ct.LTI,
+    centrals: Sequence[Central],
+    t_start: float,
+    tracking_base: int | None,
+) -> tuple[RefinementResult, Any]:
+    """One refinement (:func:`refine_plants`'s steps), and its backend."""
     loop_on = _loop_on(plants, opts)
-    setup = _backend(plants)(plants, initial, order, reference, action, opts, loop_on, method)
+    setup = _backend(plants)(
+        plants, initial, order, reference, action, opts, loop_on, method, tracking_base
+    )
     problem = setup.problem
     init_ok = problem.admissible(initial) and _margin_met(problem, initial, opts, loop_on)
     j_init = problem.objective_of(initial)
@@ -384,7 +456,7 @@ def refine_plants(
         objectives=tuple(p.objective_of(sys) for p in parts),
         bound=bound,
         **setup.describe(sys),
-    )
+    ), setup
 
 
 def refine(

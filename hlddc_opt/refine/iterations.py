@@ -400,7 +400,9 @@ def _infeasible_message(it: Iterations, closest: tuple | None, why: str) -> str:
     return (
         f"{head} ({why}); the closest controller found: "
         + "; ".join(parts)
-        + ". Relax the bound, raise the order, or change the reference."
+        + ". Relax the bound, or try a higher order or another reference; a bound may be "
+        "out of reach of every controller (Bode's sensitivity integral: |S| >= 1 "
+        "somewhere)."
     )
 
 

@@ -28,7 +28,7 @@ __all__ = ["SisoRefinement"]
 
 
 def _tracking_terms(
-    plant: PlantContext, reference: ct.LTI | None, structure: Structure
+    plant: PlantContext, reference: ct.LTI | None, structure: Structure, n_base: int | None
 ) -> LoopTerms:
     """The folded tracking objective of the plant data (issue 13)."""
     if plant.data is None or reference is None:
@@ -40,7 +40,9 @@ def _tracking_terms(
             "with a reference of unit static gain)."
         )
     return LoopTerms.tracking(
-        TrackingObjective.from_data(plant.data, reference, plant.sampling_time, loop=False)
+        TrackingObjective.from_data(
+            plant.data, reference, plant.sampling_time, n_base=n_base, loop=False
+        )
     )
 
 
@@ -77,7 +79,11 @@ class SisoRefinement(Backend):
         weights = resolve_weight(options.weight, target, plant.plant_grid, plant.reference_grid)
         pd, reasons = plant.loop if loop_on else (None, [])
         bounds = loop_bounds(plant, options, pd.omega) if loop_on else None
-        terms = _tracking_terms(plant, reference, st) if options.objective == "tracking" else None
+        terms = (
+            _tracking_terms(plant, reference, st, self.tracking_base)
+            if options.objective == "tracking"
+            else None
+        )
         return Problem(
             target=target,
             structure=st,
