@@ -50,6 +50,7 @@ bench: $(VENV)/.installed
 	-$(THREADS) $(BIN)/python benchmarks/margins.py
 	-$(THREADS) $(BIN)/python benchmarks/certificates.py
 	-$(THREADS) $(BIN)/python benchmarks/refine_sharing.py
+	-$(THREADS) $(BIN)/python benchmarks/robust.py
 	-$(THREADS) $(BIN)/python benchmarks/import_time.py
 	-$(THREADS) $(BIN)/python benchmarks/speed.py
 
