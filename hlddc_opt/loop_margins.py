@@ -1005,7 +1005,10 @@ class _DelayedLoop:
         )
 
     def stable(self, c: _Curve) -> bool:
-        return bool(self.check(c).stable)
+        """The Nyquist count of the delayed loop is right (``winding_stable``): the delay
+        margin is where the count changes; a verdict the data leave undecided (a band
+        below the data, a marginal pole) is not a change of the count."""
+        return bool(self.check(c).winding_stable)
 
     def stable_at(self, tau: float, extra: NDArray | None = None) -> tuple[bool, _Curve]:
         c = self.curve(tau, extra)

@@ -475,3 +475,15 @@ def test_margins_figure_draws(model_margins, tank_margins):
         margins_figure(tank_margins, weights={"T": np.ones(3)})
     with pytest.raises(TypeError, match="Margins"):
         margins_figure([w])
+
+
+def test_the_delay_margin_does_not_depend_on_where_the_data_start():
+    # data from 0.1 rad/s leave the band below them undecided: the count of the delayed
+    # loop, not the verdict, says where the delay margin is (was 0.38 s, i.e. 19T)
+    ex = ho.examples.flexible_transmission()
+    w = np.logspace(-1, np.log10(10 * np.pi / ex.sampling_time), 2000)
+    data = ho.FrequencyData.from_model(ex.plant, w)
+    exact = ho.margins(ex.plant, ex.hlddc_note).delay_margin
+    assert ho.margins(data, ex.hlddc_note).delay_margin == pytest.approx(exact, rel=1e-6)
+    assert ho.loop_spectral_radius(ex.plant, ex.hlddc_note, input_delay=0.999 * exact) < 1
+    assert ho.loop_spectral_radius(ex.plant, ex.hlddc_note, input_delay=1.001 * exact) > 1
