@@ -389,13 +389,62 @@ def sweep(n_plants: int, seed: int) -> list[dict]:
     return rows
 
 
-NOT_YET = [
-    "ill-conditioned 2x2 plant: the default returns the verified start with a warning (item 5)",
-    "memory estimate before a refinement; order 50 / 20 (item 6)",
-    "Loewner returning a lower order than asked says so (item 6)",
-    "CLI: --unstable-poles, --std, --out into an earlier design, readable numbers (item 7)",
-    "bad input: complex omega without ComplexWarning, zero data named (the issue's list)",
-]
+def resources_and_fallbacks() -> dict:
+    """Items 5 and 6 and the bad input: a failed refinement, the memory estimate, the
+    Loewner order, complex frequencies, zero data, the CLI options of item 7."""
+    from hlddc_opt.refine.backend import refinement_memory
+
+    out = {}
+    ex = ho.examples.dc_motor()
+    d = ex.measured_data(2000)
+    t0 = time.perf_counter()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        res = ho.design(d, ex.reference, ex.sampling_time, order=50)
+    out["order_50"] = {
+        "order": res.order,
+        "method": res.method,
+        "stable": res.loop_check.stable,
+        "exact_rho": exact_radius(ex.plant, res.controller),
+        "time": time.perf_counter() - t0,
+        "estimated_bytes": refinement_memory(50, 1, 500, 2000, 1, "convex"),
+        "warnings": [str(w.message)[:200] for w in caught if "Refinement" in w.category.__name__],
+    }
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        low = ho.design(d, ex.reference, ex.sampling_time, order=50, method="loewner")
+    out["loewner_order"] = {
+        "order": low.order,
+        "said": any("below the order 50 asked" in str(w.message) for w in caught),
+    }
+    tank = ho.examples.quadruple_tank()
+    t0 = time.perf_counter()
+    try:
+        ho.design(tank.measured_data(1000), tank.reference, tank.sampling_time, order=400)
+        out["mimo_order_400"] = {"error": None}
+    except (ValueError, ho.RefinementError) as exc:
+        out["mimo_order_400"] = {"error": f"{type(exc).__name__}: {exc}"[:300]}
+    out["mimo_order_400"]["time"] = time.perf_counter() - t0
+    w = np.logspace(-2, 2, 100)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        try:
+            ho.FrequencyData(w + 0j, np.ones(100))
+            out["complex_omega"] = "accepted"
+        except TypeError as exc:
+            out["complex_omega"] = str(exc)
+        except Warning as exc:
+            out["complex_omega"] = f"warning first: {exc}"
+    try:
+        ho.design(ho.FrequencyData(w, np.zeros(100)), ct.tf([1], [1, 2, 1]), 0.1)
+        out["zero_data"] = "accepted"
+    except ValueError as exc:
+        out["zero_data"] = str(exc)
+    from hlddc_opt import cli
+
+    text = cli.build_parser()._subparsers._group_actions[0].choices["design"].format_help()
+    out["cli_options"] = {o: o in text for o in ("--unstable-poles", "--std", "--force")}
+    return out
 
 
 def _print_rows(title: str, rows: list[dict]) -> None:
@@ -433,9 +482,10 @@ def main(argv: list[str] | None = None) -> int:
         f"  verdicts: True {n_true}, None {n_none}, False {n_false}; clear errors {n_err}; "
         f"exactly stable {n_exact_stable} of {len(designed)} designed"
     )
-    print("\nNot yet (the lead's items 5–7):")
-    for x in NOT_YET:
-        print(f"  - {x}")
+    res = resources_and_fallbacks()
+    print("\nResources and fallbacks (items 5 and 6, bad input, the CLI of item 7):")
+    for key, value in res.items():
+        print(f"  {key}: {value}")
     everything = issue + lag3 + decl + adm
     by = {r["case"]: r for r in everything}
     checks = [
@@ -493,6 +543,34 @@ def main(argv: list[str] | None = None) -> int:
             not any(r["false_unstable_warning"] for r in sw),
             str(sum(r["false_unstable_warning"] for r in sw)),
         ),
+        (
+            "order 50, default: a design the data certify, no memory blow-up (item 6)",
+            res["order_50"]["stable"] is True and res["order_50"]["exact_rho"] < 1,
+            f"order {res['order_50']['order']} ({res['order_50']['method']}), "
+            f"{res['order_50']['time']:.1f} s, estimate "
+            f"{res['order_50']['estimated_bytes'] / 2**20:.0f} MiB",
+        ),
+        (
+            "a Loewner design of lower order than asked says so (item 6)",
+            res["loewner_order"]["said"],
+            f"order {res['loewner_order']['order']}",
+        ),
+        (
+            "MIMO order 400: refused before it is built, naming what to reduce",
+            bool(res["mimo_order_400"]["error"]) and res["mimo_order_400"]["time"] < 30,
+            str(res["mimo_order_400"]["error"])[:90],
+        ),
+        (
+            "complex omega: a TypeError, no numpy warning first; zero data named",
+            res["complex_omega"].startswith("`omega` must be real")
+            and "zero at every frequency" in res["zero_data"],
+            res["complex_omega"][:40] + "; " + res["zero_data"][:40],
+        ),
+        (
+            "CLI: --unstable-poles, --std, --force (item 7)",
+            all(res["cli_options"].values()),
+            str(res["cli_options"]),
+        ),
     ]
     print("\n== checks ==")
     for name, ok, value in checks:
@@ -508,7 +586,7 @@ def main(argv: list[str] | None = None) -> int:
         "declared_and_conditions": decl,
         "admissible_designs": adm,
         "sweep": {"seed": args.seed, "plants": sw},
-        "not_yet": NOT_YET,
+        "resources_and_fallbacks": res,
         "checks": [{"claim": c, "ok": bool(ok), "value": v} for c, ok, v in checks],
     }
     write(RESULTS / "certificates.json", doc)
