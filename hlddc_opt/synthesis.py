@@ -702,14 +702,7 @@ def design_from_context(ctx: DesignContext) -> DesignResult:
     start = _as_controller(route.system if ctx.initial is None else ctx.initial)
     if ctx.method == "loewner":
         if ctx.order is not None and route.system.nstates < ctx.order:
-            warn(
-                f"the Loewner design has order {route.system.nstates}, below the order "
-                f"{ctx.order} asked: the data support no more (their Loewner fit has order "
-                f"{route.fit.order}"
-                + (f", plus {route.integrators} integrator(s)" if route.integrators else "")
-                + "); a refinement (method='convex') gives the order asked.",
-                RefinementWarning,
-            )
+            warn(_lower_order_message(route, ctx.order), RefinementWarning)
         return _result(ctx, route, start, None)
     try:
         refinement = _refine(ctx, route, start, others)
@@ -726,6 +719,23 @@ def design_from_context(ctx: DesignContext) -> DesignResult:
             raise
         return fallback
     return _result(ctx, route, start, refinement)
+
+
+def _lower_order_message(route: LoewnerRoute, order: int) -> str:
+    """Why the Loewner design has fewer states than asked: the interpolant's order,
+    or the unstable poles its stable projection removed."""
+    removed = route.projection.unstable_poles.size
+    why = f"the Loewner interpolant of the data has order {route.fit.order}"
+    if removed:
+        why += f", and its stable projection removed {removed} unstable pole(s)"
+    else:
+        why += ": the data support no more"
+    if route.integrators:
+        why += f" ({route.integrators} integrator(s) put back)"
+    return (
+        f"the Loewner design has order {route.system.nstates}, below the order {order} "
+        f"asked: {why}; a refinement (method='convex') gives the order asked."
+    )
 
 
 #: the options that ask for something a fallback to the Loewner start would not give

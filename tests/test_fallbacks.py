@@ -8,6 +8,7 @@ import pytest
 
 import hlddc_opt as ho
 from hlddc_opt import defaults, synthesis
+from hlddc_opt.data import target_grid
 from hlddc_opt.refine.backend import refinement_memory
 
 
@@ -60,6 +61,31 @@ def test_a_lower_loewner_order_than_asked_says_so(dc):
     with pytest.warns(ho.RefinementWarning, match="order 4, below the order 9 asked"):
         res = ho.design(d, dc.reference, dc.sampling_time, order=9, method="loewner")
     assert res.order == 4
+    with pytest.warns(ho.RefinementWarning, match="the data support no more"):
+        ho.design(d, dc.reference, dc.sampling_time, order=9, method="loewner")
+
+
+def test_a_loewner_order_lowered_by_the_projection_names_the_removed_poles():
+    # the flexible transmission's aware target: an interpolant of order 10 whose
+    # stable projection removes 4 unstable poles, 7 states left for the order 8 asked
+    ex = ho.examples.flexible_transmission()
+    T = ex.sampling_time
+    data = ex.measured_data(400)
+    grid = target_grid(data.band(ex.omega[0]), T, 50)
+    with pytest.warns(ho.RefinementWarning, match="removed 4 unstable pole") as rec:
+        res = ho.design(
+            data,
+            ex.reference,
+            T,
+            order=8,
+            method="loewner",
+            grid=grid,
+            aliasing="auto",
+            reference_sampling="zoh",
+        )
+    assert res.order == 7
+    assert res.loewner.projection.unstable_poles.size == 4
+    assert "support no more" not in str(rec[0].message)
 
 
 def test_complex_frequencies_are_refused_without_a_numpy_warning():
