@@ -228,7 +228,7 @@ def _fits(
     ones, each in every representation of `reps` (``(label, data, k)``: the data times
     ``Π s/(s + c_i)`` over ``k`` corners); the `given` fit in place of the first fit of
     the plain data. The caller stops when it has two acceptable ones."""
-    from .adaptive import adaptive_fit  # layer 3; imported here to keep this module light
+    from .adaptive import adaptive_fit, exact_fit  # layer 3; imported here: a light module
 
     n = reps[0][1].nfreq
     for part, idx in (("all", None), ("even", np.arange(0, n, 2)), ("odd", np.arange(1, n, 2))):
@@ -241,7 +241,9 @@ def _fits(
             if sub.nfreq < 8:
                 continue
             try:
-                yield name, adaptive_fit(sub).system, data, k
+                # exact data: the cheap exact fit (None for any other data)
+                quick = exact_fit(sub) if sub.std is None else None
+                yield name, (quick or adaptive_fit(sub)).system, data, k
             except (ValueError, np.linalg.LinAlgError):
                 continue
 
@@ -252,6 +254,21 @@ def _candidates(values: NDArray, omega_min: float) -> NDArray[np.complex128]:
     values = values[np.isfinite(values)]
     thresh = np.maximum(1e-3 * np.abs(values), 0.1 * omega_min)
     return values[values.real > thresh]
+
+
+def _nothing_to_confirm(scored: list[tuple], accept: float, omega_min: float) -> bool:
+    """Whether the first acceptable fit shows no right-half-plane pole or zero: then no
+    second fit can change the facts (a candidate of any fit counts only when another
+    acceptable fit confirms it), and it is not made (a fit of 1000 points is about 0.4 s,
+    a third of a default design)."""
+    first = next((s for s in scored if s[0] <= accept), None)
+    if first is None:
+        return False
+    model = first[2]
+    return not (
+        _candidates(ct.poles(model), omega_min).size
+        or _candidates(ct.zeros(model), omega_min).size
+    )
 
 
 def _spread(p: complex, others: list[NDArray]) -> float:
@@ -478,7 +495,9 @@ def _plant_facts(data: FrequencyData, fit: ct.LTI | None) -> PlantFacts:
             continue
         if np.isfinite(chi):
             scored.append((chi, name, model, rep, k))
-        if sum(s[0] <= accept for s in scored) >= 2:
+        if sum(s[0] <= accept for s in scored) >= 2 or _nothing_to_confirm(
+            scored, accept, float(thin.omega[0])
+        ):
             break
     scored.sort(key=lambda t: t[0])
     good = [s for s in scored if s[0] <= accept]

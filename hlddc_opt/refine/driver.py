@@ -101,7 +101,13 @@ def _pick_central(
     candidates = list(centrals)
     low_gain = setup.low_gain()
     if low_gain is not None:
-        candidates.append(("low gain", low_gain))
+        # last for one plant; for several, before the Tustin design, which is made for
+        # the first plant alone (a continuous fit: 0.6 s of the 2 s flexible-family
+        # design) and rarely stabilises the others when none of the Loewner designs did
+        at = len(candidates)
+        if len(setup.plants) > 1:
+            at = next((i for i, (name, _) in enumerate(candidates) if name == "tustin"), at)
+        candidates.insert(at, ("low gain", low_gain))
     found = _stabilising(setup, candidates, failures)
     first = next(found, None)
     if first is None:
