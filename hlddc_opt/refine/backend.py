@@ -26,7 +26,7 @@ from ..ideal import IntegralAction, needs_integrator
 from ..options import RefineOptions
 from .bounds import check_integral_limits
 from .iterations import ConvexOutcome, Iterations, solve_iterations
-from .problem import PlantSet
+from .plant_set import PlantSet
 from .result import resolve_radius
 
 __all__ = ["Backend", "use_integrator"]
@@ -140,7 +140,7 @@ class Backend:
     ----------
     plants : sequence of PlantContext
         The plants of the design context (several: SISO only, one problem per plant in a
-        :class:`~.problem.PlantSet`).
+        :class:`~.plant_set.PlantSet`).
     initial : control.LTI
         The starting controller.
     order : int or None

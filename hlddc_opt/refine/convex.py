@@ -41,7 +41,8 @@ from numpy.typing import NDArray
 
 from .conic import ConicProgram
 from .iterations import Iterations, Whitening, stack_real
-from .problem import EPS_LOOP, EPS_POLE, ConditionGrids, PlantSet, Problem, initial_poles
+from .plant_set import PlantSet
+from .problem import EPS_LOOP, EPS_POLE, ConditionGrids, Problem, initial_poles
 from .structure import project_roots
 
 __all__ = ["PartialFractions", "SisoIterations"]
