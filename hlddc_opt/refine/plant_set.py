@@ -61,12 +61,14 @@ class PlantSet(ProblemBase):
 
     def loop_ok(self, controller: ct.LTI) -> LoopCheck | None:
         """The worst plant's loop check: the first whose count fails, else the one with
-        the smallest modulus margin; None without loop data."""
-        checks = self.loop_checks(controller)
-        if any(c is None for c in checks):
-            return None
-        bad = [c for c in checks if not c.winding_stable]
-        return bad[0] if bad else min(checks, key=lambda c: c.modulus_margin)
+        the smallest modulus margin; None when a plant has no loop data."""
+        checks = []
+        for part in self.parts:  # the plants after a failing one are not needed
+            check = part.loop_ok(controller)
+            if check is None or not check.winding_stable:
+                return check
+            checks.append(check)
+        return min(checks, key=lambda c: c.modulus_margin)
 
     def checked_margin(self, controller: ct.LTI, check: LoopCheck) -> float:
         """The smallest margin an iterate is judged on, over the plants."""
