@@ -66,6 +66,7 @@ __all__ = [
     "DesignContext",
     "PlantContext",
     "design_context",
+    "plant_sequence",
 ]
 
 METHODS = ("loewner", "convex", "nonlinear")
@@ -334,8 +335,9 @@ def _denoised(data: FrequencyData, mode: Any) -> tuple[FrequencyData, DenoiseRep
     return shared_call(denoise, data, force=mode is True)
 
 
-def _as_plants(data: Any) -> tuple[FrequencyData, ...]:
-    """One data set or a sequence of them, as a tuple of continuous FrequencyData."""
+def plant_sequence(data: Any) -> tuple[FrequencyData, ...]:
+    """One data set or a sequence of them, as a tuple of continuous FrequencyData of
+    one shape, none zero anywhere (the arguments `data` of the design and the studies)."""
     if isinstance(data, Sequence) and not isinstance(data, str):
         if len(data) == 0:
             raise ValueError("`data` must be plant data or a non-empty sequence of them.")
@@ -554,7 +556,7 @@ def design_context(
         An input out of range, named in the message.
     """
     started = time.perf_counter()
-    measured = _as_plants(data)
+    measured = plant_sequence(data)
     t = check_sampling_time(sampling_time)
     check_reference(reference, check_square(measured[0]))
     order = check_positive_int(order, "order", none=True)

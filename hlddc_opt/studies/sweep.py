@@ -37,7 +37,8 @@ from .._json import PlainData, jsonable
 from .._memo import Memo, shared_call, sharing
 from ..analysis.assess import Assessment, Candidate, Target, _assess_one, loop_inputs
 from ..analysis.sampled import evaluate
-from ..data import FrequencyData, as_frequency_data, check_sampling_time, target_grid
+from ..context import plant_sequence
+from ..data import FrequencyData, check_sampling_time, target_grid
 from ..denoise import denoise
 from ..ideal import ideal_discrete
 from .catalogue import AWARE_TARGET, NOTE_TARGET, ROUTES, SWEEP, Route, build, routes
@@ -378,17 +379,7 @@ def _is_sequence(x: object) -> bool:
 
 def _plants(data: object, plant: object) -> tuple[tuple[FrequencyData, ...], tuple | None]:
     """The data sets (checked, one or several) and the models (None, or one per set)."""
-    if _is_sequence(data):
-        if len(data) == 0:
-            raise ValueError("`data` must be plant data or a non-empty sequence of them.")
-        datas = tuple(
-            as_frequency_data(d, f"data[{i}]", continuous=True) for i, d in enumerate(data)
-        )
-    else:
-        datas = (as_frequency_data(data, "data", continuous=True),)
-    shapes = {d.shape for d in datas}
-    if len(shapes) > 1:
-        raise ValueError(f"every data set in `data` must have the same shape, got {shapes}.")
+    datas = plant_sequence(data)
     if plant is None:
         return datas, None
     models = tuple(plant) if _is_sequence(plant) else (plant,)
