@@ -9,9 +9,14 @@ import pytest
 from numpy.testing import assert_allclose
 
 import hlddc_opt.samples
-from hlddc_opt import FrequencyData, examples, io
+from hlddc_opt import FrequencyData, examples
 from hlddc_opt.exceptions import DataFileError
-from hlddc_opt.io import read_frequency_data, write_frequency_data_csv, write_frequency_data_npz
+from hlddc_opt.io import (
+    _csv_files,
+    read_frequency_data,
+    write_frequency_data_csv,
+    write_frequency_data_npz,
+)
 
 # 17 significant digits in the files: re/im reads back to the last bit, magnitude
 # and phase to a few ulps (exp/log/deg2rad round trips)
@@ -252,7 +257,7 @@ def test_one_separator_per_file(tmp_path, lines, match):
 
 def test_scan_keeps_line_numbers_and_units_comment():
     text = "# units: Hz\n\nfreq; re ;im\n# inside\n1;2;3\n# units: rad/s\n\n4;5;6\n"
-    table = io._scan("f.csv", text)
+    table = _csv_files._scan("f.csv", text)
     assert table.header == ["freq", "re", "im"]
     assert table.header_line == 3
     assert table.rows == [(5, ["1", "2", "3"]), (8, ["4", "5", "6"])]
@@ -260,17 +265,18 @@ def test_scan_keeps_line_numbers_and_units_comment():
 
 
 def test_resolve_columns_and_to_values():
-    table = io._scan("f.csv", "w;coherence;magnitude;phase (rad)\n1;0.9;2;0.5\n3;0.8;4;-0.5\n")
-    cols = io._resolve_columns("f.csv", table, None)
+    text = "w;coherence;magnitude;phase (rad)\n1;0.9;2;0.5\n3;0.8;4;-0.5\n"
+    table = _csv_files._scan("f.csv", text)
+    cols = _csv_files._resolve_columns("f.csv", table, None)
     assert cols.roles == ("omega", "mag", "phase_rad")
     assert cols.index == (0, 2, 3)
     assert cols.names == ("w", "magnitude", "phase (rad)")
     assert cols.freq_units == "rad/s"
-    lines, values = io._to_values("f.csv", table, cols)
+    lines, values = _csv_files._to_values("f.csv", table, cols)
     assert lines.tolist() == [2, 3]
     assert_allclose(values, [[1, 2, 0.5], [3, 4, -0.5]], rtol=0, atol=0)
     with pytest.raises(DataFileError, match="units do not add up"):
-        io._resolve_columns("f.csv", table, "hz")
+        _csv_files._resolve_columns("f.csv", table, "hz")
 
 
 # ------------------------------------------------------------- decimal commas
