@@ -15,7 +15,7 @@ from numpy.testing import assert_allclose
 
 import hlddc_opt as ho
 from hlddc_opt.exceptions import TransientWarning
-from hlddc_opt.excitation import _delay_model
+from hlddc_opt.excitation._simulation import _delay_model
 from hlddc_opt.realization import conditioned_realization
 
 #: noise-free periodic data, transient decayed: the estimate is exact to rounding

@@ -11,13 +11,9 @@ from numpy.testing import assert_allclose
 import hlddc_opt as ho
 import hlddc_opt.samples
 from hlddc_opt.defaults import TRACKING_COVERAGE
-from hlddc_opt.excitation import (
-    DEFAULT_COVERAGE,
-    _alias_error,
-    _sample_record,
-    crest_factor,
-    fold_lines,
-)
+from hlddc_opt.excitation import DEFAULT_COVERAGE, crest_factor, fold_lines
+from hlddc_opt.excitation._plan import _alias_error
+from hlddc_opt.excitation._samples import _sample_record
 from hlddc_opt.io import read_time_series
 
 #: rounding of a DFT of a few thousand samples
