@@ -50,17 +50,38 @@ fitted: their unstable poles must be declared (``unstable_poles=``).
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 import control as ct
 import numpy as np
 from numpy.typing import NDArray
 
-from ._json import jsonable
-from ._memo import shared_call
-from .data import FrequencyData, as_frequency_data
-from .realization import conditioned_realization
+from .._json import jsonable
+from .._memo import shared_call
+from ..data import FrequencyData, as_frequency_data
+from ._low_frequency import (
+    _integrators_of,
+    _slope,
+    _zeros_of,
+    plant_integrators,
+    plant_zeros_at_origin,
+)
+from ._low_frequency import _low_frequency_slope as _low_frequency_slope
+from ._low_frequency import _singular_value_slopes as _singular_value_slopes
+from ._rational_fits import STABLE_RELOCATIONS as STABLE_RELOCATIONS
+from ._rational_fits import (
+    _candidates,
+    _chi,
+    _corner_factor,
+    _fits,
+    _noise_estimate,
+    _pairs,
+    _reflected,
+    _spread,
+    _stable_chi,
+    _with_origin,
+    _zero_effect,
+)
 
 __all__ = [
     "PlantFacts",
@@ -72,265 +93,6 @@ __all__ = [
     "rhp_plant_zeros",
     "unstable_plant_poles",
 ]
-
-#: an acceptable fit has an RMS relative error below this (or 3× the noise level)
-ACCEPT = 0.05
-#: ... but never above this: data noisier than that support no conclusion
-MAX_ACCEPT = 0.3
-#: a candidate must reappear in another fit within this relative distance
-CONFIRM = 0.2
-#: a candidate is significant when no stable fit comes within this factor of the level
-SIGNIFICANCE = 3.0
-#: points of the fits at most
-MAX_POINTS = 2000
-#: stable-constrained vector-fitting relocations of rule 3
-STABLE_RELOCATIONS = 6
-
-
-# ----------------------------------------------------------------- slopes at s = 0
-def _low_frequency_points(w: NDArray) -> int:
-    """Points in the lowest half-decade of `w`, at least 5 (all of them if fewer)."""
-    return max(int(np.sum(w <= w[0] * 10**0.5)), min(5, w.size))
-
-
-def _low_frequency_slope(data: FrequencyData) -> float:
-    """Least-squares slope of ``log|P|`` against ``log ω`` over the lowest half-decade.
-
-    At least 5 points (and all of them if fewer), so that noise averages out."""
-    w = data.omega
-    mag = np.abs(data.siso)
-    k = _low_frequency_points(w)
-    if k < 2 or np.any(mag[:k] <= 0):
-        return 0.0
-    return float(np.polyfit(np.log(w[:k]), np.log(mag[:k]), 1)[0])
-
-
-def _singular_value_slopes(data: FrequencyData) -> NDArray[np.float64]:
-    """Least-squares slopes of ``log σ_i(P)`` against ``log ω`` over the lowest
-    half-decade (the points of :func:`_low_frequency_slope`), decreasing σ."""
-    w = data.omega
-    sv = np.linalg.svd(np.moveaxis(data.response, -1, 0), compute_uv=False)  # (N, min(p, m))
-    k = _low_frequency_points(w)
-    if k < 2 or np.any(sv[:k] <= 0):
-        return np.zeros(sv.shape[1])
-    return np.polyfit(np.log(w[:k]), np.log(sv[:k]), 1)[0]
-
-
-def _integrators_of(slope: float) -> int:
-    return max(0, round(-slope)) if slope < -0.5 else 0
-
-
-def _zeros_of(slope: float) -> int:
-    return max(0, round(slope)) if slope > 0.5 else 0
-
-
-def _check_square(data: FrequencyData) -> None:
-    p, m = data.shape
-    if p != m:
-        raise ValueError(
-            f"`data` is {p}x{m} ({p} outputs, {m} inputs): square plants are required "
-            "(as many inputs as outputs), since the ideal controller K* = P⁻¹M(I − M)⁻¹ "
-            "inverts the plant."
-        )
-
-
-def _slope(data: FrequencyData) -> float:
-    """The SISO slope, or that of ``log|det P|`` (sum of the singular values') for MIMO."""
-    if data.issiso:
-        return _low_frequency_slope(data)
-    _check_square(data)
-    return float(np.sum(_singular_value_slopes(data)))
-
-
-def plant_integrators(data: FrequencyData) -> int:
-    """The plant's integrators (poles at ``s = 0``), from the low-frequency slope of its data.
-
-    Parameters
-    ----------
-    data : FrequencyData
-        Continuous plant data, SISO or square, reaching low enough for the slope to
-        settle.
-
-    Returns
-    -------
-    int
-        ``round(−slope)`` of ``log|P|`` over the lowest half-decade when it is below
-        −0.5, else 0. For square MIMO data the slope is that of ``log|det P|``
-        (the sum of the singular values' slopes): the plant's poles at ``s = 0``
-        counted with multiplicity, as the generalised Nyquist criterion needs them
-        (``p ℓ`` for ``P = P̃/s^ℓ``).
-
-    Examples
-    --------
-    >>> import numpy as np, control as ct, hlddc_opt as ho
-    >>> w = np.logspace(-4, 2, 300)
-    >>> ho.plant_integrators(ho.FrequencyData.from_model(ct.tf([1], [1, 2, 1, 0]), w))
-    1
-    """
-    return _integrators_of(_slope(data))
-
-
-def plant_zeros_at_origin(data: FrequencyData) -> int:
-    """The plant's zeros at ``s = 0``, from the low-frequency slope of its data.
-
-    A plant with ``m`` zeros at ``s = 0`` has ``|P| ∝ ω^m`` at low frequency: no
-    controller makes it track a step (the loop map must vanish at ``s = 0``), and a
-    controller integrator would cancel the zero (a closed-loop pole at ``z = 1``).
-
-    Parameters
-    ----------
-    data : FrequencyData
-        Continuous plant data, SISO or square (then the slope of ``log|det P|``).
-
-    Returns
-    -------
-    int
-        ``round(slope)`` when the slope is above 0.5, else 0.
-
-    Examples
-    --------
-    >>> import numpy as np, control as ct, hlddc_opt as ho
-    >>> w = np.logspace(-3, 2, 300)
-    >>> ho.plant_zeros_at_origin(ho.FrequencyData.from_model(ct.tf([1, 0], [1, 1]), w))
-    1
-    """
-    return _zeros_of(_slope(data))
-
-
-# --------------------------------------------------------------------- the fits
-def _noise_estimate(h: NDArray, w: NDArray) -> float:
-    """A fit-free estimate of the relative noise: each point against the linear
-    interpolation (in log ω) of its neighbours, ``σ̂² = median(r²/(1 + a² + b²))/ln 2``
-    (``|n|²`` of complex Gaussian noise is exponential: its median is ``σ² ln 2``).
-    Smooth exact data give their curvature term, small on a dense grid."""
-    if h.size < 5:
-        return 0.0
-    x = np.log(w)
-    a = (x[2:] - x[1:-1]) / (x[2:] - x[:-2])
-    b = 1.0 - a
-    pred = a * h[:-2] + b * h[2:]
-    r2 = np.abs(h[1:-1] - pred) ** 2 / np.maximum(np.abs(h[1:-1]), np.finfo(float).tiny) ** 2
-    return float(np.sqrt(np.median(r2 / (1 + a**2 + b**2)) / np.log(2)))
-
-
-def _chi(model: ct.LTI, data: FrequencyData, shape: NDArray) -> float:
-    """RMS relative error of `model` on the data, divided by the std's shape."""
-    h = data.siso
-    val = data.evaluate(model)[0, 0]
-    rel = np.abs(val - h) / np.maximum(np.abs(h), np.finfo(float).tiny) / shape
-    return float(np.sqrt(np.mean(rel**2)))
-
-
-def _fits(
-    reps: list[tuple[str, FrequencyData, int]], given: ct.LTI | None
-) -> Iterator[tuple[str, ct.LTI, FrequencyData, int]]:
-    """The fits of rule 1, one at a time: of all the points, then the even and the odd
-    ones, each in every representation of `reps` (``(label, data, k)``: the data times
-    ``Π s/(s + c_i)`` over ``k`` corners); the `given` fit in place of the first fit of
-    the plain data. The caller stops when it has two acceptable ones."""
-    from .adaptive import adaptive_fit  # layer 3; imported here to keep this module light
-
-    n = reps[0][1].nfreq
-    for part, idx in (("all", None), ("even", np.arange(0, n, 2)), ("odd", np.arange(1, n, 2))):
-        for label, data, k in reps:
-            name = f"{part} points{label}"
-            if idx is None and k == 0 and given is not None:
-                yield "given fit", given, data, k
-                continue
-            sub = data if idx is None else data.select(idx)
-            if sub.nfreq < 8:
-                continue
-            try:
-                yield name, adaptive_fit(sub).system, data, k
-            except (ValueError, np.linalg.LinAlgError):
-                continue
-
-
-def _candidates(values: NDArray, omega_min: float) -> NDArray[np.complex128]:
-    """Poles or zeros in the open right half-plane, clear of the axis."""
-    values = np.atleast_1d(np.asarray(values, dtype=complex))
-    values = values[np.isfinite(values)]
-    thresh = np.maximum(1e-3 * np.abs(values), 0.1 * omega_min)
-    return values[values.real > thresh]
-
-
-def _spread(p: complex, others: list[NDArray]) -> float:
-    """Distance from `p` to the nearest candidate of the other fits (inf if none)."""
-    return min((float(np.min(np.abs(o - p))) for o in others if o.size), default=np.inf)
-
-
-def _reflect(p: NDArray) -> NDArray:
-    return np.where(p.real > 0, -p.real + 1j * p.imag, p)
-
-
-def _stable_chi(model: ct.LTI, data: FrequencyData, shape: NDArray, group: NDArray) -> float:
-    """Rule 3: the best χ of a fit without the unstable poles `group` of `model`.
-
-    Two fits, the better counts: the poles of `model` with `group` reflected into the
-    left half-plane and the residues refitted on every point (weights ``1/(|h| s)``, so
-    that the residual is :func:`_chi`'s); and :data:`STABLE_RELOCATIONS` vector-fitting
-    relocations from all the poles reflected, every unstable pole flipped back into the
-    left half-plane after each (a stable model of the same order)."""
-    from .vectfit import fit_residues, relocate_poles
-
-    scale = float(data.omega[-1])
-    x = 1j * data.omega / scale
-    h = data.siso
-    wt = 1.0 / (np.maximum(np.abs(h), np.finfo(float).tiny) * shape)
-    poles = np.atleast_1d(ct.poles(model)).astype(complex)
-    hit = np.array([np.min(np.abs(p - group)) <= 1e-9 * max(1.0, abs(p)) for p in poles])
-    best = fit_residues(x, h, wt, np.where(hit, _reflect(poles), poles) / scale)
-    current = _reflect(poles / scale)
-    for _ in range(STABLE_RELOCATIONS + 1):
-        fit = fit_residues(x, h, wt, current)
-        if fit.chi < best.chi:
-            best = fit
-        try:
-            current = _reflect(relocate_poles(x, h, wt, current))
-        except np.linalg.LinAlgError:
-            break
-        if not np.all(np.isfinite(current)):
-            break
-    return float(best.chi)
-
-
-def _reflected(model: ct.LTI, data: FrequencyData, shape: NDArray, drop: NDArray) -> ct.StateSpace:
-    """`model` with the poles `drop` reflected into the left half-plane and the residues
-    refitted on every point (weights ``1/(|h| s)``)."""
-    from .vectfit import fit_residues
-
-    scale = float(data.omega[-1])
-    h = data.siso
-    wt = 1.0 / (np.maximum(np.abs(h), np.finfo(float).tiny) * shape)
-    poles = np.atleast_1d(ct.poles(model)).astype(complex)
-    hit = np.array([np.min(np.abs(p - drop)) <= 1e-9 * max(1.0, abs(p)) for p in poles])
-    fit = fit_residues(
-        1j * data.omega / scale, h, wt, np.where(hit, _reflect(poles), poles) / scale
-    )
-    return ct.ss(fit.a * scale, fit.b * scale, fit.c, fit.d)
-
-
-def _zero_effect(z: complex, omega: NDArray, shape: NDArray) -> float:
-    """RMS relative change of the data when the zero `z` is reflected, ``|r − 1|`` with
-    ``r = (1 + s/z̄)/(1 − s/z)`` at ``s = jω`` (and its conjugate for a pair)."""
-    s = 1j * omega
-    r = (1 + s / np.conj(z)) / (1 - s / z)
-    if abs(z.imag) > 1e-9 * abs(z):
-        r = r * (1 + s / z) / (1 - s / np.conj(z))
-    return float(np.sqrt(np.mean((np.abs(r - 1) / shape) ** 2)))
-
-
-def _pairs(values: NDArray) -> list[NDArray]:
-    """Real values and conjugate pairs, each as a group (upper member first)."""
-    groups = []
-    for v in values:
-        if v.imag < -1e-9 * max(1.0, abs(v)):
-            continue
-        if abs(v.imag) <= 1e-9 * max(1.0, abs(v)):
-            groups.append(np.array([complex(v.real)]))
-        else:
-            groups.append(np.array([v, np.conj(v)]))
-    return groups
 
 
 @dataclass(frozen=True, eq=False)
@@ -440,6 +202,19 @@ def plant_facts(data: FrequencyData, fit: ct.LTI | None = None) -> PlantFacts:
     return shared_call(_plant_facts, data, fit)
 
 
+# ------------------------------------------------ the validation's thresholds (rules 1-3)
+#: an acceptable fit has an RMS relative error below this (or 3× the noise level)
+ACCEPT = 0.05
+#: ... but never above this: data noisier than that support no conclusion
+MAX_ACCEPT = 0.3
+#: a candidate must reappear in another fit within this relative distance
+CONFIRM = 0.2
+#: a candidate is significant when no stable fit comes within this factor of the level
+SIGNIFICANCE = 3.0
+#: points of the fits at most
+MAX_POINTS = 2000
+
+
 def _plant_facts(data: FrequencyData, fit: ct.LTI | None) -> PlantFacts:
     data = as_frequency_data(data, "data", continuous=True)
     slope = _slope(data)
@@ -540,53 +315,6 @@ def _plant_facts(data: FrequencyData, fit: ct.LTI | None) -> PlantFacts:
         reason=reason, fit=_with_origin(model, k_origin, corner), fit_error=chi,
         noise_level=sigma,
     )  # fmt: skip
-
-
-def _corners(k: int, corner: float) -> NDArray:
-    """Distinct corners ``c_i = ω_c 3^{−i}`` (a multiple pole is a hard fit)."""
-    return corner * 3.0 ** -np.arange(abs(k))
-
-
-def _corner_factor(s: NDArray, k: int, corner: float) -> NDArray:
-    """``Π s/(s + c_i)`` over ``|k|`` corners, inverted for ``k < 0``."""
-    f = np.ones_like(s)
-    for c in _corners(k, corner):
-        f = f * s / (s + c)
-    return f if k > 0 else 1.0 / f
-
-
-def _with_origin(model: ct.LTI, k: int, corner: float) -> ct.StateSpace:
-    """The fit of ``P Π s/(s + c_i)`` back to one of ``P``: the factor cancelled the
-    plant's ``k`` integrators and put poles at the corners ``−c_i``, so its poles nearest
-    them are removed and ``k`` exact integrators put in (for ``k < 0``, the zeros nearest
-    the corners removed and exact zeros at ``s = 0`` put in), the gain kept at
-    ``s = j c_0``. Falls back to the product with ``Π (s + c_i)/s`` when the fit has no
-    pole (zero) within 10 % of a corner."""
-    sys = ct.ss(model)
-    if k == 0:
-        return sys
-    corners = _corners(k, corner)
-    num, den = np.poly(-corners), np.r_[1.0, np.zeros(abs(k))]
-    product = sys * ct.ss(ct.tf(num, den) if k > 0 else ct.tf(den, num))
-    zeros = list(np.atleast_1d(ct.zeros(sys)).astype(complex))
-    poles = list(np.atleast_1d(ct.poles(sys)).astype(complex))
-    at_corner = poles if k > 0 else zeros
-    for c in corners:
-        if not at_corner:
-            return product
-        j = int(np.argmin(np.abs(np.array(at_corner) + c)))
-        if abs(at_corner[j] + c) > 0.1 * c:
-            return product
-        at_corner.pop(j)
-    (poles if k > 0 else zeros).extend([0.0] * abs(k))
-    zeros = [z for z in zeros if abs(z) < 1e4 * corner]  # beyond: numerically at infinity
-    s0 = 1j * corners[0]
-    shape = np.prod([s0 - z for z in zeros]) / np.prod([s0 - p for p in poles])
-    gain = complex(np.asarray(product(s0))) / shape
-    if abs(gain.imag) > 1e-6 * abs(gain):
-        return product
-    num = float(gain.real) * np.real(np.poly(zeros)) if zeros else np.array([gain.real])
-    return ct.ss(*conditioned_realization(ct.tf(num, np.real(np.poly(poles)))))
 
 
 def unstable_plant_poles(data: FrequencyData, fit: ct.LTI | None = None) -> NDArray[np.complex128]:
