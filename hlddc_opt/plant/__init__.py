@@ -75,6 +75,7 @@ from ._rational_fits import (
     _corner_factor,
     _fits,
     _noise_estimate,
+    _nothing_to_confirm,
     _pairs,
     _reflected,
     _spread,
@@ -253,7 +254,9 @@ def _plant_facts(data: FrequencyData, fit: ct.LTI | None) -> PlantFacts:
             continue
         if np.isfinite(chi):
             scored.append((chi, name, model, rep, k))
-        if sum(s[0] <= accept for s in scored) >= 2:
+        if sum(s[0] <= accept for s in scored) >= 2 or _nothing_to_confirm(
+            scored, accept, float(thin.omega[0])
+        ):
             break
     scored.sort(key=lambda t: t[0])
     good = [s for s in scored if s[0] <= accept]
