@@ -71,13 +71,11 @@ from ._low_frequency import _singular_value_slopes as _singular_value_slopes
 from ._rational_fits import STABLE_RELOCATIONS as STABLE_RELOCATIONS
 from ._rational_fits import (
     _candidates,
-    _chi,
     _corner_factor,
-    _fits,
     _noise_estimate,
-    _nothing_to_confirm,
     _pairs,
     _reflected,
+    _scored_fits,
     _spread,
     _stable_chi,
     _with_origin,
@@ -246,19 +244,7 @@ def _plant_facts(data: FrequencyData, fit: ct.LTI | None) -> PlantFacts:
     if thin.std is not None:
         sigma = max(sigma, float(np.sqrt(np.mean(thin.std**2))))
     accept = min(max(ACCEPT, 3 * sigma), MAX_ACCEPT)
-    scored = []
-    for name, model, rep, k in _fits(reps, fit):
-        try:
-            chi = _chi(model, rep, shape)
-        except ValueError:
-            continue
-        if np.isfinite(chi):
-            scored.append((chi, name, model, rep, k))
-        if sum(s[0] <= accept for s in scored) >= 2 or _nothing_to_confirm(
-            scored, accept, float(thin.omega[0])
-        ):
-            break
-    scored.sort(key=lambda t: t[0])
+    scored = _scored_fits(reps, fit, shape, accept, float(thin.omega[0]))
     good = [s for s in scored if s[0] <= accept]
     if not good:
         best = f"{scored[0][0]:.3g}" if scored else "no fit"

@@ -74,6 +74,32 @@ def _fits(
                 continue
 
 
+def _scored_fits(
+    reps: list[tuple[str, FrequencyData, int]],
+    given: ct.LTI | None,
+    shape: NDArray,
+    accept: float,
+    omega_min: float,
+) -> list[tuple[float, str, ct.LTI, FrequencyData, int]]:
+    """Rule 1: the fits of :func:`_fits` scored (``χ`` on all the points), best first, as
+    ``(χ, name, model, data, k)``; made until two are acceptable (``χ <= accept``) or the
+    first acceptable one leaves nothing to confirm (:func:`_nothing_to_confirm`)."""
+    scored = []
+    for name, model, rep, k in _fits(reps, given):
+        try:
+            chi = _chi(model, rep, shape)
+        except ValueError:
+            continue
+        if np.isfinite(chi):
+            scored.append((chi, name, model, rep, k))
+        if sum(s[0] <= accept for s in scored) >= 2 or _nothing_to_confirm(
+            scored, accept, omega_min
+        ):
+            break
+    scored.sort(key=lambda t: t[0])
+    return scored
+
+
 def _candidates(values: NDArray, omega_min: float) -> NDArray[np.complex128]:
     """Poles or zeros in the open right half-plane, clear of the axis."""
     values = np.atleast_1d(np.asarray(values, dtype=complex))
