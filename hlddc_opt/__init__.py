@@ -181,7 +181,7 @@ _NAMES: dict[str, str] = {
     "simulate_zoh": "excitation",
     # designs
     "design": "synthesis",
-    "DesignResult": "synthesis",
+    "DesignResult": "design_result",
     "design_lddc": "synthesis",
     "tustin_baseline": "synthesis",
     "RefineOptions": "options",
@@ -314,6 +314,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
         FrequencyData,
         target_grid,
     )
+    from .design_result import DesignResult  # noqa: F401
     from .estimation import (  # noqa: F401
         EstimationReport,
         discrete_plant_from_fast,
@@ -404,7 +405,6 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
         sampling_sweep,
     )
     from .synthesis import (  # noqa: F401
-        DesignResult,
         design,
         design_lddc,
         tustin_baseline,

@@ -336,8 +336,24 @@ def _denoised(data: FrequencyData, mode: Any) -> tuple[FrequencyData, DenoiseRep
 
 
 def plant_sequence(data: Any) -> tuple[FrequencyData, ...]:
-    """One data set or a sequence of them, as a tuple of continuous FrequencyData of
-    one shape, none zero anywhere (the arguments `data` of the design and the studies)."""
+    """One data set or a sequence of them, as a tuple of continuous FrequencyData.
+
+    Parameters
+    ----------
+    data : FrequencyData, control.FrequencyResponseData or sequence of them
+        The argument `data` of the design and of the studies.
+
+    Returns
+    -------
+    tuple of FrequencyData
+        One per data set, all of one shape.
+
+    Raises
+    ------
+    ValueError
+        An empty sequence, data sets of different shapes, or a response that is zero
+        at every frequency or at one (the ideal controller divides by it).
+    """
     if isinstance(data, Sequence) and not isinstance(data, str):
         if len(data) == 0:
             raise ValueError("`data` must be plant data or a non-empty sequence of them.")
