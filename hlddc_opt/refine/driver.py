@@ -369,7 +369,7 @@ def _finer_tracking_base(setup: Any, sys: ct.StateSpace) -> int | None:
     the slowest decay rate (:func:`hlddc_opt.tracking` sizes ``n_b`` so for the reference
     and the data); a free controller pole slower than ``2 Δω`` (a pair near the circle
     that the objective's points miss) needs ``n_b = 2π/(T σ)``, at most ``MAX_BASE``."""
-    from ..tracking import MAX_BASE, TrackingObjective
+    from ..tracking_objective import MAX_BASE, TrackingObjective
 
     problem = setup.problem
     if setup.options.objective != "tracking" or setup.channels != 1:

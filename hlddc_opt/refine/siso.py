@@ -17,7 +17,7 @@ import numpy as np
 
 from ..context import PlantContext
 from ..exceptions import RefinementError
-from ..tracking import TrackingObjective
+from ..tracking_objective import TrackingObjective
 from .backend import Backend
 from .bounds import loop_bounds
 from .convex import SisoIterations
