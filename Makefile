@@ -4,7 +4,7 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 
-.PHONY: demo test lint format bench clean
+.PHONY: demo test test-fast lint format bench clean
 
 # The designs work on small matrices: a threaded BLAS only oversubscribes the two
 # cores of CI (measured 5-10x slower notebooks under load). Pinned for the runs below.
@@ -29,6 +29,13 @@ test: $(VENV)/.installed-test
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(THREADS) $(BIN)/python -m pytest
+
+# the same without the tests marked slow (notebooks, command-line runs, end-to-end
+# refinements of the large examples): for the edit-test loop; CI runs `make test`
+test-fast: $(VENV)/.installed-test
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+	$(THREADS) $(BIN)/python -m pytest -m "not slow"
 
 lint: $(VENV)/.installed-test
 	$(BIN)/ruff check --fix .

@@ -57,6 +57,7 @@ def test_continuous_reference_for_a_double_integrator():
     assert_allclose(M.den[0][0], [1.0, 3.0, 3.0, 1.0], atol=1e-9)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", list(PLANTS))
 def test_sampled_reference_meets_the_conditions_exactly(name):
     p, unstable, bw = PLANTS[name]
@@ -80,6 +81,7 @@ def test_sampled_reference_meets_the_conditions_exactly(name):
     assert rep.satisfied, rep.message()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", list(PLANTS))
 def test_default_design_with_the_admissible_reference_is_stable(name):
     # main: RefinementError on the unstable plants and 1/(s²(s + 1)); ValueError inside
@@ -115,6 +117,7 @@ def test_rhp_zero_kept_by_an_all_pass_factor():
     assert_allclose(np.abs(M(1j * w)), np.abs(plain(1j * w)), rtol=1e-9)  # |A(jω)| = 1
 
 
+@pytest.mark.slow
 def test_violations_are_named_and_a_reference_proposed():
     rep = ho.interpolation_conditions(data_of(PLANTS["1/s^2"][0]), M2, T)
     assert [c.kind for c in rep.violations] == ["integrators"]
@@ -179,6 +182,7 @@ def test_report_to_dict_is_plain_data():
     assert d["conditions"][0]["kind"] == "integrators"
 
 
+@pytest.mark.slow
 def test_design_of_the_issue_cases_with_a_wrong_reference_is_never_certified():
     # 1/s² with M = 1/(s + 1)²: K* = s/(s + 2) cancels a plant integrator
     p = PLANTS["1/s^2"][0]

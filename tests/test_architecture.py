@@ -171,6 +171,7 @@ def test_command_line_help_loads_no_heavy_module():
     assert _loaded_after("import hlddc_opt.cli as c\nc.build_parser()") == []
 
 
+@pytest.mark.slow
 def test_design_does_not_load_the_solvers():
     assert set(_loaded_after("import hlddc_opt as ho\nho.design")) == {"control", "matplotlib"}
 
@@ -185,6 +186,7 @@ def test_public_names_resolve_and_no_module_shadows_them():
     assert not (functions & submodules), functions & submodules
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["design", "loewner", "evaluate"])
 def test_public_function_survives_importing_every_module(name):
     # importing a submodule binds it on the package; no submodule may carry the

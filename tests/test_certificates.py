@@ -88,6 +88,7 @@ def test_controller_zero_at_one_against_a_plant_integrator():
 
 
 # ------------------------------------------------ the band below the data
+@pytest.mark.slow
 def test_delay_plant_controller_below_the_data_is_not_certified():
     # main's design (radius "auto" 0.999): a pair at |z| = 0.99895, angle ±5e-5, whose
     # dynamics lie below the data's 0.01 rad/s; loop_check said stable, true ρ = 1.0010
@@ -166,6 +167,7 @@ def test_verdicts_on_noisy_data_are_never_wrong(dc, gain, rng):
     assert agrees(chk.stable, exact_radius(dc.plant, k))
 
 
+@pytest.mark.slow
 def test_marginal_loop_is_not_certified():
     # 1/s² with the continuous-only (3s + 1)/(s + 1)³ at T = 0.1: the design's controller
     # has a zero at 0.9995, the loop a pole decaying at 0.005 rad/s, below the data

@@ -78,6 +78,7 @@ def test_mimo_and_short_data_pass_through():
     assert not rep.applied
 
 
+@pytest.mark.slow
 def test_design_uses_the_fit_on_noisy_data_and_reports_it():
     T = 0.5
     noisy = _noisy(LAG, 0.03, seed=1)
@@ -114,6 +115,7 @@ def test_design_denoise_argument_is_checked(bad):
         ho.design(data, REF, 0.5, order=3, denoise=bad)
 
 
+@pytest.mark.slow
 def test_mimo_data_are_denoised_entry_by_entry():
     ex = ho.examples.quadruple_tank()
     data = ex.measured_data(600)
@@ -139,6 +141,7 @@ def test_mimo_data_are_denoised_entry_by_entry():
     assert not np.any(out.response[0, 1])
 
 
+@pytest.mark.slow
 def test_mimo_design_on_noisy_data_uses_the_fit():
     ex = ho.examples.quadruple_tank()
     data = ex.measured_data(600)
@@ -156,6 +159,7 @@ def test_mimo_design_on_noisy_data_uses_the_fit():
     assert ev.ise < 1e-4
 
 
+@pytest.mark.slow
 def test_a_refinement_that_fails_on_the_fit_is_redone_on_the_measured_data(monkeypatch):
     from hlddc_opt import synthesis
 
@@ -219,6 +223,7 @@ def _exact_cases():
     return out
 
 
+@pytest.mark.slow
 def test_the_fast_decision_on_exact_data_is_the_full_one():
     """Exact data: the fast path (a vector fit of 100 points checked on the others)
     decides as the full fit does, and its fit shows the same unstable poles."""

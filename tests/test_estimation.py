@@ -234,6 +234,7 @@ def test_discrete_plant_from_fast_std_and_errors():
 
 
 # ---------------------------------------------------------------------- Welch
+@pytest.mark.slow
 def test_welch_estimate_and_its_std():
     ts = 0.05
     plant = 1 / (S**2 + 0.5 * S + 1)
@@ -274,6 +275,7 @@ def loop():
     return plant, ts, to_u, to_y
 
 
+@pytest.mark.slow
 def test_closed_loop_periodic_indirect_estimate(loop):
     plant, ts, to_u, to_y = loop
     exc = ho.multisine(ts, (0.1, 60.0), lines=30, periods=6, seed=7)

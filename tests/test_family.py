@@ -131,6 +131,7 @@ def test_evaluate_refuses_bad_sequences(dc):
 
 
 # -------------------------------------------------------------------- tracking_ise
+@pytest.mark.slow
 def test_tracking_ise_of_a_family_against_the_exact_loops(dc, family):
     plants, data = family
     M, K = dc.reference, dc.hlddc_note
@@ -181,6 +182,7 @@ def sweeps(dc, family):
     return two, one, listed
 
 
+@pytest.mark.slow
 def test_sweep_over_a_family_reports_every_plant_and_the_worst(dc, family, sweeps):
     plants, data = family
     two, _, _ = sweeps
@@ -215,6 +217,7 @@ def test_sweep_over_a_family_reports_every_plant_and_the_worst(dc, family, sweep
         assert row.plants[row.worst_plant]["ise"] == row.ise
 
 
+@pytest.mark.slow
 def test_sweep_a_list_of_one_is_the_single_sweep(sweeps):
     _, one, listed = sweeps
     for a, b in zip(one.rows, listed.rows, strict=True):

@@ -174,6 +174,7 @@ def test_delay_margin_at_a_feedthrough_jump():
 
 
 # ------------------------------------------------------------- data vs model
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["dc motor, HLDDC", "flexible transmission, HLDDC"])
 def test_data_and_model_agree(name, model_margins):
     P, K = LOOPS[name]
@@ -189,6 +190,7 @@ def test_data_and_model_agree(name, model_margins):
     assert ho.loop_spectral_radius(P, K, input_delay=md.delay_margin * (1 + 1e-5)) > 1
 
 
+@pytest.mark.slow
 def test_irrational_delay_data():
     # e^{-s}/(s+1) at T = 0.5: the exact loop is z^-2 c2d(1/(s+1)) K; data on a
     # uniform grid to 320 times Nyquist (the alias tail of a delay decays as 1/k)
@@ -279,6 +281,7 @@ def _disc_search(m: np.ndarray) -> float:
     return float(np.min(np.maximum(np.abs(d1), np.abs(d2))))
 
 
+@pytest.mark.slow
 def test_mimo_disk_margin_against_a_direct_search(tank, tank_margins):
     P, K = tank
     mg = tank_margins
@@ -299,6 +302,7 @@ def test_mimo_disk_margin_against_a_direct_search(tank, tank_margins):
         assert ho.loop_spectral_radius(P, _tank_controller(g)) < 1, g
 
 
+@pytest.mark.slow
 def test_mimo_loop_at_a_time_margins(tank, tank_margins):
     P, K = tank
     mg = tank_margins
@@ -322,6 +326,7 @@ def test_mimo_loop_at_a_time_margins(tank, tank_margins):
     assert ho.loop_spectral_radius(P, K, input_delay=tau * (1 + DELAY_RTOL)) > 1
 
 
+@pytest.mark.slow
 def test_mimo_from_data(tank, tank_margins):
     _P, K = tank
     md = ho.margins(ho.examples.quadruple_tank().measured_data(600), K, delay=False)
@@ -453,6 +458,7 @@ def test_bad_input_names_the_argument():
         ho.loop_spectral_radius(dc.measured_data(50), K)
 
 
+@pytest.mark.slow
 def test_margins_figure_draws(model_margins, tank_margins):
     mpl.use("Agg")
     from hlddc_opt.report.figures import margins_figure

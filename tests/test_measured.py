@@ -93,6 +93,7 @@ def test_order_too_small_for_the_integrator_names_the_cause(dc):
         loewner_route(res.target, 0, tol=1e-10, integrators=1, integrators_reason="M(0) = 1")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("T", [0.1, 0.5])
 def test_integrating_plant_designs_are_stable_or_warn(T):
     data = ho.FrequencyData.from_model(INTEG, np.logspace(-4, 3, 500))
@@ -118,7 +119,7 @@ def test_loop_check_counts_plant_integrators():
         assert ho.loop_check(data, K).stable == exact, g
 
 
-@pytest.mark.parametrize("T", [1e-3, 1e-2, 0.4])
+@pytest.mark.parametrize("T", [pytest.param(1e-3, marks=pytest.mark.slow), 1e-2, 0.4])
 def test_small_and_large_periods(dc, T):
     data = dc.measured_data(600)
     for method in ("loewner", "convex"):
@@ -127,6 +128,7 @@ def test_small_and_large_periods(dc, T):
 
 
 # ------------------------------------------------------------------ noise
+@pytest.mark.slow
 @pytest.mark.parametrize("sigma", [0.01, 0.05])
 @pytest.mark.filterwarnings("ignore::hlddc_opt.exceptions.RefinementWarning")
 def test_noisy_lag_designs_succeed_and_are_stable(sigma):
@@ -139,6 +141,7 @@ def test_noisy_lag_designs_succeed_and_are_stable(sigma):
         assert abs(np.min(np.abs(res.poles - 1))) < 1e-12  # integrator exact
 
 
+@pytest.mark.slow
 def test_noisy_flexible_transmission(flex):
     data = noisy(flex.plant, np.logspace(-2, 4, 1200), 0.02, seed=5)
     grid = ho.target_grid(data.band(0.1), flex.sampling_time, 120)

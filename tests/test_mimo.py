@@ -134,6 +134,7 @@ def test_transfer_function_and_state_space_references_give_one_target(data, grid
     assert_allclose(note_a.response, note_b.response, rtol=1e-10)
 
 
+@pytest.mark.slow
 def test_the_exact_design_matches_the_reference_at_the_sampling_instants(data):
     res = ho.design(data, M_TF, T, method="loewner")
     ev = ho.evaluate(G_TF, M_TF, res.controller, t_final=400.0)
@@ -393,6 +394,7 @@ def test_lddc_and_tustin_return_two_by_two_controllers(data):
                     rtol=1e-8)  # fmt: skip
 
 
+@pytest.mark.slow
 def test_design_loewner_mimo(data):
     res = ho.design(data, M_TF, T, method="loewner")
     k = res.controller

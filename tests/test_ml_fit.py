@@ -78,6 +78,7 @@ def test_varpro_without_poles_or_constant():
     assert fit.d[0, 0] == 0.0
 
 
+@pytest.mark.slow
 def test_adaptive_fit_magnitude_is_unbiased_at_10_percent_noise():
     # weights 1/|h| of the noisy data pull the fit's magnitude down by about σ² (1 %
     # at 10 %, measured before the fix); weights from the fit's own magnitude do not
@@ -90,6 +91,7 @@ def test_adaptive_fit_magnitude_is_unbiased_at_10_percent_noise():
     assert abs(np.mean(np.abs(hf) / np.abs(h0)) - 1) < 3e-3
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("sigma", "seed", "bound"), [(0.05, 500, 4.5e-3), (0.10, 2000, 9e-3)])
 def test_adaptive_fit_keeps_the_flexible_transmissions_order_in_noise(sigma, seed, bound):
     # before: order 6 at 5 % (error 6.6e-3) and order 2 at 10 % (error 0.6), vector

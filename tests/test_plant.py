@@ -78,6 +78,7 @@ def test_spurious_candidates_are_rejected_with_a_reason():
         assert np.real(value) > 0
 
 
+@pytest.mark.slow
 def test_rhp_zero_is_found_and_zero_beyond_the_band_is_not(rng):
     p = ct.tf([-1.0, 2.0], [1.0, 3.0, 2.0])  # zero at s = 2
     assert_allclose(ho.rhp_plant_zeros(ho.FrequencyData.from_model(p, W)), [2.0], rtol=1e-6)

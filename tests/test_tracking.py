@@ -170,6 +170,7 @@ def test_low_frequency_extension_below_the_data(dc, dc_controllers):
         assert any("extrapolation" in r for r in pred.reasons)
 
 
+@pytest.mark.slow
 def test_tail_matches_the_model_beyond_the_data(flex, flex_controllers):
     K = flex_controllers["tustin"]
     T = flex.sampling_time

@@ -256,6 +256,7 @@ def test_mimo_models_as_tf_or_ss_agree(mimo):
     assert ev2.closed_loop.nstates == ev.closed_loop.nstates == 4
 
 
+@pytest.mark.slow
 def test_mimo_full_reference(mimo):
     G, K, _, ev = mimo
     # a full reference (coupled targets): y does not depend on it, y_reference and the ISE do

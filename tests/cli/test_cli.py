@@ -123,6 +123,7 @@ def demo(tmp_path_factory):
     return proc, out
 
 
+@pytest.mark.slow
 def test_demo_subprocess_prints_the_table(demo):
     proc, _ = demo
     assert proc.returncode == 0, proc.stderr
@@ -134,6 +135,7 @@ def test_demo_subprocess_prints_the_table(demo):
         assert any(x.startswith(label + " ") for x in lines), label
 
 
+@pytest.mark.slow
 def test_demo_report_files(demo):
     proc, out = demo
     assert proc.returncode == 0, proc.stderr
@@ -143,6 +145,7 @@ def test_demo_report_files(demo):
     assert (out / "step_response.png").read_bytes()[:4] == b"\x89PNG"
 
 
+@pytest.mark.slow
 def test_demo_report_json_matches_the_table(demo, dc):
     proc, out = demo
     doc = strict_json(out / "report.json")
@@ -172,6 +175,7 @@ def test_demo_report_json_matches_the_table(demo, dc):
     assert doc["inputs"]["sampling_time"] == dc.sampling_time
 
 
+@pytest.mark.slow
 def test_demo_exports_its_best_design(demo, dc):
     """``--export``: the stable design of lowest ISE, as C, SOS table and checked JSON."""
     proc, out = demo
@@ -217,6 +221,7 @@ def test_demo_refinement_rows_are_guarded(monkeypatch, dc, exc):
 
 
 # ----------------------------------------------------------------------- design
+@pytest.mark.slow
 def test_design_without_plant_model(files, tmp_path, capsys):
     d = files["dir"]
     out = tmp_path / "rep"
@@ -248,6 +253,7 @@ def test_design_without_plant_model(files, tmp_path, capsys):
     assert design["design"]["grid"]["points"] == min(below, 500)
 
 
+@pytest.mark.slow
 def test_design_with_plant_model(files, tmp_path, capsys):
     d = files["dir"]
     out = tmp_path / "rep"
@@ -271,6 +277,7 @@ def test_design_with_plant_model(files, tmp_path, capsys):
     assert f"{design['metrics']['ise']:.3e}" in table_row
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["dc.csv", "dc_hz.csv", "dc.npz"])
 def test_design_reads_every_file_form(files, capsys, name):
     rc = cli.main(
@@ -282,6 +289,7 @@ def test_design_reads_every_file_form(files, capsys, name):
     assert "target on 30 points" in cap.out
 
 
+@pytest.mark.slow
 def test_design_exports_beside_the_report(tmp_path, capsys):
     """``--data sample:NAME`` and ``--export c,sos,json``: the files are the design's."""
     out = tmp_path / "rep"
@@ -377,6 +385,7 @@ def test_warnings_are_printed_after_an_error_too(monkeypatch, capsys):
 
 
 # ------------------------------------------------------------------------ sweep
+@pytest.mark.slow
 def test_sweep_writes_json_and_png(files, tmp_path, capsys):
     out = tmp_path / "sweep"
     rc = cli.main(
@@ -544,7 +553,10 @@ def _resolve(args, files):
     return out
 
 
-@pytest.mark.parametrize("case", sorted(MALFORMED))
+@pytest.mark.parametrize(
+    "case",  # those run through a real process are slow (a start and an import each)
+    [pytest.param(c, marks=pytest.mark.slow) if MALFORMED[c][2] else c for c in sorted(MALFORMED)],
+)
 def test_malformed_input_one_line_exit_2(files, capsys, case):
     args, expected, as_subprocess = MALFORMED[case]
     args = _resolve(args, files)
@@ -575,6 +587,7 @@ def test_traceback_on_request(files, monkeypatch):
         cli.main(_design(str(files["dir"] / "nope.csv"), ref=files["dc_ref"]))
 
 
+@pytest.mark.slow
 def test_design_denoises_noisy_data_and_can_be_told_not_to(tmp_path, capsys):
     w = np.logspace(-2, 2, 400)
     rng = np.random.default_rng(3)

@@ -78,6 +78,7 @@ def designed(family, tmp_path_factory):
     return rc, buf.getvalue(), out
 
 
+@pytest.mark.slow
 def test_one_controller_for_every_data_file(family, designed):
     rc, text, out = designed
     assert rc == 0
@@ -111,6 +112,7 @@ def test_one_controller_for_every_data_file(family, designed):
         assert f"{entry['bounds']['S']['peak']:.3f} @" in row
 
 
+@pytest.mark.slow
 def test_the_report_per_plant(designed):
     _, _, out = designed
     md = (out / "report.md").read_text()
@@ -163,6 +165,7 @@ def test_inconsistent_options_are_one_line_errors(family, capsys, extra, expecte
 
 
 # ------------------------------------------------------------- issue 19, item 7
+@pytest.mark.slow
 def test_out_refuses_an_earlier_output_unless_force(family, tmp_path, capsys):
     out = tmp_path / "rep"
     out.mkdir()
@@ -197,6 +200,7 @@ def test_estimate_out_refuses_an_existing_file(tmp_path, capsys):
     assert ho.io.read_frequency_data(out).std is not None  # the estimate, written over it
 
 
+@pytest.mark.slow
 def test_std_read_or_given_is_said_and_recorded(dc, tmp_path, capsys):
     d = dc.measured_data(300)
     with_std = tmp_path / "std.csv"
@@ -218,6 +222,7 @@ def test_std_read_or_given_is_said_and_recorded(dc, tmp_path, capsys):
     assert doc["inputs"]["data"]["std"]["median"] == pytest.approx(0.03)
 
 
+@pytest.mark.slow
 def test_unstable_plant_with_the_admissible_reference(tmp_path, capsys):
     """1/((s − 1)(s + 2)) at T = 0.1, declared, with ``--reference auto``: designed and
     stable on the exact loop, with M_d(e^{T}) = 1 (the sampled condition)."""
@@ -249,6 +254,7 @@ def test_unstable_plant_with_the_admissible_reference(tmp_path, capsys):
     assert design["metrics"]["stable"] is True
 
 
+@pytest.mark.slow
 def test_numbers_are_readable(family, capsys):
     """A diverging loop (the model's gain 50 times the data's): no 20-digit integers."""
     plant, _, path = family[0]
@@ -286,6 +292,7 @@ def test_readable_helper():
     assert readable(float("nan"), ".3f") == "nan"
 
 
+@pytest.mark.slow
 def test_sweep_over_several_data_files(family, tmp_path, capsys):
     args = ["sweep", "--reference", REF, "--order", 2, "--periods", "0.5,0.9", "--methods",
             "tustin,exact-loewner", "--out", tmp_path]  # fmt: skip

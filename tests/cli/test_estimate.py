@@ -65,6 +65,7 @@ def test_estimate_welch_mat_and_npz(capsys, record, tmp_path):
     assert data.nfreq > 10
 
 
+@pytest.mark.slow
 def test_estimate_closed_loop_column(capsys, tmp_path):
     """r injected as the reference of a PI loop around 1/((s − 1)(s + 2))."""
     import control as ct
@@ -90,6 +91,7 @@ def test_estimate_closed_loop_column(capsys, tmp_path):
     assert np.max(np.abs(data.siso - true) / np.abs(true)) < 0.02  # the hold correction
 
 
+@pytest.mark.slow
 def test_estimate_mimo_from_several_files(capsys, tmp_path):
     tank = ho.examples.quadruple_tank().plant
     exc = ho.multisine(1.0, (0.003, 2.0), lines=20, periods=4, inputs=2, seed=3,
@@ -163,6 +165,7 @@ def test_estimate_needs_a_sampling_time(capsys, record, tmp_path):
     assert "is a directory" in err
 
 
+@pytest.mark.slow
 def test_design_from_a_mat_file(capsys, tmp_path):
     ex = ho.examples.dc_motor()
     data = ex.measured_data(400)

@@ -54,6 +54,7 @@ def test_note_controllers_load_in_every_form(which, tmp_path):
         assert_allclose(back(z), K(z), rtol=1e-7)  # 8th order, 4-digit coefficients
 
 
+@pytest.mark.slow
 def test_random_controllers_and_a_state_space_load(flex_ss, tmp_path):
     for i, K in enumerate([*random_cases(), flex_ss]):
         path = write_json(K, tmp_path / f"k{i}.json")

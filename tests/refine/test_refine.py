@@ -96,6 +96,7 @@ def test_flexible_transmission_refinements_no_worse_than_loewner(flex):
         assert np.all(np.abs(free) <= designs[m].refinement.stability_radius * (1 + 1e-9))
 
 
+@pytest.mark.slow
 def test_results_are_reproducible(dc, dc_measured):
     T = dc.sampling_time
     a = ho.design(dc_measured, dc.reference, T, order=2, method="convex", grid=dc.omega, **EXACT)
@@ -159,6 +160,7 @@ def test_partial_fraction_basis_is_orthonormal():
 
 
 # ------------------------------------------------------------- structure
+@pytest.mark.slow
 def test_structure_options(dc, dc_measured):
     T = dc.sampling_time
     sp = ho.design(
@@ -218,6 +220,7 @@ def test_refinement_option_errors(dc, dc_measured):
         )
 
 
+@pytest.mark.slow
 def test_no_stabilising_controller_is_an_error(dc, dc_measured):
     # issue 9: a failing candidate is skipped (reason recorded) and the small-gain
     # integral controller is the fallback central; the error comes only when no
@@ -258,6 +261,7 @@ def test_failed_convex_solve_raises(dc, dc_measured, monkeypatch):
         )
 
 
+@pytest.mark.slow
 def test_failed_ipopt_solve_keeps_the_convex_result(dc, dc_measured, monkeypatch):
     real = nonlinear_mod.solve_nonlinear
 
@@ -280,6 +284,7 @@ def test_failed_ipopt_solve_keeps_the_convex_result(dc, dc_measured, monkeypatch
     np.testing.assert_allclose(res.controller.num[0][0], convex.controller.num[0][0], rtol=1e-12)
 
 
+@pytest.mark.slow
 def test_early_stops_warn(dc, dc_measured):
     T = dc.sampling_time
     with pytest.warns(ho.RefinementWarning, match="max_iter"):

@@ -127,6 +127,7 @@ def test_terms_are_the_loop_errors(data):
 
 
 # ------------------------------------------------------------------ refinement
+@pytest.mark.slow
 def test_convex_refinement_at_order_four(data, convex4):
     res = convex4
     k = res.controller
@@ -147,6 +148,7 @@ def test_convex_refinement_at_order_four(data, convex4):
     assert ev.ise < 0.5 * ho.evaluate(G_TF, M_TF, res.loewner.system, t_final=600.0).ise
 
 
+@pytest.mark.slow
 def test_odd_order_refinement(data):
     """Any McMillan degree: order 3 (one free pole and two integrators)."""
     res = ho.design(data, M_TF, T, order=3, method="convex")
@@ -155,6 +157,7 @@ def test_odd_order_refinement(data):
     assert res.refinement.final_objective < res.refinement.initial_objective
 
 
+@pytest.mark.slow
 def test_nonlinear_is_no_worse_than_convex(data, convex4):
     res = ho.design(data, M_TF, T, order=4, method="nonlinear")
     assert isinstance(res.controller, ct.StateSpace)
@@ -166,6 +169,7 @@ def test_nonlinear_is_no_worse_than_convex(data, convex4):
     assert ho.evaluate(G_TF, M_TF, res.controller, t_final=600.0).stable
 
 
+@pytest.mark.slow
 def test_an_exact_start_is_kept(data):
     """At the ideal controller's own order the Loewner fit is exact: the refinement
     cannot improve on it and says so, returning it unchanged."""
@@ -175,6 +179,7 @@ def test_an_exact_start_is_kept(data):
     assert res.loop_check.stable
 
 
+@pytest.mark.slow
 def test_model_matching_objective_and_default_choice(data):
     res = ho.design(data, M_TF, T, order=4)
     assert res.method == "convex"
@@ -184,6 +189,7 @@ def test_model_matching_objective_and_default_choice(data):
     assert mm.loop_check.stable
 
 
+@pytest.mark.slow
 def test_mimo_refinement_errors(data):
     with pytest.raises(ValueError, match="cannot hold the 1 integrator"):
         ho.design(data, M_TF, T, order=1, method="convex")

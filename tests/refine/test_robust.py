@@ -54,6 +54,7 @@ def designs(dc, family):
     return out
 
 
+@pytest.mark.slow
 def test_a_list_of_one_data_set_is_the_single_design(dc, family):
     _, data = family
     T = dc.sampling_time
@@ -65,6 +66,7 @@ def test_a_list_of_one_data_set_is_the_single_design(dc, family):
     assert len(listed.plants) == 1
 
 
+@pytest.mark.slow
 def test_one_controller_stabilises_every_plant_exactly(dc, family, designs):
     plants, _ = family
     T = dc.sampling_time
@@ -76,6 +78,7 @@ def test_one_controller_stabilises_every_plant_exactly(dc, family, designs):
             assert _closed_loop_radius(plant, r.controller, T) < 1
 
 
+@pytest.mark.slow
 def test_worst_case_design_is_no_worse_than_the_nominal_designs_worst(dc, family, designs):
     plants, _ = family
     T = dc.sampling_time
@@ -89,6 +92,7 @@ def test_worst_case_design_is_no_worse_than_the_nominal_designs_worst(dc, family
     assert T > 0
 
 
+@pytest.mark.slow
 def test_nonlinear_worst_case_improves_on_the_convex_one(designs):
     conv = designs["convex", "worst"].refinement
     nl = designs["nonlinear", "worst"].refinement
@@ -100,6 +104,7 @@ def test_nonlinear_worst_case_improves_on_the_convex_one(designs):
     assert nl.final_objective == pytest.approx(max(nl.objectives), rel=1e-9)
 
 
+@pytest.mark.slow
 def test_sensitivity_bound_holds_on_the_exact_loop(dc, family):
     plants, data = family
     T = dc.sampling_time
@@ -116,6 +121,7 @@ def test_sensitivity_bound_holds_on_the_exact_loop(dc, family):
     assert np.max(np.abs(s0)) > peak * 1.05
 
 
+@pytest.mark.slow
 def test_a_modulus_margin_asked_for_is_met_not_lowered(dc, family):
     plants, data = family
     T = dc.sampling_time
@@ -128,6 +134,7 @@ def test_a_modulus_margin_asked_for_is_met_not_lowered(dc, family):
     assert r0.loop_check.modulus_margin < 0.85
 
 
+@pytest.mark.slow
 def test_control_bound_with_a_high_pass_weight(dc, family):
     plants, data = family
     T = dc.sampling_time
@@ -140,6 +147,7 @@ def test_control_bound_with_a_high_pass_weight(dc, family):
         assert np.max(wv * np.abs(ks)) <= 1.01
 
 
+@pytest.mark.slow
 def test_delay_margin_holds_with_the_delay_on_the_exact_loop(dc, family):
     plants, data = family
     T = dc.sampling_time
@@ -149,6 +157,7 @@ def test_delay_margin_holds_with_the_delay_on_the_exact_loop(dc, family):
         assert _closed_loop_radius(plants[0], r.controller, T, delay=theta) < 1
 
 
+@pytest.mark.slow
 def test_impossible_bounds_raise_naming_the_bound(dc, family):
     _, data = family
     T = dc.sampling_time
@@ -186,6 +195,7 @@ def test_several_data_sets_must_share_the_shape(dc, family):
         ho.design([data[0], mimo], dc.reference, dc.sampling_time, order=2)
 
 
+@pytest.mark.slow
 def test_the_data_uncertainty_disc_keeps_the_margin_on_the_true_plant(dc):
     T = dc.sampling_time
     base = dc.measured_data(600)

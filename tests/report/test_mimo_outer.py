@@ -149,6 +149,7 @@ def test_step_figure_is_a_channel_grid(loops):
     assert lo < 0 < 1 < hi  # the row's limits hold the reference's step
 
 
+@pytest.mark.slow
 def test_frequency_figure_is_an_entry_grid(tank, loops):
     ks, _ = loops
     data = tank.measured_data(300)
@@ -211,6 +212,7 @@ def test_siso_table_has_no_channel_columns(dc):
 
 
 # ---------------------------------------------------------------- report files
+@pytest.mark.slow
 def test_write_report_mimo(assessed, loops, tank, tmp_path):
     out, target, data = assessed
     files = write_report(tmp_path, out, sampling_time=T, reference=tank.reference,
@@ -258,6 +260,7 @@ def tank_files(tmp_path_factory, tank):
     return d
 
 
+@pytest.mark.slow
 def test_cli_design_mimo_with_plant_model(tank_files, tmp_path, capsys):
     out = tmp_path / "rep"
     rc = cli.main(["design", "--data", str(tank_files / "tank.csv"), "--reference", TANK_REF,
@@ -283,6 +286,7 @@ def test_cli_design_mimo_with_plant_model(tank_files, tmp_path, capsys):
     assert (out / "step_response.png").is_file()
 
 
+@pytest.mark.slow
 def test_cli_design_mimo_npz_without_plant_model(tank_files, capsys):
     rc = cli.main(["design", "--data", str(tank_files / "tank.npz"), "--reference",
                    "diag(second-order wn=0.1 zeta=1; second-order wn=0.1 zeta=1)", "-T", "1",

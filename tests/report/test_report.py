@@ -217,6 +217,7 @@ def test_versions():
     assert v["control"] == ct.__version__
 
 
+@pytest.mark.slow
 def test_plot_sweep_marks_unstable_points(tmp_path):
     rows = []
     for T, rho_a, rho_b in ((0.1, 0.5, 0.7), (0.3, 0.6, 1.02), (1.0, 0.7, 1.2)):
@@ -313,6 +314,7 @@ def test_singular_values_label_each_design_with_its_own_order(report):
     assert "controller order 2" in _legend_texts(fig)  # one order: no names needed
 
 
+@pytest.mark.slow
 def test_ten_designs_are_split_into_columns_with_every_curve_marked(report):
     ev = report.assessments[1].evaluation
     evals = [(f"design {i}", ev) for i in range(10)]  # ten identical curves: the worst case

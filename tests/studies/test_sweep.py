@@ -107,6 +107,7 @@ def test_dask_cluster_gives_the_serial_rows(dc, serial, dask_pool):
     assert _same(_rows(par), _rows(serial))
 
 
+@pytest.mark.slow
 def test_dask_workers_run_one_blas_thread(dask_pool):
     # dask's default pre-spawn-environ is emptied by the fixture: these are ours, set
     # before the workers start (OpenBLAS reads them when it loads), the user's 3 overridden
@@ -114,6 +115,7 @@ def test_dask_workers_run_one_blas_thread(dask_pool):
     assert got == ["1"] * (2 * len(BLAS_ENV))
 
 
+@pytest.mark.slow
 def test_dask_workers_leave_interrupts_to_the_client(dask_pool):
     # ^C in a terminal reaches the workers too: they ignore it, this process closes them
     got = map_tasks(signal.getsignal, [signal.SIGINT] * 4, executor=dask_pool)
@@ -178,6 +180,7 @@ def test_dask_executor_bad_arguments():
         pass
 
 
+@pytest.mark.slow
 def test_dask_executor_unreachable_scheduler():
     with (
         pytest.raises(OSError, match=r"127\.0\.0\.1:9"),
@@ -304,6 +307,7 @@ def test_methods_take_the_catalogue_designs_and_refuse_printed_controllers():
         _as_methods(["tustin (note)"])
 
 
+@pytest.mark.slow
 def test_the_designs_of_a_period_share_their_pieces_with_the_same_rows(dc, monkeypatch):
     """With the memo (the default) the designs of a period take the denoising decision,
     the targets, the loop plant and the Loewner route from it; without, each derives
