@@ -48,6 +48,8 @@ class HighFrequencyAsymptote(PlainData):
         Log-log slope of ``|P|`` over the band (−relative degree for a rational P).
     feedthrough_uncertainty : float
         Change of the estimated ``P∞`` when the fit drops its last basis term.
+    top_residual : float
+        Absolute residual ``|P(jω) − G_a(jω)|`` at the band's highest frequency.
     """
 
     feedthrough: float

@@ -58,6 +58,7 @@ def test_integrator_against_the_plants_zero_at_origin_is_instability():
     assert not ho.evaluate(p, M2, k).stable
 
 
+@pytest.mark.slow
 def test_the_issue_design_on_a_zero_at_origin_is_not_certified():
     p = ct.tf([1.0, 0.0], [1.0, 1.0])
     with pytest.warns(ho.UnstableLoopWarning, match="zero at s = 0"):

@@ -99,6 +99,30 @@ def test_design_uses_the_fit_on_noisy_data_and_reports_it():
     assert ev.ise <= ev_raw.ise * 1.0001 or not ev_raw.stable
 
 
+@pytest.mark.slow
+def test_the_final_loop_check_is_on_the_measured_data_not_the_fit():
+    """Issue 18: denoised and refined, ``res.loop_check`` is the loop on the data as
+    measured (as ``ho.loop_check(noisy, K)``), while the refinement's own check ran on
+    the fit (the two differ in the second digit of the modulus margin here)."""
+    noisy = _noisy(LAG, 0.03, seed=1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = ho.design(noisy, REF, 0.5, order=3)
+        measured = ho.loop_check(noisy, res.controller)
+        fitted = ho.loop_check(denoise(noisy)[0], res.controller)
+    assert res.denoise.applied
+    assert res.method == "convex"
+    chk = res.loop_check
+    np.testing.assert_array_equal(chk.omega, measured.omega)
+    np.testing.assert_allclose(chk.loop, measured.loop, rtol=1e-9, atol=1e-12)
+    assert chk.modulus_margin == pytest.approx(measured.modulus_margin, rel=1e-9)
+    assert chk.stable is measured.stable is True
+    assert abs(chk.modulus_margin - fitted.modulus_margin) > 1e-3  # the fit's loop differs
+    assert res.refinement.loop_check.modulus_margin == pytest.approx(
+        fitted.modulus_margin, rel=1e-6
+    )
+
+
 def test_design_on_exact_data_does_not_denoise():
     data = ho.FrequencyData(W, np.asarray(LAG(1j * W)).ravel())
     with warnings.catch_warnings():

@@ -411,6 +411,7 @@ def test_discrete_plant_with_whole_sample_delays():
 
 
 # ------------------------------------------------------------ result and input
+@pytest.mark.slow
 def test_result_is_plain_data(model_margins, tank_margins):
     for mg in (model_margins["dc motor, HLDDC"], tank_margins):
         d = json.loads(dumps(mg.to_dict()))
@@ -483,6 +484,7 @@ def test_margins_figure_draws(model_margins, tank_margins):
         margins_figure([w])
 
 
+@pytest.mark.slow
 def test_the_delay_margin_does_not_depend_on_where_the_data_start():
     # data from 0.1 rad/s leave the band below them undecided: the count of the delayed
     # loop, not the verdict, says where the delay margin is (was 0.38 s, i.e. 19T)

@@ -12,9 +12,10 @@ What the Python blocks' comments claim is checked too, without asserts in the RE
 a block runs statement by statement, and a statement whose comment is a key of
 :data:`CLAIMS` (its trailing comment, or the comment lines just above it) has that
 check run on its value, the block's namespace, and the numbers the comment writes
-(to the precision written, as ``doctest``'s ``NUMBER``). The numbers live in the
-README only: change one there and the check follows; change a comment's wording and
-the key must follow (a test finds the keys that match no comment, and the comments
+(to the precision written, as ``doctest``'s ``NUMBER``). The keys are matched with
+their numbers blanked, so the numbers checked are the README's: change one there and
+the check compares the code's value with the new number; change a comment's wording
+and the key must follow (a test finds the keys that match no comment, and the comments
 that write a number, ``True``/``False`` or a comparison without a check).
 """
 
@@ -77,10 +78,10 @@ def test_python_block_runs_on_its_own_and_its_comments_hold(index, tmp_path, mon
     comments, checked = _comments(PYTHON[index]), []
     for statement, value in _run(PYTHON[index], f"README.md python block {index + 1}", namespace):
         comment = comments.get(statement.lineno, "")
-        if comment in CLAIMS:
-            CLAIMS[comment](value, _written(comment), namespace)
+        if _key(comment) in CLAIMS:
+            CLAIMS[_key(comment)](value, _written(comment), namespace)
             checked.append(comment)
-    assert checked == [c for c in comments.values() if c in CLAIMS]  # every claim reached
+    assert checked == [c for c in comments.values() if _key(c) in CLAIMS]  # every claim reached
 
 
 # ------------------------------------------------------- the comments' claims
@@ -100,6 +101,11 @@ class Written(float):
         digits = len(mantissa.partition(".")[2])
         self.unit = 10.0 ** (int(exponent or 0) - digits)
         return self
+
+
+def _key(comment: str) -> str:
+    """A comment with its numbers blanked: a claim's key, whatever numbers it writes."""
+    return NUMBER.sub("#", comment)
 
 
 def _written(comment: str) -> list[Written]:
@@ -171,7 +177,7 @@ def claim(*comments: str):
 
     def register(check):
         for comment in comments:
-            CLAIMS[comment] = check
+            CLAIMS[_key(comment)] = check
         return check
 
     return register
@@ -386,8 +392,9 @@ def _alias_error(value, written, ns):
 
 def test_the_claims_are_the_readmes():
     """Every key of CLAIMS is a comment of a README block (none went stale)."""
-    comments = {c for code in PYTHON for c in _comments(code).values()}
-    assert set(CLAIMS) | set(NOT_CLAIMS) <= comments, (set(CLAIMS) | set(NOT_CLAIMS)) - comments
+    comments = {_key(c) for code in PYTHON for c in _comments(code).values()}
+    keys = set(CLAIMS) | {_key(c) for c in NOT_CLAIMS}
+    assert keys <= comments, keys - comments
 
 
 #: Comments that write a number but claim no value, with the reason.
@@ -402,7 +409,8 @@ def test_every_claim_of_a_comment_is_checked():
         c
         for code in PYTHON
         for c in _comments(code).values()
-        if (NUMBER.search(c) or CLAIM_WORDS.search(c)) and c not in CLAIMS | NOT_CLAIMS
+        if (NUMBER.search(c) or CLAIM_WORDS.search(c))
+        and _key(c) not in CLAIMS.keys() | {_key(n) for n in NOT_CLAIMS}
     ]
     assert not unchecked, unchecked
 

@@ -323,6 +323,7 @@ def test_results_are_plain_data(dc, dc_controllers, dc_5x):
     json.dumps(obj, allow_nan=False)
 
 
+@pytest.mark.slow
 def test_the_tracking_objective_is_refined_when_its_quadrature_misses_slow_poles():
     # a delay plant as irrational data: the first refinement puts a lightly damped pole
     # pair near the circle (decay ~0.004/s) that the default 64 base points miss
