@@ -7,6 +7,7 @@ check cannot drift apart.
 from __future__ import annotations
 
 import ast
+import functools
 import re
 import subprocess
 import sys
@@ -64,7 +65,8 @@ def _layer(module: str) -> int | None:
     return LAYERS.get(f"{top}/*")
 
 
-def _imports(module: str, path: Path) -> list[tuple[str, int]]:
+@functools.cache  # three tests read every file's imports: parsed once
+def _imports(module: str, path: Path) -> tuple[tuple[str, int], ...]:
     """(imported module, line) for every import in the file, function-level included."""
     tree = ast.parse(path.read_text(encoding="utf-8"))
     package = module if path.name == "__init__.py" else module.rpartition(".")[0]
@@ -86,7 +88,7 @@ def _imports(module: str, path: Path) -> list[tuple[str, int]]:
             else:
                 out.append((target, node.lineno))
                 out += [(sub, node.lineno) for sub in subs if sub in MODULES]
-    return out
+    return tuple(out)
 
 
 def _internal_graph() -> dict[str, set[str]]:
