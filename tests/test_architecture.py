@@ -7,6 +7,7 @@ check cannot drift apart.
 from __future__ import annotations
 
 import ast
+import functools
 import re
 import subprocess
 import sys
@@ -64,7 +65,8 @@ def _layer(module: str) -> int | None:
     return LAYERS.get(f"{top}/*")
 
 
-def _imports(module: str, path: Path) -> list[tuple[str, int]]:
+@functools.cache  # three tests read every file's imports: parsed once
+def _imports(module: str, path: Path) -> tuple[tuple[str, int], ...]:
     """(imported module, line) for every import in the file, function-level included."""
     tree = ast.parse(path.read_text(encoding="utf-8"))
     package = module if path.name == "__init__.py" else module.rpartition(".")[0]
@@ -86,7 +88,7 @@ def _imports(module: str, path: Path) -> list[tuple[str, int]]:
             else:
                 out.append((target, node.lineno))
                 out += [(sub, node.lineno) for sub in subs if sub in MODULES]
-    return out
+    return tuple(out)
 
 
 def _internal_graph() -> dict[str, set[str]]:
@@ -171,6 +173,7 @@ def test_command_line_help_loads_no_heavy_module():
     assert _loaded_after("import hlddc_opt.cli as c\nc.build_parser()") == []
 
 
+@pytest.mark.slow
 def test_design_does_not_load_the_solvers():
     assert set(_loaded_after("import hlddc_opt as ho\nho.design")) == {"control", "matplotlib"}
 
@@ -185,6 +188,7 @@ def test_public_names_resolve_and_no_module_shadows_them():
     assert not (functions & submodules), functions & submodules
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["design", "loewner", "evaluate"])
 def test_public_function_survives_importing_every_module(name):
     # importing a submodule binds it on the package; no submodule may carry the

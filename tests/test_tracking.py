@@ -170,6 +170,7 @@ def test_low_frequency_extension_below_the_data(dc, dc_controllers):
         assert any("extrapolation" in r for r in pred.reasons)
 
 
+@pytest.mark.slow
 def test_tail_matches_the_model_beyond_the_data(flex, flex_controllers):
     K = flex_controllers["tustin"]
     T = flex.sampling_time
@@ -322,6 +323,7 @@ def test_results_are_plain_data(dc, dc_controllers, dc_5x):
     json.dumps(obj, allow_nan=False)
 
 
+@pytest.mark.slow
 def test_the_tracking_objective_is_refined_when_its_quadrature_misses_slow_poles():
     # a delay plant as irrational data: the first refinement puts a lightly damped pole
     # pair near the circle (decay ~0.004/s) that the default 64 base points miss
