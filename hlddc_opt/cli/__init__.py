@@ -12,7 +12,9 @@ controller's files beside the report
 (:func:`hlddc_opt.report.write.write_controller_files`); for ``demo``, those of
 its best design (:func:`hlddc_opt.cli.demo.best_design`).
 
-This module is argparse and :func:`main` only: the demo lives in
+This module is the parser's subcommands and :func:`main` only: the option types are
+in :mod:`hlddc_opt.cli.argtypes`, the options of ``design`` and ``estimate`` in
+:mod:`hlddc_opt.cli.parser_design` and :mod:`hlddc_opt.cli.parser_estimate`, the demo in
 :mod:`hlddc_opt.cli.demo`, the designs in :mod:`hlddc_opt.studies.catalogue`, the tables and
 files in :mod:`hlddc_opt.report`. Those load python-control, the solvers and
 matplotlib, so each command imports them when it runs and ``hlddc --help`` stays
@@ -56,17 +58,26 @@ controller (``--method loewner``; the refined methods follow the API's
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import sys
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 from .. import defaults
-from ..studies.catalogue import EXAMPLE_ORDERS, SWEEP, design_methods
+from ..studies.catalogue import EXAMPLE_ORDERS, SWEEP
+from .argtypes import (
+    _exports,
+    _grid_points,
+    _int_at_least,
+    _methods,
+    _nonnegative_int,
+    _order,
+    _period_range,
+    _periods,
+    _std_level,
+)
 from .commands import (
-    EXPORT_KINDS,
     INPUT_ERRORS,
     RUN_ERRORS,
     CLIError,
@@ -78,6 +89,13 @@ from .commands import (
     exc_line,
     one_line,
 )
+from .parser_design import (
+    GRID_HELP,
+    add_bound_options,
+    add_reference_auto_options,
+    add_route_options,
+)
+from .parser_estimate import add_estimate_options
 
 __all__ = ["build_parser", "main"]
 
@@ -87,150 +105,6 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> None:  # type: ignore[override]
         self.exit(2, f"hlddc: error: {one_line(message)} (see '{self.prog} --help')\n")
-
-
-def _positive_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
-    if not math.isfinite(v) or v <= 0:
-        raise argparse.ArgumentTypeError(f"must be a positive number of seconds, got {text!r}")
-    return v
-
-
-def _int_at_least(minimum: int) -> Callable[[str], int]:
-    """argparse type: an integer >= `minimum`."""
-
-    def parse(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(
-                f"expected an integer >= {minimum}, got {text!r}"
-            ) from None
-        if v < minimum:
-            raise argparse.ArgumentTypeError(f"must be >= {minimum}, got {v}")
-        return v
-
-    return parse
-
-
-_order = _int_at_least(1)
-_grid_points = _int_at_least(2)
-
-
-def _aliasing(text: str) -> int | str:
-    if text.strip().lower() == "auto":
-        return "auto"
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"expected a number of alias terms (integer >= 0) or 'auto', got {text!r}"
-        ) from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0 or 'auto', got {v}")
-    return v
-
-
-def _periods(text: str) -> list[float]:
-    parts = [p for p in (x.strip() for x in text.split(",")) if p]
-    if not parts:
-        raise argparse.ArgumentTypeError("expected periods T1,T2,... in seconds")
-    return [_positive_float(p) for p in parts]
-
-
-def _period_range(text: str) -> list[float]:
-    parts = text.split(":")
-    if len(parts) != 3:
-        raise argparse.ArgumentTypeError(
-            f"expected a:b:n (n log-spaced periods from a to b seconds), got {text!r}"
-        )
-    a, b = _positive_float(parts[0]), _positive_float(parts[1])
-    try:
-        n = int(parts[2])
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"the number of periods n in a:b:n must be an integer, got {parts[2]!r}"
-        ) from None
-    if n < 2 or n > 1000:
-        raise argparse.ArgumentTypeError(f"n in a:b:n must be between 2 and 1000, got {n}")
-    if not a < b:
-        raise argparse.ArgumentTypeError(f"a < b is needed in a:b:n, got {text!r}")
-    import numpy as np  # numpy's logspace (the periods of the sweep, to the last bit)
-
-    return [float(t) for t in np.logspace(np.log10(a), np.log10(b), n)]
-
-
-def _nonnegative_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {v}")
-    return v
-
-
-def _std_level(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"expected a relative standard deviation (a number, e.g. 0.02), got {text!r}"
-        ) from None
-    if not math.isfinite(v) or v <= 0:
-        raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}")
-    return v
-
-
-def _positive_number(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
-    if not math.isfinite(v) or v <= 0:
-        raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}")
-    return v
-
-
-def _modulus_margin(text: str) -> float | str:
-    if text.strip().lower() == "auto":
-        return "auto"
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"expected 'auto' or a margin min|1 + L| in [0, 1), got {text!r}"
-        ) from None
-    if not (math.isfinite(v) and 0 <= v < 1):
-        raise argparse.ArgumentTypeError(f"must be 'auto' or in [0, 1), got {text!r}")
-    return v
-
-
-def _exports(text: str) -> list[str]:
-    kinds = [p for p in (x.strip().lower() for x in text.split(",")) if p]
-    bad = [k for k in kinds if k not in EXPORT_KINDS]
-    if bad or not kinds:
-        raise argparse.ArgumentTypeError(
-            f"expected a comma-separated subset of {','.join(EXPORT_KINDS)}, got {text!r}"
-            + (f" (unknown: {', '.join(bad)})" if bad else "")
-        )
-    return list(dict.fromkeys(kinds))
-
-
-def _methods(text: str) -> list[str]:
-    known = list(SWEEP)
-    labels = [p for p in (x.strip() for x in text.split(",")) if p]
-    if not labels:
-        raise argparse.ArgumentTypeError(f"expected labels among {', '.join(known)}")
-    bad = [x for x in labels if x not in known]
-    if bad:
-        raise argparse.ArgumentTypeError(
-            f"unknown method label(s) {', '.join(bad)}; known: {', '.join(known)}"
-        )
-    return labels
 
 
 # ==================================================================== parser
@@ -353,115 +227,10 @@ def _add_design(sub: Any) -> None:
         "data-based loop check); with it, the hybrid loop is also simulated.",
     )
     _data_arguments(p)
-    p.add_argument(
-        "--sampling-time",
-        "-T",
-        required=True,
-        type=_positive_float,
-        metavar="T",
-        help="sampling period (s, > 0)",
-    )
-    p.add_argument(
-        "--method",
-        choices=design_methods(),
-        default=None,
-        help="loewner: the note's Algorithm 1; convex (default) or nonlinear: refined at "
-        "fixed order under stability constraints (the API's defaults: see --target)",
-    )
-    p.add_argument(
-        "--target",
-        choices=("exact", "note"),
-        default="exact",
-        help="exact (default): the discrete plant from the data beyond Nyquist and the "
-        "ZOH-sampled reference, refined on the loop's tracking error when the data reach "
-        "3x Nyquist; note: the note's Algorithm 1 (P(jω)R(jω), M(jω), method loewner)",
-    )
-    p.add_argument(
-        "--integrator",
-        choices=("auto", "on", "off"),
-        default=None,
-        help="integral action of the refined controller (convex/nonlinear only)",
-    )
-    p.add_argument(
-        "--denoise",
-        choices=("auto", "on", "off"),
-        default=None,
-        help="replace the plant data by a rational fit when they are noisy: auto "
-        "(default) when the fit's residual is white noise, on: always, off: never",
-    )
-    p.add_argument(
-        "--aliasing",
-        type=_aliasing,
-        default=None,
-        metavar="K|auto",
-        help="alias terms of the discrete plant: 0 is the note's formula P(jω)R(jω); "
-        "'auto' uses the data beyond Nyquist (default: from --target)",
-    )
-    p.add_argument(
-        "--reference-sampling",
-        choices=("note", "zoh"),
-        default=None,
-        help="M(jω) as in the note or the ZOH-sampled reference (default: from --target)",
-    )
-    _grid_argument(
-        p,
-        None,
-        f"target grid: N data frequencies log-spread below {defaults.TARGET_BAND:g} π/T "
-        f"(default: the data below it, at most {defaults.MAX_GRID} of them; one --data only)",
-    )
-    auto = p.add_argument_group("--reference auto")
-    auto.add_argument(
-        "--bandwidth",
-        type=_positive_number,
-        default=None,
-        metavar="W",
-        help="the admissible reference's bandwidth (rad/s): the natural frequency of its "
-        "poles (above the plant's unstable poles)",
-    )
-    auto.add_argument(
-        "--damping",
-        type=_positive_number,
-        default=None,
-        metavar="Z",
-        help="the damping of its dominant pole pair, in (0, 1] (default 1)",
-    )
-    bounds = p.add_argument_group(
-        "hard bounds and margins (refined designs: --method convex or nonlinear), on every "
-        "plant's loop up to Nyquist; met, or the design fails naming the bound"
-    )
-    for flag, what in (
-        ("--sensitivity-weight", "W1: |W1 S| <= 1, S = 1/(1 + P_d K) (sensitivity)"),
-        ("--control-weight", "W2: |W2 K S| <= 1 (control effort)"),
-        ("--complementary-weight", "W3: |W3 T| <= 1, T = 1 - S (multiplicative uncertainty)"),
-    ):
-        bounds.add_argument(
-            flag,
-            default=None,
-            metavar="W",
-            help=f"{what}; a number (a constant weight) or a continuous model as for "
-            "--reference, e.g. '[0.5, 0.05]/[1, 0.0005]' (need not be stable)",
-        )
-    bounds.add_argument(
-        "--modulus-margin",
-        type=_modulus_margin,
-        default=None,
-        metavar="auto|M",
-        help="min |1 + L| >= M on every plant (a number is a hard bound; 0.5: the classical "
-        "6 dB); auto (default): 0.5 where the stabilising start allows it",
-    )
-    bounds.add_argument(
-        "--delay-margin",
-        type=_positive_number,
-        default=None,
-        metavar="SECONDS",
-        help="the loops stay stable with an extra input delay up to this many seconds",
-    )
-    bounds.add_argument(
-        "--aggregate",
-        choices=("worst", "mean"),
-        default=None,
-        help="several --data: minimise the worst plant's objective (default) or their mean",
-    )
+    add_route_options(p)
+    _grid_argument(p, None, GRID_HELP)
+    add_reference_auto_options(p)
+    add_bound_options(p)
     _out_argument(p, _REPORT_FILES)
     _export_argument(p, "the controller's files")
     p.set_defaults(func=cmd_design)
@@ -512,27 +281,6 @@ def _add_sweep(sub: Any) -> None:
     p.set_defaults(func=cmd_sweep)
 
 
-def _feedthrough(text: str) -> float | str:
-    if text.strip().lower() == "auto":
-        return "auto"
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"expected 'auto' or the plant's feedthrough P(j∞) (a number), got {text!r}"
-        ) from None
-    if not math.isfinite(v):
-        raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
-    return v
-
-
-def _columns(text: str) -> list[str]:
-    names = [p for p in (x.strip() for x in text.split(",")) if p]
-    if not names:
-        raise argparse.ArgumentTypeError("expected column names, comma-separated")
-    return names
-
-
 def _add_estimate(sub: Any) -> None:
     p = sub.add_parser(
         "estimate",
@@ -545,79 +293,7 @@ def _add_estimate(sub: Any) -> None:
         "signal injected in the loop). The estimate is corrected to the continuous P(jω) "
         "for the hold, and written with its relative standard deviation per frequency.",
     )
-    p.add_argument(
-        "--time-series",
-        required=True,
-        action="append",
-        metavar="FILE",
-        help="the record: CSV with a header (e.g. t,u,y) or MAT-file (one variable per "
-        "signal); repeat for several experiments (MIMO: one per input)",
-    )
-    p.add_argument(
-        "--sampling-time",
-        type=_positive_float,
-        default=None,
-        metavar="Ts",
-        help="the experiment's sampling period (s); default: from a time column t/time or "
-        "a MAT variable Ts (must agree if both)",
-    )
-    p.add_argument(
-        "--input-column",
-        type=_columns,
-        default=["u"],
-        metavar="NAMES",
-        help="the plant input column(s), comma-separated for several inputs (default u)",
-    )
-    p.add_argument(
-        "--output-column",
-        type=_columns,
-        default=["y"],
-        metavar="NAMES",
-        help="the plant output column(s) (default y)",
-    )
-    p.add_argument(
-        "--excitation-column",
-        type=_columns,
-        default=None,
-        metavar="NAMES",
-        help="closed loop: the signal(s) injected in the loop (reference or added input)",
-    )
-    p.add_argument(
-        "--periods",
-        type=_int_at_least(2),
-        default=None,
-        metavar="P",
-        help="periodic excitation: the number of periods in each record (whole periods)",
-    )
-    p.add_argument(
-        "--transient",
-        type=_int_at_least(0),
-        default=1,
-        metavar="N",
-        help="periods dropped at the start of each record (default 1)",
-    )
-    p.add_argument(
-        "--nperseg",
-        type=_int_at_least(16),
-        default=None,
-        metavar="N",
-        help="Welch (no --periods): segment length (default: about an eighth of the record)",
-    )
-    p.add_argument(
-        "--feedthrough",
-        type=_feedthrough,
-        default="auto",
-        metavar="auto|P_INF",
-        help="the plant's feedthrough P(j∞) for the hold correction: auto (default: "
-        "estimated when the data do not decay at the top of the band) or a number",
-    )
-    p.add_argument(
-        "--out",
-        required=True,
-        metavar="FILE",
-        help="the frequency data: CSV (omega,re,im,std) or NPZ (by the extension); an "
-        "existing file is refused unless --force",
-    )
+    add_estimate_options(p)
     _force_argument(p, "an existing --out file")
     p.set_defaults(func=cmd_estimate)
 
