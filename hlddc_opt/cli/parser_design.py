@@ -3,7 +3,7 @@
 :func:`hlddc_opt.cli.build_parser` adds them in this order after the data arguments
 (the grid between the route and the ``--reference auto`` group), so ``hlddc design
 --help`` lists them as they are read. What each option does to the design is
-:func:`hlddc_opt.cli.cmd_design.cmd_design`'s.
+:func:`hlddc_opt.cli.design_command.cmd_design`'s.
 """
 
 from __future__ import annotations
