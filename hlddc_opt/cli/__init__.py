@@ -78,7 +78,7 @@ from .argtypes import (
     _std_level,
 )
 from .commands import cmd_demo, cmd_design, cmd_estimate, cmd_samples, cmd_sweep
-from .common import INPUT_ERRORS, RUN_ERRORS, CLIError, exc_line, one_line
+from .errors import INPUT_ERRORS, RUN_ERRORS, CLIError, exc_line, one_line
 from .parser_design import (
     GRID_HELP,
     add_bound_options,

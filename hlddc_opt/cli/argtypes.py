@@ -12,7 +12,7 @@ import math
 from collections.abc import Callable
 
 from ..studies.catalogue import SWEEP
-from .common import EXPORT_KINDS
+from .output import EXPORT_KINDS
 
 
 def _positive_float(text: str) -> float:

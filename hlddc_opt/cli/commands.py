@@ -3,10 +3,10 @@
 :mod:`hlddc_opt.cli` builds the parser and runs :func:`hlddc_opt.cli.main`; the
 commands here read the inputs, design, assess, print and write: ``demo``, ``sweep``,
 ``estimate`` and ``samples`` here, ``design`` in :mod:`hlddc_opt.cli.design_command`
-(re-exported), their inputs in :mod:`hlddc_opt.cli.inputs` and what they share (errors,
-``--out``) in :mod:`hlddc_opt.cli.common`. The numerical modules
-load python-control, the solvers and matplotlib, so each command imports them when it
-runs and ``hlddc --help`` stays fast.
+(re-exported), their inputs in :mod:`hlddc_opt.cli.inputs`, what they share in
+:mod:`hlddc_opt.cli.errors` and :mod:`hlddc_opt.cli.output` (``--out``, ``--export``).
+The numerical modules load python-control, the solvers and matplotlib, so each command
+imports them when it runs and ``hlddc --help`` stays fast.
 """
 
 from __future__ import annotations
@@ -17,20 +17,10 @@ from pathlib import Path
 from typing import Any
 
 from ..studies.catalogue import SWEEP
-from .common import (
-    EXPORT_KINDS,
-    INPUT_ERRORS,
-    RUN_ERRORS,
-    CLIError,
-    _check_export,
-    _check_out,
-    _clear_out,
-    _print_export,
-    _print_files,
-    exc_line,
-)
 from .design_command import cmd_design
+from .errors import INPUT_ERRORS, RUN_ERRORS, CLIError, exc_line
 from .inputs import _Inputs, _inputs, _print_data, _reference
+from .output import EXPORT_KINDS, check_export, check_out, clear_out, print_export, print_files
 
 __all__ = [
     "EXPORT_KINDS",
@@ -63,18 +53,18 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from ..report import comparison_table
     from .demo import DEMO_ORDERS, EXAMPLES, export_best_design, run_demo, write_demo_report
 
-    _check_export(args)
-    earlier = _check_out(args)
+    check_export(args)
+    earlier = check_out(args)
     ex = EXAMPLES[args.example]()
     print(f"{ex.description}; T = {ex.sampling_time} s; order {DEMO_ORDERS[args.example]}")
     run = run_demo(args.example)
     print(comparison_table(run.assessments, run.targets))
     if args.out:
-        _clear_out(args, earlier)
-        _print_files(write_demo_report(run, args.out))
+        clear_out(args, earlier)
+        print_files(write_demo_report(run, args.out))
     if args.export:
         label, files = export_best_design(run, args.out, args.export)
-        _print_export(args, label, files, " (the lowest ISE of the stable designs)")
+        print_export(args, label, files, " (the lowest ISE of the stable designs)")
     return 0
 
 
@@ -113,7 +103,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from ..report import sweep_loop_table, write_sweep
     from ..studies.sweep import sampling_sweep
 
-    earlier = _check_out(args)
+    earlier = check_out(args)
     inp = _Inputs(args)
     reference = _reference(args, inp, None)
     if inp.size > 1:
@@ -141,7 +131,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if inp.plants is None:
         print(sweep_loop_table(result))
     if args.out:
-        _clear_out(args, earlier)
+        clear_out(args, earlier)
         inputs = {
             **_inputs("sweep", args, inp, reference),
             "order": args.order,

@@ -14,16 +14,9 @@ from typing import TYPE_CHECKING, Any
 
 from .._format import readable
 from ..studies.catalogue import Route, build, route
-from .common import (
-    CLIError,
-    _check_export,
-    _check_out,
-    _clear_out,
-    _print_export,
-    _print_files,
-    exc_line,
-)
+from .errors import CLIError, exc_line
 from .inputs import _BOUND_FLAGS, _Inputs, _inputs, _print_data, _reference, _weights
+from .output import check_export, check_out, clear_out, print_export, print_files
 
 if TYPE_CHECKING:
     import control as ct
@@ -286,8 +279,8 @@ def cmd_design(args: argparse.Namespace) -> int:
     from ..report import PlantSection, comparison_table, write_report
     from .demo import AA_TARGET_TITLE, NOTE_TARGET_TITLE
 
-    _check_export(args)
-    earlier = _check_out(args)
+    check_export(args)
+    earlier = check_out(args)
     inp = _Inputs(args)
     reference = _reference(args, inp, args.sampling_time)
     weights = _weights(args, inp.size)
@@ -335,7 +328,7 @@ def cmd_design(args: argparse.Namespace) -> int:
         )
     print(_margins_table(_label(res), labels, list(res.plants), checks, bounds))
     if args.out:
-        _clear_out(args, earlier)
+        clear_out(args, earlier)
         names = ", ".join(Path(f).name for f in inp.files)
         files = write_report(
             args.out,
@@ -349,7 +342,7 @@ def cmd_design(args: argparse.Namespace) -> int:
             plants=sections,
             weights=weights or None,
         )
-        _print_files(files)
+        print_files(files)
     if args.export:
         from ..report.write import write_controller_files
 
@@ -358,5 +351,5 @@ def cmd_design(args: argparse.Namespace) -> int:
         meta.update(sampling_time=args.sampling_time, order=res.order, method=res.method)
         files = write_controller_files(args.out, res.system, args.export, name=_label(res),
                                        metadata=meta)  # fmt: skip
-        _print_export(args, _label(res), files)
+        print_export(args, _label(res), files)
     return 0

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from .._format import readable
-from .common import CLIError, exc_line
+from .errors import CLIError, exc_line
 
 if TYPE_CHECKING:
     import control as ct

@@ -14,13 +14,14 @@ __all__ = ["add_estimate_options"]
 
 
 def add_estimate_options(p: argparse.ArgumentParser) -> None:
-    """The time-series files and their columns, the sampling period, the estimator
-    (periodic or Welch, transient periods, segment length, feedthrough) and ``--out``.
+    """Add to `p` (``hlddc estimate``) the time-series files and their columns, the
+    sampling period, the estimator (periodic or Welch, transient periods, segment
+    length, feedthrough) and ``--out``.
 
     Parameters
     ----------
     p : argparse.ArgumentParser
-        The ``estimate`` subcommand's parser.
+        Where they go.
     """
     p.add_argument(
         "--time-series",

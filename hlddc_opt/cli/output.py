@@ -1,9 +1,9 @@
-"""What every command of ``hlddc`` shares: its errors, and ``--out`` and ``--export``.
+"""``--out`` and ``--export`` of the commands of ``hlddc``: checked before, said after.
 
-An error for the user is a :class:`CLIError` (or one of :data:`INPUT_ERRORS` and
-:data:`RUN_ERRORS`), printed by :func:`hlddc_opt.cli.main` as one line; an ``--out``
-directory holding an earlier output is refused unless ``--force`` (checked before any
-work, removed just before writing).
+An ``--out`` directory holding an earlier output is refused unless ``--force``:
+:func:`check_export` and :func:`check_out` before any work; :func:`clear_out` removes
+the earlier output just before writing; :func:`print_files` and :func:`print_export`
+say what was written.
 """
 
 from __future__ import annotations
@@ -12,38 +12,20 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-__all__ = ["EXPORT_KINDS", "INPUT_ERRORS", "RUN_ERRORS", "CLIError"]
+from .errors import CLIError
 
-#: Exceptions that mean "the input is not acceptable" (exit code 2, one line).
-INPUT_ERRORS = (ValueError, TypeError, NotImplementedError, ImportError, KeyError)
-#: Exceptions of a computation that failed (exit code 2, one line: "computation failed").
-RUN_ERRORS = (RuntimeError, ArithmeticError)
+__all__ = ["EXPORT_KINDS"]
+
 #: What ``--export`` accepts (the files of ``report.write.CONTROLLER_FILES``).
 EXPORT_KINDS = ("c", "sos", "json")
 
 
-class CLIError(Exception):
-    """An error for the user: one line on stderr and exit code `code`."""
-
-    def __init__(self, message: str, code: int = 2) -> None:
-        super().__init__(message)
-        self.code = code
-
-
-def one_line(text: str) -> str:
-    return " ".join(str(text).split())
-
-
-def exc_line(exc: BaseException) -> str:
-    return one_line(str(exc)) or type(exc).__name__
-
-
-def _print_files(files: Any) -> None:
+def print_files(files: Any) -> None:
     names = [files.json.name, files.markdown.name, *(p.name for p in files.figures.values())]
     print(f"\nreport written to {files.directory}: {', '.join(names)}")
 
 
-def _check_export(args: argparse.Namespace) -> None:
+def check_export(args: argparse.Namespace) -> None:
     """``--export`` writes beside the report: it needs ``--out`` (checked before any work)."""
     if args.export and not args.out:
         raise CLIError(
@@ -51,12 +33,12 @@ def _check_export(args: argparse.Namespace) -> None:
         )
 
 
-def _print_export(args: argparse.Namespace, label: str, files: dict, why: str = "") -> None:
+def print_export(args: argparse.Namespace, label: str, files: dict, why: str = "") -> None:
     names = ", ".join(p.name for p in files.values())
     print(f"controller {label!r}{why} exported to {Path(args.out)}: {names}")
 
 
-def _check_out(args: argparse.Namespace) -> list[Path]:
+def check_out(args: argparse.Namespace) -> list[Path]:
     """``--out DIR``: the earlier output it holds (the files hlddc writes there), refused
     unless ``--force``; checked before any work. Returns what ``--force`` will remove."""
     if not getattr(args, "out", None):
@@ -82,7 +64,7 @@ def _names(files: list[Path], most: int = 6) -> str:
     )
 
 
-def _clear_out(args: argparse.Namespace, earlier: list[Path]) -> None:
+def clear_out(args: argparse.Namespace, earlier: list[Path]) -> None:
     """Remove the earlier output of ``--out`` (``--force``), just before writing."""
     for f in earlier:
         f.unlink(missing_ok=True)
