@@ -7,7 +7,8 @@
 * :mod:`.write`: ``report.json``, ``report.md`` and the PNG figures
   (:func:`write_report`; one :class:`PlantSection` per plant for one controller and
   several plants: the comparison and the design's margins on each), ``sweep.json`` and
-  ``sweep.png`` (:func:`write_sweep`);
+  ``sweep.png`` (:func:`write_sweep`); the document of ``report.json`` is built in
+  :mod:`.document`, ``report.md`` in :mod:`.markdown`;
 * ``_style`` (private): colours, markers, limits, dB and phase, without matplotlib.
 
 Square p × p (MIMO) designs get the same files: step responses channel by channel,
