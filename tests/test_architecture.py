@@ -27,7 +27,15 @@ CONFINED = {
         "hlddc_opt.refine.nonlinear",
         "hlddc_opt.refine.mimo_nonlinear",
     },
-    "matplotlib": {"hlddc_opt.report.figures"},
+    "matplotlib": {
+        "hlddc_opt.report.figures",  # the package of the figures, one module per family
+        "hlddc_opt.report.figures._base",
+        "hlddc_opt.report.figures.step",
+        "hlddc_opt.report.figures.frequency",
+        "hlddc_opt.report.figures.fits",
+        "hlddc_opt.report.figures.sweep",
+        "hlddc_opt.report.figures.margins",
+    },
 }
 HEAVY = ("control", "cvxpy", "clarabel", "casadi", "matplotlib")
 

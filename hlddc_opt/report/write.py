@@ -184,7 +184,7 @@ def _figure_makers(
         colors=colors,
         title=f"{name}: frequency responses (T = {T:g} s)",
     )
-    # each design with its own order; designs sharing one fit are one curve (figures.py)
+    # each design with its own order; designs sharing one fit are one curve (figures/fits.py)
     fits = [(a.label, a.candidate.result.loewner.fit, a.candidate.result.order) for a in avail
             if a.candidate.result is not None]  # fmt: skip
     if fits:
