@@ -92,7 +92,12 @@ def _loop_numbers(ex: ho.examples.Example, k) -> dict:
 def _data_check(chk) -> dict:
     if chk is None:
         return {"loop_check_stable": None, "modulus_margin": None}
-    return {"loop_check_stable": bool(chk.stable), "modulus_margin": float(chk.modulus_margin)}
+    # the verdict as given: True, False, or None (undecided: the data cannot decide)
+    return {
+        "loop_check_stable": None if chk.stable is None else bool(chk.stable),
+        "loop_check_verdict": chk.verdict,
+        "modulus_margin": float(chk.modulus_margin),
+    }
 
 
 def run_design(

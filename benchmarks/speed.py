@@ -92,7 +92,7 @@ def _design_entry(ho, ex, res) -> dict:
     ref = res.refinement
     return {
         "ise": float(ho.evaluate(ex.plant, ex.reference, res.controller).ise),
-        "loop_stable": None if res.loop_check is None else bool(res.loop_check.stable),
+        "loop_stable": None if res.loop_check is None else res.loop_check.stable,
         "guarantees": None if ref is None else sorted(ref.guarantees),
     }
 
