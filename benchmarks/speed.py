@@ -184,19 +184,23 @@ def compare_entries(base: dict, new: dict) -> dict:
     if set(base) != set(new):
         return {"ise_rel": math.inf, "guarantees_differ": sorted(set(base) ^ set(new)),
                 "ise_base": math.nan, "ise_new": math.nan}  # fmt: skip
-    worst, differ = 0.0, []
+    worst, differ, status = 0.0, [], []
     for key in base:
         a, b = base[key], new[key]
         worst = max(worst, _rel(a.get("ise"), b.get("ise")))
-        facts = [{k: v for k, v in e.items() if k != "ise"} for e in (a, b)]
+        # the guarantees: ok, the verdicts, the guarantee keys; the solver's status text
+        # is reported apart (this tree says more: "convex result kept", ...)
+        facts = [{k: v for k, v in e.items() if k not in ("ise", "status")} for e in (a, b)]
         if facts[0] != facts[1]:
             differ.append(key)
+        if a.get("status") != b.get("status"):
+            status.append(f"{key}: {a.get('status')!r} -> {b.get('status')!r}")
     total = [
         sum(e["ise"] for e in d.values() if e.get("ise") is not None and math.isfinite(e["ise"]))
         for d in (base, new)
     ]
-    return {"ise_rel": worst, "guarantees_differ": differ, "ise_base": total[0],
-            "ise_new": total[1]}  # fmt: skip
+    return {"ise_rel": worst, "guarantees_differ": differ, "status_differ": status,
+            "ise_base": total[0], "ise_new": total[1]}  # fmt: skip
 
 
 def measure(base_tree: Path, names: list[str], repeat: int) -> list[dict]:
@@ -408,6 +412,9 @@ def main(argv: list[str] | None = None) -> int:
               f"{r['ise_rel']:8.1e} {same:>5}")  # fmt: skip
     print("(ISE: of the true loop, summed over the sweep's rows and the 20 noisy designs; "
           "max rel: the largest relative difference of one design's ISE)")  # fmt: skip
+    for r in rows:
+        for line in r.get("status_differ", []):
+            print(f"  status text, {r['name']}: {line}")
     n_exact = len(dn["exact"])
     fast = [r for r in dn["exact"] if r["fast_path"]]
     n_fast = len(fast)
