@@ -389,9 +389,38 @@ def sweep(n_plants: int, seed: int) -> list[dict]:
     return rows
 
 
+def ill_conditioned_2x2() -> dict:
+    """Item 5 on the issue's case: Skogestad's distillation column ``G = [[87.8, −86.4],
+    [108.2, −109.6]]/(75s + 1)`` (condition number 142), M = I/(10s + 1), T = 1, order 2,
+    default options: every refinement fails (Clarabel), the Loewner start is returned."""
+    g = ct.ss(-np.eye(2) / 75, np.eye(2) / 75, [[87.8, -86.4], [108.2, -109.6]], np.zeros((2, 2)))
+    m = ct.ss(-np.eye(2) / 10, np.eye(2) / 10, np.eye(2), np.zeros((2, 2)))
+    data = ho.FrequencyData.from_model(g, np.logspace(-4, 2, 1000))
+    t0 = time.perf_counter()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            res = ho.design(data, m, 1.0, order=2)
+        except ho.RefinementError as exc:
+            return {"error": str(exc)[:300], "time": time.perf_counter() - t0}
+    ev = ho.evaluate(g, m, res.controller)
+    return {
+        "condition_number": float(np.linalg.cond(np.asarray(data.response)[:, :, 0])),
+        "method": res.method,
+        "order": res.order,
+        "loop_check_stable": res.loop_check.stable,
+        "exact_stable": bool(ev.stable),
+        "exact_rho": float(ev.spectral_radius),
+        "ise": float(ev.ise),
+        "time": time.perf_counter() - t0,
+        "warnings": [str(w.message)[:300] for w in caught if "Refinement" in w.category.__name__],
+    }
+
+
 def resources_and_fallbacks() -> dict:
-    """Items 5 and 6 and the bad input: a failed refinement, the memory estimate, the
-    Loewner order, complex frequencies, zero data, the CLI options of item 7."""
+    """Items 5 and 6 and the bad input: a failed refinement (order 50; the ill-conditioned
+    2 × 2 plant), the memory estimate, the Loewner order, complex frequencies, zero data,
+    the CLI options of item 7."""
     from hlddc_opt.refine.backend import refinement_memory
 
     out = {}
@@ -410,6 +439,7 @@ def resources_and_fallbacks() -> dict:
         "estimated_bytes": refinement_memory(50, 1, 500, 2000, 1, "convex"),
         "warnings": [str(w.message)[:200] for w in caught if "Refinement" in w.category.__name__],
     }
+    out["ill_conditioned"] = ill_conditioned_2x2()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         low = ho.design(d, ex.reference, ex.sampling_time, order=50, method="loewner")
@@ -549,6 +579,18 @@ def main(argv: list[str] | None = None) -> int:
             f"order {res['order_50']['order']} ({res['order_50']['method']}), "
             f"{res['order_50']['time']:.1f} s, estimate "
             f"{res['order_50']['estimated_bytes'] / 2**20:.0f} MiB",
+        ),
+        (
+            "ill-conditioned 2x2 (cond 142), order 2, default: every refinement fails, the "
+            "verified Loewner start is returned with a warning (item 5)",
+            res["ill_conditioned"].get("exact_stable") is True
+            and res["ill_conditioned"].get("loop_check_stable") is True
+            and any("refinement failed" in w for w in res["ill_conditioned"].get("warnings", [])),
+            f"{res['ill_conditioned'].get('method')}, exact rho "
+            f"{res['ill_conditioned'].get('exact_rho', float('nan')):.4f}, ISE "
+            f"{res['ill_conditioned'].get('ise', float('nan')):.3g}"
+            if "error" not in res["ill_conditioned"]
+            else res["ill_conditioned"]["error"][:90],
         ),
         (
             "a Loewner design of lower order than asked says so (item 6)",

@@ -105,3 +105,19 @@ def test_zero_plant_data_are_named(dc):
     h[10] = 0
     with pytest.raises(ValueError, match=r"`data\[1\]` is zero at .* rad/s"):
         ho.design([ho.FrequencyData(w, 1 / (1j * w + 1)), ho.FrequencyData(w, h)], reference, 0.1)
+
+
+@pytest.mark.slow  # a MIMO design whose three refinements all fail: about 2 s
+def test_the_ill_conditioned_plant_of_the_issue_gets_its_verified_start():
+    # Skogestad's distillation column (condition number 142), order 2: Clarabel fails
+    # from every central controller; the default returns the Loewner start, certified
+    g = ct.ss(-np.eye(2) / 75, np.eye(2) / 75, [[87.8, -86.4], [108.2, -109.6]], np.zeros((2, 2)))
+    m = ct.ss(-np.eye(2) / 10, np.eye(2) / 10, np.eye(2), np.zeros((2, 2)))
+    data = ho.FrequencyData.from_model(g, np.logspace(-4, 2, 1000))
+    with pytest.warns(ho.RefinementWarning, match="the refinement failed"):
+        res = ho.design(data, m, 1.0, order=2)
+    assert res.method == "loewner"
+    assert res.loop_check.stable is True
+    ev = ho.evaluate(g, m, res.controller)  # the exact loop agrees
+    assert ev.stable
+    assert ev.spectral_radius < 0.99
