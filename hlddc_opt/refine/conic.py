@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import clarabel
@@ -76,6 +77,12 @@ class _Block:
     @property
     def count(self) -> int:
         return self.G.shape[0] // self.size
+
+    @cached_property
+    def neg_sparse(self) -> sps.csr_matrix:
+        """``−G`` as a sparse matrix (zeros dropped), made once for every solve of the
+        block (the lazy rounds select its rows)."""
+        return sps.csr_matrix(-self.G)
 
     def rows(self, on: NDArray) -> NDArray:
         """Indices of the rows of the cones `on`."""
@@ -219,12 +226,12 @@ class ConicProgram:
         gs, hs, cones = [], [], []
         for blk, on in zip(self._blocks, active, strict=True):
             rows = blk.rows(on)
-            gs.append(blk.G[rows])
+            gs.append(blk.neg_sparse if rows.size == blk.G.shape[0] else blk.neg_sparse[rows])
             hs.append(blk.h[rows])
             cones += blk.cones(int(np.sum(on)))
-        G = np.vstack(gs) if gs else np.zeros((0, self.n))
+        A = sps.vstack(gs, format="csc") if gs else sps.csc_matrix((0, self.n))
         h = np.concatenate(hs) if hs else np.zeros(0)
-        return P, sps.csc_matrix(-G), -h, cones
+        return P, A, -h, cones
 
     def _first_active(self) -> list[NDArray]:
         """The cones imposed in the first solve: every one of a block that is not lazy;
