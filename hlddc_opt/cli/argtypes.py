@@ -15,14 +15,42 @@ from ..studies.catalogue import SWEEP
 from .output import EXPORT_KINDS
 
 
-def _positive_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
-    if not math.isfinite(v) or v <= 0:
-        raise argparse.ArgumentTypeError(f"must be a positive number of seconds, got {text!r}")
-    return v
+def _float_type(
+    expected: str, must: str, valid: Callable[[float], bool], *, auto: bool = False
+) -> Callable[[str], float | str]:
+    """argparse type: a finite number for which `valid` holds (or ``"auto"`` with `auto`);
+    the errors say what was `expected` and what the value `must` be."""
+
+    def parse(text: str) -> float | str:
+        if auto and text.strip().lower() == "auto":
+            return "auto"
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}") from None
+        if not (math.isfinite(v) and valid(v)):
+            raise argparse.ArgumentTypeError(f"must be {must}, got {text!r}")
+        return v
+
+    return parse
+
+
+def _positive(v: float) -> bool:
+    return v > 0
+
+
+_positive_float = _float_type("a number of seconds", "a positive number of seconds", _positive)
+_positive_number = _float_type("a positive number", "a positive number", _positive)
+_std_level = _float_type(
+    "a relative standard deviation (a number, e.g. 0.02)", "a positive number", _positive
+)
+_modulus_margin = _float_type(
+    "'auto' or a margin min|1 + L| in [0, 1)", "'auto' or in [0, 1)",
+    lambda v: 0 <= v < 1, auto=True,
+)  # fmt: skip
+_feedthrough = _float_type(
+    "'auto' or the plant's feedthrough P(j∞) (a number)", "finite", lambda v: True, auto=True
+)
 
 
 def _int_at_least(minimum: int) -> Callable[[str], int]:
@@ -44,6 +72,7 @@ def _int_at_least(minimum: int) -> Callable[[str], int]:
 
 _order = _int_at_least(1)
 _grid_points = _int_at_least(2)
+_nonnegative_int = _int_at_least(0)
 
 
 def _aliasing(text: str) -> int | str:
@@ -89,52 +118,6 @@ def _period_range(text: str) -> list[float]:
     return [float(t) for t in np.logspace(np.log10(a), np.log10(b), n)]
 
 
-def _nonnegative_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {v}")
-    return v
-
-
-def _std_level(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"expected a relative standard deviation (a number, e.g. 0.02), got {text!r}"
-        ) from None
-    if not math.isfinite(v) or v <= 0:
-        raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}")
-    return v
-
-
-def _positive_number(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
-    if not math.isfinite(v) or v <= 0:
-        raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}")
-    return v
-
-
-def _modulus_margin(text: str) -> float | str:
-    if text.strip().lower() == "auto":
-        return "auto"
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"expected 'auto' or a margin min|1 + L| in [0, 1), got {text!r}"
-        ) from None
-    if not (math.isfinite(v) and 0 <= v < 1):
-        raise argparse.ArgumentTypeError(f"must be 'auto' or in [0, 1), got {text!r}")
-    return v
-
-
 def _exports(text: str) -> list[str]:
     kinds = [p for p in (x.strip().lower() for x in text.split(",")) if p]
     bad = [k for k in kinds if k not in EXPORT_KINDS]
@@ -157,20 +140,6 @@ def _methods(text: str) -> list[str]:
             f"unknown method label(s) {', '.join(bad)}; known: {', '.join(known)}"
         )
     return labels
-
-
-def _feedthrough(text: str) -> float | str:
-    if text.strip().lower() == "auto":
-        return "auto"
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"expected 'auto' or the plant's feedthrough P(j∞) (a number), got {text!r}"
-        ) from None
-    if not math.isfinite(v):
-        raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
-    return v
 
 
 def _columns(text: str) -> list[str]:

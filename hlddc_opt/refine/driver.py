@@ -438,7 +438,7 @@ def _refine_once(
     sys = best if isinstance(best, ct.StateSpace) else ct.ss(best)
     chk = problem.loop_ok(sys) if loop_on else None
     parts = getattr(problem, "parts", (problem,))
-    checks = tuple(p.loop_ok(sys) for p in parts) if len(parts) > 1 else (chk,)
+    checks = tuple(problem.loop_checks(sys)) if len(parts) > 1 else (chk,)
     bound = _hard_bounds_met(problem, sys, checks if loop_on else (), opts)
     return RefinementResult(
         system=sys,
