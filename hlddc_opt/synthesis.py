@@ -47,7 +47,7 @@ from .ideal import IntegralAction, ideal_continuous, integral_action
 from .interpolation import DEFAULT_TOL, Loewner
 from .loop import LoopCheck, design_loop_check
 from .options import RefineOptions
-from .refine.driver import refine_plants
+from .refine.driver import LOW_GAIN, refine_plants
 from .refine.result import RefinementResult
 from .route import Interpolation, LoewnerRoute, loewner_route
 
@@ -287,7 +287,11 @@ def _refine(
 ) -> RefinementResult:
     """The refinement of the Loewner start (or the user's) for the context's plants."""
     sys = route.system
-    centrals = [("loewner", sys), *(others or []), ("tustin", lambda: _tustin(ctx))]
+    # for several plants the low gain before the Tustin design, which is made for the
+    # first plant alone (a continuous fit: 0.6 s of the 2 s flexible-family design) and
+    # rarely stabilises the others when none of the plants' Loewner designs did
+    low = [(LOW_GAIN, None)] if len(ctx.plants) > 1 else []
+    centrals = [("loewner", sys), *(others or []), *low, ("tustin", lambda: _tustin(ctx))]
     if ctx.initial is not None:
         centrals.append(("initial", ctx.initial))
     return refine_plants(

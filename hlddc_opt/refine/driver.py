@@ -47,6 +47,9 @@ from .result import RefinementResult
 __all__ = ["RefinementResult", "refine", "refine_plants"]
 
 Central = tuple[str, ct.LTI | Callable[[], ct.LTI]]
+#: the name of the backend's low-gain central: a ``(LOW_GAIN, None)`` entry of `centrals`
+#: places it (default: after every candidate given)
+LOW_GAIN = "low gain"
 #: the tracking objective on a finer base differing by more than this (relative) from
 #: the one the refinement used makes it run again on the finer base
 TRACKING_RTOL = 1e-2
@@ -98,16 +101,12 @@ def _pick_central(
     is skipped), the others evaluated only if the convex program is infeasible (or its
     solver fails) from every one before them; and why candidates were passed over."""
     failures: list[tuple[str, str]] = []
-    candidates = list(centrals)
+    # the backend's low-gain candidate where the caller put LOW_GAIN, else last
     low_gain = setup.low_gain()
-    if low_gain is not None:
-        # last for one plant; for several, before the Tustin design, which is made for
-        # the first plant alone (a continuous fit: 0.6 s of the 2 s flexible-family
-        # design) and rarely stabilises the others when none of the Loewner designs did
-        at = len(candidates)
-        if len(setup.plants) > 1:
-            at = next((i for i, (name, _) in enumerate(candidates) if name == "tustin"), at)
-        candidates.insert(at, ("low gain", low_gain))
+    candidates = [(n, low_gain if n == LOW_GAIN else c) for n, c in centrals]
+    if all(n != LOW_GAIN for n, _ in candidates):
+        candidates.append((LOW_GAIN, low_gain))
+    candidates = [(n, c) for n, c in candidates if c is not None]
     found = _stabilising(setup, candidates, failures)
     first = next(found, None)
     if first is None:
@@ -328,7 +327,8 @@ def refine_plants(
         The ideal controller's integrators (``integrator="auto"``).
     centrals : sequence of (name, controller or callable)
         Stabilising candidates for the loop central, in order of preference
-        (callables are evaluated only when needed).
+        (callables are evaluated only when needed); ``(LOW_GAIN, None)`` places the
+        backend's low-gain controller, else it comes last.
     options : RefineOptions
         The options, resolved (:meth:`RefineOptions.resolved`).
     started : float, optional
@@ -507,7 +507,8 @@ def refine(
         tracking objective.
     centrals : sequence of (name, controller or callable)
         Stabilising candidates for the loop central, in order of preference
-        (callables are evaluated only when needed).
+        (callables are evaluated only when needed); ``(LOW_GAIN, None)`` places the
+        backend's low-gain controller, else it comes last.
     feedthrough : float, optional
         Known plant feedthrough ``P∞`` for the discrete plant of the loop condition.
     options : RefineOptions, optional
