@@ -99,27 +99,30 @@ def _check_terms(terms: object, name: str) -> int:
 
 # ------------------------------------------------------------------ interpolation
 class _BodeSpline:
-    """Cubic spline of log-magnitude and unwrapped phase against log ω (one channel)."""
+    """Cubic spline of log-magnitude and unwrapped phase against log ω (one channel).
+
+    One spline of the complex ``log|h| + j·phase`` (its real and imaginary parts are
+    the two real splines), evaluated at ``log ω``: ``exp`` of it is the value.
+    """
 
     def __init__(self, omega: NDArray, h: NDArray) -> None:
         self.lo, self.hi = omega[0], omega[-1]
         x = np.log(omega)
-        if np.all(h != 0) and omega.size >= 4:
-            self.log = True
-            self._a = CubicSpline(x, np.log(np.abs(h)))
-            self._p = CubicSpline(x, np.unwrap(np.angle(h)))
-        else:
-            self.log = False
-            self._a = CubicSpline(x, h.real) if omega.size >= 4 else None
-            self._p = CubicSpline(x, h.imag) if omega.size >= 4 else None
+        self._s = None
+        self.log = bool(np.all(h != 0))
+        if omega.size >= 4:
+            y = np.log(np.abs(h)) + 1j * np.unwrap(np.angle(h)) if self.log else h
+            self._s = CubicSpline(x, y)
+
+    def at_log(self, x: NDArray) -> NDArray:
+        """The values at ``ω = e^x``."""
+        if self._s is None:
+            raise ValueError("at least 4 data points are needed to interpolate `data`.")
+        v = self._s(x)
+        return np.exp(v) if self.log else v
 
     def __call__(self, w: NDArray) -> NDArray:
-        if self._a is None:
-            raise ValueError("at least 4 data points are needed to interpolate `data`.")
-        x = np.log(w)
-        if self.log:
-            return np.exp(self._a(x) + 1j * self._p(x))
-        return self._a(x) + 1j * self._p(x)
+        return self.at_log(np.log(w))
 
 
 class _ChannelValues:
@@ -141,24 +144,29 @@ class _ChannelValues:
         """Values, error estimates (zeros without `errors`: the coarse spline is not
         evaluated) and a mask of exact data hits at ``w`` (in band)."""
         w = np.asarray(w, dtype=float)
-        idx = np.clip(np.searchsorted(self.omega, w), 0, self.omega.size - 1)
-        idx_lo = np.clip(idx - 1, 0, self.omega.size - 1)
+        idx = np.minimum(np.searchsorted(self.omega, w), self.omega.size - 1)
+        idx_lo = np.maximum(idx - 1, 0)
         best = np.where(np.abs(self.omega[idx] - w) <= np.abs(self.omega[idx_lo] - w), idx, idx_lo)
         exact = np.abs(self.omega[best] - w) <= 1e-9 * w
-        vals = np.empty(w.shape, dtype=complex)
         err = np.zeros(w.shape)
-        vals[exact] = self.h[best[exact]]
-        if np.any(~exact):
-            wi = w[~exact]
-            fine = self._fine(wi)
-            vals[~exact] = fine
-            if not errors:
-                pass
-            elif self._coarse is not None:
-                # cubic spline error ~ h^4: the coarse-fine difference over 15
-                err[~exact] = np.abs(self._coarse(wi) - fine) / 15.0
+        hits = bool(exact.any())
+        if hits and exact.all():
+            return self.h[best], err, exact
+        x = np.log(w[~exact]) if hits else np.log(w)
+        fine = self._fine.at_log(x)
+        if errors:
+            # cubic spline error ~ h^4: the coarse-fine difference over 15
+            if self._coarse is not None:
+                e = np.abs(self._coarse.at_log(x) - fine) / 15.0
             else:
-                err[~exact] = np.abs(fine)
+                e = np.abs(fine)
+        if not hits:
+            return fine, (e if errors else err), exact
+        vals = np.empty(w.shape, dtype=complex)
+        vals[exact] = self.h[best[exact]]
+        vals[~exact] = fine
+        if errors:
+            err[~exact] = e
         return vals, err, exact
 
 
@@ -543,13 +551,17 @@ def _sampled(
     rtol: float,
     errors: bool = True,
     stacklevel: int = 2,
+    max_terms: int | None = None,
 ) -> tuple[FrequencyData, AliasingReport]:
     """:func:`sampled_plant` with its report; without `errors` the spline's error is not
-    estimated (:func:`hlddc_opt.loop_plant`, which does not report it)."""
+    estimated (:func:`hlddc_opt.loop_plant`, which does not report it); `max_terms`
+    replaces the most terms of ``"auto"`` (the data band's)."""
     data = as_frequency_data(data, "data", continuous=True)
     feedthrough = check_feedthrough(feedthrough, data.shape)
     t = check_sampling_time(sampling_time)
     k_terms = resolve_aliasing(aliasing, data, t)
+    if max_terms is not None and isinstance(aliasing, str):
+        k_terms = max(1, int(max_terms))
     nyq = np.pi / t
     if omega is None:
         w = data.omega[data.omega < nyq]

@@ -70,10 +70,16 @@ class HighFrequencyAsymptote(PlainData):
 
     def __call__(self, s: ArrayLike) -> NDArray[np.complex128]:
         s = np.asarray(s, dtype=complex)
-        out = np.full(s.shape, self.feedthrough, dtype=complex)
-        for c, q in zip(self.coefficients, self.powers, strict=True):
-            out = out + c / (s + self.pole) ** q
-        return out
+        if self.coefficients.size == 0:
+            return np.full(s.shape, self.feedthrough, dtype=complex)
+        # Horner in u = 1/(s + a): P∞ + u^d (c_0 + u (c_1 + u c_2 ...))
+        u = 1.0 / (s + self.pole)
+        acc = np.full(s.shape, self.coefficients[-1], dtype=complex)
+        for c in self.coefficients[-2::-1]:
+            acc = acc * u + c
+        for _ in range(int(self.powers[0])):
+            acc = acc * u
+        return acc + self.feedthrough
 
     def strictly_proper_part(self) -> ct.StateSpace:
         """``G_a − P∞`` as a continuous state-space model (Jordan chain at −a)."""

@@ -23,7 +23,7 @@ from ._models import (
     discrete_response,
     evaluate_model,
 )
-from .aliasing import AliasingReport, HighFrequencyAsymptote, _ChannelValues, sampled_plant
+from .aliasing import AliasingReport, HighFrequencyAsymptote, _ChannelValues, _sampled
 from .data import FrequencyData, as_frequency_data, check_sampling_time
 from .exceptions import AliasingWarning, MIMONotImplementedError
 from .ideal import check_reference
@@ -391,10 +391,11 @@ def _objective(data: FrequencyData, reference, t: float, n: int | None) -> Track
         reasons.append(f"{int(low.sum())} base points below the data: a low-order extrapolation")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", AliasingWarning)
-        # every alias term inside the data ("auto" floors (top − π/T)/ω_s without a
-        # tolerance: data to exactly 5π/T got 1 term, not 2)
+        # at most every alias term inside the data ("auto" floors (top − π/T)/ω_s
+        # without a tolerance: data to exactly 5π/T got 1 term, not 2), fewer when the
+        # sum has converged (rtol 1e-9)
         k = max(1, math.floor((data.omega[-1] * t / np.pi - 1) / 2 * (1 + 1e-9)))
-        pd, rep = sampled_plant(ext, t, k, omega=nu, full_output=True)
+        pd, rep = _sampled(ext, t, "auto", nu, None, 1e-9, max_terms=k)
     if caught or rep.extrapolated:
         reasons.append(f"alias terms beyond {data.omega[-1]:.4g} rad/s: the fitted asymptote")
     asym = rep.asymptote[0]
