@@ -299,6 +299,9 @@ def state_space_response(
     if n == 0:
         out[:] = d[..., None]
         return out
+    modal = _modal_response(a, b, c, pts)
+    if modal is not None:
+        return modal + d[..., None]
     h, q = spla.hessenberg(a, calc_q=True)
     bq = (q.T @ b).astype(complex)
     cq = c @ q
@@ -309,4 +312,40 @@ def state_space_response(
         lhs = x[:, None, None] * eye - h  # (k, n, n)
         sol = np.linalg.solve(lhs, np.broadcast_to(bq, (x.size, n, m)))
         out[..., start : start + chunk] = np.moveaxis(cq @ sol, 0, -1) + d[..., None]
+    return out
+
+
+#: largest relative error bound accepted from the modal sum of :func:`_modal_response`
+MODAL_RTOL = 1e-9
+
+
+def _modal_response(a: NDArray, b: NDArray, c: NDArray, pts: NDArray) -> NDArray | None:
+    """``C (xI − A)⁻¹ B`` as the modal sum ``Σ_i (C v_i)(w_i B)/(x − λ_i)``, shape (p, m, N),
+    when its first-order error bound ``ε κ(V) n Σ_i |C v_i||w_i B|/|x − λ_i|`` is below
+    :data:`MODAL_RTOL` relative at every point; None otherwise (a defective or badly
+    conditioned ``A``, or a response that cancels: the caller solves instead).
+
+    ``O(n)`` per point instead of an ``n × n`` solve. The bound is the perturbation of
+    the eigenvectors, the residues and the poles; the solves it replaces have an error of
+    ``ε κ(xI − A)``, which near a pole on the unit circle (an integrator at ``z`` close
+    to 1) is of the same order.
+    """
+    n = a.shape[0]
+    if not np.all(np.isfinite(a)):
+        return None
+    lam, v = np.linalg.eig(a)
+    kappa = np.linalg.cond(v)
+    if not np.isfinite(kappa) or kappa * np.finfo(float).eps * n > MODAL_RTOL:
+        return None
+    wb = np.linalg.solve(v, b.astype(complex))  # (n, m)
+    cv = c @ v  # (p, n)
+    gap = pts[:, None] - lam[None, :]  # (N, n)
+    if not np.all(gap != 0):
+        return None
+    g = 1.0 / gap
+    out = np.einsum("pi,im,ki->pmk", cv, wb, g)
+    scale = np.einsum("pi,im,ki->pmk", np.abs(cv), np.abs(wb), np.abs(g))
+    bound = np.finfo(float).eps * kappa * n * scale
+    if np.any(bound > MODAL_RTOL * np.abs(out)):
+        return None
     return out
