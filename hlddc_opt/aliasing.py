@@ -29,6 +29,7 @@ other point. Nothing outside the data band is invented silently.
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass, field
 
@@ -466,6 +467,23 @@ def check_feedthrough(feedthrough: object, shape: tuple[int, int]) -> NDArray | 
     return d
 
 
+#: ``aliasing="auto"`` on data of relative noise ``σ`` stops when the truncation error is
+#: below this fraction of ``σ`` at every frequency (:func:`sampled_plant`'s `noise`)
+NOISE_FRACTION = 1e-3
+
+
+def _check_noise(noise: object) -> float:
+    try:
+        value = float(noise)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise TypeError(
+            f"`noise` must be a relative noise level (a number >= 0), got {noise!r}."
+        ) from None
+    if not (math.isfinite(value) and value >= 0):
+        raise ValueError(f"`noise` must be a finite number >= 0, got {noise!r}.")
+    return value
+
+
 def resolve_aliasing(aliasing: int | str, data: FrequencyData, sampling_time: float) -> int:
     """``"auto"``: every term the data band covers (at least 1); else a checked integer."""
     if isinstance(aliasing, str):
@@ -486,6 +504,7 @@ def sampled_plant(
     *,
     feedthrough: ArrayLike | None = None,
     rtol: float = 1e-9,
+    noise: float = 0.0,
     full_output: bool = False,
 ) -> FrequencyData | tuple[FrequencyData, AliasingReport]:
     """Discrete plant ``P_d⁻(e^{jωT})`` from continuous frequency data.
@@ -510,6 +529,11 @@ def sampled_plant(
         data decays like a strictly proper plant).
     rtol : float, optional
         Target relative truncation error of ``aliasing="auto"`` (default 1e-9).
+    noise : float, optional
+        Relative noise level of the data (an RMS ``σ(P)/|P|``; default 0, exact data).
+        ``aliasing="auto"`` also stops when the estimated truncation error is below
+        :data:`NOISE_FRACTION` of it, relative, at every frequency: terms summed beyond
+        that change the result by far less than the data's own noise.
     full_output : bool, optional
         Also return the :class:`AliasingReport`.
 
@@ -537,7 +561,7 @@ def sampled_plant(
     True
     """
     result, report = _sampled(
-        data, sampling_time, aliasing, omega, feedthrough, rtol, stacklevel=3
+        data, sampling_time, aliasing, omega, feedthrough, rtol, stacklevel=3, noise=noise
     )
     return (result, report) if full_output else result
 
@@ -552,10 +576,12 @@ def _sampled(
     errors: bool = True,
     stacklevel: int = 2,
     max_terms: int | None = None,
+    noise: float = 0.0,
 ) -> tuple[FrequencyData, AliasingReport]:
     """:func:`sampled_plant` with its report; without `errors` the spline's error is not
     estimated (:func:`hlddc_opt.loop_plant`, which does not report it); `max_terms`
     replaces the most terms of ``"auto"`` (the data band's)."""
+    noise = _check_noise(noise)
     data = as_frequency_data(data, "data", continuous=True)
     feedthrough = check_feedthrough(feedthrough, data.shape)
     t = check_sampling_time(sampling_time)
@@ -594,7 +620,8 @@ def _sampled(
         while True:
             out, report = _alias_sum(data, t, w, k_terms, feedthrough, channels, errors)
             rel_trunc = np.max(report.truncation_error / np.max(np.abs(out), axis=(0, 1)))
-            if rel_trunc < rtol or k_terms >= k_max:
+            # exact data: rtol; noisy data: a fraction of their noise is enough
+            if rel_trunc < max(rtol, NOISE_FRACTION * noise) or k_terms >= k_max:
                 break
             k_terms = min(4 * k_terms, k_max)
     else:

@@ -154,6 +154,10 @@ class PlantContext:
         The plant's known ``P∞``.
     loop_grid_size : int
         Points of the loop grid.
+    noise : float
+        Relative noise level of the measured data (the denoising fit's residual when
+        the fit replaced them, else the smallest stated ``std``, else 0): the aliasing
+        sums stop at a fraction of it (:data:`hlddc_opt.aliasing.NOISE_FRACTION`).
     """
 
     measured: FrequencyData | None
@@ -169,6 +173,7 @@ class PlantContext:
     sampling_time: float = 0.0
     feedthrough: Any = field(default=None, repr=False)
     loop_grid_size: int = defaults.LOOP_GRID
+    noise: float = 0.0
 
     @cached_property
     def loop(self) -> tuple[FrequencyData, list[str]]:
@@ -176,7 +181,11 @@ class PlantContext:
         if self.data is None:
             raise ValueError("the loop needs the continuous plant data.")
         return loop_plant(
-            self.data, self.sampling_time, n=self.loop_grid_size, feedthrough=self.feedthrough
+            self.data,
+            self.sampling_time,
+            n=self.loop_grid_size,
+            feedthrough=self.feedthrough,
+            noise=self.noise,
         )
 
     @cached_property
@@ -186,7 +195,11 @@ class PlantContext:
         if self.measured is self.data:
             return self.loop
         return loop_plant(
-            self.measured, self.sampling_time, n=self.loop_grid_size, feedthrough=self.feedthrough
+            self.measured,
+            self.sampling_time,
+            n=self.loop_grid_size,
+            feedthrough=self.feedthrough,
+            noise=self.noise,
         )
 
     @property
@@ -485,6 +498,7 @@ def _plant(
 ) -> PlantContext:
     """One plant's context: the targets on its grid from its design data."""
     ch = ctx.choices
+    noise = _noise_level(measured, report) if facts is None else facts.noise
     target, info = shared_call(  # the sweep's own targets are the same call
         ideal_discrete,
         data,
@@ -494,6 +508,7 @@ def _plant(
         aliasing=ch.aliasing,
         reference_sampling=ch.reference_sampling,
         feedthrough=ctx.feedthrough,
+        noise=noise,
         full_output=True,
     )
     fit = None if report is None or report.fit is None else report.fit.system
@@ -511,7 +526,19 @@ def _plant(
         sampling_time=ctx.sampling_time,
         feedthrough=ctx.feedthrough,
         loop_grid_size=ctx.options.loop_grid_size,
+        noise=noise,
     )
+
+
+def _noise_level(measured: FrequencyData, report: DenoiseReport | None) -> float:
+    """The measured data's relative noise: the denoising fit's residual when the fit
+    replaced them (the decision that they are noisy), else their smallest stated
+    ``std``, else 0 (exact data)."""
+    if report is not None and report.applied:
+        return float(report.noise_level)
+    if measured.std is not None:
+        return float(np.min(measured.std))
+    return 0.0
 
 
 def _action(reference: ct.LTI, plants: Sequence[FrequencyData]) -> IntegralAction:

@@ -493,6 +493,7 @@ def ideal_discrete(
     aliasing: int | str = 0,
     reference_sampling: ReferenceSampling = "note",
     feedthrough: ArrayLike | None = None,
+    noise: float = 0.0,
     full_output: bool = False,
 ) -> FrequencyData | tuple[FrequencyData, dict]:
     """Ideal discrete controller data ``Ψ_i = K_d*(e^{jω_iT})``.
@@ -519,6 +520,9 @@ def ideal_discrete(
         exact ZOH-sampled reference ``M_d⁻(e^{jω_iT})``.
     feedthrough : float or array_like, optional
         Known ``P∞``, passed to :func:`sampled_plant`.
+    noise : float, optional
+        Relative noise level of the data, passed to :func:`sampled_plant` (with
+        ``aliasing="auto"`` the sum stops at a fraction of it).
     full_output : bool, optional
         Also return a dict with the discrete plant and reference values and the
         :class:`AliasingReport`.
@@ -562,7 +566,7 @@ def ideal_discrete(
             f"`reference_sampling` must be 'note' or 'zoh', got {reference_sampling!r}."
         )
     pd, report = sampled_plant(
-        data, t, aliasing=aliasing, omega=w, feedthrough=feedthrough, full_output=True
+        data, t, aliasing=aliasing, omega=w, feedthrough=feedthrough, noise=noise, full_output=True
     )
     if reference_sampling == "note":
         md = evaluate_model(reference, 1j * w)

@@ -346,7 +346,13 @@ def _final_checks(
             refined = refinement.loop_checks[i]
         out.append(
             design_loop_check(
-                plant.measured, system, ctx.method, refined, ctx.feedthrough, plant_fit=plant.fit
+                plant.measured,
+                system,
+                ctx.method,
+                refined,
+                ctx.feedthrough,
+                plant_fit=plant.fit,
+                noise=plant.noise,
             )
         )
     return out

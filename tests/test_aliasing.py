@@ -148,3 +148,33 @@ def test_loop_plant_is_the_sampled_plant_on_its_grid(dc, flex):
         ref = ho.sampled_plant(data, T, omega=pd.omega, rtol=1e-6)
         assert np.array_equal(pd.response, ref.response)
         assert pd.sampling_time == T
+
+
+def test_noise_stops_the_auto_sum_at_a_fraction_of_it(dc):
+    """With `noise`, "auto" stops once the truncation error is below NOISE_FRACTION of
+    the noise at every frequency: fewer terms, and a result that differs from the full
+    sum's by no more than that (the estimate is an upper bound here)."""
+    from hlddc_opt.aliasing import NOISE_FRACTION
+
+    data = dc.measured_data(1000)
+    rng = np.random.default_rng(3)
+    n = (rng.standard_normal(data.nfreq) + 1j * rng.standard_normal(data.nfreq)) / np.sqrt(2)
+    noisy = data.with_response(data.siso * (1 + 0.02 * n))
+    T, w = dc.sampling_time, ho.target_grid(noisy, dc.sampling_time, 200)
+    full, rep_full = ho.sampled_plant(noisy, T, omega=w, full_output=True)
+    quick, rep = ho.sampled_plant(noisy, T, omega=w, noise=0.02, full_output=True)
+    assert rep.aliasing < rep_full.aliasing
+    rel = np.abs(quick.siso - full.siso) / np.abs(full.siso)
+    assert np.max(rel) < NOISE_FRACTION * 0.02
+    assert np.max(rep.truncation_error / np.abs(quick.siso)) < NOISE_FRACTION * 0.02
+    # exact data and noise=0 are the sum to rtol, as before
+    same = ho.sampled_plant(noisy, T, omega=w, noise=0.0)
+    assert np.array_equal(same.response, full.response)
+
+
+@pytest.mark.parametrize(
+    ("noise", "error"), [(-0.1, ValueError), (np.nan, ValueError), ("x", TypeError)]
+)
+def test_noise_must_be_a_level(dc, noise, error):
+    with pytest.raises(error, match="`noise`"):
+        ho.sampled_plant(dc.measured_data(100), dc.sampling_time, noise=noise)

@@ -336,3 +336,28 @@ def test_mimo_exact_data_take_the_fast_path_entry_by_entry():
     assert kept is data
     assert not rep.applied
     assert rep.reason.count("exact data") == 4
+
+
+def test_the_design_context_carries_the_noise_level_its_sums_stop_at():
+    """The plant's noise is the denoising fit's residual when the fit replaced the data,
+    the smallest stated std otherwise, 0 for exact data; the target's sum stops at a
+    fraction of it (fewer alias terms than on exact data of the same plant)."""
+    from hlddc_opt.context import design_context
+
+    w = np.logspace(-2, 3, 600)  # to 80 alias terms at T = 0.5
+    exact = ho.FrequencyData(w, np.asarray(LAG(1j * w)).ravel())
+    noisy = _noisy(LAG, 0.02, w=w)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        c_exact = design_context(exact, REF, 0.5, order=3)
+        c_noisy = design_context(noisy, REF, 0.5, order=3)
+        stated = noisy.with_response(noisy.siso, std=np.linspace(0.02, 0.05, w.size))
+        c_std = design_context(stated, REF, 0.5, order=3, denoise=False)
+        c_kept = design_context(noisy, REF, 0.5, order=3, denoise=False)
+    assert c_exact.plants[0].noise == 0.0
+    rep = c_noisy.plants[0].denoise
+    assert rep.applied
+    assert c_noisy.plants[0].noise == rep.noise_level
+    assert c_std.plants[0].noise == 0.02  # the smallest stated std
+    assert c_kept.plants[0].noise == 0.0  # not judged: summed as exact data
+    assert c_noisy.plants[0].aliasing.aliasing < c_exact.plants[0].aliasing.aliasing

@@ -165,6 +165,7 @@ def loop_plant(
     aliasing: int | str = "auto",
     rtol: float = 1e-6,
     feedthrough=None,
+    noise: float = 0.0,
     full_output: bool = False,
 ) -> tuple[FrequencyData, list[str]] | tuple[FrequencyData, list[str], NDArray]:
     """The discrete plant ``P_d⁻`` on :func:`loop_grid`, for loop checks and conditions.
@@ -187,6 +188,9 @@ def loop_plant(
         Truncation tolerance of ``aliasing="auto"``.
     feedthrough : float, optional
         Known plant feedthrough ``P∞``.
+    noise : float, optional
+        Relative noise level of the data (:func:`sampled_plant`): ``"auto"`` stops at a
+        fraction of it when that is above `rtol`.
     full_output : bool, optional
         Also return the estimated relative error of ``P_d⁻`` on the grid (the aliasing
         sum's estimate, NaN where it is not estimated).
@@ -206,6 +210,7 @@ def loop_plant(
     inputs is computed once: the designs and the checks of one period share it.
     """
     args = {"n": n, "aliasing": aliasing, "rtol": rtol, "feedthrough": feedthrough}
+    args["noise"] = noise
     pd, reasons, err = shared_call(
         _loop_plant, data, sampling_time, errors=bool(full_output), **args
     )
@@ -223,6 +228,7 @@ def _loop_plant(
     rtol: float,
     feedthrough,
     errors: bool,
+    noise: float = 0.0,
 ) -> tuple[FrequencyData, list[str], NDArray | None]:
     nyq = np.pi / sampling_time
     w = loop_grid(sampling_time, max(data.omega[0], 1e-6 * nyq), n)
@@ -236,7 +242,9 @@ def _loop_plant(
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", AliasingWarning)
         # the spline's error estimate only when it is asked for
-        pd, rep = _sampled(data, sampling_time, aliasing, w, feedthrough, rtol, errors=errors)
+        pd, rep = _sampled(
+            data, sampling_time, aliasing, w, feedthrough, rtol, errors=errors, noise=noise
+        )
     if caught or rep.extrapolated:
         reasons.append(
             f"alias terms up to {rep.highest_frequency:.4g} rad/s were taken from the fitted "
@@ -257,6 +265,7 @@ def loop_check(
     feedthrough: ArrayLike | None = None,
     cross_check: bool = False,
     facts: PlantFacts | None = None,
+    noise: float = 0.0,
 ) -> LoopCheck:
     """Stability of the sampled-data loop from plant data (discrete Nyquist criterion).
 
@@ -289,6 +298,9 @@ def loop_check(
         reported, and a fit whose loop is not stable (or marginal) makes a True None.
     facts : PlantFacts, optional
         :func:`hlddc_opt.plant_facts` of `data`, if already known (for the cross-check).
+    noise : float, optional
+        Relative noise level of `data` (:func:`loop_plant`); the aliasing sum's estimated
+        error, its truncation included, enters the robustness test whatever it is.
 
     Returns
     -------
@@ -322,7 +334,7 @@ def loop_check(
         )  # fmt: skip
     else:
         pd, reasons, rel = loop_plant(
-            data, t, n=n, aliasing=aliasing, feedthrough=feedthrough, full_output=True
+            data, t, n=n, aliasing=aliasing, feedthrough=feedthrough, noise=noise, full_output=True
         )
         err = np.where(np.isfinite(rel), rel, 0.0)
         if data.std is not None:
@@ -400,6 +412,7 @@ def design_loop_check(
     plant_fit: ct.LTI | None = None,
     warn_approximate: bool = False,
     facts: PlantFacts | None = None,
+    noise: float = 0.0,
 ) -> LoopCheck | None:
     """The data-based certificate of a design's loop (:func:`hlddc_opt.design`'s last step).
 
@@ -435,6 +448,8 @@ def design_loop_check(
         :func:`hlddc_opt.plant_facts` of `data`, if already made (e.g. by
         :func:`hlddc_opt.check_interpolation_conditions` at the start of the design);
         then `plant_fit` is not used.
+    noise : float, optional
+        Relative noise level of `data` (:func:`loop_check`).
 
     Returns
     -------
@@ -466,7 +481,7 @@ def design_loop_check(
         pd = _plant_of(refined, controller)
         chk = loop_check(
             data, controller, feedthrough=feedthrough, cross_check=facts is not None,
-            facts=facts, plant_discrete=pd,
+            facts=facts, plant_discrete=pd, noise=noise,
         )  # fmt: skip
     except ValueError:
         return None
