@@ -184,10 +184,12 @@ def compare_entries(base: dict, new: dict) -> dict:
     if set(base) != set(new):
         return {"ise_rel": math.inf, "guarantees_differ": sorted(set(base) ^ set(new)),
                 "ise_base": math.nan, "ise_new": math.nan}  # fmt: skip
-    worst, differ, status = 0.0, [], []
+    worst, worst_entry, differ, status = 0.0, None, [], []
     for key in base:
         a, b = base[key], new[key]
-        worst = max(worst, _rel(a.get("ise"), b.get("ise")))
+        rel = _rel(a.get("ise"), b.get("ise"))
+        if rel > worst:
+            worst, worst_entry = rel, {"entry": key, "base": a.get("ise"), "new": b.get("ise")}
         # the guarantees: ok, the verdicts, the guarantee keys; the solver's status text
         # is reported apart (this tree says more: "convex result kept", ...)
         facts = [{k: v for k, v in e.items() if k not in ("ise", "status")} for e in (a, b)]
@@ -199,8 +201,8 @@ def compare_entries(base: dict, new: dict) -> dict:
         sum(e["ise"] for e in d.values() if e.get("ise") is not None and math.isfinite(e["ise"]))
         for d in (base, new)
     ]
-    return {"ise_rel": worst, "guarantees_differ": differ, "status_differ": status,
-            "ise_base": total[0], "ise_new": total[1]}  # fmt: skip
+    return {"ise_rel": worst, "ise_worst": worst_entry, "guarantees_differ": differ,
+            "status_differ": status, "ise_base": total[0], "ise_new": total[1]}  # fmt: skip
 
 
 def measure(base_tree: Path, names: list[str], repeat: int) -> list[dict]:
@@ -413,6 +415,10 @@ def main(argv: list[str] | None = None) -> int:
     print("(ISE: of the true loop, summed over the sweep's rows and the 20 noisy designs; "
           "max rel: the largest relative difference of one design's ISE)")  # fmt: skip
     for r in rows:
+        w = r.get("ise_worst")
+        if w and r["ise_rel"] > 0:
+            print(f"  largest ISE difference, {r['name']}: {w['entry']}: "
+                  f"{w['base']:.6g} -> {w['new']:.6g}")  # fmt: skip
         for line in r.get("status_differ", []):
             print(f"  status text, {r['name']}: {line}")
     n_exact = len(dn["exact"])
