@@ -242,6 +242,7 @@ class Backend:
         modulus_margin: float,
         hard_margin: bool = False,
         solver_options: dict | None,
+        exact_start: bool = False,
     ) -> ConvexOutcome:
         """The convex iterations from the first stabilising central that is feasible.
 
@@ -262,6 +263,9 @@ class Backend:
             central's.
         solver_options : dict or None
             Clarabel options.
+        exact_start : bool, optional
+            `initial` is admissible and exact to the rounding level: nothing is solved
+            (:func:`.iterations.solve_iterations`).
 
         Returns
         -------
@@ -276,6 +280,7 @@ class Backend:
             rtol=rtol,
             modulus_margin=modulus_margin,
             hard_margin=hard_margin,
+            exact_start=exact_start,
         )
 
     def nonlinear(self, conv: ConvexOutcome, best: ct.LTI, extra: dict) -> Any:

@@ -277,8 +277,30 @@ def _margin(opts: RefineOptions) -> tuple[float, bool]:
     return float(opts.modulus_margin), float(opts.modulus_margin) > 0
 
 
+#: an admissible initial controller whose objective is below this fraction of the zero
+#: controller's (a relative RMS error of 1e-8, the solver's own tolerance) is exact to the
+#: rounding level: the iterations cannot improve on it, and are not run
+EXACT_START = 1e-16
+
+
+def _exact_start(problem: Any, initial: ct.LTI, j0: float) -> bool:
+    """`initial`'s objective `j0` is at most :data:`EXACT_START` of the zero controller's
+    (an exact interpolant, e.g. the Loewner fit at the ideal controller's own order),
+    and it meets every hard bound."""
+    if not (np.isfinite(j0) and j0 >= 0):
+        return False
+    shape = initial.noutputs, initial.ninputs
+    zero = ct.ss(np.zeros((0, 0)), np.zeros((0, shape[1])), np.zeros((shape[0], 0)),
+                 np.zeros(shape), initial.dt)  # fmt: skip
+    j_zero = problem.objective_of(zero)
+    if not (np.isfinite(j_zero) and j0 <= EXACT_START * j_zero):
+        return False
+    worst = problem.worst_bound(initial)
+    return worst is None or worst[1].value <= BOUND_TOL
+
+
 def _convex(setup: Any, initial: ct.LTI, centrals: Sequence[Central], init_ok: bool, j0: float):
-    """The central controllers, then the convex iterations."""
+    """The central controllers, then the convex iterations (none from an exact start)."""
     opts = setup.options
     found, failures = (
         _pick_central(setup, centrals) if setup.loop_on else ([("initial", initial)], [])
@@ -292,6 +314,7 @@ def _convex(setup: Any, initial: ct.LTI, centrals: Sequence[Central], init_ok: b
         modulus_margin=_margin(opts)[0] if setup.loop_on else 0.0,
         hard_margin=_margin(opts)[1],
         solver_options=opts.solver_options if setup.method == "convex" else None,
+        exact_start=init_ok and _exact_start(setup.problem, initial, j0),
     )
     return conv, failures
 
@@ -431,7 +454,8 @@ def _refine_once(
     if best is None:
         if not init_ok:
             raise RefinementError(f"the refinement found no admissible controller ({status}).")
-        warn("the refinement did not improve on the initial controller; it is returned.",
+        why = f" ({status[len('converged: ') :]})" if status.startswith("converged: ") else ""
+        warn(f"the refinement did not improve on the initial controller{why}; it is returned.",
              RefinementWarning)  # fmt: skip
         best = initial
         status += " (initial controller kept)"

@@ -291,14 +291,9 @@ def first_solve(
         meets the hard bounds.
     """
     tried = []
-    it.hard_margin = hard_margin and modulus_margin > 0
     first = None
     for name, cand in centrals:
-        stride = it.grids.loop_stride
-        if it.hard_margin or modulus_margin <= 0:
-            it.margin = modulus_margin
-        else:
-            it.margin = min(modulus_margin, 0.99 * it.problem.margin_of(cand, stride))
+        impose_margin(it, cand, modulus_margin, hard_margin)
         x, status = it.solve(cand)
         tried.append(f"{name}: {status}")
         if x is not None:
@@ -310,6 +305,16 @@ def first_solve(
         "the convex refinement is infeasible from every stabilising central controller "
         f"({'; '.join(tried)})."
     )
+
+
+def impose_margin(it: Iterations, central: ct.LTI, modulus_margin: float, hard: bool) -> None:
+    """The margin the iterations impose from `central` (:func:`first_solve`): the user's
+    as asked (`hard`), else ``min(m, 0.99 × the central's)``."""
+    it.hard_margin = hard and modulus_margin > 0
+    if it.hard_margin or modulus_margin <= 0:
+        it.margin = modulus_margin
+    else:
+        it.margin = min(modulus_margin, 0.99 * it.problem.margin_of(central, it.grids.loop_stride))
 
 
 def find_feasible(it: Iterations, name: str, central: ct.LTI) -> tuple[NDArray, ct.LTI, str]:
@@ -496,6 +501,7 @@ def solve_iterations(
     rtol: float,
     modulus_margin: float,
     hard_margin: bool = False,
+    exact_start: bool = False,
 ) -> ConvexOutcome:
     """The first solve, then the iterations (:func:`first_solve`, :func:`run_iterations`).
 
@@ -516,6 +522,9 @@ def solve_iterations(
         Target ``m`` of ``min σ_min(I + P_d K)`` on the loop grid.
     hard_margin : bool, optional
         `modulus_margin` is the user's (imposed as asked).
+    exact_start : bool, optional
+        The admissible initial controller already meets the objective to the rounding
+        level (:data:`EXACT_START`): no program is solved, the outcome keeps it.
 
     Returns
     -------
@@ -527,6 +536,12 @@ def solve_iterations(
         The first program is infeasible from every central.
     """
     out = ConvexOutcome(controller=None, objective=best_initial, grids=it.grids)
+    if exact_start:
+        out.central, central = next(iter(centrals))
+        impose_margin(it, central, modulus_margin, hard_margin)
+        out.margin, out.margin_floor = it.margin, it.margin_floor
+        out.status = "converged: the initial controller is exact to the rounding level"
+        return out
     x, central, out.central = first_solve(it, centrals, modulus_margin, hard_margin)
     out.margin, out.margin_floor = it.margin, it.margin_floor
     return run_iterations(it, out, x, central, objective_of, max_iter, rtol)

@@ -321,3 +321,32 @@ def test_ipopt_iteration_limit_on_a_stationary_objective_is_convergence():
               "iterations": {"obj": list(np.linspace(2.0, 1.0, 300))}}  # fmt: skip
     assert nonlinear_mod.ipopt_status(moving) == "Maximum_Iterations_Exceeded"
     assert nonlinear_mod.ipopt_status({"return_status": "Solve_Succeeded"}) == "Solve_Succeeded"
+
+
+def test_an_exact_start_is_not_iterated(dc, dc_measured):
+    """An admissible start that meets the target to the rounding level (objective below
+    EXACT_START of the zero controller's) is returned without a program solved; a start
+    1 % off is iterated as before."""
+    from hlddc_opt.refine.driver import EXACT_START
+
+    T = dc.sampling_time
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        k0 = ho.design(dc_measured, dc.reference, T, order=2, method="loewner").controller
+    w = dc.omega[dc.omega < np.pi / T]
+    target = ho.FrequencyData(w, np.asarray(k0(np.exp(1j * w * T))).ravel(), T)
+    with pytest.warns(ho.RefinementWarning, match="did not improve.*exact to the rounding level"):
+        res = ho.refine.refine(target, k0, order=2, plant=dc_measured)
+    assert res.iterations == 0
+    assert res.history == []
+    assert res.initial_objective <= EXACT_START * np.sum(np.abs(target.siso) ** 2)
+    np.testing.assert_allclose(
+        np.asarray(res.system(np.exp(1j * w * T))).ravel(), target.siso, rtol=1e-9
+    )
+    assert res.loop_check.stable
+    off = target.with_response(target.siso * 1.01)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        moved = ho.refine.refine(off, k0, order=2, plant=dc_measured)
+    assert moved.iterations > 0
+    assert moved.final_objective < moved.initial_objective
