@@ -37,6 +37,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import CubicSpline
 
+from ._alias_far import NEAR, far_applies, far_terms
 from .asymptote import HighFrequencyAsymptote, fit_asymptote
 from .data import FrequencyData, _check_omega, as_frequency_data, check_sampling_time
 from .exceptions import AliasingWarning
@@ -141,14 +142,26 @@ class _ChannelValues:
             sub = np.r_[sub, omega.size - 1]
         self._coarse = _BodeSpline(omega[sub], h[sub]) if sub.size >= 4 else None
 
+    def _nearest(self, w: NDArray) -> tuple[NDArray, NDArray]:
+        """The nearest data frequency's index at each of `w`, and whether it is `w`
+        (relative 1e-9)."""
+        idx = np.minimum(np.searchsorted(self.omega, w), self.omega.size - 1)
+        idx_lo = np.maximum(idx - 1, 0)
+        best = np.where(np.abs(self.omega[idx] - w) <= np.abs(self.omega[idx_lo] - w), idx, idx_lo)
+        return best, np.abs(self.omega[best] - w) <= 1e-9 * w
+
+    def alias_hits(self, w: NDArray, ws: float, top: float) -> bool:
+        """Some first alias ``|ω ± ω_s|`` of `w` in the band is a data frequency (data
+        measured on :func:`alias_grid`, or on a uniform grid that the period divides):
+        then the sum reads the data at every term."""
+        a = np.abs(np.r_[w + ws, w - ws])
+        return bool(np.any(self._nearest(a[a <= top * (1 + 1e-9)])[1]))
+
     def __call__(self, w: NDArray, errors: bool = True) -> tuple[NDArray, NDArray, NDArray]:
         """Values, error estimates (zeros without `errors`: the coarse spline is not
         evaluated) and a mask of exact data hits at ``w`` (in band)."""
         w = np.asarray(w, dtype=float)
-        idx = np.minimum(np.searchsorted(self.omega, w), self.omega.size - 1)
-        idx_lo = np.maximum(idx - 1, 0)
-        best = np.where(np.abs(self.omega[idx] - w) <= np.abs(self.omega[idx_lo] - w), idx, idx_lo)
-        exact = np.abs(self.omega[best] - w) <= 1e-9 * w
+        best, exact = self._nearest(w)
         err = np.zeros(w.shape)
         hits = bool(exact.any())
         if hits and exact.all():
@@ -282,8 +295,11 @@ class _Channel:
         W = w[:, None] + ks[None, :] * ws  # signed alias frequencies (n, 2K+1)
         k = int(ks[-1])
         start, stop = rows.start, rows.start + w.size
-        kept = [b for b in self._kept if b[0] <= start and stop <= b[1] and b[2] < k]
-        if kept:
+        kept = [b for b in self._kept if b[0] <= start and stop <= b[1] and b[2] <= k]
+        if kept and kept[0][2] == k:  # the same terms (the near terms of a larger sum)
+            a = kept[0][0]
+            parts = [o[start - a : stop - a] for o in kept[0][3:]]
+        elif kept:
             a, _, k0, *old = kept[0]
             cut = k - k0  # the terms left of the kept ones
             fresh = self._evaluate(top, W[:, np.r_[0:cut, k + k0 + 1 : 2 * k + 1]], errors)
@@ -336,9 +352,7 @@ def _chunk_sum(
     asym = ch.asym
     terms = np.where(inside, vals - asym_values[0], 0.0) * R
     outer = np.abs(ks) > k_terms / 2
-    w_top = data.omega[-1]
-    # tail beyond the data band: residual ~ ω^-(d+3), R ~ 1/ω
-    tail = asym.top_residual * abs(holder(1j * w_top, t)) * w_top / ws
+    tail = _tail(asym, data.omega[-1], t)
     out.update(
         value=terms.sum(axis=1) + asym.sampled(w, t),
         trunc=np.abs((terms * outer[None, :]).sum(axis=1)),
@@ -347,6 +361,53 @@ def _chunk_sum(
         ferr=asym.feedthrough_uncertainty * np.abs(1 - 1 / z) / 2,
     )
     return out
+
+
+def _tail(asym: HighFrequencyAsymptote, w_top: float, t: float) -> float:
+    """The extrapolation error estimate of a term beyond the data band: the residual at
+    the top ~ ω^-(d+3), R ~ 1/ω."""
+    return asym.top_residual * abs(holder(1j * w_top, t)) * w_top / (2 * np.pi / t)
+
+
+def _channel_sum(
+    ch: _Channel, data: FrequencyData, t: float, w: NDArray, k_terms: int, errors: bool
+) -> tuple[NDArray, dict, tuple[int, int, int]]:
+    """One channel's sum at `w`: the value, its error estimates (keys trunc, interp,
+    extrap, ferr) and the counts (from data, interpolated, beyond the data).
+
+    The terms ``|k| <= NEAR`` at every frequency, in chunks (:data:`CHUNK`); the far ones
+    interpolated from Chebyshev nodes (:mod:`hlddc_opt._alias_far`) when that applies
+    and meets its tolerance, else at every frequency as well."""
+    ws = 2 * np.pi / t
+    far = far_applies(w.size, k_terms) and not ch.values.alias_hits(w, ws, data.omega[-1])
+    while True:
+        k_near = NEAR if far else k_terms
+        ks = np.arange(-k_near, k_near + 1)
+        rows = max(1, CHUNK // ks.size)
+        value = np.empty(w.size, dtype=complex)
+        err = {key: np.zeros(w.size) for key in ("trunc", "interp", "extrap", "ferr")}
+        counts = np.zeros(3, dtype=int)
+        for start in range(0, w.size, rows):
+            sl = slice(start, start + rows)
+            part = _chunk_sum(ch, data, t, sl, w[sl], ks, k_terms, errors)
+            value[sl] = part["value"]
+            counts += (part["n_data"], part["n_interp"], part["n_out"])
+            for key in err:
+                if key in part:
+                    err[key][sl] = part[key]
+        if not far:
+            return value, err, (int(counts[0]), int(counts[1]), int(counts[2]))
+        rest = far_terms(ch, data.omega[-1], t, w, k_terms, np.abs(value), errors)
+        if rest is None:  # not smooth enough: every term at every frequency
+            far = False
+            continue
+        value = value + rest["sum"]
+        err["trunc"] = np.abs(rest["outer"])
+        err["interp"] = err["interp"] + rest["interp"] + rest["estimate"]
+        beyond = w + k_terms * ws > data.omega[-1] * (1 + 1e-9)
+        err["extrap"] = np.where(beyond, _tail(ch.asym, data.omega[-1], t), err["extrap"])
+        n_in, n_out = rest["counts"]
+        return value, err, (int(counts[0]), int(counts[1] + n_in), int(counts[2] + n_out))
 
 
 def _alias_sum(
@@ -372,8 +433,6 @@ def _alias_sum(
         d_given = np.broadcast_to(np.asarray(feedthrough, dtype=float), (p, m))
     if channels is None:
         channels = [_Channel(data, i, j, k_terms, t, d_given) for i in range(p) for j in range(m)]
-    ks = np.arange(-k_terms, k_terms + 1)
-    rows = max(1, CHUNK // ks.size)
     out = np.empty((p, m, w.size), dtype=complex)
     err = {key: np.zeros(w.size) for key in ("trunc", "interp", "extrap", "ferr")}
     n_data = n_interp = n_extrap = 0
@@ -383,16 +442,12 @@ def _alias_sum(
             ch = channels[i * m + j]
             if ch.asym is not None:
                 asymptotes.append(ch.asym)
-            for start in range(0, w.size, rows):
-                sl = slice(start, start + rows)
-                part = _chunk_sum(ch, data, t, sl, w[sl], ks, k_terms, errors)
-                out[i, j, sl] = part["value"]
-                n_data += part["n_data"]
-                n_interp += part["n_interp"]
-                n_extrap += part["n_out"]
-                for key in err:
-                    if key in part:
-                        err[key][sl] = np.maximum(err[key][sl], part[key])
+            out[i, j], part, counts = _channel_sum(ch, data, t, w, k_terms, errors)
+            n_data, n_interp, n_extrap = (
+                a + b for a, b in zip((n_data, n_interp, n_extrap), counts, strict=True)
+            )
+            for key in err:
+                err[key] = np.maximum(err[key], part[key])
             ch.next_sum()
     mag = np.max(np.abs(out), axis=(0, 1))
     if k_terms == 0:  # the note's band-limited formula: the aliasing error is not estimated

@@ -178,3 +178,70 @@ def test_noise_stops_the_auto_sum_at_a_fraction_of_it(dc):
 def test_noise_must_be_a_level(dc, noise, error):
     with pytest.raises(error, match="`noise`"):
         ho.sampled_plant(dc.measured_data(100), dc.sampling_time, noise=noise)
+
+
+def _direct(monkeypatch):
+    """Every alias term at every target frequency (the far interpolation off)."""
+    from hlddc_opt import aliasing
+
+    monkeypatch.setattr(aliasing, "far_applies", lambda n, k: False)
+
+
+@pytest.mark.parametrize("name", ["dc_motor", "flexible_transmission", "quadruple_tank"])
+def test_far_terms_interpolated_match_the_direct_sum(name, monkeypatch):
+    """The terms |k| > NEAR from Chebyshev nodes: the same sum as every term at every
+    frequency, to FAR_RTOL relative, and an error estimate that covers the difference."""
+    from hlddc_opt._alias_far import FAR_RTOL
+
+    ex = getattr(ho.examples, name)()
+    data, T = ex.measured_data(2000), ex.sampling_time
+    w = data.omega[data.omega < np.pi / T]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ho.AliasingWarning)  # flexible: terms beyond the data
+        fast, rep = ho.sampled_plant(data, T, aliasing=128, omega=w, full_output=True)
+        _direct(monkeypatch)
+        slow, ref = ho.sampled_plant(data, T, aliasing=128, omega=w, full_output=True)
+    mag = np.max(np.abs(slow.response), axis=(0, 1))
+    diff = np.max(np.abs(fast.response - slow.response), axis=(0, 1))
+    assert np.max(diff / mag) < 10 * FAR_RTOL
+    # the spline's error estimate, interpolated too, and the interpolation's own added
+    assert np.all(rep.interpolation_error >= ref.interpolation_error * (1 - 1e-3))
+    assert np.max(rep.interpolation_error - ref.interpolation_error) <= 10 * FAR_RTOL * np.max(mag)
+    assert (rep.from_data + rep.interpolated + rep.extrapolated) == (
+        ref.from_data + ref.interpolated + ref.extrapolated
+    )
+    assert rep.extrapolated == ref.extrapolated
+    assert np.allclose(rep.truncation_error, ref.truncation_error, rtol=1e-6, atol=1e-300)
+
+
+def test_a_resonance_among_the_far_terms_falls_back_to_the_direct_sum(monkeypatch):
+    """A lightly damped mode at 20.3 ω_s makes the far terms anything but smooth in ω:
+    the interpolation's estimate refuses it and every term is summed at every target,
+    the same values as the direct sum."""
+    T = 0.1
+    wn = 20.3 * 2 * np.pi / T
+    P = ct.tf([1.0], [1.0, 1.0]) * ct.tf([wn**2], [1.0, 2e-4 * wn, wn**2])
+    wd = np.unique(np.r_[np.logspace(-2, 4, 4000), np.linspace(0.99 * wn, 1.01 * wn, 2000)])
+    data = ho.FrequencyData.from_model(P, wd)
+    w = np.linspace(0.05, 0.98 * np.pi / T, 400)
+    from hlddc_opt import aliasing
+
+    seen = []
+    real = aliasing.far_terms
+    monkeypatch.setattr(aliasing, "far_terms", lambda *a: seen.append(real(*a)) or seen[-1])
+    fast = ho.sampled_plant(data, T, aliasing=64, omega=w)
+    assert seen == [None]  # tried, refused
+    _direct(monkeypatch)
+    slow = ho.sampled_plant(data, T, aliasing=64, omega=w)
+    assert np.array_equal(fast.response, slow.response)
+
+
+def test_data_on_the_alias_grid_are_read_at_every_term():
+    """Data measured on alias_grid: the first aliases are data frequencies, so every
+    term is read from the data (none interpolated), as the grid promises."""
+    P, T = ct.tf([1.0], [1.0, 1.0, 1.0]), 0.5
+    w = np.linspace(0.05, 0.95 * np.pi / T, 300)
+    data = ho.FrequencyData.from_model(P, ho.alias_grid(w, T, 70))
+    _, rep = ho.sampled_plant(data, T, aliasing=64, omega=w, full_output=True)
+    assert rep.interpolated == 0
+    assert rep.from_data == w.size * 129
