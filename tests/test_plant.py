@@ -129,3 +129,23 @@ def test_design_on_the_stable_lag_does_not_warn_of_unstable_poles():
         res = ho.design(data, ct.tf([1.0], [1.0, 2.0, 1.0]), 0.1)
     assert not [c for c in caught if issubclass(c.category, ho.UnstablePlantWarning)]
     assert res.loop_check.plant_unstable_poles == 0
+
+
+def test_facts_without_the_zeros_make_no_confirming_fit_for_a_zero():
+    """The loop checks need the poles alone: plant_facts(zeros=False) of a plant with an
+    RHP zero and no unstable pole stops at the first acceptable fit (nothing to
+    confirm), and says the zeros were not examined; the full facts confirm the zero."""
+    P = ct.tf([-1.0, 2.0], [1.0, 3.0, 2.0])  # zero at s = 2, stable poles
+    w = np.logspace(-2, 3, 500)
+    rng = np.random.default_rng(5)
+    e = (rng.standard_normal(w.size) + 1j * rng.standard_normal(w.size)) / np.sqrt(2)
+    data = ho.FrequencyData(w, np.asarray(P(1j * w)).ravel() * (1 + 0.01 * e))
+    full = ho.plant_facts(data)
+    poles_only = ho.plant_facts(data, zeros=False)
+    assert full.rhp_zeros.size == 1
+    assert abs(full.rhp_zeros[0] - 2.0) < 0.1
+    assert "checked against 1 other" in full.reason
+    assert poles_only.rhp_zeros.size == 0
+    assert "checked against 0 other" in poles_only.reason
+    assert "RHP zeros not examined" in poles_only.reason
+    assert poles_only.unstable_poles.size == full.unstable_poles.size == 0

@@ -473,7 +473,8 @@ def design_loop_check(
         or a number other than the declared one (:func:`hlddc_opt.compare_declared`).
     """
     if data.issiso:
-        facts = plant_facts(data, plant_fit) if facts is None else facts
+        # the poles alone: the certificate's count and cross-check do not use the zeros
+        facts = plant_facts(data, plant_fit, zeros=False) if facts is None else facts
         msg = compare_declared(data, facts)
         if msg:
             warnings.warn(msg, UnstablePlantWarning, stacklevel=3)

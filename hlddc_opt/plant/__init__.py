@@ -174,7 +174,9 @@ class PlantFacts:
         )
 
 
-def plant_facts(data: FrequencyData, fit: ct.LTI | None = None) -> PlantFacts:
+def plant_facts(
+    data: FrequencyData, fit: ct.LTI | None = None, *, zeros: bool = True
+) -> PlantFacts:
     """Integrators, zeros at ``s = 0``, validated unstable poles and RHP zeros of the plant.
 
     Parameters
@@ -185,6 +187,11 @@ def plant_facts(data: FrequencyData, fit: ct.LTI | None = None) -> PlantFacts:
     fit : control.LTI, optional
         A rational fit of these data already made (e.g. the design's denoising fit),
         used in place of the fit of all the points.
+    zeros : bool, optional
+        Also validate the right-half-plane zeros (default; the interpolation conditions
+        need them). Without, `rhp_zeros` is empty and a fit that shows zeros but no
+        unstable pole is not confirmed by a second one: the loop checks need the poles
+        alone.
 
     Returns
     -------
@@ -198,7 +205,7 @@ def plant_facts(data: FrequencyData, fit: ct.LTI | None = None) -> PlantFacts:
     >>> np.round(facts.unstable_poles, 4).tolist(), facts.integrators
     ([(1+0j)], 0)
     """
-    return shared_call(_plant_facts, data, fit)
+    return shared_call(_plant_facts, data, fit, bool(zeros))
 
 
 # ------------------------------------------------ the validation's thresholds (rules 1-3)
@@ -214,7 +221,7 @@ SIGNIFICANCE = 3.0
 MAX_POINTS = 2000
 
 
-def _plant_facts(data: FrequencyData, fit: ct.LTI | None) -> PlantFacts:
+def _plant_facts(data: FrequencyData, fit: ct.LTI | None, zeros: bool = True) -> PlantFacts:
     data = as_frequency_data(data, "data", continuous=True)
     slope = _slope(data)
     base = {
@@ -244,7 +251,7 @@ def _plant_facts(data: FrequencyData, fit: ct.LTI | None) -> PlantFacts:
     if thin.std is not None:
         sigma = max(sigma, float(np.sqrt(np.mean(thin.std**2))))
     accept = min(max(ACCEPT, 3 * sigma), MAX_ACCEPT)
-    scored = _scored_fits(reps, fit, shape, accept, float(thin.omega[0]))
+    scored = _scored_fits(reps, fit, shape, accept, float(thin.omega[0]), zeros)
     good = [s for s in scored if s[0] <= accept]
     if not good:
         best = f"{scored[0][0]:.3g}" if scored else "no fit"
@@ -280,8 +287,8 @@ def _plant_facts(data: FrequencyData, fit: ct.LTI | None) -> PlantFacts:
         pole_spread.extend([spread] * group.size)
     if dropped:  # the model of the facts: the rejected poles reflected, residues refitted
         model = _reflected(model, thin, shape, np.array(dropped))
-    zeros, zero_spread = [], []
-    for group in _pairs(_candidates(ct.zeros(model), w_min)):
+    found, zero_spread = [], []
+    for group in _pairs(_candidates(ct.zeros(model), w_min)) if zeros else ():
         z = group[0]
         spread = _spread(z, other_zeros)
         if abs(z) > w_max:
@@ -291,15 +298,16 @@ def _plant_facts(data: FrequencyData, fit: ct.LTI | None) -> PlantFacts:
         elif _zero_effect(z, thin.omega, shape) <= SIGNIFICANCE * level:
             rejected.append((z, "zero below the noise level of the data"))
         else:
-            zeros.extend(group)
+            found.extend(group)
             zero_spread.extend([spread] * group.size)
     reason = (
         f"the fit of the {name} (order {model.nstates}, RMS relative error {chi:.2g}), "
         f"checked against {len(good) - 1} other acceptable fit(s)"
+        + ("" if zeros else "; RHP zeros not examined")
     )
     return PlantFacts(
         **base, unstable_poles=np.array(poles, dtype=complex),
-        rhp_zeros=np.array(zeros, dtype=complex), pole_spread=np.array(pole_spread),
+        rhp_zeros=np.array(found, dtype=complex), pole_spread=np.array(pole_spread),
         zero_spread=np.array(zero_spread), rejected=rejected, determined=True,
         reason=reason, fit=_with_origin(model, k_origin, corner), fit_error=chi,
         noise_level=sigma,

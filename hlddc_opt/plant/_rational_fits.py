@@ -80,10 +80,12 @@ def _scored_fits(
     shape: NDArray,
     accept: float,
     omega_min: float,
+    zeros: bool = True,
 ) -> list[tuple[float, str, ct.LTI, FrequencyData, int]]:
     """Rule 1: the fits of :func:`_fits` scored (``χ`` on all the points), best first, as
     ``(χ, name, model, data, k)``; made until two are acceptable (``χ <= accept``) or the
-    first acceptable one leaves nothing to confirm (:func:`_nothing_to_confirm`)."""
+    first acceptable one leaves nothing to confirm (:func:`_nothing_to_confirm`; its
+    zeros only with `zeros`)."""
     scored = []
     for name, model, rep, k in _fits(reps, given):
         try:
@@ -93,7 +95,7 @@ def _scored_fits(
         if np.isfinite(chi):
             scored.append((chi, name, model, rep, k))
         if sum(s[0] <= accept for s in scored) >= 2 or _nothing_to_confirm(
-            scored, accept, omega_min
+            scored, accept, omega_min, zeros
         ):
             break
     scored.sort(key=lambda t: t[0])
@@ -108,7 +110,9 @@ def _candidates(values: NDArray, omega_min: float) -> NDArray[np.complex128]:
     return values[values.real > thresh]
 
 
-def _nothing_to_confirm(scored: list[tuple], accept: float, omega_min: float) -> bool:
+def _nothing_to_confirm(
+    scored: list[tuple], accept: float, omega_min: float, zeros: bool = True
+) -> bool:
     """Whether the first acceptable fit shows no right-half-plane pole or zero: then no
     second fit can change the facts (a candidate of any fit counts only when another
     acceptable fit confirms it), and it is not made (a fit of 1000 points is about 0.4 s,
@@ -119,7 +123,7 @@ def _nothing_to_confirm(scored: list[tuple], accept: float, omega_min: float) ->
     model = first[2]
     return not (
         _candidates(ct.poles(model), omega_min).size
-        or _candidates(ct.zeros(model), omega_min).size
+        or (zeros and _candidates(ct.zeros(model), omega_min).size)
     )
 
 
