@@ -266,6 +266,7 @@ class TrackingObjective:
         *,
         n_base: int | None = None,
         loop: bool = True,
+        noise: float = 0.0,
     ) -> TrackingObjective:
         """Precompute the folded quadratic form from plant data.
 
@@ -284,6 +285,9 @@ class TrackingObjective:
             half-width of the plant's resonance peaks in the data), within 64–4096.
         loop : bool, optional
             Also compute the dense discrete plant for :meth:`loop_check`.
+        noise : float, optional
+            Relative noise level of the data (:func:`hlddc_opt.sampled_plant`): the
+            alias sums stop at a fraction of it.
 
         Returns
         -------
@@ -305,9 +309,9 @@ class TrackingObjective:
         """
         data, t = _check_inputs(data, reference, sampling_time)
         n = check_positive_int(n_base, "n_base", none=True)
-        obj = shared_call(_objective, data, reference, t, n)  # once per input in a sweep
+        obj = shared_call(_objective, data, reference, t, n, noise)  # once per input in a sweep
         if loop:
-            lp, lreasons = loop_plant(data, t)
+            lp, lreasons = loop_plant(data, t, noise=noise)
             obj = replace(obj, loop_plant=lp, loop_reasons=lreasons)
         return obj
 
@@ -381,7 +385,9 @@ class TrackingObjective:
         return jsonable({k: getattr(self, k) for k in keys})
 
 
-def _objective(data: FrequencyData, reference, t: float, n: int | None) -> TrackingObjective:
+def _objective(
+    data: FrequencyData, reference, t: float, n: int | None, noise: float = 0.0
+) -> TrackingObjective:
     """:meth:`TrackingObjective.from_data` without the loop plant (checked inputs)."""
     n = _default_base(data, reference, t) if n is None else n
     nu, dw = _base_grid(t, n)
@@ -395,7 +401,7 @@ def _objective(data: FrequencyData, reference, t: float, n: int | None) -> Track
         # without a tolerance: data to exactly 5π/T got 1 term, not 2), fewer when the
         # sum has converged (rtol 1e-9)
         k = max(1, math.floor((data.omega[-1] * t / np.pi - 1) / 2 * (1 + 1e-9)))
-        pd, rep = _sampled(ext, t, "auto", nu, None, 1e-9, max_terms=k)
+        pd, rep = _sampled(ext, t, "auto", nu, None, 1e-9, max_terms=k, noise=noise)
     if caught or rep.extrapolated:
         reasons.append(f"alias terms beyond {data.omega[-1]:.4g} rad/s: the fitted asymptote")
     asym = rep.asymptote[0]

@@ -413,7 +413,7 @@ def _finer_tracking_base(setup: Any, sys: ct.StateSpace) -> int | None:
     parts = getattr(problem, "parts", (problem,))
     for plant, part in zip(setup.plants, parts, strict=True):
         fine = TrackingObjective.from_data(
-            plant.data, setup.reference, t, n_base=finer, loop=False
+            plant.data, setup.reference, t, n_base=finer, loop=False, noise=plant.noise
         ).value(sys)
         coarse = part.objective_of(sys)
         if abs(fine - coarse) > TRACKING_RTOL * max(abs(fine), np.finfo(float).tiny):

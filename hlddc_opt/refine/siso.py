@@ -41,7 +41,12 @@ def _tracking_terms(
         )
     return LoopTerms.tracking(
         TrackingObjective.from_data(
-            plant.data, reference, plant.sampling_time, n_base=n_base, loop=False
+            plant.data,
+            reference,
+            plant.sampling_time,
+            n_base=n_base,
+            loop=False,
+            noise=plant.noise,
         )
     )
 
