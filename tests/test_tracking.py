@@ -340,3 +340,21 @@ def test_the_tracking_objective_is_refined_when_its_quadrature_misses_slow_poles
     assert res.refinement.final_objective == pytest.approx(pred.ise, rel=1e-2)
     exact = ct.feedback(ho.discretize(plant, T, input_delay=1.0) * ct.ss(res.controller), 1)
     assert np.max(np.abs(ct.poles(exact))) < 1
+
+
+def test_the_objective_on_noisy_data_sums_to_a_fraction_of_the_noise(dc):
+    """`noise` stops the quadrature's alias sum early; the objective's values move by far
+    less than the noise (NOISE_FRACTION of it)."""
+    from hlddc_opt.tracking import TrackingObjective
+
+    data = dc.measured_data(1000)
+    rng = np.random.default_rng(11)
+    e = (rng.standard_normal(data.nfreq) + 1j * rng.standard_normal(data.nfreq)) / np.sqrt(2)
+    noisy = data.with_response(data.siso * (1 + 0.02 * e))
+    T = dc.sampling_time
+    full = TrackingObjective.from_data(noisy, dc.reference, T, loop=False)
+    quick = TrackingObjective.from_data(noisy, dc.reference, T, loop=False, noise=0.02)
+    assert quick.aliasing.aliasing < full.aliasing.aliasing
+    assert np.max(np.abs(quick.plant - full.plant) / np.abs(full.plant)) < 1e-3 * 0.02
+    k = dc.hlddc_note
+    assert quick.value(k) == pytest.approx(full.value(k), rel=1e-6)
