@@ -11,9 +11,12 @@ points of the target band and interpolated (barycentric formula) to the targets,
 a posteriori estimate, the difference from the interpolant on every other point. ``m``
 doubles from :data:`FAR_NODES` ``[0]`` until the estimate is below :data:`FAR_RTOL` of the
 sum's value at every target, else the caller sums the terms at every target. On the
-note's examples the estimate is 4e-19 (DC motor), 5e-11 (flexible transmission, terms
-beyond the data band) and 8e-14 (quadruple tank) relative, for 32 nodes instead of
-848, 1399 and 642 targets.
+note's examples, with K = 256 terms from 2000 measured points, the estimate (and the
+true error against the direct sum) is 6e-17 (4e-18) for the DC motor, 6e-11 (5e-11) for
+the flexible transmission (whose terms go beyond the data band) and 8e-14 (1e-13) for
+the quadruple tank, relative, from 33 nodes instead of 848, 1399 and 642 targets.
+The same nodes serve the tracking objective's folded sums
+(:func:`hlddc_opt.tracking_objective._fold`).
 """
 
 from __future__ import annotations
@@ -23,10 +26,18 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["FAR_NODES", "FAR_RTOL", "NEAR", "far_applies", "far_terms"]
+__all__ = [
+    "FAR_NODES",
+    "FAR_RTOL",
+    "NEAR",
+    "barycentric",
+    "chebyshev_nodes",
+    "far_applies",
+    "far_terms",
+]
 
 #: alias terms ``|k| <= NEAR`` are summed at every target frequency
-NEAR = 16
+NEAR = 12
 #: Chebyshev intervals tried for the far terms, in order
 FAR_NODES = (32, 64, 128)
 #: largest estimated interpolation error of the far terms, relative to the sum's value
@@ -37,16 +48,16 @@ def far_applies(n_targets: int, k_terms: int) -> bool:
     """The far terms are interpolated: four times more targets than the first node set
     (a failed interpolation costs at most 1.8 times the direct sum), and the outer half
     of the terms (the truncation estimate) all beyond :data:`NEAR`."""
-    return k_terms >= 4 * NEAR and n_targets > 4 * FAR_NODES[0]
+    return k_terms >= 2 * NEAR and n_targets > 4 * FAR_NODES[0]
 
 
-def _nodes(m: int, lo: float, hi: float) -> NDArray[np.float64]:
+def chebyshev_nodes(m: int, lo: float, hi: float) -> NDArray[np.float64]:
     """``m + 1`` Chebyshev points of the second kind on ``[lo, hi]``, increasing."""
     x = -np.cos(np.pi * np.arange(m + 1) / m)
     return lo + (hi - lo) * (x + 1.0) / 2.0
 
 
-def _barycentric(nodes: NDArray, values: NDArray, w: NDArray) -> NDArray:
+def barycentric(nodes: NDArray, values: NDArray, w: NDArray) -> NDArray:
     """The polynomial through ``(nodes, values)`` (Chebyshev points) at `w`
     (barycentric formula of the second kind; exact at the nodes)."""
     m = nodes.size - 1
@@ -100,19 +111,19 @@ def far_terms(
     hold = 1 - np.exp(-1j * w * t)  # R(jω_k) = (1 − z⁻¹)/(jω_kT) for every k
     fac = np.abs(hold)
     for m in FAR_NODES:
-        x = _nodes(m, w[0], w[-1])
+        x = chebyshev_nodes(m, w[0], w[-1])
         W = x[:, None] + ks[None, :] * ws
         vals, err, _, inside, asym = ch._evaluate(top, W, errors)
         r = np.where(inside, vals - asym, 0.0) / (1j * W * t)
         f_all, f_out = r.sum(axis=1), (r * outer[None, :]).sum(axis=1)
-        fine = _barycentric(x, f_all, w)
-        estimate = np.abs(fine - _barycentric(x[::2], f_all[::2], w))
+        fine = barycentric(x, f_all, w)
+        estimate = np.abs(fine - barycentric(x[::2], f_all[::2], w))
         if np.all(estimate * fac <= FAR_RTOL * scale):
             g = (err / np.abs(W * t)).sum(axis=1) if errors else np.zeros(x.size)
             return {
                 "sum": hold * fine,
-                "outer": hold * _barycentric(x, f_out, w),
-                "interp": fac * np.abs(_barycentric(x, g, w)),
+                "outer": hold * barycentric(x, f_out, w),
+                "interp": fac * np.abs(barycentric(x, g, w)),
                 "estimate": fac * estimate,
                 "counts": _counts(w, ks, ws, top),
                 "nodes": m + 1,

@@ -15,6 +15,7 @@ import scipy.special as sps
 from numpy.typing import ArrayLike, NDArray
 from scipy.signal import find_peaks, peak_widths
 
+from ._alias_far import FAR_NODES, FAR_RTOL, NEAR, barycentric, chebyshev_nodes
 from ._json import jsonable
 from ._memo import shared_call
 from ._models import (
@@ -166,31 +167,81 @@ def _relative_degree(model: ct.LTI) -> int:
 def _fold(values: _ChannelValues, asym, reference, nu: NDArray, ws: float, top: float) -> dict:
     """``A_b``, ``B_b``, ``C_b`` (keys a, b, c) from the spline `values` up to `top` and
     the asymptote `asym` beyond, their parts beyond `top` (keys ta, tb, tc) and their
-    ``k = 0`` terms (keys la, lb, lc), for base points `nu` and ``ω_s`` = `ws`."""
+    ``k = 0`` terms (keys la, lb, lc), for base points `nu` and ``ω_s`` = `ws`.
+
+    The terms ``k <= NEAR`` and those whose band ``kω_s ± ν`` straddles `top` (where the
+    spline meets the asymptote) at every base point; the others, smooth in ``ν``, from
+    Chebyshev nodes when there are many base points and the interpolation's estimate is
+    below :data:`~hlddc_opt._alias_far.FAR_RTOL` of every sum (:mod:`hlddc_opt._alias_far`),
+    else at every base point too."""
     k_far = int(np.ceil(top / ws)) + 1 + FAR_PERIODS
     d = 0 if asym.feedthrough != 0 else max(1, asym.relative_degree)
     r = _relative_degree(reference)
     powers = {"a": 2 + 2 * d, "b": 2 + d + r, "c": 2 + 2 * r}
     out = {k: np.zeros(nu.size, dtype=complex) for k in ("a", "b", "c", "ta", "tb", "tc")}
+    args = (values, asym, reference, ws, top)
     for sign in (1, -1):
-        w = sign * nu[:, None] + np.arange(0 if sign == 1 else 1, k_far + 1) * ws
-        inside = w <= top
-        p = np.empty(w.shape, dtype=complex)
-        p[inside] = values(w[inside], errors=False)[0]  # the values only
-        p[~inside] = asym(1j * w[~inside])
-        m = evaluate_model(reference, 1j * w.ravel())[0, 0].reshape(w.shape)
-        fb = p * np.conj(m) / w**2
-        terms = {"a": np.abs(p / w) ** 2, "b": fb if sign == 1 else np.conj(fb)}
-        terms["c"] = np.abs(m / w) ** 2
-        for key, f in terms.items():
-            q = powers[key]
+        ks = np.arange(0 if sign == 1 else 1, k_far + 1)
+        straddles = (ks * ws + sign * nu[0] <= top) != (ks * ws + sign * nu[-1] <= top)
+        far = (ks > NEAR) & ~straddles & (ks < k_far)
+        sums, last = _fold_terms(*args, nu, ks[~far], sign)
+        rest = _far_fold(args, nu, ks[far], sign, sums) if far.any() else {}
+        for key in ("a", "b", "c"):
+            f_last, w_last = last[key], ks[-1] * ws + sign * nu
             # Σ_{k > k_far} c (kω_s ± ν)^{-q} = c ω_s^{-q} ζ(q, k_far + 1 ± ν/ω_s)
-            rem = f[:, -1] * (w[:, -1] / ws) ** q * sps.zeta(q, k_far + 1 + sign * nu / ws)
-            out[key] += f.sum(axis=1) + rem
-            out["t" + key] += np.where(inside, 0.0, f).sum(axis=1) + rem
+            q = powers[key]
+            rem = f_last * (w_last / ws) ** q * sps.zeta(q, k_far + 1 + sign * nu / ws)
+            out[key] += sums[key] + rest.get(key, 0.0) + rem
+            out["t" + key] += sums["t" + key] + rest.get("t" + key, 0.0) + rem
             if sign == 1:
-                out["l" + key] = f[:, 0]
+                out["l" + key] = sums["l" + key]
     return out
+
+
+def _fold_terms(
+    values: _ChannelValues, asym, reference, ws: float, top: float, nu: NDArray, ks, sign
+) -> tuple[dict, dict]:
+    """The sums over the terms `ks` (one `sign`) at the base points `nu`, their parts
+    beyond `top` (keys t*), the ``k = 0`` terms (keys l*, when ``0`` is in `ks`) and the
+    terms of the last of `ks` (for the zeta remainder)."""
+    w = sign * nu[:, None] + ks[None, :] * ws
+    inside = w <= top
+    p = np.empty(w.shape, dtype=complex)
+    p[inside] = values(w[inside], errors=False)[0]  # the values only
+    p[~inside] = asym(1j * w[~inside])
+    m = evaluate_model(reference, 1j * w.ravel())[0, 0].reshape(w.shape)
+    fb = p * np.conj(m) / w**2
+    terms = {"a": np.abs(p / w) ** 2, "b": fb if sign == 1 else np.conj(fb)}
+    terms["c"] = np.abs(m / w) ** 2
+    sums, last = {}, {}
+    for key, f in terms.items():
+        sums[key] = f.sum(axis=1)
+        sums["t" + key] = np.where(inside, 0.0, f).sum(axis=1)
+        if ks.size and ks[0] == 0:
+            sums["l" + key] = f[:, 0]
+        last[key] = f[:, -1]
+    return sums, last
+
+
+def _far_fold(args: tuple, nu: NDArray, ks: NDArray, sign: int, near: dict) -> dict:
+    """The sums of :func:`_fold_terms` over the smooth terms `ks`, interpolated from
+    Chebyshev nodes of the base band when that meets its estimate (relative to the
+    near terms' sums `near`, which dominate every total), else at every base point."""
+    if nu.size > 4 * FAR_NODES[0]:
+        for m in FAR_NODES:
+            x = chebyshev_nodes(m, nu[0], nu[-1])
+            at_nodes, _ = _fold_terms(*args, x, ks, sign)
+            out, ok = {}, True
+            for key, f in at_nodes.items():
+                fine = barycentric(x, f, nu)
+                scale = np.abs(near[key[-1]]) + np.abs(fine)
+                ok = ok and bool(
+                    np.all(np.abs(fine - barycentric(x[::2], f[::2], nu)) <= FAR_RTOL * scale)
+                )
+                out[key] = fine
+            if ok:
+                return out
+    return _fold_terms(*args, nu, ks, sign)[0]
 
 
 def _quadratic(form: tuple, tu: NDArray) -> NDArray:

@@ -358,3 +358,31 @@ def test_the_objective_on_noisy_data_sums_to_a_fraction_of_the_noise(dc):
     assert np.max(np.abs(quick.plant - full.plant) / np.abs(full.plant)) < 1e-3 * 0.02
     k = dc.hlddc_note
     assert quick.value(k) == pytest.approx(full.value(k), rel=1e-6)
+
+
+@pytest.mark.parametrize("name", ["dc_motor", "flexible_transmission"])
+def test_the_folded_sums_from_chebyshev_nodes_match_every_term(name, monkeypatch):
+    """On a base of 600 points the smooth alias terms of the fold come from Chebyshev
+    nodes: A, B, C and their tails equal the sums of every term at every base point."""
+    from hlddc_opt import tracking_objective as to
+
+    ex = getattr(ho.examples, name)()
+    data, T = ex.measured_data(2000), ex.sampling_time
+    sizes = []
+    real = to._fold_terms
+
+    def spy(values, asym, reference, ws, top, nu, ks, sign):
+        sizes.append(nu.size)
+        return real(values, asym, reference, ws, top, nu, ks, sign)
+
+    monkeypatch.setattr(to, "_fold_terms", spy)
+    fast = to._objective(data, ex.reference, T, 600)
+    assert 33 in sizes  # the first node set sufficed
+    monkeypatch.setattr(
+        to, "_far_fold", lambda args, nu, ks, sign, near: to._fold_terms(*args, nu, ks, sign)[0]
+    )
+    slow = to._objective(data, ex.reference, T, 600)
+    for x, y in [(fast.a, slow.a), (fast.b, slow.b), (fast.c, slow.c)]:
+        assert np.max(np.abs(x - y) / np.abs(y)) < 1e-12
+    for x, y in zip(fast.tail, slow.tail, strict=True):
+        assert np.max(np.abs(x - y)) <= 1e-12 * np.max(np.abs(slow.a))
