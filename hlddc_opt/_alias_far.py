@@ -37,7 +37,7 @@ __all__ = [
 ]
 
 #: alias terms ``|k| <= NEAR`` are summed at every target frequency
-NEAR = 12
+NEAR = 16
 #: Chebyshev intervals tried for the far terms, in order
 FAR_NODES = (32, 64, 128)
 #: largest estimated interpolation error of the far terms, relative to the sum's value
