@@ -21,6 +21,7 @@ The same nodes serve the tracking objective's folded sums
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -34,6 +35,7 @@ __all__ = [
     "chebyshev_nodes",
     "far_applies",
     "far_terms",
+    "from_nodes",
 ]
 
 #: alias terms ``|k| <= NEAR`` are summed at every target frequency
@@ -110,24 +112,56 @@ def far_terms(
     outer = np.abs(ks) > k_terms / 2
     hold = 1 - np.exp(-1j * w * t)  # R(jω_k) = (1 − z⁻¹)/(jω_kT) for every k
     fac = np.abs(hold)
-    for m in FAR_NODES:
-        x = chebyshev_nodes(m, w[0], w[-1])
+
+    def at(x: NDArray) -> dict:
         W = x[:, None] + ks[None, :] * ws
         vals, err, _, inside, asym = ch._evaluate(top, W, errors)
         r = np.where(inside, vals - asym, 0.0) / (1j * W * t)
-        f_all, f_out = r.sum(axis=1), (r * outer[None, :]).sum(axis=1)
-        fine = barycentric(x, f_all, w)
-        estimate = np.abs(fine - barycentric(x[::2], f_all[::2], w))
-        if np.all(estimate * fac <= FAR_RTOL * scale):
-            g = (err / np.abs(W * t)).sum(axis=1) if errors else np.zeros(x.size)
-            return {
-                "sum": hold * fine,
-                "outer": hold * barycentric(x, f_out, w),
-                "interp": fac * np.abs(barycentric(x, g, w)),
-                "estimate": fac * estimate,
-                "counts": _counts(w, ks, ws, top),
-                "nodes": m + 1,
-            }
+        g = (err / np.abs(W * t)).sum(axis=1) if errors else np.zeros(x.size)
+        return {"sum": r.sum(axis=1), "outer": (r * outer[None, :]).sum(axis=1), "g": g}
+
+    found = from_nodes(at, w, lambda key, _: FAR_RTOL * scale / fac if key == "sum" else None)
+    if found is None:
+        return None
+    fine, estimate, m = found
+    return {
+        "sum": hold * fine["sum"],
+        "outer": hold * fine["outer"],
+        "interp": fac * np.abs(fine["g"]),
+        "estimate": fac * estimate["sum"],
+        "counts": _counts(w, ks, ws, top),
+        "nodes": m + 1,
+    }
+
+
+def from_nodes(
+    evaluate: Callable[[NDArray], dict], w: NDArray, bound: Callable[[str, NDArray], Any]
+) -> tuple[dict, dict, int] | None:
+    """Smooth functions of ω interpolated to `w` from Chebyshev nodes of ``[w[0], w[-1]]``.
+
+    For ``m`` in :data:`FAR_NODES`: ``evaluate(x)`` gives the functions (a dict of
+    arrays) at the ``m + 1`` nodes ``x``; each is interpolated to `w`
+    (:func:`barycentric`) and its estimate is the difference from the interpolant on
+    every other node. The first ``m`` whose estimates are within ``bound(key,
+    interpolated)`` (an array, or None for a function not checked) for every key wins.
+
+    Returns
+    -------
+    tuple or None
+        The interpolated functions, their estimates (of the checked keys) and ``m``;
+        None when no node set meets the bounds.
+    """
+    for m in FAR_NODES:
+        x = chebyshev_nodes(m, w[0], w[-1])
+        fine, estimate, ok = {}, {}, True
+        for key, f in evaluate(x).items():
+            fine[key] = barycentric(x, f, w)
+            tol = bound(key, fine[key])
+            if tol is not None:
+                estimate[key] = np.abs(fine[key] - barycentric(x[::2], f[::2], w))
+                ok = ok and bool(np.all(estimate[key] <= tol))
+        if ok:
+            return fine, estimate, m
     return None
 
 

@@ -15,7 +15,7 @@ import scipy.special as sps
 from numpy.typing import ArrayLike, NDArray
 from scipy.signal import find_peaks, peak_widths
 
-from ._alias_far import FAR_NODES, FAR_RTOL, NEAR, barycentric, chebyshev_nodes
+from ._alias_far import FAR_NODES, FAR_RTOL, NEAR, from_nodes
 from ._json import jsonable
 from ._memo import shared_call
 from ._models import (
@@ -228,19 +228,13 @@ def _far_fold(args: tuple, nu: NDArray, ks: NDArray, sign: int, near: dict) -> d
     Chebyshev nodes of the base band when that meets its estimate (relative to the
     near terms' sums `near`, which dominate every total), else at every base point."""
     if nu.size > 4 * FAR_NODES[0]:
-        for m in FAR_NODES:
-            x = chebyshev_nodes(m, nu[0], nu[-1])
-            at_nodes, _ = _fold_terms(*args, x, ks, sign)
-            out, ok = {}, True
-            for key, f in at_nodes.items():
-                fine = barycentric(x, f, nu)
-                scale = np.abs(near[key[-1]]) + np.abs(fine)
-                ok = ok and bool(
-                    np.all(np.abs(fine - barycentric(x[::2], f[::2], nu)) <= FAR_RTOL * scale)
-                )
-                out[key] = fine
-            if ok:
-                return out
+        found = from_nodes(
+            lambda x: _fold_terms(*args, x, ks, sign)[0],
+            nu,
+            lambda key, fine: FAR_RTOL * (np.abs(near[key[-1]]) + np.abs(fine)),
+        )
+        if found is not None:
+            return found[0]
     return _fold_terms(*args, nu, ks, sign)[0]
 
 
