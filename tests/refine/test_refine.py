@@ -344,6 +344,8 @@ def test_an_exact_start_is_not_iterated(dc, dc_measured):
         np.asarray(res.system(np.exp(1j * w * T))).ravel(), target.siso, rtol=1e-9
     )
     assert res.loop_check.stable
+    # judged independently: the exact sampled-data loop of the true model
+    assert ho.evaluate(dc.plant, dc.reference, res.system).stable
     off = target.with_response(target.siso * 1.01)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
