@@ -209,8 +209,7 @@ def loop_plant(
     Inside :func:`hlddc_opt._memo.sharing` (a sampling sweep) the plant of the same
     inputs is computed once: the designs and the checks of one period share it.
     """
-    args = {"n": n, "aliasing": aliasing, "rtol": rtol, "feedthrough": feedthrough}
-    args["noise"] = noise
+    args = {"n": n, "aliasing": aliasing, "rtol": rtol, "feedthrough": feedthrough, "noise": noise}
     pd, reasons, err = shared_call(
         _loop_plant, data, sampling_time, errors=bool(full_output), **args
     )
