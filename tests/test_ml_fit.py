@@ -104,3 +104,47 @@ def test_adaptive_fit_keeps_the_flexible_transmissions_order_in_noise(sigma, see
     assert fit.order == 4
     err = np.sqrt(np.mean(exact.relative_error(fit.system) ** 2))
     assert err < bound
+
+
+def test_white_tells_noise_from_a_missed_mode():
+    # the order scan's whiteness test (issue 21): the fit of the true structure leaves
+    # white noise; a fit that misses the second mode leaves a residual with structure
+    from hlddc_opt.adaptive import _white
+
+    x = 1j * np.linspace(0.1, 10, 800)
+    h = _two_modes(x) * _noise(x.size, 0.02, 3)
+    w = 1 / np.abs(h)
+    true_poles = np.array([-1.0, -0.2 + 3j, -0.2 - 3j, -0.3 + 2j, -0.3 - 2j])
+    assert _white(fit_residues(x, h, w, true_poles), x, h, w)
+    assert not _white(fit_residues(x, h, w, true_poles[:3]), x, h, w)
+
+
+@pytest.mark.parametrize(
+    ("name", "sigma", "seed"), [("flexible_transmission", 0.02, 1), ("dc_motor", 0.05, 7)]
+)
+def test_the_scan_after_a_white_fit_gives_the_same_fit(monkeypatch, name, sigma, seed):
+    # after a fit whose residual is white the scan skips the polish of higher orders
+    # (cost); the fit chosen is the one of the scan that polishes every order
+    import hlddc_opt.adaptive as adaptive
+
+    exact = getattr(ho.examples, name)().measured_data(600)
+    data = exact.with_response(exact.siso * _noise(exact.nfreq, sigma, seed))
+    calls = []
+    real_varpro = adaptive.varpro_fit
+
+    def counted(*args, **kwargs):
+        calls.append(1)
+        return real_varpro(*args, **kwargs)
+
+    monkeypatch.setattr(adaptive, "varpro_fit", counted)
+    fast = adaptive_fit(data)
+    n_fast = len(calls)
+    monkeypatch.setattr(adaptive, "WHITE_SIGMAS", 0.0)  # never white: every order polished
+    calls.clear()
+    full = adaptive_fit(data)
+    assert len(calls) > n_fast  # the fast scan did skip some polish
+    assert fast.order == full.order
+    np.testing.assert_allclose(
+        np.sort_complex(ct.poles(fast.system)), np.sort_complex(ct.poles(full.system)), rtol=1e-9
+    )
+    assert np.min(full.residuals) <= np.min(fast.residuals) <= 1.01 * np.min(full.residuals)
