@@ -57,8 +57,10 @@ ACCEPTED = ("optimal", "optimal_inaccurate")
 TOLERANCES = {"tol_gap_abs": 1e-12, "tol_gap_rel": 1e-10}
 #: lazy blocks: every LAZY_STRIDE-th cone (and as many of the tightest) in the first
 #: solve, a violation beyond LAZY_TOL adds the cone, at most LAZY_ROUNDS solves before
-#: every cone is imposed
-LAZY_STRIDE = 8
+#: every cone is imposed. Measured (Clarabel's time in one design, the same number of
+#: solves): the flexible transmission's default design 131 ms with 8, 63 ms with 16; the
+#: robust design of benchmarks/robust.py 552 and 502 ms; 24 saves no more
+LAZY_STRIDE = 16
 LAZY_TOL = 1e-9
 LAZY_ROUNDS = 8
 
