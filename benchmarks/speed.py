@@ -23,9 +23,12 @@ alone) with the largest relative difference, and whether the guarantees agree (t
 design's ``loop_check.stable``, the keys of ``refinement.guarantees``; the sweep's
 ``ok``, ``stable`` and ``loop_check_stable`` per row). Checks (exit code 1 when one
 fails): each design at most 0.25× the base's time, the sweep and the noisy study at most
-0.3×, every ISE within 1 %, the guarantees unchanged. Also checked in this tree alone:
-the fast denoising decision on exact data equals the full one, and no noisy data set
-takes the fast path.
+0.3×, every ISE within 1 %, the guarantees unchanged. A row whose ISE differs by more
+than 1 % is run once more on the base with this tree's Clarabel gap tolerances
+(:data:`TIGHT_GAP`; the base used Clarabel's defaults through cvxpy), untimed, and
+compared again: a design that the base's solver stopping point decided. Also checked
+in this tree alone: the fast denoising decision on exact data equals the full one, and
+no noisy data set takes the fast path.
 
 Usage: ``python benchmarks/speed.py [--base REV] [--repeat N] [--rows a,b] [--where]``
 (``--where``: each single design of both trees once more under cProfile, its steps'
@@ -68,6 +71,11 @@ SWEEP_PERIODS = np.round(np.linspace(0.1, 1.2, 12), 4)
 NOISE, DRAWS, NOISY_POINTS = 0.02, 10, 1000
 ISE_RTOL = 0.01
 MARK = "@@speed@@"
+#: Clarabel's gap tolerances of this tree (hlddc_opt/refine/conic.py TOLERANCES; its
+#: defaults, 1e-8, in the base): a row whose ISE differs by more than ISE_RTOL is run
+#: once more on the base with these (HLDDC_SPEED_TIGHT_GAP=1), untimed, to tell a changed
+#: design from a base design that its solver's stopping point decided
+TIGHT_GAP = {"tol_gap_abs": 1e-12, "tol_gap_rel": 1e-10}
 THREADS = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
@@ -105,11 +113,27 @@ def _warm_up(ho) -> None:
         ho.design(data, ex.reference, ex.sampling_time, order=2, method=method)
 
 
+def _tight_gap() -> None:
+    """Give the base's cvxpy solves with Clarabel the gap tolerances :data:`TIGHT_GAP`."""
+    import cvxpy as cp
+
+    solve = cp.Problem.solve
+
+    def tight(self, *args, **kwargs):
+        if kwargs.get("solver") == cp.CLARABEL:
+            kwargs = {**TIGHT_GAP, **kwargs}
+        return solve(self, *args, **kwargs)
+
+    cp.Problem.solve = tight
+
+
 def worker(name: str) -> dict:
     """Run workload `name` with the hlddc_opt on ``sys.path``; its time and results."""
     import hlddc_opt as ho
 
     warnings.simplefilter("ignore")
+    if os.environ.get("HLDDC_SPEED_TIGHT_GAP") == "1":
+        _tight_gap()
     # both trees take `order` by keyword (the base also positionally: recorded)
     positional = inspect.signature(ho.design).parameters["order"].kind.name
     _warm_up(ho)
@@ -154,8 +178,9 @@ def worker(name: str) -> dict:
 
 
 # ------------------------------------------------------------------ the driver
-def run_tree(tree: Path, name: str) -> dict:
+def run_tree(tree: Path, name: str, tight_gap: bool = False) -> dict:
     env = {**os.environ, **THREADS, "PYTHONPATH": str(tree)}
+    env["HLDDC_SPEED_TIGHT_GAP"] = "1" if tight_gap else "0"
     out = subprocess.run(
         [sys.executable, str(Path(__file__).resolve()), "--worker", name],
         capture_output=True, text=True, env=env, cwd=tempfile.gettempdir(),
@@ -218,6 +243,12 @@ def measure(base_tree: Path, names: list[str], repeat: int) -> list[dict]:
         # the trees are deterministic: every run of a tree gives the same designs
         steady = all(compare_entries(runs[t][0]["entries"], r["entries"])["ise_rel"] == 0
                      for t in runs for r in runs[t])  # fmt: skip
+        if cmp["ise_rel"] > ISE_RTOL:  # the base with this tree's solver tolerances
+            tight = run_tree(base_tree, name, tight_gap=True)
+            t_cmp = compare_entries(tight["entries"], runs["new"][0]["entries"])
+            moved = compare_entries(runs["base"][0]["entries"], tight["entries"])["ise_rel"]
+            cmp["tight_gap"] = {"ise_rel": t_cmp["ise_rel"], "ise_worst": t_cmp["ise_worst"],
+                                "against_base": moved}  # fmt: skip
         kind, limit = ROWS[name]
         rows.append({
             "name": name, "kind": kind, "limit": limit, "base_s": tb, "new_s": tn,
@@ -382,6 +413,10 @@ def main(argv: list[str] | None = None) -> int:
         out = profile(job.split(":", 1)[1]) if job.startswith("profile:") else worker(job)
         print(MARK + json.dumps(out), flush=True)
         return 0
+    from hlddc_opt.refine.conic import TOLERANCES
+
+    if TOLERANCES != TIGHT_GAP:
+        raise SystemExit(f"TIGHT_GAP {TIGHT_GAP} is not this tree's TOLERANCES {TOLERANCES}")
     names = [x for x in args.rows.split(",") if x]
     unknown = set(names) - set(ROWS)
     if unknown:
@@ -419,6 +454,12 @@ def main(argv: list[str] | None = None) -> int:
         if w and r["ise_rel"] > 0:
             print(f"  largest ISE difference, {r['name']}: {w['entry']}: "
                   f"{w['base']:.6g} -> {w['new']:.6g}")  # fmt: skip
+        tg = r.get("tight_gap")
+        if tg:
+            w = tg["ise_worst"] or {"entry": "-", "base": math.nan, "new": math.nan}
+            print(f"  {r['name']} against the base with Clarabel's gap {TIGHT_GAP}: largest "
+                  f"ISE difference {tg['ise_rel']:.1e} ({w['entry']}: {w['base']:.6g} -> "
+                  f"{w['new']:.6g}); the base moved {tg['against_base']:.1e}")  # fmt: skip
         for line in r.get("status_differ", []):
             print(f"  status text, {r['name']}: {line}")
     n_exact = len(dn["exact"])
@@ -451,6 +492,10 @@ def main(argv: list[str] | None = None) -> int:
                        r["ratio"] <= r["limit"], f"{r['ratio']:.2f}x"))  # fmt: skip
         checks.append((f"{r['name']}: every ISE within {ISE_RTOL:.0%} of the base's",
                        r["ise_rel"] <= ISE_RTOL, f"max {r['ise_rel']:.1e}"))  # fmt: skip
+        if "tight_gap" in r:
+            checks.append((f"{r['name']}: every ISE within {ISE_RTOL:.0%} of the base's run "
+                           "with this tree's Clarabel gap tolerances", r["tight_gap"]["ise_rel"]
+                           <= ISE_RTOL, f"max {r['tight_gap']['ise_rel']:.1e}"))  # fmt: skip
         checks.append((f"{r['name']}: the guarantees unchanged", not r["guarantees_differ"],
                        ", ".join(r["guarantees_differ"][:4]) or "same"))  # fmt: skip
         checks.append((f"{r['name']}: each tree repeats its designs", r["repeatable"],
