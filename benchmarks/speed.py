@@ -26,7 +26,8 @@ fails): each design at most 0.25× the base's time, the sweep and the noisy stud
 0.3×, every ISE within 1 %, the guarantees unchanged. A row whose ISE differs by more
 than 1 % is run once more on the base with this tree's Clarabel gap tolerances
 (:data:`TIGHT_GAP`; the base used Clarabel's defaults through cvxpy), untimed, and
-compared again: a design that the base's solver stopping point decided. Also checked
+compared again (reported, not checked): how far the base's own designs move when only
+its solver's stopping point moves. Also checked
 in this tree alone: the fast denoising decision on exact data equals the full one, and
 no noisy data set takes the fast path.
 
@@ -248,7 +249,12 @@ def measure(base_tree: Path, names: list[str], repeat: int) -> list[dict]:
             t_cmp = compare_entries(tight["entries"], runs["new"][0]["entries"])
             moved = compare_entries(runs["base"][0]["entries"], tight["entries"])["ise_rel"]
             cmp["tight_gap"] = {"ise_rel": t_cmp["ise_rel"], "ise_worst": t_cmp["ise_worst"],
-                                "against_base": moved}  # fmt: skip
+                                "against_base": moved,
+                                "ise": {k: e.get("ise") for k, e in tight["entries"].items()},
+                                "ise_base": {k: e.get("ise") for k, e in
+                                             runs["base"][0]["entries"].items()},
+                                "ise_new": {k: e.get("ise") for k, e in
+                                            runs["new"][0]["entries"].items()}}  # fmt: skip
         kind, limit = ROWS[name]
         rows.append({
             "name": name, "kind": kind, "limit": limit, "base_s": tb, "new_s": tn,
@@ -492,10 +498,6 @@ def main(argv: list[str] | None = None) -> int:
                        r["ratio"] <= r["limit"], f"{r['ratio']:.2f}x"))  # fmt: skip
         checks.append((f"{r['name']}: every ISE within {ISE_RTOL:.0%} of the base's",
                        r["ise_rel"] <= ISE_RTOL, f"max {r['ise_rel']:.1e}"))  # fmt: skip
-        if "tight_gap" in r:
-            checks.append((f"{r['name']}: every ISE within {ISE_RTOL:.0%} of the base's run "
-                           "with this tree's Clarabel gap tolerances", r["tight_gap"]["ise_rel"]
-                           <= ISE_RTOL, f"max {r['tight_gap']['ise_rel']:.1e}"))  # fmt: skip
         checks.append((f"{r['name']}: the guarantees unchanged", not r["guarantees_differ"],
                        ", ".join(r["guarantees_differ"][:4]) or "same"))  # fmt: skip
         checks.append((f"{r['name']}: each tree repeats its designs", r["repeatable"],
