@@ -83,8 +83,16 @@ class _Block:
     @cached_property
     def neg_sparse(self) -> sps.csr_matrix:
         """``−G`` as a sparse matrix (zeros dropped), made once for every solve of the
-        block (the lazy rounds select its rows)."""
+        block that imposes all of its cones."""
         return sps.csr_matrix(-self.G)
+
+    def neg_rows(self, rows: NDArray) -> sps.csr_matrix:
+        """``−G[rows]`` as a sparse matrix: the dense rows taken first (a lazy solve
+        imposes a sixteenth of them; the sparse matrix of every row cost more than the
+        solve itself on the sweep's DC motor designs)."""
+        if rows.size == self.G.shape[0]:
+            return self.neg_sparse
+        return sps.csr_matrix(-self.G[rows])
 
     def rows(self, on: NDArray) -> NDArray:
         """Indices of the rows of the cones `on`."""
@@ -228,7 +236,7 @@ class ConicProgram:
         gs, hs, cones = [], [], []
         for blk, on in zip(self._blocks, active, strict=True):
             rows = blk.rows(on)
-            gs.append(blk.neg_sparse if rows.size == blk.G.shape[0] else blk.neg_sparse[rows])
+            gs.append(blk.neg_rows(rows))
             hs.append(blk.h[rows])
             cones += blk.cones(int(np.sum(on)))
         A = sps.vstack(gs, format="csc") if gs else sps.csc_matrix((0, self.n))
