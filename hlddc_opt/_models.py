@@ -6,6 +6,7 @@ from typing import Any
 
 import control as ct
 import numpy as np
+import scipy.linalg as spla
 from numpy.typing import ArrayLike, NDArray
 
 from .realization import state_space_response
@@ -19,6 +20,7 @@ __all__ = [
     "discrete_response",
     "evaluate_model",
     "is_static",
+    "model_zeros",
     "ss_matrices",
     "to_transfer_function",
 ]
@@ -83,6 +85,29 @@ def check_discrete_model(sys: Any, name: str) -> ct.LTI:
     if sys.dt is True or sys.dt is None:
         raise ValueError(f"`{name}` must have a numeric sampling time, got dt={sys.dt}.")
     return sys
+
+
+def model_zeros(sys: ct.LTI) -> NDArray[np.complex128]:
+    """The finite transmission zeros of a square model, as :func:`control.zeros` gives
+    them without Slycot.
+
+    For a state space, the finite generalised eigenvalues of ``[[A, B], [C, D]]`` and
+    ``[[I, 0], [0, 0]]`` (python-control's own fallback, the same LAPACK call): without
+    Slycot installed python-control tries to import it at every call, which cost ten
+    times the eigenvalues (measured: 0.4 ms per call, 760 calls in a sampling sweep).
+    A transfer function goes to :func:`control.zeros`.
+    """
+    if not isinstance(sys, ct.StateSpace) or sys.ninputs != sys.noutputs:
+        return np.atleast_1d(ct.zeros(sys)).astype(complex)
+    a, b, c, d = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
+    n = a.shape[0]
+    if n == 0:
+        return np.zeros(0, dtype=complex)
+    pencil = np.block([[a, b], [c, d]])
+    m = np.zeros_like(pencil)
+    m[:n, :n] = np.eye(n)
+    z = spla.eigvals(pencil, m, overwrite_a=True)
+    return z[np.isfinite(z)].astype(complex)
 
 
 def ss_matrices(sys: ct.LTI) -> tuple[NDArray, NDArray, NDArray, NDArray]:

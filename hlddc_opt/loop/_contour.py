@@ -14,6 +14,9 @@ uses them. Private.
 
 from __future__ import annotations
 
+import threading
+from collections import OrderedDict
+
 import control as ct
 import numpy as np
 from numpy.typing import NDArray
@@ -24,6 +27,10 @@ from ..data import FrequencyData
 
 #: points per decade of the contour below the data
 LOW_BAND_DENSITY = 40
+#: contours kept for the latest plants (:func:`contour_for`)
+CONTOUR_CACHE = 8
+_CONTOURS: OrderedDict = OrderedDict()
+_CONTOURS_LOCK = threading.Lock()
 
 
 # ------------------------------------------------------------------ the contour
@@ -140,6 +147,37 @@ class _Contour:
             e = np.interp(omega, pd.omega, self.error)
             err[~below] = e[~below]
         return out, err
+
+
+def contour_for(
+    pd: FrequencyData, t: float, error: NDArray | None, order: int | None = None
+) -> _Contour:
+    """The :class:`_Contour` of these inputs, made once for the latest
+    :data:`CONTOUR_CACHE` plants: a refinement checks every iterate on the same plant
+    (its asymptote fit and splines do not depend on the controller).
+
+    The plant's arrays are read-only (:class:`~hlddc_opt.FrequencyData`) and the entry
+    holds the plant itself, so a hit is the same plant; `error` is compared by value.
+    """
+    key = (id(pd), float(t), None if order is None else int(order))
+    with _CONTOURS_LOCK:
+        hit = _CONTOURS.get(key)
+        if hit is not None and hit[0] is pd and _same_error(hit[1], error):
+            _CONTOURS.move_to_end(key)
+            return hit[2]
+    contour = _Contour(pd, t, error, order)
+    kept = None if error is None else np.array(error, dtype=float)
+    with _CONTOURS_LOCK:
+        _CONTOURS[key] = (pd, kept, contour)
+        while len(_CONTOURS) > CONTOUR_CACHE:
+            _CONTOURS.popitem(last=False)
+    return contour
+
+
+def _same_error(a: NDArray | None, b: NDArray | None) -> bool:
+    if a is None or b is None:
+        return a is None and b is None
+    return a.shape == np.shape(b) and bool(np.array_equal(a, b))
 
 
 def _loop_values(

@@ -15,10 +15,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._json import jsonable
-from .._models import check_discrete_model
+from .._models import check_discrete_model, model_zeros
 from ..data import FrequencyData, as_frequency_data
 from ..ideal import check_square
-from ._contour import _Contour, _contour_grid, _loop_values, _near_circle, _vanishes
+from ._contour import _Contour, _contour_grid, _loop_values, _near_circle, _vanishes, contour_for
 
 __all__ = ["DATA_DECAY", "LoopCheck", "marginal_distance", "nyquist_check"]
 
@@ -289,7 +289,7 @@ def nyquist_check(
     if ctl.n_circle > ctl.at_one + ctl.at_minus_one:
         reasons.append("controller poles on the unit circle away from z = ±1")
     order = int(plant_integrators) - int(plant_zeros) if siso else None
-    contour = _Contour(pd, T, error, order)
+    contour = contour_for(pd, T, error, order)
     cancellations = _cancellations(contour, ctl, plant_integrators, plant_zeros)
     net_one = ctl.at_one + int(plant_integrators) - int(plant_zeros) - ctl.zeros_one
     low_from = _contour_start(ctl, float(w[0]), T)
@@ -398,7 +398,7 @@ class _CircleFeatures:
 
     def __init__(self, controller: ct.LTI, circle_tol: float, siso: bool) -> None:
         poles = np.atleast_1d(ct.poles(controller)).astype(complex)
-        zeros = np.atleast_1d(ct.zeros(controller)).astype(complex) if siso else np.zeros(0)
+        zeros = model_zeros(controller) if siso else np.zeros(0, dtype=complex)
         zeros = zeros[np.isfinite(zeros)]
         on_circle = np.abs(np.abs(poles) - 1.0) <= circle_tol
         self.poles, self.zeros, self.on_circle, self.tol = poles, zeros, on_circle, circle_tol
