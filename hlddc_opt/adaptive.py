@@ -321,12 +321,19 @@ def _white(fit: RationalFit, x: NDArray, h: NDArray, w: NDArray) -> bool:
     same, to the last bit, and the denoising 2.5 times faster.
     """
     r = w * (fit(x) - h)
+    n = 2 * (r.size - 1)
+    if n < 8 or not np.any(r):
+        return False
+    return abs(lag1_correlation(r)) < WHITE_SIGMAS / np.sqrt(n)
+
+
+def lag1_correlation(r: NDArray[np.complex128]) -> float:
+    """Lag-1 correlation of a residual sequence (real and imaginary parts pooled)."""
+    x = np.concatenate([r.real, r.imag])
     a = np.concatenate([r.real[:-1], r.imag[:-1]])
     b = np.concatenate([r.real[1:], r.imag[1:]])
     den = float(np.sqrt(np.sum(a * a) * np.sum(b * b)))
-    if den == 0.0 or a.size < 8:
-        return False
-    return abs(float(np.sum(a * b)) / den) < WHITE_SIGMAS / np.sqrt(a.size)
+    return float(np.sum(a * b) / den) if den > 0 and x.size > 2 else 0.0
 
 
 def _smallest_term(fit: RationalFit, x: NDArray, w: NDArray) -> tuple[float, NDArray]:

@@ -32,9 +32,8 @@ from dataclasses import dataclass, field
 
 import control as ct
 import numpy as np
-from numpy.typing import NDArray
 
-from .adaptive import AdaptiveFit, adaptive_fit, exact_fit
+from .adaptive import AdaptiveFit, adaptive_fit, exact_fit, lag1_correlation
 from .data import FrequencyData, as_frequency_data
 from .ideal import unstable_plant_poles
 
@@ -86,15 +85,6 @@ class DenoiseReport:
             "order": self.order,
             "reason": self.reason,
         }
-
-
-def _lag1(r: NDArray[np.complex128]) -> float:
-    """Lag-1 correlation of a residual sequence (real and imaginary parts pooled)."""
-    x = np.concatenate([r.real, r.imag])
-    a = np.concatenate([r.real[:-1], r.imag[:-1]])
-    b = np.concatenate([r.real[1:], r.imag[1:]])
-    den = float(np.sqrt(np.sum(a * a) * np.sum(b * b)))
-    return float(np.sum(a * b) / den) if den > 0 and x.size > 2 else 0.0
 
 
 def denoise(data: FrequencyData, *, force: bool = False) -> tuple[FrequencyData, DenoiseReport]:
@@ -167,7 +157,7 @@ def _residual(data: FrequencyData, fit: AdaptiveFit) -> tuple[float, float]:
     rel = data.relative_error(fit.system)
     h = data.siso
     resid = (data.evaluate(fit.system)[0, 0] - h) / np.maximum(np.abs(h), np.finfo(float).tiny)
-    return float(np.sqrt(np.mean(rel**2))), _lag1(resid)
+    return float(np.sqrt(np.mean(rel**2))), lag1_correlation(resid)
 
 
 def _full(data: FrequencyData, force: bool) -> tuple[FrequencyData, DenoiseReport]:
