@@ -84,8 +84,8 @@ SCAN_EVALUATIONS = 10
 #: noisy data: reweighting rounds with the fit's own magnitude
 IRLS_ROUNDS = 2
 #: noisy data: a residual is white when its lag-1 correlation is below this many of
-#: white noise's standard errors, ``1/√n`` for ``n`` real samples
-WHITE_SIGMAS = 4.0
+#: white noise's standard errors, ``1/√n`` for ``n`` real samples, and below WHITE_MAX
+WHITE_SIGMAS, WHITE_MAX = 4.0, 0.1
 
 
 @dataclass(frozen=True, eq=False)
@@ -255,6 +255,8 @@ def _candidates(
     rtol: float,
     discrete: bool,
     polish: bool,
+    stated: float | None = None,
+    settle: bool = True,
 ) -> list[RationalFit | None]:
     """Best least-squares fit of each order r = 1..r_max.
 
@@ -265,15 +267,16 @@ def _candidates(
     :data:`SCAN_EVALUATIONS` residuals per parameter): vector fitting alone stalls
     on noisy data, at every order (measured: flexible transmission, 10 % noise,
     χ = 0.36–0.55 at orders 1–8, hence a plateau at 0.36 and order 2; with the
-    minimisation χ = 0.099 at order 6). After a best fit whose residual is white
-    (:func:`_white`) only the pencil's start and its vector fit run (no spread start,
-    no minimisation). The scan stops at `rtol` or after :data:`PLATEAU` orders without
-    a gain of ``DELTA/2``.
+    minimisation χ = 0.099 at order 6). With `settle` (the order is to be chosen, not
+    given), after a best fit that settles the choice (:func:`_settled`: at or below the
+    `stated` noise level, or without one a white residual) only the pencil's start and
+    its vector fit run (no spread start, no minimisation). The scan stops at `rtol` or
+    after :data:`PLATEAU` orders without a gain of ``DELTA/2``.
     """
     out: list[RationalFit | None] = []
     best = np.inf
     since = 0
-    white = False  # the best fit's residual is white noise (no polish needed after it)
+    settled = False  # no later order can change the choice: no polish after it
     for r in range(1, r_max + 1):
         fits = []
         try:
@@ -285,7 +288,7 @@ def _candidates(
         if polish and (not fits or fits[0].chi > rtol):
             if poles is not None:
                 fits.append(vector_fit(x, h, w, poles, n_iter=4))
-            if not white:
+            if not settled:
                 fits.append(vector_fit(x, h, w, _spread_poles(x, r, discrete), n_iter=6))
                 start = min(fits, key=lambda f: f.chi)
                 fits.append(varpro_fit(x, h, w, start.poles, max_nfev=SCAN_EVALUATIONS * (r + 1)))
@@ -298,7 +301,7 @@ def _candidates(
         # a plateau: PLATEAU more orders without a gain of DELTA/2 on the best
         if fit.chi < best * (1 - DELTA / 2):
             best, since = fit.chi, 0
-            white = polish and _white(fit, x, h, w)
+            settled = polish and settle and _settled(fit, x, h, w, stated)
         else:
             since += 1
             if since >= PLATEAU:
@@ -306,25 +309,39 @@ def _candidates(
     return out
 
 
+def _settled(fit: RationalFit, x: NDArray, h: NDArray, w: NDArray, stated: float | None) -> bool:
+    """Whether the best fit so far settles the order scan: the orders after it can no
+    longer change the fit :func:`adaptive_fit` chooses, only ``σ̂``'s estimate.
+
+    With a `stated` noise level (a ``std``): the fit's ``χ`` is at or below it. Then
+    ``σ̂ = max(min χ, stated)`` is the stated level whatever the later orders give, and
+    the order chosen (the first within ``(1 + δ) σ̂``) is among the orders already
+    polished: exact. Without one: the fit's residual is white (:func:`_white`), so no
+    later order can gain ``DELTA/2`` on it (``2r + 1`` more parameters lower ``χ²`` of a
+    white residual by about ``(2r + 1)/n``, not by a quarter). Measured on the 200
+    noisy draws of the measured-data study (both examples, 0.5–10 % noise, 1000 points,
+    no std): every denoised response the same, to the last bit, and the denoising 2.5
+    times faster.
+    """
+    if stated is not None:
+        return fit.chi <= stated
+    return _white(fit, x, h, w)
+
+
 def _white(fit: RationalFit, x: NDArray, h: NDArray, w: NDArray) -> bool:
     """The weighted residual of `fit` along frequency is white: its lag-1 correlation
     (real and imaginary parts pooled, ``n`` samples) is below :data:`WHITE_SIGMAS`
-    ``/√n``.
+    ``/√n`` and below :data:`WHITE_MAX`.
 
-    Then the scan's later orders cannot gain ``DELTA/2`` on it: a white residual has no
-    structure left that ``2r + 1`` more parameters could fit (they lower ``χ²`` by
-    about ``(2r + 1)/n``, not by a quarter). Their polish (the vector fit from spread
-    poles and the variable-projection minimisation), which only refines ``σ̂`` by
-    0.1–0.5 %, is skipped; the vector fit from the pencil's poles still runs, so the
-    plateau is still confirmed. Measured on the 200 noisy draws of the measured-data
-    study (both examples, 0.5–10 % noise, 1000 points): every denoised response the
-    same, to the last bit, and the denoising 2.5 times faster.
+    The cap matters on few points: on 114 points of a delay plant's estimate (5 %
+    noise) an order-9 fit's residual had a lag-1 correlation of 0.25, under
+    ``4/√226 = 0.27``, and orders 10 and 11 still lowered ``χ`` by a fifth.
     """
     r = w * (fit(x) - h)
     n = 2 * (r.size - 1)
     if n < 8 or not np.any(r):
         return False
-    return abs(lag1_correlation(r)) < WHITE_SIGMAS / np.sqrt(n)
+    return abs(lag1_correlation(r)) < min(WHITE_SIGMAS / np.sqrt(n), WHITE_MAX)
 
 
 def lag1_correlation(r: NDArray[np.complex128]) -> float:
@@ -499,13 +516,17 @@ def adaptive_fit(
     # vector-fitting polish only for noisy data: on exact data the pencil's poles are
     # already accurate, and the polish would cost 5-10x the whole fit (measured, N = 4000)
     polish = history[-1][4] > EXACT_LEVEL or std_arr is not None
-    fits = _candidates(lw, x[val], h[val], w[val], r_cap, tol, rtol, target.isdiscrete, polish)
+    stated = None if std_arr is None else float(np.sqrt(np.mean(std_arr**2)))
+    fits = _candidates(
+        lw, x[val], h[val], w[val], r_cap, tol, rtol, target.isdiscrete, polish,
+        stated=stated, settle=order is None,
+    )  # fmt: skip
     chi = np.array([np.inf if f is None else f.chi for f in fits])
     if not np.any(np.isfinite(chi)):
         raise ValueError("no rational fit of these data could be formed.")
     sigma, source = float(np.min(chi)), "estimated"
-    if std_arr is not None:
-        sigma, source = max(sigma, float(np.sqrt(np.mean(std_arr**2)))), "given"
+    if stated is not None:
+        sigma, source = max(sigma, stated), "given"
     level = max((1 + DELTA) * sigma, rtol)
     if order is None:
         r = int(np.flatnonzero(chi <= level)[0]) + 1

@@ -148,3 +148,25 @@ def test_the_scan_after_a_white_fit_gives_the_same_fit(monkeypatch, name, sigma,
         np.sort_complex(ct.poles(fast.system)), np.sort_complex(ct.poles(full.system)), rtol=1e-9
     )
     assert np.min(full.residuals) <= np.min(fast.residuals) <= 1.01 * np.min(full.residuals)
+
+
+def test_the_scan_with_a_stated_std_or_a_given_order_gives_the_same_fit(monkeypatch):
+    # with a std the scan settles only at the stated level (then exact); with an order
+    # given it never settles: both as the scan that polishes every order
+    import hlddc_opt.adaptive as adaptive
+
+    exact = ho.examples.flexible_transmission().measured_data(400)
+    std = np.full(exact.nfreq, 0.02)
+    noisy = exact.siso * _noise(exact.nfreq, 0.02, 11)
+    data = exact.with_response(noisy, std=std)
+    fast_std = adaptive_fit(data)
+    fast_order = adaptive_fit(exact.with_response(noisy), order=6)
+    monkeypatch.setattr(adaptive, "_settled", lambda *args: False)
+    full_std = adaptive_fit(data)
+    full_order = adaptive_fit(exact.with_response(noisy), order=6)
+    for fast, full in ((fast_std, full_std), (fast_order, full_order)):
+        assert fast.order == full.order
+        np.testing.assert_array_equal(
+            np.sort_complex(ct.poles(fast.system)), np.sort_complex(ct.poles(full.system))
+        )
+    assert fast_std.noise_level == full_std.noise_level  # the stated level
