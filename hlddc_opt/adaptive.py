@@ -56,6 +56,7 @@ from dataclasses import dataclass, field
 import control as ct
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.stats import chi2
 
 from ._models import check_positive_int
 from .data import FrequencyData, as_frequency_data
@@ -83,9 +84,11 @@ ORDER_BACKOFF = 3
 SCAN_EVALUATIONS = 10
 #: noisy data: reweighting rounds with the fit's own magnitude
 IRLS_ROUNDS = 2
-#: noisy data: a residual is white when its lag-1 correlation is below this many of
-#: white noise's standard errors, ``1/√n`` for ``n`` real samples, and below WHITE_MAX
-WHITE_SIGMAS, WHITE_MAX = 4.0, 0.1
+#: noisy data: a residual is white when the Ljung–Box statistic of its first
+#: WHITE_LAGS lags is below the χ² quantile of WHITE_LEVEL and its lag-1 correlation
+#: below four standard errors and WHITE_LAG1; the test is trusted from WHITE_POINTS
+#: validation points up (:func:`_white`)
+WHITE_LAGS, WHITE_LEVEL, WHITE_LAG1, WHITE_POINTS = 20, 1e-3, 0.1, 500
 
 
 @dataclass(frozen=True, eq=False)
@@ -329,19 +332,39 @@ def _settled(fit: RationalFit, x: NDArray, h: NDArray, w: NDArray, stated: float
 
 
 def _white(fit: RationalFit, x: NDArray, h: NDArray, w: NDArray) -> bool:
-    """The weighted residual of `fit` along frequency is white: its lag-1 correlation
-    (real and imaginary parts pooled, ``n`` samples) is below :data:`WHITE_SIGMAS`
-    ``/√n`` and below :data:`WHITE_MAX`.
+    """The weighted residual of `fit` along frequency is white noise, on at least
+    :data:`WHITE_POINTS` points: the Ljung–Box statistic ``Q = n(n + 2) Σ_{k ≤ m}
+    ρ_k²/(n − k)`` of the first ``m =`` :data:`WHITE_LAGS` lags (real and imaginary
+    parts pooled, ``n`` samples) below the ``χ²(m)`` quantile of :data:`WHITE_LEVEL`,
+    and the lag-1 correlation below ``4/√n`` and :data:`WHITE_LAG1`.
 
-    The cap matters on few points: on 114 points of a delay plant's estimate (5 %
-    noise) an order-9 fit's residual had a lag-1 correlation of 0.25, under
-    ``4/√226 = 0.27``, and orders 10 and 11 still lowered ``χ`` by a fifth.
+    Several lags, and many points, because the test must see the structure a higher
+    order would still fit. Measured on the 114-point estimates of
+    ``benchmarks/experiment.py`` (no std): the lag-1 test alone passed a delay plant's
+    order-9 residual (lag 1: 0.25, orders 10 and 11 lowered ``χ`` by a fifth), and the
+    combined test a flexible transmission's order-4 residual whose resonance spans
+    two or three points (5 of 16 estimates then denoised at order 4 instead of 6). On
+    the 1000-point sets of the measured-data study every denoised response is the one
+    of the scan that polishes every order.
     """
-    r = w * (fit(x) - h)
-    n = 2 * (r.size - 1)
-    if n < 8 or not np.any(r):
+    if x.size < WHITE_POINTS:
         return False
-    return abs(lag1_correlation(r)) < min(WHITE_SIGMAS / np.sqrt(n), WHITE_MAX)
+    r = w * (fit(x) - h)
+    m = WHITE_LAGS
+    if not np.any(r):
+        return False
+    # the lags of the real and of the imaginary sequence, pooled
+    re, im = r.real - np.mean(r.real), r.imag - np.mean(r.imag)
+    den = float(np.dot(re, re) + np.dot(im, im))
+    if den == 0.0:
+        return False
+    rho = np.array(
+        [(np.dot(re[:-k], re[k:]) + np.dot(im[:-k], im[k:])) / den for k in range(1, m + 1)]
+    )
+    size = 2 * r.size
+    q = size * (size + 2) * float(np.sum(rho**2 / (size - np.arange(1, m + 1))))
+    lag1 = abs(float(rho[0]))
+    return q < float(chi2.isf(WHITE_LEVEL, m)) and lag1 < min(4.0 / np.sqrt(size), WHITE_LAG1)
 
 
 def lag1_correlation(r: NDArray[np.complex128]) -> float:

@@ -139,7 +139,7 @@ def test_the_scan_after_a_white_fit_gives_the_same_fit(monkeypatch, name, sigma,
     monkeypatch.setattr(adaptive, "varpro_fit", counted)
     fast = adaptive_fit(data)
     n_fast = len(calls)
-    monkeypatch.setattr(adaptive, "WHITE_SIGMAS", 0.0)  # never white: every order polished
+    monkeypatch.setattr(adaptive, "_white", lambda *args: False)  # every order polished
     calls.clear()
     full = adaptive_fit(data)
     assert len(calls) > n_fast  # the fast scan did skip some polish
