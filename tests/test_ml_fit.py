@@ -117,6 +117,11 @@ def test_white_tells_noise_from_a_missed_mode():
     true_poles = np.array([-1.0, -0.2 + 3j, -0.2 - 3j, -0.3 + 2j, -0.3 - 2j])
     assert _white(fit_residues(x, h, w, true_poles), x, h, w)
     assert not _white(fit_residues(x, h, w, true_poles[:3]), x, h, w)
+    # on few points the test cannot see a resonance that spans two or three of them:
+    # it is not trusted there
+    few = slice(None, None, 8)
+    fit = fit_residues(x[few], h[few], w[few], true_poles)
+    assert not _white(fit, x[few], h[few], w[few])
 
 
 @pytest.mark.parametrize(
