@@ -30,10 +30,11 @@ fit here keeps the Loewner framework and changes three things:
    optimum at the true order (then a higher order passes the discrepancy test), and
    weights from the noisy magnitudes bias the fit. So, on noisy data, the chosen fit
    is minimised over its poles (:func:`hlddc_opt.vectfit.varpro_fit`) with weights
-   from the fit's own magnitude, renewed from each result (iteratively reweighted least squares,
-   :data:`IRLS_ROUNDS`); then its smallest terms are dropped one by one, the rest
-   minimised again, while the BIC ``2M ln χ² + (2r + 1) ln 2M`` falls (``M``
-   validation points; at most :data:`ORDER_BACKOFF` terms).
+   from the fit's own magnitude, renewed from each result (iteratively reweighted
+   least squares, :data:`hlddc_opt._noisy_fit.IRLS_ROUNDS`); then its smallest terms
+   are dropped one by one, the rest minimised again, while the BIC
+   ``2M ln χ² + (2r + 1) ln 2M`` falls (``M`` validation points; at most
+   :data:`ORDER_BACKOFF` terms).
 
 Weights: the error is relative, ``w_i = 1/|h_i|``; with a per-frequency relative
 ``std`` it is ``w_i = 1/(|h_i| s_i)``, ``s_i`` the std relative to its RMS, which is
@@ -56,13 +57,14 @@ from dataclasses import dataclass, field
 import control as ct
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.stats import chi2
 
 from ._models import check_positive_int
+from ._noisy_fit import cleanup, magnitude_weights, maximum_likelihood
+from ._whiteness import is_white
 from .data import FrequencyData, as_frequency_data
 from .interpolation import DEFAULT_TOL, Loewner, LoewnerFit
 from .realization import state_space_response
-from .vectfit import RationalFit, _split_poles, fit_residues, varpro_fit, vector_fit
+from .vectfit import RationalFit, fit_residues, varpro_fit, vector_fit
 
 __all__ = ["AdaptiveFit", "adaptive_fit", "exact_fit", "loewner"]
 
@@ -82,13 +84,9 @@ MAX_VALIDATION = 4000
 ORDER_BACKOFF = 3
 #: noisy data: residual evaluations per parameter of the order scan's minimisation
 SCAN_EVALUATIONS = 10
-#: noisy data: reweighting rounds with the fit's own magnitude
-IRLS_ROUNDS = 2
-#: noisy data: a residual is white when the Ljung–Box statistic of its first
-#: WHITE_LAGS lags is below the χ² quantile of WHITE_LEVEL and its lag-1 correlation
-#: below four standard errors and WHITE_LAG1; the test is trusted from WHITE_POINTS
-#: validation points up (:func:`_white`)
-WHITE_LAGS, WHITE_LEVEL, WHITE_LAG1, WHITE_POINTS = 20, 1e-3, 0.1, 500
+#: noisy data: the whiteness test of a residual (:mod:`hlddc_opt._whiteness`) is
+#: trusted from this many validation points up (:func:`_white`)
+WHITE_POINTS = 500
 
 
 @dataclass(frozen=True, eq=False)
@@ -332,134 +330,19 @@ def _settled(fit: RationalFit, x: NDArray, h: NDArray, w: NDArray, stated: float
 
 
 def _white(fit: RationalFit, x: NDArray, h: NDArray, w: NDArray) -> bool:
-    """The weighted residual of `fit` along frequency is white noise, on at least
-    :data:`WHITE_POINTS` points: the Ljung–Box statistic ``Q = n(n + 2) Σ_{k ≤ m}
-    ρ_k²/(n − k)`` of the first ``m =`` :data:`WHITE_LAGS` lags (real and imaginary
-    parts pooled, ``n`` samples) below the ``χ²(m)`` quantile of :data:`WHITE_LEVEL`,
-    and the lag-1 correlation below ``4/√n`` and :data:`WHITE_LAG1`.
+    """The weighted residual of `fit` along frequency is white noise
+    (:func:`hlddc_opt._whiteness.is_white`), on at least :data:`WHITE_POINTS` points.
 
     Several lags, and many points, because the test must see the structure a higher
     order would still fit. Measured on the 114-point estimates of
     ``benchmarks/experiment.py`` (no std): the lag-1 test alone passed a delay plant's
     order-9 residual (lag 1: 0.25, orders 10 and 11 lowered ``χ`` by a fifth), and the
-    combined test a flexible transmission's order-4 residual whose resonance spans
+    Ljung–Box test a flexible transmission's order-4 residual whose resonance spans
     two or three points (5 of 16 estimates then denoised at order 4 instead of 6). On
     the 1000-point sets of the measured-data study every denoised response is the one
     of the scan that polishes every order.
     """
-    if x.size < WHITE_POINTS:
-        return False
-    r = w * (fit(x) - h)
-    m = WHITE_LAGS
-    if not np.any(r):
-        return False
-    # the lags of the real and of the imaginary sequence, pooled
-    re, im = r.real - np.mean(r.real), r.imag - np.mean(r.imag)
-    den = float(np.dot(re, re) + np.dot(im, im))
-    if den == 0.0:
-        return False
-    rho = np.array(
-        [(np.dot(re[:-k], re[k:]) + np.dot(im[:-k], im[k:])) / den for k in range(1, m + 1)]
-    )
-    size = 2 * r.size
-    q = size * (size + 2) * float(np.sum(rho**2 / (size - np.arange(1, m + 1))))
-    lag1 = abs(float(rho[0]))
-    return q < float(chi2.isf(WHITE_LEVEL, m)) and lag1 < min(4.0 / np.sqrt(size), WHITE_LAG1)
-
-
-def lag1_correlation(r: NDArray[np.complex128]) -> float:
-    """Lag-1 correlation of a residual sequence (real and imaginary parts pooled)."""
-    x = np.concatenate([r.real, r.imag])
-    a = np.concatenate([r.real[:-1], r.imag[:-1]])
-    b = np.concatenate([r.real[1:], r.imag[1:]])
-    den = float(np.sqrt(np.sum(a * a) * np.sum(b * b)))
-    return float(np.sum(a * b) / den) if den > 0 and x.size > 2 else 0.0
-
-
-def _smallest_term(fit: RationalFit, x: NDArray, w: NDArray) -> tuple[float, NDArray]:
-    """The pole (or pair) of least weighted contribution ``max_i w_i |β_k φ_k(x_i)|``:
-    its size and its poles."""
-    real, pairs = _split_poles(fit.poles)
-    beta = fit.c[0]
-    terms = [
-        (float(np.max(w * np.abs(beta[i] / (x - c)))), [complex(c)]) for i, c in enumerate(real)
-    ]
-    k = real.size
-    for p in pairs:
-        q = (x - p) * (x - np.conj(p))
-        v = beta[k] * 2 * (x - p.real) / q - beta[k + 1] * 2 * p.imag / q
-        terms.append((float(np.max(w * np.abs(v))), [p, np.conj(p)]))
-        k += 2
-    size, poles = min(terms, key=lambda t: t[0])
-    return size, np.array(poles, dtype=complex)
-
-
-def _without(poles: NDArray, drop: NDArray) -> NDArray[np.complex128]:
-    return np.array([p for p in poles if not np.any(np.abs(p - drop) < 1e-12)], dtype=complex)
-
-
-def _cleanup(
-    fit: RationalFit, x: NDArray, h: NDArray, w: NDArray, level: float
-) -> tuple[RationalFit, NDArray]:
-    """Remove poles whose weighted contribution stays below `level` everywhere.
-
-    A removal is kept only if the refitted residual stays within the discrepancy
-    level (``max(1.1 χ, level)``): a pole that matters is never dropped.
-    """
-    removed: list[complex] = []
-    while fit.poles.size:
-        size, drop = _smallest_term(fit, x, w)
-        if size >= level:
-            break
-        trial = fit_residues(x, h, w, _without(fit.poles, drop))
-        if trial.chi > max(1.1 * fit.chi, level):
-            break
-        removed += list(drop)
-        fit = trial
-    return fit, np.array(removed, dtype=complex)
-
-
-def _magnitude_weights(fit: RationalFit, x: NDArray, shape: NDArray) -> NDArray:
-    """Weights ``1/(|H(x)| s)`` from a fit's own magnitude."""
-    return 1.0 / (np.maximum(np.abs(fit(x)), np.finfo(float).tiny) * shape)
-
-
-def _bic(fit: RationalFit, m: int) -> float:
-    """BIC of a fit of order ``r`` on ``m`` complex points (``2r + 1`` parameters)."""
-    k = 2 * fit.poles.size + 1
-    return 2 * m * np.log(max(fit.chi, np.finfo(float).tiny) ** 2) + k * np.log(2 * m)
-
-
-def _maximum_likelihood(
-    x: NDArray, h: NDArray, w0: NDArray, shape: NDArray, chosen: RationalFit, backoff: int
-) -> RationalFit:
-    """Step 4 of the module docs.
-
-    The chosen fit is minimised over its poles with weights from its own magnitude;
-    then, up to `backoff` times, its smallest term is dropped and the rest minimised
-    again with the same weights, kept while the BIC falls (backward elimination); a
-    smaller winner is reweighted once more. `w0` are the data's own weights
-    (:func:`_weights`): a result whose residual in them exceeds the discrepancy
-    level of `chosen` (a reweighting from a poor fit) is not taken; `shape` is the
-    std's shape ``s_i`` (ones without a std).
-    """
-    best = chosen
-    for _ in range(IRLS_ROUNDS):
-        w = _magnitude_weights(best, x, shape)
-        best = varpro_fit(x, h, w, best.poles)
-    order = best.poles.size
-    for _ in range(backoff):
-        if best.poles.size <= 1:
-            break
-        trial = varpro_fit(x, h, w, _without(best.poles, _smallest_term(best, x, w)[1]))
-        if _bic(trial, x.size) >= _bic(best, x.size):
-            break
-        best = trial
-    if best.poles.size < order:
-        best = varpro_fit(x, h, _magnitude_weights(best, x, shape), best.poles)
-    if fit_residues(x, h, w0, best.poles).chi > (1 + DELTA) * chosen.chi:
-        return chosen
-    return best
+    return x.size >= WHITE_POINTS and is_white(w * (fit(x) - h))
 
 
 def _to_state_space(fit: RationalFit, target: FrequencyData, scale: float) -> ct.StateSpace:
@@ -559,12 +442,12 @@ def adaptive_fit(
                 f"`order` = {order} is larger than the data allow here (at most {len(fits)})."
             )
         r = order
-    chosen, removed = _cleanup(fits[r - 1], x[val], h[val], w[val], min(sigma, level))
+    chosen, removed = cleanup(fits[r - 1], x[val], h[val], w[val], min(sigma, level))
     if polish:
         backoff = 0 if order is not None else ORDER_BACKOFF
         shape = 1.0 / (w * np.maximum(np.abs(h), np.finfo(float).tiny))  # s_i, or ones
-        chosen = _maximum_likelihood(x[val], h[val], w[val], shape[val], chosen, backoff)
-        w = _magnitude_weights(chosen, x, shape)
+        chosen = maximum_likelihood(x[val], h[val], w[val], shape[val], chosen, backoff, DELTA)
+        w = magnitude_weights(chosen, x, shape)
     # the final residues use every data point (averaging the noise)
     chosen = fit_residues(x, h, w, chosen.poles)
     sys = _to_state_space(chosen, target, scale)

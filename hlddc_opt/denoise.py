@@ -33,7 +33,8 @@ from dataclasses import dataclass, field
 import control as ct
 import numpy as np
 
-from .adaptive import AdaptiveFit, adaptive_fit, exact_fit, lag1_correlation
+from ._whiteness import lag1_correlation
+from .adaptive import AdaptiveFit, adaptive_fit, exact_fit
 from .data import FrequencyData, as_frequency_data
 from .ideal import unstable_plant_poles
 

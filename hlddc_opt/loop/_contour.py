@@ -177,7 +177,7 @@ def contour_for(
 def _same_error(a: NDArray | None, b: NDArray | None) -> bool:
     if a is None or b is None:
         return a is None and b is None
-    return a.shape == np.shape(b) and bool(np.array_equal(a, b))
+    return bool(np.array_equal(a, b))
 
 
 def _loop_values(
