@@ -1,5 +1,11 @@
-"""IPOPT through CasADi: the options, the statuses and one solve, for both nonlinear
+"""IPOPT through CasADi: the options, the statuses and the solves, for both nonlinear
 models (:mod:`.nonlinear` for SISO and several plants, :mod:`.mimo_nonlinear`).
+
+A program whose data are parameters (:class:`ProgramData`) is built once
+(:class:`Program`) and kept for the latest :data:`CACHE_SIZE` structures
+(:func:`cached`): a design with the structure and data shapes of a recent one re-solves
+it on its own data, bitwise as a fresh build (the SISO model and several plants; the
+MIMO model still embeds its data, :func:`run_ipopt`).
 
 The options warm-start IPOPT at the convex solution (no bound push, a small barrier,
 the adaptive barrier update) and keep the box bounds strictly (``bound_relax_factor =
@@ -10,7 +16,10 @@ value (``"Stationary_Objective"``).
 
 from __future__ import annotations
 
+import threading
 import time
+from collections import OrderedDict
+from collections.abc import Callable
 from typing import Any
 
 import casadi as ca
@@ -19,9 +28,13 @@ from numpy.typing import NDArray
 
 __all__ = [
     "ACCEPTED",
+    "CACHE_SIZE",
     "FAILED",
     "STATIONARY_RTOL",
     "STATIONARY_WINDOW",
+    "Program",
+    "ProgramData",
+    "cached",
     "ipopt_options",
     "ipopt_status",
     "run_ipopt",
@@ -175,11 +188,153 @@ def ipopt_options(solver_options: dict[str, Any] | None) -> dict[str, Any]:
     return opts
 
 
+class ProgramData:
+    """A program's numeric data, in order: real arrays by name (a complex array as its
+    real and imaginary parts), and CasADi symbols of the same shapes (:meth:`symbols`).
+
+    The expression graph is built on the symbols alone, so that it is the same for any
+    data of the same shapes (:func:`cached`).
+    """
+
+    def __init__(self, prefix: str = "") -> None:
+        self.prefix = prefix
+        self.values: dict[str, NDArray] = {}
+        self.syms: dict[str, Any] = {}
+
+    def put(self, name: str, values: Any) -> None:
+        """Add `values` (real, or complex as ``name.re`` and ``name.im``)."""
+        v = np.asarray(values)
+        if v.ndim == 0:
+            v = v.reshape(1)
+        if np.iscomplexobj(v):
+            self.values[f"{name}.re"] = np.ascontiguousarray(v.real, dtype=float)
+            self.values[f"{name}.im"] = np.ascontiguousarray(v.imag, dtype=float)
+        else:
+            self.values[name] = np.asarray(v, dtype=float)
+
+    def _fixed(self, v: NDArray) -> bool:
+        """An array of all 0, all 1 or all −1 stays a constant of the graph: CasADi
+        simplifies its products and sums away (e.g. the tracking objective's ``a = 1``),
+        and a symbol in its place would change the rounding of the derivatives."""
+        return v.size > 0 and v.flat[0] in (0.0, 1.0, -1.0) and bool(np.all(v == v.flat[0]))
+
+    def shapes(self) -> tuple:
+        """The structure of the data: each array's name and shape, and the value of the
+        arrays that stay constants (:meth:`_fixed`)."""
+        return tuple(
+            (k, v.shape, float(v.flat[0]) if self._fixed(v) else None)
+            for k, v in self.values.items()
+        )
+
+    def symbols(self) -> list:
+        """Make the symbols (a column for a 1-D array, a matrix for a 2-D one); the
+        parameters among them, in the order of :meth:`vector`."""
+        self.syms = {
+            k: ca.MX(ca.DM(v)) if self._fixed(v) else ca.MX.sym(self.prefix + k, *v.shape)
+            for k, v in self.values.items()
+        }
+        return [s for s in self.syms.values() if s.is_symbolic()]
+
+    def vector(self) -> NDArray:
+        """The parameters' values, in the order of :meth:`symbols`, each column-major
+        (CasADi's)."""
+        values = [v.ravel(order="F") for v in self.values.values() if not self._fixed(v)]
+        return np.concatenate([np.zeros(0), *values])
+
+    def r(self, name: str):
+        return self.syms[name]
+
+    def c(self, name: str) -> tuple:
+        return self.syms[f"{name}.re"], self.syms[f"{name}.im"]
+
+
+class Program:
+    """IPOPT built on a program, to be solved again on new data.
+
+    The program's data are CasADi parameters ``p`` (no constant of the data is in its
+    expression graph), so that one build serves every solve whose data have the same
+    shapes: the iterations of a design and the designs of a study (:func:`cached`).
+
+    Parameters
+    ----------
+    name : str
+        The solver's name.
+    x, f, g, p : casadi.MX
+        Variables, objective, constraints ``g >= lbg`` and parameters.
+    options : dict
+        CasADi/IPOPT options (:func:`ipopt_options`).
+    extra : dict, optional
+        Functions of the program kept with it (e.g. the numerator of a variable
+        projection).
+    """
+
+    def __init__(
+        self, name: str, x, f, g, p, options: dict[str, Any], extra: dict | None = None
+    ) -> None:
+        self.stop = _Stationary(int(x.shape[0]), int(g.shape[0]))
+        options = {**options, "iteration_callback": self.stop}
+        self.solver = ca.nlpsol(name, "ipopt", {"x": x, "f": f, "g": g, "p": p}, options)
+        self.extra = extra or {}
+        self.lock = threading.Lock()
+
+    def solve(
+        self, x0: NDArray, p: NDArray, lbx: NDArray, ubx: NDArray, lbg: NDArray
+    ) -> tuple[NDArray, dict, float]:
+        """Solve from `x0` with the parameters `p`: (solution, IPOPT's statistics, time in s)."""
+        self.stop.values, self.stop.stopped = [], False
+        t0 = time.perf_counter()
+        sol = self.solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=np.inf)
+        dt = time.perf_counter() - t0
+        stats = {**self.solver.stats(), "stationary": self.stop.stopped}
+        return np.asarray(sol["x"]).ravel(), stats, dt
+
+
+#: programs built (:func:`cached`), the latest first out
+_PROGRAMS: OrderedDict[Any, Program] = OrderedDict()
+_PROGRAMS_LOCK = threading.Lock()
+#: how many built programs are kept
+CACHE_SIZE = 8
+
+
+def cached(key: Any, build: Callable[[], Program]) -> tuple[Program, bool]:
+    """The program of `key`, built by `build` if not kept: ``(program, lock held)``.
+
+    The caller releases ``program.lock`` after its solve when the second item is True. A
+    program in use in another thread is not shared: a fresh one is built (not kept).
+
+    Parameters
+    ----------
+    key : hashable
+        Everything the program's expression graph depends on (its structure, its data's
+        shapes, the options), not the data's values.
+    build : callable
+        Builds the program.
+
+    Returns
+    -------
+    tuple
+    """
+    with _PROGRAMS_LOCK:
+        program = _PROGRAMS.get(key)
+        if program is not None:
+            _PROGRAMS.move_to_end(key)
+    if program is None:
+        program = build()
+        with _PROGRAMS_LOCK:
+            _PROGRAMS[key] = program
+            while len(_PROGRAMS) > CACHE_SIZE:
+                _PROGRAMS.popitem(last=False)
+    if program.lock.acquire(blocking=False):
+        return program, True
+    return build(), False
+
+
 def run_ipopt(
     name: str, nlp: Any, x0: NDArray, lbx: NDArray, ubx: NDArray, options: dict[str, Any]
 ) -> tuple[NDArray, dict, float]:
-    """Build IPOPT on a program (``nlp.x``, ``nlp.objective``, ``nlp.g >= nlp.lbg``) and
-    solve it from `x0` within the bounds: (solution, IPOPT's statistics, time in s).
+    """Build IPOPT on a program (``nlp.x``, ``nlp.objective``, ``nlp.g >= nlp.lbg``, its
+    data as constants) and solve it once from `x0` within the bounds: (solution, IPOPT's
+    statistics, time in s).
 
     Parameters
     ----------
@@ -190,16 +345,11 @@ def run_ipopt(
     x0, lbx, ubx : ndarray
         Start and bounds.
     options : dict
-        CasADi/IPOPT options (:func:`_ipopt_options`).
+        CasADi/IPOPT options (:func:`ipopt_options`).
 
     Returns
     -------
     tuple
     """
-    stop = _Stationary(int(nlp.x.shape[0]), int(nlp.g.shape[0]))
-    options = {**options, "iteration_callback": stop}
-    solver = ca.nlpsol(name, "ipopt", {"x": nlp.x, "f": nlp.objective, "g": nlp.g}, options)
-    t0 = time.perf_counter()
-    sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=nlp.lbg, ubg=np.inf)
-    dt = time.perf_counter() - t0
-    return np.asarray(sol["x"]).ravel(), {**solver.stats(), "stationary": stop.stopped}, dt
+    program = Program(name, nlp.x, nlp.objective, nlp.g, ca.MX(0, 1), options)
+    return program.solve(x0, np.zeros(0), lbx, ubx, nlp.lbg)

@@ -18,7 +18,9 @@ imaginary parts and the residuals assembled from them; the derivatives are CasAD
 exact ones. The loop condition, when on, is ``Re{φ z^{−n} / (φ_c z^{−n_c})} >= ε``
 on the loop grid, the convex solution being the central controller. The start is the
 convex solution; IPOPT's result replaces it only if it is better and passes the same
-a posteriori checks.
+a posteriori checks. The data enter the program as CasADi parameters: IPOPT is built
+once per structure and data shapes and re-solved by later designs
+(:func:`hlddc_opt.refine.ipopt.cached`).
 """
 
 from __future__ import annotations
@@ -31,7 +33,15 @@ import control as ct
 import numpy as np
 from numpy.typing import NDArray
 
-from .ipopt import ACCEPTED, FAILED, ipopt_options, ipopt_status, run_ipopt
+from .ipopt import (
+    ACCEPTED,
+    FAILED,
+    Program,
+    ProgramData,
+    cached,
+    ipopt_options,
+    ipopt_status,
+)
 from .problem import EPS_LOOP, Problem
 from .structure import structure_parameters
 
@@ -209,13 +219,29 @@ def linear_at(zc: tuple, a) -> tuple:
     return zc[0] + a, zc[1]
 
 
-class _NLP:
-    """The nonlinear program of :func:`solve_nonlinear`, assembled in CasADi MX.
+def _dvalue(coefs: list[tuple], zc: tuple, z2: tuple, n: int) -> tuple:
+    """Real and imaginary parts of ``D(z)`` on `n` points, the product of its factors."""
+    re, im = ca.DM.ones(n), ca.DM.zeros(n)
+    for cf in coefs:
+        fac = quadratic_at(zc, z2, *cf) if len(cf) == 2 else linear_at(zc, cf[0])
+        re, im = cmul((re, im), fac)
+    return re, im
 
-    ``x`` is the vector of IPOPT variables (the denominator parameters, and the
-    whitened numerator when it is not eliminated), ``objective`` and ``g`` the
-    objective and the constraints ``g >= lbg``, ``numerator(z)`` maps a solution to
-    the numerator coefficients.
+
+def _nvalue(vn: tuple, nv) -> tuple:
+    """Real and imaginary parts of ``N`` from its Vandermonde rows `vn` (a pair)."""
+    return ca.mtimes(vn[0], nv), ca.mtimes(vn[1], nv)
+
+
+class _NLP:
+    """The nonlinear program of :func:`solve_nonlinear` for one plant.
+
+    Built in two steps: the numeric data (:attr:`data`, :attr:`flags`: the constructor
+    and :meth:`add_loop`), then the expression graph on their symbols (:meth:`build`),
+    which the same structure and shapes share across designs. ``x`` is the vector of
+    IPOPT variables (the denominator parameters, and the whitened numerator when it is
+    not eliminated), ``objective`` and ``g`` the objective and the constraints ``g >=
+    lbg``, ``numerator(z)`` maps a solution to the numerator coefficients.
     """
 
     def __init__(
@@ -226,6 +252,7 @@ class _NLP:
         *,
         share: _NLP | None = None,
         j0: float | None = None,
+        prefix: str = "",
     ) -> None:
         st = problem.structure
         self.problem, self.den = problem, den
@@ -243,87 +270,102 @@ class _NLP:
             r = r * np.where(np.diag(r) < 0, -1.0, 1.0)[:, None]
             self.rinv = np.linalg.solve(r, np.eye(r.shape[0]))
             self.y0 = r @ x0[: self.n_num]
-            self.yv = ca.MX.sym("y", self.n_num)
-            self.pv = ca.MX.sym("d", den.size)
-            self.coefs = den.factors([self.pv[i] for i in range(den.size)])
         else:  # another plant's program on the same variables (:class:`_PlantsNLP`)
-            self.rinv, self.y0, self.yv = share.rinv, share.y0, share.yv
-            self.pv, self.coefs = share.pv, share.coefs
+            self.rinv, self.y0 = share.rinv, share.y0
         # variable projection for the interpolation objective of one plant: the
         # numerator is the least-squares optimum for the current denominator,
         # eliminated in closed form
         self.varpro = problem.objective == "interpolation" and j0 is None and share is None
-        self.nv = None if self.varpro else ca.mtimes(ca.DM(self.rinv), self.yv)
+        self.data = ProgramData(prefix)
+        self.flags: list = [self.varpro, problem.loop_terms is None]
+        self.lbg = np.zeros(0)
+        self._objective_data()
+
+    def _objective_data(self) -> None:
+        problem, data = self.problem, self.data
+        data.put("rinv", self.rinv)
+        data.put("z", problem.z)
+        data.put("z2", problem.z**2)
+        data.put("F", problem.Fz)
+        data.put("w", problem.weights)
+        data.put("VN", problem.VN)
+        data.put("j0", self.j0)
+        if self.varpro:
+            data.put("VR", problem.VN @ self.rinv)
+            wpsi = problem.weights * problem.target.siso
+            data.put("c", np.concatenate([wpsi.real, wpsi.imag]))
+        if problem.loop_terms is None:
+            data.put("psi", problem.target.siso)
+        else:
+            t = problem.loop_terms
+            data.put("tw", t.weights)
+            data.put("tp", t.plant)
+            data.put("ta", t.a)
+            data.put("tb", t.b)
+
+    @property
+    def key(self) -> tuple:
+        """What the expression graph depends on: the structure, the data's shapes."""
+        return (tuple(self.flags), self.data.shapes())
+
+    def build(self, yv, pv, coefs: list) -> None:
+        """The expression graph on the data's symbols and the variables `yv`, `pv`
+        (the denominator's factors `coefs`): ``res``, ``objective``, ``g``."""
+        self.yv, self.pv, self.coefs = yv, pv, coefs
+        self.params = self.data.symbols()
+        self.nv = None if self.varpro else ca.mtimes(self.data.r("rinv"), self.yv)
         self.res = self._residual()
         self.objective = ca.dot(self.res, self.res)
-        self.g = ca.MX(0, 1)
-        self.lbg = np.zeros(0)
+        self.g = self._loop() if "zl.re" in self.data.values else ca.MX(0, 1)
 
     @property
     def x(self):
         return self.pv if self.varpro else ca.vertcat(self.yv, self.pv)
 
-    def dvalue(self, z: NDArray) -> tuple:
-        """Real and imaginary parts of ``D(z)``, the product of its factors."""
-        re, im = ca.DM.ones(z.size), ca.DM.zeros(z.size)
-        zc, z2 = cconst(z), cconst(z**2)
-        for cf in self.coefs:
-            fac = quadratic_at(zc, z2, *cf) if len(cf) == 2 else linear_at(zc, cf[0])
-            re, im = cmul((re, im), fac)
-        return re, im
-
-    def nvalue(self, vn: NDArray) -> tuple:
-        """Real and imaginary parts of ``N`` from its Vandermonde rows `vn`."""
-        return ca.mtimes(ca.DM(vn.real), self.nv), ca.mtimes(ca.DM(vn.imag), self.nv)
-
     def _residual(self):
         """Weighted residuals, scaled so that the objective is 1 at the start."""
-        problem = self.problem
-        dr, di = self.dvalue(problem.z)
-        gr, gi = cmul(cconst(problem.Fz), (dr, di))  # G = F D
-        w = ca.DM(problem.weights)
+        problem, data = self.problem, self.data
+        dr, di = _dvalue(self.coefs, data.c("z"), data.c("z2"), problem.z.size)
+        gr, gi = cmul(data.c("F"), (dr, di))  # G = F D
+        w = data.r("w")
         if self.varpro:
             # variable projection (Golub–Pereyra): for fixed D the error is linear in
             # the numerator, whose least-squares optimum y*(D) is eliminated in closed form
-            vr = problem.VN @ self.rinv
+            vrr, vri = data.c("VR")
             mod2_ = gr * gr + gi * gi
-            br = (w * gr / mod2_) * ca.DM(vr.real) + (w * gi / mod2_) * ca.DM(vr.imag)
-            bi = (w * gr / mod2_) * ca.DM(vr.imag) - (w * gi / mod2_) * ca.DM(vr.real)
+            br = (w * gr / mod2_) * vrr + (w * gi / mod2_) * vri
+            bi = (w * gr / mod2_) * vri - (w * gi / mod2_) * vrr
             bmat = ca.vertcat(br, bi)
-            wpsi = problem.weights * problem.target.siso
-            cvec = ca.DM(np.concatenate([wpsi.real, wpsi.imag]))
-            ystar = ca.solve(ca.mtimes(bmat.T, bmat), ca.mtimes(bmat.T, cvec))
-            self.nv = ca.mtimes(ca.DM(self.rinv), ystar)
-        nr, ni = self.nvalue(problem.VN)
+            ystar = ca.solve(ca.mtimes(bmat.T, bmat), ca.mtimes(bmat.T, data.r("c")))
+            self.nv = ca.mtimes(data.r("rinv"), ystar)
+        nr, ni = _nvalue(data.c("VN"), self.nv)
         if problem.loop_terms is None:
-            psi = problem.target.siso
-            er, ei = csub((nr, ni), cmul(cconst(psi), (gr, gi)))  # w (N − Ψ G)/G
+            er, ei = csub((nr, ni), cmul(data.c("psi"), (gr, gi)))  # w (N − Ψ G)/G
             mod2 = gr * gr + gi * gi
         else:
-            t = problem.loop_terms
-            w = ca.DM(t.weights)
-            phr, phi_ = cadd((gr, gi), cmul(cconst(t.plant), (nr, ni)))  # φ = G + P N
-            an = cmul(cconst(t.a), (nr, ni))
-            er, ei = cadd(an, cmul(cconst(t.b), (phr, phi_)))  # w (a N + b φ)/φ
+            w = data.r("tw")
+            phr, phi_ = cadd((gr, gi), cmul(data.c("tp"), (nr, ni)))  # φ = G + P N
+            an = cmul(data.c("ta"), (nr, ni))
+            er, ei = cadd(an, cmul(data.c("tb"), (phr, phi_)))  # w (a N + b φ)/φ
             mod2 = phr * phr + phi_ * phi_
-        sq = ca.sqrt(mod2 * self.j0)
+        sq = ca.sqrt(mod2 * data.r("j0"))
         return ca.vertcat(w * er / sq, w * ei / sq)  # objective ‖res‖², 1 at the start
 
     def add_loop(
         self, central: ct.LTI, omega: NDArray, pd: NDArray, modulus_margin: float
     ) -> None:
-        """``Re{φ z^{−n} / φ̃_c} >= ε`` on the loop points, and the modulus margin."""
-        problem, st = self.problem, self.problem.structure
+        """``Re{φ z^{−n} / φ̃_c} >= ε`` on the loop points, and the modulus margin: their
+        data (the points near a bound are part of the structure)."""
+        problem, st, data = self.problem, self.problem.structure, self.data
         zl = np.exp(1j * omega * problem.sampling_time)
         phi_c = problem.phi_tilde(central, omega, pd)
         q = zl ** (-st.order) / phi_c  # Re{q φ} >= ε with φ = F D + P N
         vnl, _, _, fl = st.vandermonde(zl)
-        dlr, dli = self.dvalue(zl)
-        flr, fli = cmul(cconst(fl), (dlr, dli))
-        phr_, phi2 = cadd((flr, fli), cmul(cconst(pd), self.nvalue(vnl)))  # φ = F D + P N
-        qr, qi = ca.DM(q.real), ca.DM(q.imag)
-        g = qr * phr_ - qi * phi2  # Re{q φ}
-        lbg = np.full(zl.size, EPS_LOOP)
+        loop_data = {"zl": zl, "zl2": zl**2, "fl": fl, "pd": pd, "vnl": vnl, "q": q}
+        for name, values in loop_data.items():
+            data.put(name, values)
+        lbg = [np.full(zl.size, EPS_LOOP)]
+        self.near: dict[str, NDArray] = {}
         if modulus_margin > 0:
             # |1 + K P| = |φ|/|F D| >= m, scaled by |q|² (O(1) near the start); only
             # where the start is within a factor 2 of the bound (elsewhere a local
@@ -332,41 +374,63 @@ class _NLP:
                 np.abs(1 + pd * problem.response(central, omega)) < 2 * modulus_margin
             )
             if near.size:
-                aq = ca.DM(np.abs(q[near]) ** 2)
-                g2 = aq * (phr_[near] ** 2 + phi2[near] ** 2) - modulus_margin**2 * aq * (
-                    flr[near] ** 2 + fli[near] ** 2
-                )
-                g = ca.vertcat(g, g2)
-                lbg = np.concatenate([lbg, np.zeros(near.size)])
+                self.near["margin"] = near
+                data.put("aq.margin", np.abs(q[near]) ** 2)
+                data.put("m2", modulus_margin**2)
         if problem.bounds:
             # |W X| <= |φ| with X = F D (S), N (K S), P N (T), scaled by |q|², where the
             # start is within a factor 2 of the bound (checked on the whole grid after)
             k_c = problem.response(central, omega)
             phi_c = np.abs(1 + pd * k_c)
             at = np.clip(np.searchsorted(problem.loop_plant.omega, omega), 0, None)
-            nr, ni = self.nvalue(vnl)
-            maps = {
-                "sensitivity": ((flr, fli), np.ones_like(k_c)),
-                "control": ((nr, ni), k_c),
-                "complementary": (cmul(cconst(pd), (nr, ni)), pd * k_c),
-            }
-            for key, (xv, x_c) in maps.items():
+            x_c = {"sensitivity": np.ones_like(k_c), "control": k_c, "complementary": pd * k_c}
+            for key, xc in x_c.items():
                 w = getattr(problem.bounds, key)
                 if w is None:
                     continue
                 w = w[at]
-                near = np.flatnonzero(w * np.abs(x_c) > 0.5 * phi_c)
+                near = np.flatnonzero(w * np.abs(xc) > 0.5 * phi_c)
                 if near.size:
-                    aq = ca.DM(np.abs(q[near]) ** 2)
-                    wn = ca.DM(w[near] ** 2)
-                    gb = aq * (phr_[near] ** 2 + phi2[near] ** 2) - wn * aq * (
-                        xv[0][near] ** 2 + xv[1][near] ** 2
-                    )
-                    g = ca.vertcat(g, gb)
-                    lbg = np.concatenate([lbg, np.zeros(near.size)])
-        self.g, self.lbg = g, lbg
+                    self.near[key] = near
+                    data.put(f"aq.{key}", np.abs(q[near]) ** 2)
+                    data.put(f"wn.{key}", w[near] ** 2)
+        lbg += [np.zeros(near.size) for near in self.near.values()]
+        self.lbg = np.concatenate(lbg)
+        self.flags.append(tuple((k, tuple(v)) for k, v in self.near.items()))
 
-    def gauss_newton_hessian(self) -> ca.Function:
+    def _loop(self):
+        """The loop constraints' expressions (:meth:`add_loop`'s data)."""
+        data, n = self.data, self.data.values["zl.re"].size
+        dlr, dli = _dvalue(self.coefs, data.c("zl"), data.c("zl2"), n)
+        flr, fli = cmul(data.c("fl"), (dlr, dli))
+        pdc = data.c("pd")
+        phr_, phi2 = cadd((flr, fli), cmul(pdc, _nvalue(data.c("vnl"), self.nv)))  # φ = F D + P N
+        qr, qi = data.c("q")
+        g = qr * phr_ - qi * phi2  # Re{q φ}
+        if "margin" in self.near:
+            near, aq = self.near["margin"], data.r("aq.margin")
+            g2 = aq * (phr_[near] ** 2 + phi2[near] ** 2) - data.r("m2") * aq * (
+                flr[near] ** 2 + fli[near] ** 2
+            )
+            g = ca.vertcat(g, g2)
+        bounds = [k for k in ("sensitivity", "control", "complementary") if k in self.near]
+        if bounds:
+            nr, ni = _nvalue(data.c("vnl"), self.nv)
+            maps = {
+                "sensitivity": (flr, fli),
+                "control": (nr, ni),
+                "complementary": cmul(pdc, (nr, ni)),
+            }
+            for key in bounds:
+                near, xv = self.near[key], maps[key]
+                aq = data.r(f"aq.{key}")
+                gb = aq * (phr_[near] ** 2 + phi2[near] ** 2) - data.r(f"wn.{key}") * aq * (
+                    xv[0][near] ** 2 + xv[1][near] ** 2
+                )
+                g = ca.vertcat(g, gb)
+        return g
+
+    def gauss_newton_hessian(self, p) -> ca.Function:
         """IPOPT's Lagrangian Hessian with the objective's part in Gauss–Newton form."""
         xv = self.x
         lam_f = ca.MX.sym("lam_f")
@@ -377,16 +441,16 @@ class _NLP:
             hess = hess + ca.hessian(ca.dot(lam_g, self.g), xv)[0]
         return ca.Function(
             "hess_lag",
-            [xv, ca.MX.sym("p", 0), lam_f, lam_g],
+            [xv, p, lam_f, lam_g],
             [ca.triu(hess)],
             ["x", "p", "lam_f", "lam_g"],
             ["triu_hess_gamma_x_x"],
         )
 
-    def numerator(self, zopt: NDArray) -> NDArray:
+    def numerator(self, zopt: NDArray, program: Program) -> NDArray:
         """Numerator coefficients at the solution."""
         if self.varpro:
-            return np.asarray(ca.Function("nstar", [self.pv], [self.nv])(zopt)).ravel()
+            return np.asarray(program.extra["nstar"](zopt, self.data.vector())).ravel()
         return self.rinv @ zopt[: self.n_num]
 
 
@@ -412,24 +476,44 @@ class _PlantsNLP:
         js = np.array([p.objective_value(x0) for p in parts])
         offsets = np.array([p.offset for p in parts])
         j0 = max(js) if self.worst else float(np.mean(js - offsets))
-        first = _NLP(parts[0], x0, den, j0=j0)
-        self.subs = [first] + [_NLP(p, x0, den, share=first, j0=j0) for p in parts[1:]]
+        first = _NLP(parts[0], x0, den, j0=j0, prefix="0:")
+        self.subs = [first] + [
+            _NLP(p, x0, den, share=first, j0=j0, prefix=f"{i}:")
+            for i, p in enumerate(parts[1:], start=1)
+        ]
         self.problem, self.den, self.varpro = plants, den, False
-        self.n_num, self.y0, self.yv, self.pv = first.n_num, first.y0, first.yv, first.pv
-        self.rinv = first.rinv
+        self.n_num, self.y0, self.rinv = first.n_num, first.y0, first.rinv
+        self.offsets = offsets / j0
+        self.t0 = np.ones(1) if self.worst else np.zeros(0)
+
+    @property
+    def key(self) -> tuple:
+        return (self.worst, self.offsets.size, tuple(sub.key for sub in self.subs))
+
+    def vector(self) -> NDArray:
+        """The parameters' values (every plant's data, then the worst case's offsets)."""
+        offsets = self.offsets if self.worst else np.zeros(0)
+        return np.concatenate([sub.data.vector() for sub in self.subs] + [offsets])
+
+    def build(self, yv, pv, coefs: list) -> list:
+        """Every plant's graph on the shared variables; the parameters' symbols."""
+        self.yv, self.pv = yv, pv
+        for sub in self.subs:
+            sub.build(yv, pv, coefs)
+        params = [s for sub in self.subs for s in sub.params]
         squares = [ca.dot(sub.res, sub.res) for sub in self.subs]
         if self.worst:
             self.tv = ca.MX.sym("t")
+            offs = ca.MX.sym("offsets", len(squares))
+            params.append(offs)
             self.objective = self.tv
-            self.g_obj = ca.vertcat(
-                *[self.tv - sq - off / j0 for sq, off in zip(squares, offsets, strict=True)]
-            )
+            self.g_obj = ca.vertcat(*[self.tv - sq - offs[i] for i, sq in enumerate(squares)])
         else:
             self.tv = ca.MX(0, 1)
             self.objective = sum(squares) / len(squares)
             self.res = ca.vertcat(*[sub.res for sub in self.subs]) / np.sqrt(len(squares))
             self.g_obj = ca.MX(0, 1)
-        self.t0 = np.ones(1) if self.worst else np.zeros(0)
+        return params
 
     @property
     def x(self):
@@ -441,7 +525,8 @@ class _PlantsNLP:
 
     @property
     def lbg(self) -> NDArray:
-        return np.concatenate([np.zeros(self.g_obj.shape[0])] + [sub.lbg for sub in self.subs])
+        n_obj = self.offsets.size if self.worst else 0
+        return np.concatenate([np.zeros(n_obj)] + [sub.lbg for sub in self.subs])
 
     def add_loop(self, central: ct.LTI, stride: int, modulus_margin: float) -> None:
         """Every plant's loop condition, margin and bounds (:meth:`_NLP.add_loop`)."""
@@ -449,16 +534,36 @@ class _PlantsNLP:
             p = sub.problem
             sub.add_loop(central, p.loop_points(stride), p.loop_values(stride), modulus_margin)
 
-    def gauss_newton_hessian(self) -> ca.Function:
+    def gauss_newton_hessian(self, p) -> ca.Function:
         if self.worst:
             raise ValueError(
                 "`hessian='gauss-newton'` needs a least-squares objective; "
                 "with several plants use aggregate='mean' or hessian='exact'."
             )
-        return _NLP.gauss_newton_hessian(self)
+        return _NLP.gauss_newton_hessian(self, p)
 
-    def numerator(self, zopt: NDArray) -> NDArray:
+    def numerator(self, zopt: NDArray, program: Program) -> NDArray:
         return self.rinv @ zopt[: self.n_num]
+
+
+def _program(nlp: _NLP | _PlantsNLP, hessian: str, opts: dict[str, Any]) -> Program:
+    """Build IPOPT on the graph of `nlp`'s structure, its data as parameters."""
+    den = nlp.den
+    yv = ca.MX.sym("y", nlp.n_num)
+    pv = ca.MX.sym("d", den.size)
+    coefs = den.factors([pv[i] for i in range(den.size)])
+    if isinstance(nlp, _PlantsNLP):
+        params = nlp.build(yv, pv, coefs)
+    else:
+        nlp.build(yv, pv, coefs)
+        params = nlp.params
+    p = ca.vertcat(*[ca.vec(s) for s in params]) if params else ca.MX(0, 1)
+    if hessian == "gauss-newton":
+        opts = {**opts, "hess_lag": nlp.gauss_newton_hessian(p)}
+    extra = {}
+    if nlp.varpro:
+        extra["nstar"] = ca.Function("nstar", [nlp.pv, p], [nlp.nv])
+    return Program("hlddc_refine", nlp.x, nlp.objective, nlp.g, p, opts, extra)
 
 
 def solve_nonlinear(
@@ -476,7 +581,9 @@ def solve_nonlinear(
 
     For the interpolation objective the numerator is eliminated by variable
     projection (the least-squares optimum for the current denominator, in closed
-    form) and IPOPT works on the denominator parameters only.
+    form) and IPOPT works on the denominator parameters only. IPOPT is built once per
+    structure and shapes of the data (:func:`hlddc_opt.refine.ipopt.cached`): a design
+    whose program has the same structure as a recent one's re-solves it on its data.
 
     Parameters
     ----------
@@ -521,16 +628,22 @@ def solve_nonlinear(
                 modulus_margin,
             )
     opts = ipopt_options(solver_options)
-    if hessian == "gauss-newton":
-        opts["hess_lag"] = nlp.gauss_newton_hessian()
-    n_free = 0 if nlp.varpro else nlp.n_num
-    t0 = nlp.t0 if several else np.zeros(0)
-    lbx = np.concatenate([np.full(n_free, -np.inf), den.lb, np.full(t0.size, -np.inf)])
-    ubx = np.concatenate([np.full(n_free, np.inf), den.ub, np.full(t0.size, np.inf)])
-    p0 = den.p0 if nlp.varpro else np.concatenate([nlp.y0, den.p0, t0])
-    zopt, stats, dt = run_ipopt("hlddc_refine", nlp, p0, lbx, ubx, opts)
-    d_opt = zopt[n_free : n_free + den.size]
-    xf = np.concatenate([nlp.numerator(zopt), den.polynomial(d_opt)[1:]])
+    options_key = repr(sorted(opts.items()))
+    key = ("siso", nlp.key, nlp.n_num, tuple(den.kinds), den.radius, hessian, options_key)
+    program, held = cached(key, lambda: _program(nlp, hessian, opts))
+    try:
+        n_free = 0 if nlp.varpro else nlp.n_num
+        t0 = nlp.t0 if several else np.zeros(0)
+        lbx = np.concatenate([np.full(n_free, -np.inf), den.lb, np.full(t0.size, -np.inf)])
+        ubx = np.concatenate([np.full(n_free, np.inf), den.ub, np.full(t0.size, np.inf)])
+        p0 = den.p0 if nlp.varpro else np.concatenate([nlp.y0, den.p0, t0])
+        pvals = nlp.vector() if several else nlp.data.vector()
+        zopt, stats, dt = program.solve(p0, pvals, lbx, ubx, nlp.lbg)
+        d_opt = zopt[n_free : n_free + den.size]
+        xf = np.concatenate([nlp.numerator(zopt, program), den.polynomial(d_opt)[1:]])
+    finally:
+        if held:
+            program.lock.release()
     return NonlinearOutcome(
         controller=ct.ss(problem.controller(xf)),
         x=xf,
