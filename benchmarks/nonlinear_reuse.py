@@ -13,7 +13,9 @@ without (``0``: a build per design, the code before), the order alternating over
   size moves with the draw: few programs have the same shapes);
 * 10 designs of the DC motor from one data set (600 points) with the references of 10
   bandwidths;
-* 6 noisy draw pairs of the DC motor and a second load as one several-plant design.
+* 6 noisy draw pairs of the DC motor and a second load as one several-plant design;
+* 6 designs of the quadruple tank (MIMO, 400 points, order 4), its gains scaled by
+  0.97-1.03.
 
 Per workload: the builds and re-solves with the cache, the time of the nonlinear step
 (``solve_nonlinear``: the data, the build, IPOPT) and of the whole designs, each with and
@@ -41,6 +43,7 @@ import numpy as np
 
 import hlddc_opt as ho
 from hlddc_opt.refine import ipopt
+from hlddc_opt.refine import mimo_nonlinear as mnl
 from hlddc_opt.refine import nonlinear as nl
 
 REPO = Path(__file__).resolve().parent.parent
@@ -77,6 +80,9 @@ def workloads() -> dict:
         refs.append(ct.tf(num * scale_n[::-1] * k ** (den.size - num.size), den * scale_d[::-1]))
     grid = d600.omega
     second = ho.FrequencyData.from_model(_second_load(dc), grid)
+    qt = ho.examples.quadruple_tank()
+    tank = qt.measured_data(400)
+    tank_reference, tank_t = qt.reference, qt.sampling_time
     return {
         "dc-motor draws": [(_noisy(d600, s), dc.reference, T, 2) for s in range(20)],
         "flexible draws": [
@@ -86,34 +92,46 @@ def workloads() -> dict:
         "two plants draws": [
             ([_noisy(d600, s), _noisy(second, 100 + s)], dc.reference, T, 2) for s in range(6)
         ],
+        "tank gains": [
+            (tank.with_response(tank.response * g), tank_reference, tank_t, 4)
+            for g in np.linspace(0.97, 1.03, 6)
+        ],
     }
 
 
 class _Meter:
-    """Time in ``solve_nonlinear`` and the programs built."""
+    """Time in ``solve_nonlinear`` (SISO and MIMO) and the programs built."""
 
     def __init__(self) -> None:
         self.step, self.builds, self.solves = 0.0, 0, 0
-        self._solve, self._program = nl.solve_nonlinear, nl._program
+        self._solves = {m: m.solve_nonlinear for m in (nl, mnl)}
+        self._init = ipopt.Program.__init__
 
     def __enter__(self) -> _Meter:
-        def solve(*args, **kwargs):
-            t0 = time.perf_counter()
-            try:
-                return self._solve(*args, **kwargs)
-            finally:
-                self.step += time.perf_counter() - t0
-                self.solves += 1
+        def timed(solve):
+            def run(*args, **kwargs):
+                t0 = time.perf_counter()
+                try:
+                    return solve(*args, **kwargs)
+                finally:
+                    self.step += time.perf_counter() - t0
+                    self.solves += 1
 
-        def program(*args, **kwargs):
+            return run
+
+        def init(program, *args, **kwargs):
             self.builds += 1
-            return self._program(*args, **kwargs)
+            self._init(program, *args, **kwargs)
 
-        nl.solve_nonlinear, nl._program = solve, program
+        for module, solve in self._solves.items():
+            module.solve_nonlinear = timed(solve)
+        ipopt.Program.__init__ = init
         return self
 
     def __exit__(self, *exc) -> None:
-        nl.solve_nonlinear, nl._program = self._solve, self._program
+        for module, solve in self._solves.items():
+            module.solve_nonlinear = solve
+        ipopt.Program.__init__ = self._init
 
 
 def run(designs: list, cache: bool) -> dict:
@@ -126,7 +144,11 @@ def run(designs: list, cache: bool) -> dict:
         for data, ref, T, order in designs:
             res = ho.design(data, ref, T, order=order, method="nonlinear")
             k = res.controller
-            coefficients.append(np.concatenate([k.num[0][0], k.den[0][0]]))
+            if isinstance(k, ct.StateSpace):
+                parts = [np.ravel(m) for m in (k.A, k.B, k.C, k.D)]
+            else:
+                parts = [k.num[0][0], k.den[0][0]]
+            coefficients.append(np.concatenate(parts))
         total = time.perf_counter() - t0
     ipopt.CACHE_SIZE = 8
     return {

@@ -4,8 +4,7 @@ models (:mod:`.nonlinear` for SISO and several plants, :mod:`.mimo_nonlinear`).
 A program whose data are parameters (:class:`ProgramData`) is built once
 (:class:`Program`) and kept for the latest :data:`CACHE_SIZE` structures
 (:func:`cached`): a design with the structure and data shapes of a recent one re-solves
-it on its own data, bitwise as a fresh build (the SISO model and several plants; the
-MIMO model still embeds its data, :func:`run_ipopt`).
+it on its own data, bitwise as a fresh build.
 
 The options warm-start IPOPT at the convex solution (no bound push, a small barrier,
 the adaptive barrier update) and keep the box bounds strictly (``bound_relax_factor =
@@ -37,7 +36,6 @@ __all__ = [
     "cached",
     "ipopt_options",
     "ipopt_status",
-    "run_ipopt",
 ]
 
 #: IPOPT return statuses: converged (to tolerance, or as far as the numerics allow).
@@ -201,12 +199,13 @@ class ProgramData:
         self.values: dict[str, NDArray] = {}
         self.syms: dict[str, Any] = {}
 
-    def put(self, name: str, values: Any) -> None:
-        """Add `values` (real, or complex as ``name.re`` and ``name.im``)."""
+    def put(self, name: str, values: Any, pair: bool = False) -> None:
+        """Add `values`: real, or complex (or with `pair`, real as complex) as ``name.re``
+        and ``name.im``."""
         v = np.asarray(values)
         if v.ndim == 0:
             v = v.reshape(1)
-        if np.iscomplexobj(v):
+        if pair or np.iscomplexobj(v):
             self.values[f"{name}.re"] = np.ascontiguousarray(v.real, dtype=float)
             self.values[f"{name}.im"] = np.ascontiguousarray(v.imag, dtype=float)
         else:
@@ -327,29 +326,3 @@ def cached(key: Any, build: Callable[[], Program]) -> tuple[Program, bool]:
     if program.lock.acquire(blocking=False):
         return program, True
     return build(), False
-
-
-def run_ipopt(
-    name: str, nlp: Any, x0: NDArray, lbx: NDArray, ubx: NDArray, options: dict[str, Any]
-) -> tuple[NDArray, dict, float]:
-    """Build IPOPT on a program (``nlp.x``, ``nlp.objective``, ``nlp.g >= nlp.lbg``, its
-    data as constants) and solve it once from `x0` within the bounds: (solution, IPOPT's
-    statistics, time in s).
-
-    Parameters
-    ----------
-    name : str
-        The solver's name.
-    nlp : object
-        The program: ``x``, ``objective``, ``g`` (CasADi) and ``lbg``.
-    x0, lbx, ubx : ndarray
-        Start and bounds.
-    options : dict
-        CasADi/IPOPT options (:func:`ipopt_options`).
-
-    Returns
-    -------
-    tuple
-    """
-    program = Program(name, nlp.x, nlp.objective, nlp.g, ca.MX(0, 1), options)
-    return program.solve(x0, np.zeros(0), lbx, ubx, nlp.lbg)

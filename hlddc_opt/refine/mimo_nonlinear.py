@@ -21,7 +21,9 @@ points with the start as the central ``K_c`` (1 at the start; the block determin
 are the section polynomials). The modulus margin where the start is within 2× of
 it: the leading principal minors of ``(I + P_d K)ᴴ(I + P_d K) − m² I`` are
 nonnegative. IPOPT's result replaces the convex one only if it is better and passes
-the same a posteriori checks (in the driver).
+the same a posteriori checks (in the driver). The data enter the program as CasADi
+parameters: IPOPT is built once per structure and data shapes and re-solved by later
+designs (:func:`hlddc_opt.refine.ipopt.cached`).
 """
 
 from __future__ import annotations
@@ -35,13 +37,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..exceptions import MIMONotImplementedError
-from .ipopt import ipopt_options, ipopt_status, run_ipopt
+from .ipopt import Program, ProgramData, cached, ipopt_options, ipopt_status
 from .mimo_problem import MimoProblem, split_integrators
 from .nonlinear import (
     K_MARGIN,
     NonlinearOutcome,
     cadd,
-    cconst,
     cinv,
     cmul,
     cscale,
@@ -60,12 +61,6 @@ MAX_P = 4
 
 
 # --------------------------------------------------------------- complex matrices
-def _matconst(values: NDArray) -> list:
-    """(N, p, p) -> nested list of pairs."""
-    p = values.shape[1]
-    return [[cconst(values[:, r, s]) for s in range(values.shape[2])] for r in range(p)]
-
-
 def _matmul(a: list, b: list) -> list:
     out = []
     for r in range(len(a)):
@@ -170,7 +165,13 @@ def _modal_blocks(a: NDArray, b: NDArray, c: NDArray) -> list[_Block]:
 
 # ----------------------------------------------------------------- the program
 class _NLP:
-    """The program in CasADi MX (module docstring)."""
+    """The program in CasADi MX (module docstring).
+
+    Built in two steps, as the SISO model's: the numeric data (:attr:`data`,
+    :attr:`flags`: the constructor and :meth:`add_loop`), then the expression graph on
+    their symbols (:meth:`build`), which the same structure and shapes share across
+    designs (:func:`hlddc_opt.refine.ipopt.cached`).
+    """
 
     def __init__(self, problem: MimoProblem, start: ct.StateSpace):
         self.problem = problem
@@ -180,42 +181,131 @@ class _NLP:
         self.blocks = _modal_blocks(af, bf, cf)
         ci = ci @ bi if st.integrator else ci  # integrator states with B_I = I
         self.p = p = st.p
-        syms, x0, lb, ub = [], [], [], []
+        #: the variables: (name, shape), their start and bounds
+        self.layout: list[tuple[str, tuple[int, int]]] = []
+        x0, lb, ub = [], [], []
 
         def var(name, shape, value, lo=-np.inf, hi=np.inf):
-            sym = ca.MX.sym(name, *shape)
-            syms.append(ca.vec(sym))
+            self.layout.append((name, shape))
             x0.append(np.asarray(value, float).reshape(shape).ravel(order="F"))
             lb.append(np.full(int(np.prod(shape)), lo))
             ub.append(np.full(int(np.prod(shape)), hi))
-            return sym
 
         lim = 1 - K_MARGIN
-        self.pole_vars = []
-        self.b_vars, self.c_vars = [], []
         for i, blk in enumerate(self.blocks):
             if blk.kind == "real":
                 r = float(np.clip(blk.a[0, 0], -lim * self.rho, lim * self.rho))
-                self.pole_vars.append(var(f"r{i}", (1, 1), r, -lim * self.rho, lim * self.rho))
+                var(f"r{i}", (1, 1), r, -lim * self.rho, lim * self.rho)
             else:
                 k1, k2 = reflection(-blk.a[1, 1], -blk.a[1, 0], self.rho)
-                self.pole_vars.append(
-                    var(f"k{i}", (2, 1), np.clip([k1, k2], -lim, lim), -lim, lim)
-                )
+                var(f"k{i}", (2, 1), np.clip([k1, k2], -lim, lim), -lim, lim)
             free = [j for j in range(p) if j != blk.pivot]
-            self.b_vars.append(var(f"B{i}", (blk.b.shape[0], len(free)), blk.b[:, free]))
-            self.c_vars.append(var(f"C{i}", blk.c.shape, blk.c))
-        self.ci = var("CI", (p, p), ci) if st.integrator else None
-        self.d = var("D", (p, p), d) if not st.strictly_proper else None
-        self.x = ca.vertcat(*syms)
+            var(f"B{i}", (blk.b.shape[0], len(free)), blk.b[:, free])
+            var(f"C{i}", blk.c.shape, blk.c)
+        if st.integrator:
+            var("CI", (p, p), ci)
+        if not st.strictly_proper:
+            var("D", (p, p), d)
         self.x0, self.lb, self.ub = (np.concatenate(v) for v in (x0, lb, ub))
         self.start = start
         self.j0 = max(problem.objective_of(start), np.finfo(float).tiny)
-        self.objective = self._objective()
-        self.g = ca.MX(0, 1)
+        self.data = ProgramData()
+        self.flags: list = [
+            p,
+            self.rho,
+            st.integrator,
+            st.strictly_proper,
+            tuple((blk.kind, blk.b.shape, blk.pivot) for blk in self.blocks),
+            problem.terms.kind,
+        ]
         self.lbg = np.zeros(0)
+        self._objective_data()
 
-    # ------------------------------------------------------------- blocks
+    @property
+    def key(self) -> tuple:
+        """What the expression graph depends on: the structure, the data's shapes."""
+        return ("mimo", tuple(self.flags), tuple(self.layout), self.data.shapes())
+
+    # ------------------------------------------------------------- data
+    def _put_grid(self, name: str, z: NDArray) -> None:
+        """The points ``z``, ``z²`` and, with integrators, ``1/(z − 1)``."""
+        self.data.put(name, z, pair=True)
+        self.data.put(f"{name}^2", z**2, pair=True)
+        if self.st.integrator:
+            self.data.put(f"1/({name}-1)", 1.0 / (z - 1.0), pair=True)
+
+    def _put_matrix(self, name: str, values: NDArray) -> None:
+        """(N, p, p) values, entry by entry."""
+        for r in range(values.shape[1]):
+            for s in range(values.shape[2]):
+                self.data.put(f"{name}[{r},{s}]", values[:, r, s], pair=True)
+
+    def _matrix(self, name: str, shape: tuple[int, int]) -> list:
+        """The symbols of :meth:`_put_matrix` as a nested list of pairs."""
+        return [[self.data.c(f"{name}[{r},{s}]") for s in range(shape[1])]
+                for r in range(shape[0])]  # fmt: skip
+
+    def _objective_data(self) -> None:
+        terms = self.problem.terms
+        self._put_grid("z", np.exp(1j * terms.omega * self.problem.sampling_time))
+        if terms.kind == "interpolation":
+            names: tuple[str, ...] = ("target", "left", "right")
+        else:
+            names = ("plant", "a", "b", "left")
+        for name in names:
+            self._put_matrix(name, getattr(terms, name))
+        # CasADi divides by a constant as a product with its inverse: so does the graph
+        self.data.put("1/j0", 1.0 / self.j0)
+
+    def add_loop(self, omega: NDArray, pd: NDArray, margin: float) -> None:
+        """The scalar Nyquist condition and the margin minors (module docstring): their
+        data (the points near the margin are part of the structure)."""
+        problem, p = self.problem, self.p
+        z = np.exp(1j * omega * problem.sampling_time)
+        xc = np.eye(p) + pd @ problem.response(self.start, omega)
+        dc = np.linalg.det(xc)
+        self._put_grid("zl", z)
+        self._put_matrix("pd", pd)
+        self.data.put("1/dc", 1.0 / dc, pair=True)
+        # det(zI − A_free) of the start, the sections' denominators
+        start = np.ones(z.size, dtype=complex)
+        for blk in self.blocks:
+            if blk.kind == "real":
+                start *= z - blk.a[0, 0]
+            else:
+                start *= z**2 - blk.a[1, 1] * z - blk.a[1, 0]
+        self.data.put("1/start", 1.0 / start, pair=True)
+        lbg = [np.full(z.size, EPS_LOOP)]
+        near = np.flatnonzero(np.linalg.svd(xc, compute_uv=False)[:, -1] < 2 * margin)
+        self.near = near if margin > 0 and near.size else None
+        if self.near is not None:
+            scale = ca.DM(1.0 / np.abs(dc[near]) ** (2.0 / p))
+            for m in range(1, p + 1):
+                # scale**m as CasADi takes the power (a constant of the graph before)
+                self.data.put(f"scale^{m}", np.asarray(scale**m).ravel())
+                lbg.append(np.zeros(near.size))
+            self.data.put("m2", margin**2)
+        self.lbg = np.concatenate(lbg)
+        self.flags.append(None if self.near is None else tuple(near))
+
+    # ------------------------------------------------------------ graph
+    def build(self) -> list:
+        """The expression graph on the variables and the data's symbols; the parameters."""
+        syms = [ca.MX.sym(name, *shape) for name, shape in self.layout]
+        self.x = ca.vertcat(*[ca.vec(s) for s in syms])
+        it = iter(syms)
+        self.pole_vars, self.b_vars, self.c_vars = [], [], []
+        for _ in self.blocks:
+            self.pole_vars.append(next(it))
+            self.b_vars.append(next(it))
+            self.c_vars.append(next(it))
+        self.ci = next(it) if self.st.integrator else None
+        self.d = next(it) if not self.st.strictly_proper else None
+        params = self.data.symbols()
+        self.objective = self._objective()
+        self.g = self._loop() if "zl.re" in self.data.values else ca.MX(0, 1)
+        return params
+
     def _section(self, i: int):
         """``(a1, a2)`` of a pair block, or ``r`` of a real one (symbolic)."""
         v = self.pole_vars[i]
@@ -239,22 +329,22 @@ class _NLP:
             out.append(row)
         return out
 
-    def _k(self, z: NDArray) -> list:
-        """``K(z)`` as a nested list of pairs."""
-        p, n = self.p, z.size
+    def _k(self, grid: str) -> list:
+        """``K(z)`` on the points `grid` (:meth:`_put_grid`) as a nested list of pairs."""
+        p, n = self.p, self.data.values[f"{grid}.re"].size
         zero = (ca.DM.zeros(n), ca.DM.zeros(n))
         k = [[zero for _ in range(p)] for _ in range(p)]
         if self.d is not None:
             k = [[(ca.DM.ones(n) * self.d[r, s], ca.DM.zeros(n)) for s in range(p)]
                  for r in range(p)]  # fmt: skip
-        zc = cconst(z)
+        zc, z2 = self.data.c(grid), self.data.c(f"{grid}^2")
         for i, blk in enumerate(self.blocks):
             bm, cv = self._bmat(i), self.c_vars[i]
             if blk.kind == "real":
                 g = [[cinv(linear_at(zc, -self._section(i)))]]
             else:
                 a1, a2 = self._section(i)
-                det = cinv(quadratic_at(zc, cconst(z**2), a1, a2))
+                det = cinv(quadratic_at(zc, z2, a1, a2))
                 g = [
                     [cmul(det, (zc[0] + a1, zc[1])), cscale(det, 1.0)],
                     [cscale(det, -a2), cmul(det, zc)],
@@ -269,48 +359,46 @@ class _NLP:
                             acc = cadd(acc, cscale(g[u][v], coef))
                     k[r][s] = acc
         if self.ci is not None:
-            gi = cconst(1.0 / (z - 1.0))
+            gi = self.data.c(f"1/({grid}-1)")
             k = [[cadd(k[r][s], cscale(gi, self.ci[r, s])) for s in range(p)] for r in range(p)]
         return k
 
-    def _sections(self, z: NDArray):
+    def _sections(self, grid: str):
         """``det(zI − A_free) z^{−n_f}`` (symbolic) over the start's value (numeric)."""
-        zc = cconst(z)
-        out = (ca.DM.ones(z.size), ca.DM.zeros(z.size))
-        start = np.ones(z.size, dtype=complex)
+        zc, z2 = self.data.c(grid), self.data.c(f"{grid}^2")
+        n = self.data.values[f"{grid}.re"].size
+        out = (ca.DM.ones(n), ca.DM.zeros(n))
         for i, blk in enumerate(self.blocks):
             if blk.kind == "real":
                 fac = linear_at(zc, -self._section(i))
-                start *= z - blk.a[0, 0]
             else:
                 a1, a2 = self._section(i)
-                fac = quadratic_at(zc, cconst(z**2), a1, a2)
-                start *= z**2 - blk.a[1, 1] * z - blk.a[1, 0]
+                fac = quadratic_at(zc, z2, a1, a2)
             out = cmul(out, fac)
-        return cmul(out, cconst(1.0 / start))
+        return cmul(out, self.data.c("1/start"))
 
-    # ---------------------------------------------------------- objective
     def _objective(self):
         terms, p = self.problem.terms, self.p
-        z = np.exp(1j * terms.omega * self.problem.sampling_time)
-        k = self._k(z)
+        n = self.data.values["z.re"].size
+        k = self._k("z")
+        pp = (p, p)
         if terms.kind == "interpolation":
-            diff = [[csub(k[a][b], cconst(terms.target[:, a, b])) for b in range(p)]
+            diff = [[csub(k[a][b], self.data.c(f"target[{a},{b}]")) for b in range(p)]
                     for a in range(p)]  # fmt: skip
-            res = _matmul(_matmul(_matconst(terms.left), diff), _matconst(terms.right))
+            res = _matmul(_matmul(self._matrix("left", pp), diff), self._matrix("right", pp))
         else:
-            x = self._return_difference(_matconst(terms.plant), k, z.size)
-            ak, bx = _matmul(_matconst(terms.a), k), _matmul(_matconst(terms.b), x)
+            x = self._return_difference(self._matrix("plant", pp), k, n)
+            ak, bx = _matmul(self._matrix("a", pp), k), _matmul(self._matrix("b", pp), x)
             num = [[cadd(u, v) for u, v in zip(r1, r2, strict=True)]
                    for r1, r2 in zip(ak, bx, strict=True)]  # fmt: skip
-            num = _matmul(_matmul(_matconst(terms.left), num), _adj(x))
+            num = _matmul(_matmul(self._matrix("left", pp), num), _adj(x))
             inv_d = cinv(_det(x))
             res = [[cmul(e, inv_d) for e in row] for row in num]
         total = 0
         for row in res:
             for e in row:
                 total = total + ca.dot(e[0], e[0]) + ca.dot(e[1], e[1])
-        return total / self.j0
+        return total * self.data.r("1/j0")
 
     def _return_difference(self, pd: list, k: list, n: int) -> list:
         pk = _matmul(pd, k)
@@ -318,40 +406,34 @@ class _NLP:
         return [[cadd(pk[a][b], one) if a == b else pk[a][b] for b in range(self.p)]
                 for a in range(self.p)]  # fmt: skip
 
-    def add_loop(self, omega: NDArray, pd: NDArray, margin: float) -> None:
-        """The scalar Nyquist condition and the margin minors (module docstring)."""
-        problem, p = self.problem, self.p
-        z = np.exp(1j * omega * problem.sampling_time)
-        xc = np.eye(p) + pd @ problem.response(self.start, omega)
-        dc = np.linalg.det(xc)
-        x = self._return_difference(_matconst(pd), self._k(z), z.size)
-        ratio = cmul(cmul(_det(x), cconst(1.0 / dc)), self._sections(z))
-        gs, lbg = [ratio[0]], [np.full(z.size, EPS_LOOP)]
-        near = np.flatnonzero(np.linalg.svd(xc, compute_uv=False)[:, -1] < 2 * margin)
-        if margin > 0 and near.size:
+    def _loop(self):
+        p, n = self.p, self.data.values["zl.re"].size
+        x = self._return_difference(self._matrix("pd", (p, p)), self._k("zl"), n)
+        ratio = cmul(cmul(_det(x), self.data.c("1/dc")), self._sections("zl"))
+        gs = [ratio[0]]
+        if self.near is not None:
+            near = self.near
             sub = [[(e[0][near], e[1][near]) for e in row] for row in x]
             herm = _matmul([[(e[0], -e[1]) for e in col] for col in zip(*sub, strict=True)], sub)
-            herm = [[(e[0] - margin**2, e[1]) if a == b else e for b, e in enumerate(row)]
+            m2 = self.data.r("m2")
+            herm = [[(e[0] - m2, e[1]) if a == b else e for b, e in enumerate(row)]
                     for a, row in enumerate(herm)]  # fmt: skip
-            scale = ca.DM(1.0 / np.abs(dc[near]) ** (2.0 / p))
             for m in range(1, p + 1):
-                gs.append(_det([row[:m] for row in herm[:m]])[0] * scale**m)
-                lbg.append(np.zeros(near.size))
-        self.g = ca.vertcat(*gs)
-        self.lbg = np.concatenate(lbg)
+                gs.append(_det([row[:m] for row in herm[:m]])[0] * self.data.r(f"scale^{m}"))
+        return ca.vertcat(*gs)
 
     def controller(self, sol: NDArray) -> ct.StateSpace:
         """The state space at a solution."""
-        names = [self.x]
-        f = ca.Function("parts", names, [*self.pole_vars, *self.b_vars, *self.c_vars]
-                        + ([self.ci] if self.ci is not None else [])
-                        + ([self.d] if self.d is not None else []))  # fmt: skip
-        vals = [np.asarray(v) for v in f(sol)]
+        vals, off = [], 0
+        for _, shape in self.layout:
+            size = int(np.prod(shape))
+            vals.append(np.asarray(sol[off : off + size]).reshape(shape, order="F"))
+            off += size
         nb = len(self.blocks)
-        poles, bs, cs = vals[:nb], vals[nb : 2 * nb], vals[2 * nb : 3 * nb]
+        poles, bs, cs = vals[0 : 3 * nb : 3], vals[1 : 3 * nb : 3], vals[2 : 3 * nb : 3]
         rest = vals[3 * nb :]
-        ci = rest.pop(0) if self.ci is not None else None
-        d = rest.pop(0) if self.d is not None else np.zeros((self.p, self.p))
+        ci = rest.pop(0) if self.st.integrator else None
+        d = rest.pop(0) if not self.st.strictly_proper else np.zeros((self.p, self.p))
         a_blocks, b_rows, c_cols = [], [], []
         for blk, pv, bv, cv in zip(self.blocks, poles, bs, cs, strict=True):
             if blk.kind == "real":
@@ -432,9 +514,19 @@ def solve_nonlinear(
         nlp.add_loop(
             problem.loop_points(loop_stride), problem.loop_values(loop_stride), modulus_margin
         )
-    zopt, stats, dt = run_ipopt(
-        "hlddc_mimo", nlp, nlp.x0, nlp.lb, nlp.ub, ipopt_options(solver_options)
-    )
+    opts = ipopt_options(solver_options)
+
+    def build() -> Program:
+        params = nlp.build()
+        p = ca.vertcat(*[ca.vec(s) for s in params]) if params else ca.MX(0, 1)
+        return Program("hlddc_mimo", nlp.x, nlp.objective, nlp.g, p, opts)
+
+    program, held = cached((nlp.key, repr(sorted(opts.items()))), build)
+    try:
+        zopt, stats, dt = program.solve(nlp.x0, nlp.data.vector(), nlp.lb, nlp.ub, nlp.lbg)
+    finally:
+        if held:
+            program.lock.release()
     k = nlp.controller(zopt)
     return NonlinearOutcome(
         controller=k,

@@ -10,9 +10,11 @@ program in use is not shared.
 import casadi as ca
 import numpy as np
 import pytest
+from tank_model import G_TF, M_TF, T
 
 import hlddc_opt as ho
 from hlddc_opt.refine import ipopt
+from hlddc_opt.refine import mimo_nonlinear as mnl
 from hlddc_opt.refine import nonlinear as nl
 
 
@@ -97,17 +99,22 @@ def _program_functions(dc, monkeypatch, constants: bool, **kw) -> dict:
         start, problem.loop_points(stride), problem.loop_values(stride), kwargs["modulus_margin"]
     )
     program = nl._program(nlp, "exact", ipopt.ipopt_options(None))
-    p = nlp.data.vector()
-    assert (p.size == 0) == constants
     x = den.p0 if nlp.varpro else np.concatenate([nlp.y0, den.p0])
-    lam_g = np.linspace(0.1, 1.0, nlp.lbg.size)
+    out = _evaluate(program, x, nlp.data.vector(), nlp.lbg.size, constants)
+    monkeypatch.undo()
+    return out
+
+
+def _evaluate(program, x, p, ng: int, constants: bool) -> dict:
+    """IPOPT's functions of `program` at `x`."""
+    assert (p.size == 0) == constants
+    lam_g = np.linspace(0.1, 1.0, ng)
     out = {}
     for name in ("nlp_f", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l"):
         f = program.solver.get_function(name)
         args = {"x": x, "p": p, "lam_f": 1.0, "lam_g": lam_g}
         res = f.call({k: v for k, v in args.items() if k in f.name_in()})
         out.update({f"{name}:{k}": np.asarray(ca.densify(v)) for k, v in res.items()})
-    monkeypatch.undo()
     return out
 
 
@@ -121,6 +128,74 @@ def test_parameters_change_no_rounding(dc, monkeypatch, objective):
     assert param.keys() == const.keys()
     for key in param:
         np.testing.assert_array_equal(param[key], const[key], err_msg=key)
+
+
+@pytest.fixture(scope="module")
+def tank_data():
+    return ho.FrequencyData.from_model(G_TF, np.logspace(-4, np.log10(40 * np.pi / T), 400))
+
+
+def _tank_design(data):
+    return ho.design(data, M_TF, T, order=4, method="nonlinear")
+
+
+def _state_space(res) -> list:
+    k = res.controller
+    return [np.asarray(m) for m in (k.A, k.B, k.C, k.D)]
+
+
+@pytest.mark.slow
+def test_a_mimo_program_is_re_solved_on_new_data_as_a_fresh_build(tank_data, monkeypatch):
+    monkeypatch.setattr(ipopt, "_PROGRAMS", type(ipopt._PROGRAMS)())
+    builds = []
+    real = ipopt.Program.__init__
+
+    def counting(self, *args, **kwargs):
+        builds.append(args[0])
+        real(self, *args, **kwargs)
+
+    monkeypatch.setattr(ipopt.Program, "__init__", counting)
+    first = _tank_design(tank_data)
+    other = tank_data.with_response(tank_data.response * 1.02)  # the gains 2 % up
+    second = _tank_design(other)
+    assert builds == ["hlddc_mimo"]  # the same structure and shapes: re-solved
+    ipopt._PROGRAMS.clear()
+    fresh = _tank_design(other)
+    assert builds == ["hlddc_mimo"] * 2
+    for a, b in zip(_state_space(second), _state_space(fresh), strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(_state_space(first)[2], _state_space(second)[2])
+
+
+@pytest.mark.slow
+def test_mimo_parameters_change_no_rounding(tank_data, monkeypatch):
+    seen = []
+    real = mnl.solve_nonlinear
+
+    def spy(*args, **kwargs):
+        seen.append((args, kwargs))
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(mnl, "solve_nonlinear", spy)
+    _tank_design(tank_data)
+    monkeypatch.undo()
+    (problem, start), kwargs = seen[0]
+    out = {}
+    for constants in (False, True):
+        if constants:
+            monkeypatch.setattr(ipopt.ProgramData, "_fixed", lambda self, v: v.size > 0)
+        nlp = mnl._NLP(problem, start)
+        stride = kwargs["loop_stride"]
+        nlp.add_loop(
+            problem.loop_points(stride), problem.loop_values(stride), kwargs["modulus_margin"]
+        )
+        params = nlp.build()
+        p = ca.vertcat(*[ca.vec(s) for s in params]) if params else ca.MX(0, 1)
+        program = ipopt.Program("t", nlp.x, nlp.objective, nlp.g, p, ipopt.ipopt_options(None))
+        out[constants] = _evaluate(program, nlp.x0, nlp.data.vector(), nlp.lbg.size, constants)
+        monkeypatch.undo()
+    for key in out[False]:
+        np.testing.assert_array_equal(out[False][key], out[True][key], err_msg=key)
 
 
 def test_a_program_in_use_is_not_shared(monkeypatch):
