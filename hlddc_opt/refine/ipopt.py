@@ -192,6 +192,11 @@ class ProgramData:
 
     The expression graph is built on the symbols alone, so that it is the same for any
     data of the same shapes (:func:`cached`).
+
+    Parameters
+    ----------
+    prefix : str, optional
+        Of the symbols' names (one program's data among several, e.g. one plant's).
     """
 
     def __init__(self, prefix: str = "") -> None:
