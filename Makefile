@@ -60,6 +60,7 @@ bench: $(VENV)/.installed
 	-$(THREADS) $(BIN)/python benchmarks/robust.py
 	-$(THREADS) $(BIN)/python benchmarks/import_time.py
 	-$(THREADS) $(BIN)/python benchmarks/speed.py
+	-$(THREADS) $(BIN)/python benchmarks/nonlinear_reuse.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache *.egg-info
