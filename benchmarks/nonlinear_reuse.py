@@ -3,8 +3,8 @@
 The SISO and several-plant IPOPT programs take their data as CasADi parameters and are
 kept for the latest ``hlddc_opt.refine.ipopt.CACHE_SIZE`` structures: a design whose
 program has the structure and data shapes of a recent one re-solves it. Here each
-workload runs in this process twice per round, with the cache (``CACHE_SIZE = 8``) and
-without (``0``: a build per design, the code before), the order alternating over
+workload runs in this process twice per round, with the cache (``CACHE_SIZE`` = 8 kept) and
+without (0 kept: a build per design, the code before), the order alternating over
 ``--repeat`` rounds; the figure is the best round of each. Workloads (``method=
 "nonlinear"``, the default options otherwise):
 
@@ -137,7 +137,7 @@ class _Meter:
 def run(designs: list, cache: bool) -> dict:
     """The designs with or without the cache: times, builds, the controllers."""
     ipopt._PROGRAMS.clear()
-    ipopt.CACHE_SIZE = 8 if cache else 0
+    ipopt._PROGRAMS.size = ipopt.CACHE_SIZE if cache else 0
     coefficients = []
     with _Meter() as meter:
         t0 = time.perf_counter()
@@ -150,7 +150,7 @@ def run(designs: list, cache: bool) -> dict:
                 parts = [k.num[0][0], k.den[0][0]]
             coefficients.append(np.concatenate(parts))
         total = time.perf_counter() - t0
-    ipopt.CACHE_SIZE = 8
+    ipopt._PROGRAMS.size = ipopt.CACHE_SIZE
     return {
         "total_s": total,
         "step_s": meter.step,

@@ -24,13 +24,15 @@ from __future__ import annotations
 import contextvars
 import hashlib
 import pickle
+import threading
+from collections import OrderedDict
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any, TypeVar
 
 import numpy as np
 
-__all__ = ["Memo", "fingerprint", "scope", "shared_call", "sharing"]
+__all__ = ["Kept", "Memo", "fingerprint", "scope", "shared_call", "sharing"]
 
 R = TypeVar("R")
 
@@ -89,6 +91,56 @@ class Memo:
         value = fn(*args, **kwargs)
         self._store[key] = value
         return value
+
+
+class Kept:
+    """The values of the latest `size` keys, the least recently used dropped first;
+    safe to share between threads. Unlike :class:`Memo`, always on: for objects that are
+    costly to make and that the caller checks before use (a solver built for a
+    program's structure, a contour and the plant it belongs to).
+
+    Parameters
+    ----------
+    size : int
+        How many values are kept (0: none).
+
+    Examples
+    --------
+    >>> from hlddc_opt._memo import Kept
+    >>> kept = Kept(2)
+    >>> kept.put("a", 1); kept.put("b", 2); kept.get("a"); kept.put("c", 3)
+    1
+    >>> kept.get("b"), kept.get("a"), len(kept)
+    (None, 1, 2)
+    """
+
+    def __init__(self, size: int) -> None:
+        self.size = size
+        self._values: OrderedDict[Any, Any] = OrderedDict()
+        self._lock = threading.Lock()
+
+    def __len__(self) -> int:
+        return len(self._values)
+
+    def get(self, key: Any) -> Any:
+        """The value of `key` (now the most recently used), or None."""
+        with self._lock:
+            value = self._values.get(key)
+            if value is not None:
+                self._values.move_to_end(key)
+            return value
+
+    def put(self, key: Any, value: Any) -> None:
+        """Keep `value` for `key`, dropping the least recently used beyond :attr:`size`."""
+        with self._lock:
+            self._values[key] = value
+            self._values.move_to_end(key)
+            while len(self._values) > self.size:
+                self._values.popitem(last=False)
+
+    def clear(self) -> None:
+        with self._lock:
+            self._values.clear()
 
 
 _ACTIVE: contextvars.ContextVar[Memo | None] = contextvars.ContextVar("hlddc_memo", default=None)

@@ -14,13 +14,11 @@ uses them. Private.
 
 from __future__ import annotations
 
-import threading
-from collections import OrderedDict
-
 import control as ct
 import numpy as np
 from numpy.typing import NDArray
 
+from .._memo import Kept
 from .._models import discrete_response
 from ..aliasing import _BodeSpline
 from ..data import FrequencyData
@@ -29,8 +27,7 @@ from ..data import FrequencyData
 LOW_BAND_DENSITY = 40
 #: contours kept for the latest plants (:func:`contour_for`)
 CONTOUR_CACHE = 8
-_CONTOURS: OrderedDict = OrderedDict()
-_CONTOURS_LOCK = threading.Lock()
+_CONTOURS = Kept(CONTOUR_CACHE)
 
 
 # ------------------------------------------------------------------ the contour
@@ -160,17 +157,12 @@ def contour_for(
     holds the plant itself, so a hit is the same plant; `error` is compared by value.
     """
     key = (id(pd), float(t), None if order is None else int(order))
-    with _CONTOURS_LOCK:
-        hit = _CONTOURS.get(key)
-        if hit is not None and hit[0] is pd and _same_error(hit[1], error):
-            _CONTOURS.move_to_end(key)
-            return hit[2]
+    hit = _CONTOURS.get(key)
+    if hit is not None and hit[0] is pd and _same_error(hit[1], error):
+        return hit[2]
     contour = _Contour(pd, t, error, order)
     kept = None if error is None else np.array(error, dtype=float)
-    with _CONTOURS_LOCK:
-        _CONTOURS[key] = (pd, kept, contour)
-        while len(_CONTOURS) > CONTOUR_CACHE:
-            _CONTOURS.popitem(last=False)
+    _CONTOURS.put(key, (pd, kept, contour))
     return contour
 
 

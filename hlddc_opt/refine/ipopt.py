@@ -17,13 +17,14 @@ from __future__ import annotations
 
 import threading
 import time
-from collections import OrderedDict
 from collections.abc import Callable
 from typing import Any
 
 import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
+
+from .._memo import Kept
 
 __all__ = [
     "ACCEPTED",
@@ -293,11 +294,10 @@ class Program:
         return np.asarray(sol["x"]).ravel(), stats, dt
 
 
-#: programs built (:func:`cached`), the latest first out
-_PROGRAMS: OrderedDict[Any, Program] = OrderedDict()
-_PROGRAMS_LOCK = threading.Lock()
 #: how many built programs are kept
 CACHE_SIZE = 8
+#: programs built (:func:`cached`), the least recently used dropped first
+_PROGRAMS = Kept(CACHE_SIZE)
 
 
 def cached(key: Any, build: Callable[[], Program]) -> tuple[Program, bool]:
@@ -318,16 +318,10 @@ def cached(key: Any, build: Callable[[], Program]) -> tuple[Program, bool]:
     -------
     tuple
     """
-    with _PROGRAMS_LOCK:
-        program = _PROGRAMS.get(key)
-        if program is not None:
-            _PROGRAMS.move_to_end(key)
+    program = _PROGRAMS.get(key)
     if program is None:
         program = build()
-        with _PROGRAMS_LOCK:
-            _PROGRAMS[key] = program
-            while len(_PROGRAMS) > CACHE_SIZE:
-                _PROGRAMS.popitem(last=False)
+        _PROGRAMS.put(key, program)
     if program.lock.acquire(blocking=False):
         return program, True
     return build(), False

@@ -47,6 +47,7 @@ from .nonlinear import (
     cmul,
     cscale,
     csub,
+    dvalue,
     linear_at,
     quadratic_at,
     reflection,
@@ -365,17 +366,13 @@ class _NLP:
 
     def _sections(self, grid: str):
         """``det(zI − A_free) z^{−n_f}`` (symbolic) over the start's value (numeric)."""
-        zc, z2 = self.data.c(grid), self.data.c(f"{grid}^2")
         n = self.data.values[f"{grid}.re"].size
-        out = (ca.DM.ones(n), ca.DM.zeros(n))
-        for i, blk in enumerate(self.blocks):
-            if blk.kind == "real":
-                fac = linear_at(zc, -self._section(i))
-            else:
-                a1, a2 = self._section(i)
-                fac = quadratic_at(zc, z2, a1, a2)
-            out = cmul(out, fac)
-        return cmul(out, self.data.c("1/start"))
+        coefs = [
+            (-self._section(i),) if blk.kind == "real" else self._section(i)
+            for i, blk in enumerate(self.blocks)
+        ]
+        det = dvalue(coefs, self.data.c(grid), self.data.c(f"{grid}^2"), n)
+        return cmul(det, self.data.c("1/start"))
 
     def _objective(self):
         terms, p = self.problem.terms, self.p

@@ -183,12 +183,6 @@ def cscale(a, s):
     return a[0] * s, a[1] * s
 
 
-def cconst(values: NDArray):
-    """Complex values as a (re, im) pair of CasADi constants."""
-    values = np.asarray(values, dtype=complex)
-    return ca.DM(values.real), ca.DM(values.imag)
-
-
 def cinv(a):
     """``1/a`` of a (re, im) pair."""
     m = a[0] * a[0] + a[1] * a[1]
@@ -219,8 +213,10 @@ def linear_at(zc: tuple, a) -> tuple:
     return zc[0] + a, zc[1]
 
 
-def _dvalue(coefs: list[tuple], zc: tuple, z2: tuple, n: int) -> tuple:
-    """Real and imaginary parts of ``D(z)`` on `n` points, the product of its factors."""
+def dvalue(coefs: list[tuple], zc: tuple, z2: tuple, n: int) -> tuple:
+    """Real and imaginary parts of ``D(z)`` on `n` points, the product of its factors
+    ``z² + a1 z + a2`` (``coefs`` ``(a1, a2)``) and ``z + a1`` (``(a1,)``); `zc` and `z2`
+    the pairs of ``z`` and ``z²`` (both models)."""
     re, im = ca.DM.ones(n), ca.DM.zeros(n)
     for cf in coefs:
         fac = quadratic_at(zc, z2, *cf) if len(cf) == 2 else linear_at(zc, cf[0])
@@ -325,7 +321,7 @@ class _NLP:
     def _residual(self):
         """Weighted residuals, scaled so that the objective is 1 at the start."""
         problem, data = self.problem, self.data
-        dr, di = _dvalue(self.coefs, data.c("z"), data.c("z2"), problem.z.size)
+        dr, di = dvalue(self.coefs, data.c("z"), data.c("z2"), problem.z.size)
         gr, gi = cmul(data.c("F"), (dr, di))  # G = F D
         w = data.r("w")
         if self.varpro:
@@ -401,7 +397,7 @@ class _NLP:
     def _loop(self):
         """The loop constraints' expressions (:meth:`add_loop`'s data)."""
         data, n = self.data, self.data.values["zl.re"].size
-        dlr, dli = _dvalue(self.coefs, data.c("zl"), data.c("zl2"), n)
+        dlr, dli = dvalue(self.coefs, data.c("zl"), data.c("zl2"), n)
         flr, fli = cmul(data.c("fl"), (dlr, dli))
         pdc = data.c("pd")
         phr_, phi2 = cadd((flr, fli), cmul(pdc, _nvalue(data.c("vnl"), self.nv)))  # φ = F D + P N

@@ -13,6 +13,7 @@ import pytest
 from tank_model import G_TF, M_TF, T
 
 import hlddc_opt as ho
+from hlddc_opt._memo import Kept
 from hlddc_opt.refine import ipopt
 from hlddc_opt.refine import mimo_nonlinear as mnl
 from hlddc_opt.refine import nonlinear as nl
@@ -28,7 +29,7 @@ def _noisy(dc, seed: int, n: int = 400) -> ho.FrequencyData:
 @pytest.fixture
 def builds(monkeypatch):
     """Count the programs built; start from an empty cache."""
-    monkeypatch.setattr(ipopt, "_PROGRAMS", type(ipopt._PROGRAMS)())
+    monkeypatch.setattr(ipopt, "_PROGRAMS", Kept(ipopt.CACHE_SIZE))
     count = {"n": 0}
     real = nl._program
 
@@ -74,21 +75,28 @@ def test_another_structure_or_option_builds_another_program(dc, builds):
     assert len(ipopt._PROGRAMS) == 3
 
 
-def _program_functions(dc, monkeypatch, constants: bool, **kw) -> dict:
-    """IPOPT's functions (objective, gradient, constraints' Jacobian, Lagrangian's
-    Hessian) at the start of a DC motor design; `constants`: every data array a
-    constant of the graph instead of a parameter."""
+def _first_solve(monkeypatch, module, design) -> tuple:
+    """The arguments of the first ``module.solve_nonlinear`` call of `design()`."""
     seen = []
-    real = nl.solve_nonlinear
+    real = module.solve_nonlinear
 
     def spy(*args, **kwargs):
         seen.append((args, kwargs))
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(nl, "solve_nonlinear", spy)
-    _design(dc, dc.measured_data(300), **kw)
+    monkeypatch.setattr(module, "solve_nonlinear", spy)
+    design()
     monkeypatch.undo()
-    (problem, start), kwargs = seen[0]
+    return seen[0]
+
+
+def _program_functions(dc, monkeypatch, constants: bool, **kw) -> dict:
+    """IPOPT's functions (objective, gradient, constraints' Jacobian, Lagrangian's
+    Hessian) at the start of a DC motor design; `constants`: every data array a
+    constant of the graph instead of a parameter."""
+    (problem, start), kwargs = _first_solve(
+        monkeypatch, nl, lambda: _design(dc, dc.measured_data(300), **kw)
+    )
     if constants:
         monkeypatch.setattr(ipopt.ProgramData, "_fixed", lambda self, v: v.size > 0)
     x0 = nl.structure_parameters(start, problem.structure)
@@ -146,7 +154,7 @@ def _state_space(res) -> list:
 
 @pytest.mark.slow
 def test_a_mimo_program_is_re_solved_on_new_data_as_a_fresh_build(tank_data, monkeypatch):
-    monkeypatch.setattr(ipopt, "_PROGRAMS", type(ipopt._PROGRAMS)())
+    monkeypatch.setattr(ipopt, "_PROGRAMS", Kept(ipopt.CACHE_SIZE))
     builds = []
     real = ipopt.Program.__init__
 
@@ -169,17 +177,7 @@ def test_a_mimo_program_is_re_solved_on_new_data_as_a_fresh_build(tank_data, mon
 
 @pytest.mark.slow
 def test_mimo_parameters_change_no_rounding(tank_data, monkeypatch):
-    seen = []
-    real = mnl.solve_nonlinear
-
-    def spy(*args, **kwargs):
-        seen.append((args, kwargs))
-        return real(*args, **kwargs)
-
-    monkeypatch.setattr(mnl, "solve_nonlinear", spy)
-    _tank_design(tank_data)
-    monkeypatch.undo()
-    (problem, start), kwargs = seen[0]
+    (problem, start), kwargs = _first_solve(monkeypatch, mnl, lambda: _tank_design(tank_data))
     out = {}
     for constants in (False, True):
         if constants:
@@ -199,7 +197,7 @@ def test_mimo_parameters_change_no_rounding(tank_data, monkeypatch):
 
 
 def test_a_program_in_use_is_not_shared(monkeypatch):
-    monkeypatch.setattr(ipopt, "_PROGRAMS", type(ipopt._PROGRAMS)())
+    monkeypatch.setattr(ipopt, "_PROGRAMS", Kept(ipopt.CACHE_SIZE))
     made = []
 
     def build():
