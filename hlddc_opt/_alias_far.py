@@ -139,8 +139,9 @@ def from_nodes(
 ) -> tuple[dict, dict, int] | None:
     """Smooth functions of ω interpolated to `w` from Chebyshev nodes of ``[w[0], w[-1]]``.
 
-    For ``m`` in :data:`FAR_NODES`: ``evaluate(x)`` gives the functions (a dict of
-    arrays) at the ``m + 1`` nodes ``x``; each is interpolated to `w`
+    For ``m`` in :data:`FAR_NODES` with ``m + 1`` nodes fewer than the targets (more
+    would cost more than evaluating at the targets): ``evaluate(x)`` gives the functions
+    (a dict of arrays) at the ``m + 1`` nodes ``x``; each is interpolated to `w`
     (:func:`barycentric`) and its estimate is the difference from the interpolant on
     every other node. The first ``m`` whose estimates are within ``bound(key,
     interpolated)`` (an array, or None for a function not checked) for every key wins.
@@ -152,6 +153,8 @@ def from_nodes(
         None when no node set meets the bounds.
     """
     for m in FAR_NODES:
+        if m + 1 >= w.size:
+            break
         x = chebyshev_nodes(m, w[0], w[-1])
         fine, estimate, ok = {}, {}, True
         for key, f in evaluate(x).items():

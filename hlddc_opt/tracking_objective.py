@@ -226,8 +226,14 @@ def _fold_terms(
 def _far_fold(args: tuple, nu: NDArray, ks: NDArray, sign: int, near: dict) -> dict:
     """The sums of :func:`_fold_terms` over the smooth terms `ks`, interpolated from
     Chebyshev nodes of the base band when that meets its estimate (relative to the
-    near terms' sums `near`, which dominate every total), else at every base point."""
-    if nu.size > 4 * FAR_NODES[0]:
+    near terms' sums `near`, which dominate every total), else at every base point.
+
+    Tried from more base points than the first node set has: a failed try costs at most
+    one and a half times the sum at every base point (with 64, the DC motor's, 33 nodes
+    then 64 points), and these sums run over every alias term up to the data's top, about
+    1450 on the DC motor, where the 33 nodes took a fifth off its default design
+    (measured: 0.36 s to 0.29 s, the ISE the same to every printed digit)."""
+    if nu.size > FAR_NODES[0] + 1:
         found = from_nodes(
             lambda x: _fold_terms(*args, x, ks, sign)[0],
             nu,

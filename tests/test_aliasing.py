@@ -187,6 +187,27 @@ def _direct(monkeypatch):
     monkeypatch.setattr(aliasing, "far_applies", lambda n, k: False)
 
 
+def test_node_sets_as_large_as_the_targets_are_not_tried():
+    """`from_nodes` tries a node set only when it has fewer nodes than the targets: on
+    64 targets, 33 nodes; a function they cannot interpolate gives None (the caller then
+    sums at the targets), without the 65 nodes."""
+    from hlddc_opt._alias_far import from_nodes
+
+    w = np.linspace(1.0, 2.0, 64)
+    asked = []
+
+    def rough(x):
+        asked.append(x.size)
+        return {"f": np.sign(np.sin(40.0 * x))}
+
+    assert from_nodes(rough, w, lambda key, fine: 1e-12) is None
+    assert asked == [33]
+    smooth = from_nodes(lambda x: {"f": np.exp(x)}, w, lambda key, fine: 1e-12 * np.abs(fine))
+    assert smooth is not None
+    assert smooth[2] == 32
+    assert_allclose(smooth[0]["f"], np.exp(w), rtol=1e-13)
+
+
 @pytest.mark.parametrize("name", ["dc_motor", "flexible_transmission", "quadruple_tank"])
 def test_far_terms_interpolated_match_the_direct_sum(name, monkeypatch):
     """The terms |k| > NEAR from Chebyshev nodes: the same sum as every term at every

@@ -360,9 +360,12 @@ def test_the_objective_on_noisy_data_sums_to_a_fraction_of_the_noise(dc):
     assert quick.value(k) == pytest.approx(full.value(k), rel=1e-6)
 
 
-@pytest.mark.parametrize("name", ["dc_motor", "flexible_transmission"])
-def test_the_folded_sums_from_chebyshev_nodes_match_every_term(name, monkeypatch):
-    """On a base of 600 points the smooth alias terms of the fold come from Chebyshev
+@pytest.mark.parametrize(
+    ("name", "n_base"), [("dc_motor", 600), ("flexible_transmission", 600), ("dc_motor", 64)]
+)
+def test_the_folded_sums_from_chebyshev_nodes_match_every_term(name, n_base, monkeypatch):
+    """On a base of 600 points, and of 64 (the DC motor's default, whose fold runs over
+    about 1450 alias terms), the smooth alias terms of the fold come from 33 Chebyshev
     nodes: A, B, C and their tails equal the sums of every term at every base point."""
     from hlddc_opt import tracking_objective as to
 
@@ -376,12 +379,13 @@ def test_the_folded_sums_from_chebyshev_nodes_match_every_term(name, monkeypatch
         return real(values, asym, reference, ws, top, nu, ks, sign)
 
     monkeypatch.setattr(to, "_fold_terms", spy)
-    fast = to._objective(data, ex.reference, T, 600)
+    fast = to._objective(data, ex.reference, T, n_base)
+    assert fast.n_base == n_base
     assert 33 in sizes  # the first node set sufficed
     monkeypatch.setattr(
         to, "_far_fold", lambda args, nu, ks, sign, near: to._fold_terms(*args, nu, ks, sign)[0]
     )
-    slow = to._objective(data, ex.reference, T, 600)
+    slow = to._objective(data, ex.reference, T, n_base)
     for x, y in [(fast.a, slow.a), (fast.b, slow.b), (fast.c, slow.c)]:
         assert np.max(np.abs(x - y) / np.abs(y)) < 1e-12
     for x, y in zip(fast.tail, slow.tail, strict=True):
