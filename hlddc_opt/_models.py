@@ -121,9 +121,35 @@ def ss_matrices(sys: ct.LTI) -> tuple[NDArray, NDArray, NDArray, NDArray]:
     )
 
 
+#: points per batched solve of :func:`evaluate_model` (bounds its memory: 4096 n² values)
+_BATCH = 4096
+
+
 def evaluate_model(sys: ct.LTI, points: ArrayLike) -> NDArray[np.complex128]:
-    """Response of `sys` at complex `points`, shape ``(p, m, N)``."""
+    """Response of `sys` at complex `points`, shape ``(p, m, N)``.
+
+    A state space of two or more states is evaluated as python-control's fallback does
+    (``C (xI − A)⁻¹ B + D`` with one LAPACK solve per point, the same values to the last
+    bit), but with the solves batched: python-control loops over the points in Python
+    (measured: the DC motor's discretised reference on 500 points, 26 ms against
+    0.5 ms). A point where ``xI − A`` is singular leaves it to python-control.
+    """
     pts = np.atleast_1d(np.asarray(points, dtype=complex))
+    if isinstance(sys, ct.StateSpace) and sys.nstates > 1 and pts.ndim == 1:
+        a, b, c, d = ss_matrices(sys)
+        n = a.shape[0]
+        out = np.empty((pts.size, *d.shape), dtype=complex)
+        try:
+            for i in range(0, pts.size, _BATCH):
+                x = pts[i : i + _BATCH]
+                rhs = np.broadcast_to(b, (x.size, *b.shape))
+                out[i : i + _BATCH] = (
+                    c @ np.linalg.solve(x[:, None, None] * np.eye(n) - a, rhs) + d
+                )
+        except np.linalg.LinAlgError:
+            pass
+        else:
+            return np.ascontiguousarray(np.moveaxis(out, 0, -1))  # (p, m, N), as python-control
     with np.errstate(divide="ignore", invalid="ignore"):
         out = np.asarray(sys(pts, squeeze=False), dtype=complex)
     return out.reshape(sys.noutputs, sys.ninputs, pts.size)

@@ -10,6 +10,7 @@ rule; :mod:`hlddc_opt.tracking` the same asymptote for the tracking objective's 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import control as ct
 import numpy as np
@@ -94,11 +95,33 @@ class HighFrequencyAsymptote(PlainData):
 
     def sampled(self, omega: NDArray, sampling_time: float) -> NDArray[np.complex128]:
         """Exact ``(G_a)_d⁻(e^{jωT})`` under the module's convention."""
-        sp = self.strictly_proper_part()
-        ad, bd = zoh_matrices(np.asarray(sp.A), np.asarray(sp.B), sampling_time)
+        ad, bd, c = _sampled_matrices(
+            float(self.pole), tuple(map(float, self.coefficients)), int(self.relative_degree),
+            float(sampling_time),
+        )  # fmt: skip
         z = np.exp(1j * omega * sampling_time)
-        vals = state_space_response(ad, bd, np.asarray(sp.C), np.zeros((1, 1)), z)[0, 0]
+        vals = state_space_response(ad, bd, c, np.zeros((1, 1)), z)[0, 0]
         return vals + self.feedthrough / z
+
+
+@lru_cache(maxsize=64)
+def _sampled_matrices(
+    pole: float, coefficients: tuple, relative_degree: int, sampling_time: float
+) -> tuple[NDArray, NDArray, NDArray]:
+    """The ZOH matrices of :meth:`HighFrequencyAsymptote.strictly_proper_part` and its
+    ``C`` (read-only), kept: an aliasing sum asks for them once per chunk of frequencies
+    (measured: 8 times in the DC motor's default design, each a ``StateSpace`` and a
+    matrix exponential)."""
+    sp = HighFrequencyAsymptote(
+        feedthrough=0.0, feedthrough_source="", relative_degree=relative_degree, pole=pole,
+        coefficients=np.array(coefficients, dtype=float), fit_band=(0.0, 0.0),
+        fit_residual=0.0, slope=0.0,
+    ).strictly_proper_part()  # fmt: skip
+    ad, bd = zoh_matrices(np.asarray(sp.A), np.asarray(sp.B), sampling_time)
+    out = (ad, bd, np.array(sp.C, dtype=float))
+    for m in out:
+        m.flags.writeable = False
+    return out
 
 
 def fit_asymptote(
