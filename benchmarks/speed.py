@@ -23,7 +23,8 @@ alone) with the largest relative difference, and whether the guarantees agree (t
 design's ``loop_check.stable``, the keys of ``refinement.guarantees``; the sweep's
 ``ok``, ``stable`` and ``loop_check_stable`` per row). Checks (exit code 1 when one
 fails): each design at most 0.25× the base's time, the sweep and the noisy study at most
-0.3×, every ISE within 1 %, the guarantees unchanged. A row whose ISE differs by more
+0.3× (the median of the adjacent runs' ratios, below), every ISE within 1 %, the
+guarantees unchanged. A row whose ISE differs by more
 than 1 % is run once more on the base with this tree's Clarabel gap tolerances
 (:data:`TIGHT_GAP`; the base used Clarabel's defaults through cvxpy), untimed: how far
 the base's own designs move when only its solver's stopping point moves. Where they
@@ -35,6 +36,16 @@ base's own largest move, and the mean signed relative difference within 1 % (a
 systematic change). Also checked
 in this tree alone: the fast denoising decision on exact data equals the full one, and
 no noisy data set takes the fast path.
+
+The time checked is the median over the runs of the ratio of each adjacent (base, this
+tree) pair, which share the machine's moment; the best of each tree's runs, the table's
+"ratio", is reported too. The best of each can come from two different moments: on the
+shared 2-core host of issue 21, the base's noisy study took 24.7–73.0 s within one run
+and this tree's 7.5–18.7 s, so that three runs (fa160d4 once, 011a576 twice, the same
+designs) put the best-of ratios over 0.16–0.29 (flexible transmission), 0.20–0.33 (DC
+motor) and 0.25–0.39 (noisy study), while the adjacent pairs' medians stayed within
+0.19–0.20, 0.20–0.24 and 0.25–0.26. ``--from JSON`` prints and checks a stored run
+again (its own figures: nothing is measured).
 
 Usage: ``python benchmarks/speed.py [--base REV] [--repeat N] [--rows a,b] [--where]``
 (``--where``: each single design of both trees once more under cProfile, its steps'
@@ -313,6 +324,7 @@ def measure(base_tree: Path, names: list[str], repeat: int) -> list[dict]:
             "entries": len(runs["new"][0]["entries"]), "base_order": runs["base"][0]["order"],
             **cmp,
         })  # fmt: skip
+        _paired(rows[-1])  # the runs alternate: each pair shares the machine's moment
         print(f"  {name}: base {tb:.2f} s, this tree {tn:.2f} s ({tn / tb:.2f}x)", flush=True)
     return rows
 
@@ -462,6 +474,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--rows", default=",".join(ROWS), help="comma-separated workloads")
     ap.add_argument("--where", action="store_true", help="also profile both trees' designs")
     ap.add_argument("--output", default=str(RESULTS / "speed.json"), help="the JSON written")
+    ap.add_argument("--from", dest="stored", help="check a stored run's JSON again")
     ap.add_argument("--worker", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.worker:
@@ -469,6 +482,8 @@ def main(argv: list[str] | None = None) -> int:
         out = profile(job.split(":", 1)[1]) if job.startswith("profile:") else worker(job)
         print(MARK + json.dumps(out), flush=True)
         return 0
+    if args.stored:
+        return report(**_stored(Path(args.stored)), output=args.output)
     from hlddc_opt.refine.conic import TOLERANCES
 
     if TOLERANCES != TIGHT_GAP:
@@ -494,7 +509,34 @@ def main(argv: list[str] | None = None) -> int:
                            check=False, capture_output=True)  # fmt: skip
     load.append(os.getloadavg()[0])
     dn = denoise_comparison()
+    from hlddc_opt._json import versions
 
+    run = {"date": datetime.now(UTC).isoformat(timespec="seconds"), "base_commit": base,
+           "tree_commit": head, "repeat": args.repeat, "load_average": load,
+           "versions": versions()}  # fmt: skip
+    return report(rows, dn, prof, run, output=args.output)
+
+
+def _paired(row: dict) -> None:
+    """The ratio of each adjacent (base, this tree) pair of runs: median and range."""
+    pairs = [n / b for b, n in zip(row["base_runs_s"], row["new_runs_s"], strict=True)]
+    row["paired_median"] = float(np.median(pairs))
+    row["paired_range"] = [min(pairs), max(pairs)]
+
+
+def _stored(path: Path) -> dict:
+    """A stored run's rows, denoising comparison, profiles and run facts (``--from``)."""
+    d = json.loads(path.read_text(encoding="utf-8"))
+    for row in d["rows"]:
+        _paired(row)
+    keys = ("date", "base_commit", "tree_commit", "repeat", "load_average", "versions")
+    run = {k: d[k] for k in keys}
+    run["checked_again"] = datetime.now(UTC).isoformat(timespec="seconds")
+    return {"rows": d["rows"], "dn": d["denoise"], "prof": d["where"], "run": run}
+
+
+def report(rows: list[dict], dn: dict, prof: dict | None, run: dict, output: str) -> int:
+    """Print the table and the checks of a run, write its JSON; 1 when a check fails."""
     head_line = (f"{'workload':<22} {'base s':>8} {'this s':>8} {'ratio':>6} {'limit':>6} "
                  f"{'ISE base':>10} {'ISE this':>10} {'max rel':>8} {'guar.':>5}")  # fmt: skip
     print("\n" + head_line + "\n" + "-" * len(head_line))
@@ -505,6 +547,9 @@ def main(argv: list[str] | None = None) -> int:
               f"{r['ise_rel']:8.1e} {same:>5}")  # fmt: skip
     print("(ISE: of the true loop, summed over the sweep's rows and the 20 noisy designs; "
           "max rel: the largest relative difference of one design's ISE)")  # fmt: skip
+    print("ratio of adjacent runs (base, this tree), median [range], the checked figure: "
+          + "; ".join(f"{r['name']} {r['paired_median']:.2f} [{r['paired_range'][0]:.2f}, "
+                      f"{r['paired_range'][1]:.2f}]" for r in rows))  # fmt: skip
     for r in rows:
         w = r.get("ise_worst")
         if w and r["ise_rel"] > 0:
@@ -544,8 +589,9 @@ def main(argv: list[str] | None = None) -> int:
 
     checks = []
     for r in rows:
-        checks.append((f"{r['name']}: at most {r['limit']:g}x the base's time",
-                       r["ratio"] <= r["limit"], f"{r['ratio']:.2f}x"))  # fmt: skip
+        checks.append((f"{r['name']}: at most {r['limit']:g}x the base's time (median of "
+                       "the adjacent runs' ratios)", r["paired_median"] <= r["limit"],
+                       f"{r['paired_median']:.2f}x (best of each {r['ratio']:.2f}x)"))  # fmt: skip
         ok, value, r["ise_check"] = ise_check(r)
         claim = f"{r['name']}: every ISE within {ISE_RTOL:.0%} of the base's"
         if r["ise_check"]["criterion"] != "each":
@@ -569,17 +615,12 @@ def main(argv: list[str] | None = None) -> int:
     for claim, ok, value in checks:
         print(f"[{'ok' if ok else 'FAIL'}] {claim}: {value}")
 
-    from hlddc_opt._json import versions, write
+    from hlddc_opt._json import write
 
     RESULTS.mkdir(exist_ok=True)
-    write(args.output, {
+    write(output, {
         "benchmark": "speed",
-        "date": datetime.now(UTC).isoformat(timespec="seconds"),
-        "base_commit": base,
-        "tree_commit": head,
-        "repeat": args.repeat,
-        "load_average": load,
-        "versions": versions(),
+        **run,
         "rows": rows,
         "denoise": dn,
         "where": prof,
