@@ -248,10 +248,10 @@ def compare_entries(base: dict, new: dict) -> dict:
 
 
 def _signed(base: dict, new: dict) -> list[float]:
-    """``(new − base)/base`` of each entry's ISE (the entries with an ISE in both)."""
+    """``(new − base)/base`` of each entry's ISE (``{entry: ISE}``; those finite in both)."""
     out = []
-    for key, a in base.items():
-        x, y = a.get("ise"), new.get(key, {}).get("ise")
+    for key, x in base.items():
+        y = new.get(key)
         if x is not None and y is not None and math.isfinite(x) and math.isfinite(y) and x:
             out.append((y - x) / abs(x))
     return out
@@ -273,10 +273,7 @@ def ise_check(row: dict) -> tuple[bool, str, dict]:
     tg = row.get("tight_gap")
     if not tg or tg["against_base"] <= ISE_RTOL:
         return False, f"max {row['ise_rel']:.1e}", {"criterion": "each"}
-    base = {k: {"ise": v} for k, v in tg["ise_base"].items()}
-    new = {k: {"ise": v} for k, v in tg["ise_new"].items()}
-    tight = {k: {"ise": v} for k, v in tg["ise"].items()}
-    ours, own = _signed(base, new), _signed(base, tight)
+    ours, own = _signed(tg["ise_base"], tg["ise_new"]), _signed(tg["ise_base"], tg["ise"])
     mean = float(np.mean(ours))
     figures = {
         "criterion": "noise floor", "max_abs": float(np.max(np.abs(ours))),

@@ -84,41 +84,43 @@ class HighFrequencyAsymptote(PlainData):
 
     def strictly_proper_part(self) -> ct.StateSpace:
         """``G_a − P∞`` as a continuous state-space model (Jordan chain at −a)."""
-        qmax = int(self.powers[-1])
-        a = -self.pole * np.eye(qmax) + np.eye(qmax, k=1)
-        b = np.zeros((qmax, 1))
-        b[-1, 0] = 1.0
-        c = np.zeros((1, qmax))
-        for coef, q in zip(self.coefficients, self.powers, strict=True):
-            c[0, qmax - q] += coef  # state i carries 1/(s+a)^(qmax-i)
-        return ct.ss(a, b, c, np.zeros((1, 1)))
+        return ct.ss(*_chain(*self._key), np.zeros((1, 1)))
+
+    @property
+    def _key(self) -> tuple[float, tuple, tuple]:
+        """``(a, c_i, d + i)``: what the strictly proper part depends on (hashable)."""
+        return (float(self.pole), tuple(map(float, self.coefficients)),
+                tuple(map(int, self.powers)))  # fmt: skip
 
     def sampled(self, omega: NDArray, sampling_time: float) -> NDArray[np.complex128]:
         """Exact ``(G_a)_d⁻(e^{jωT})`` under the module's convention."""
-        ad, bd, c = _sampled_matrices(
-            float(self.pole), tuple(map(float, self.coefficients)), int(self.relative_degree),
-            float(sampling_time),
-        )  # fmt: skip
+        ad, bd, c = _sampled_matrices(*self._key, float(sampling_time))
         z = np.exp(1j * omega * sampling_time)
         vals = state_space_response(ad, bd, c, np.zeros((1, 1)), z)[0, 0]
         return vals + self.feedthrough / z
 
 
+def _chain(pole: float, coefficients: tuple, powers: tuple) -> tuple[NDArray, ...]:
+    """``A, B, C`` of ``Σ_i c_i (s + a)^{-q_i}`` as a Jordan chain at ``−a``."""
+    qmax = int(powers[-1])
+    a = -pole * np.eye(qmax) + np.eye(qmax, k=1)
+    b = np.zeros((qmax, 1))
+    b[-1, 0] = 1.0
+    c = np.zeros((1, qmax))
+    for coef, q in zip(coefficients, powers, strict=True):
+        c[0, qmax - q] += coef  # state i carries 1/(s+a)^(qmax-i)
+    return a, b, c
+
+
 @lru_cache(maxsize=64)
 def _sampled_matrices(
-    pole: float, coefficients: tuple, relative_degree: int, sampling_time: float
+    pole: float, coefficients: tuple, powers: tuple, sampling_time: float
 ) -> tuple[NDArray, NDArray, NDArray]:
-    """The ZOH matrices of :meth:`HighFrequencyAsymptote.strictly_proper_part` and its
-    ``C`` (read-only), kept: an aliasing sum asks for them once per chunk of frequencies
-    (measured: 8 times in the DC motor's default design, each a ``StateSpace`` and a
-    matrix exponential)."""
-    sp = HighFrequencyAsymptote(
-        feedthrough=0.0, feedthrough_source="", relative_degree=relative_degree, pole=pole,
-        coefficients=np.array(coefficients, dtype=float), fit_band=(0.0, 0.0),
-        fit_residual=0.0, slope=0.0,
-    ).strictly_proper_part()  # fmt: skip
-    ad, bd = zoh_matrices(np.asarray(sp.A), np.asarray(sp.B), sampling_time)
-    out = (ad, bd, np.array(sp.C, dtype=float))
+    """The ZOH matrices of the strictly proper part and its ``C`` (read-only), kept: an
+    aliasing sum asks for them once per chunk of frequencies (measured: 8 times in the
+    DC motor's default design, each a ``StateSpace`` and a matrix exponential)."""
+    a, b, c = _chain(pole, coefficients, powers)
+    out = (*zoh_matrices(a, b, sampling_time), c)
     for m in out:
         m.flags.writeable = False
     return out

@@ -15,7 +15,7 @@ import scipy.special as sps
 from numpy.typing import ArrayLike, NDArray
 from scipy.signal import find_peaks, peak_widths
 
-from ._alias_far import FAR_NODES, FAR_RTOL, NEAR, from_nodes
+from ._alias_far import FAR_RTOL, NEAR, from_nodes
 from ._json import jsonable
 from ._memo import shared_call
 from ._models import (
@@ -228,20 +228,18 @@ def _far_fold(args: tuple, nu: NDArray, ks: NDArray, sign: int, near: dict) -> d
     Chebyshev nodes of the base band when that meets its estimate (relative to the
     near terms' sums `near`, which dominate every total), else at every base point.
 
-    Tried from more base points than the first node set has: a failed try costs at most
-    one and a half times the sum at every base point (with 64, the DC motor's, 33 nodes
-    then 64 points), and these sums run over every alias term up to the data's top, about
-    1450 on the DC motor, where the 33 nodes took a fifth off its default design
-    (measured: 0.36 s to 0.29 s, the ISE the same to every printed digit)."""
-    if nu.size > FAR_NODES[0] + 1:
-        found = from_nodes(
-            lambda x: _fold_terms(*args, x, ks, sign)[0],
-            nu,
-            lambda key, fine: FAR_RTOL * (np.abs(near[key[-1]]) + np.abs(fine)),
-        )
-        if found is not None:
-            return found[0]
-    return _fold_terms(*args, nu, ks, sign)[0]
+    Tried whenever a node set has fewer points than the base (:func:`from_nodes` skips
+    the others): a failed try costs at most one and a half times the sum at every base
+    point (with 64, the DC motor's, 33 nodes then 64 points), and these sums run over
+    every alias term up to the data's top, about 1450 on the DC motor, where the 33
+    nodes took a fifth off its default design (measured: 0.36 s to 0.29 s, the ISE the
+    same to every printed digit)."""
+    found = from_nodes(
+        lambda x: _fold_terms(*args, x, ks, sign)[0],
+        nu,
+        lambda key, fine: FAR_RTOL * (np.abs(near[key[-1]]) + np.abs(fine)),
+    )
+    return found[0] if found is not None else _fold_terms(*args, nu, ks, sign)[0]
 
 
 def _quadratic(form: tuple, tu: NDArray) -> NDArray:
